@@ -1,0 +1,55 @@
+cmake_minimum_required(VERSION 3.18)
+# The project version below is the one version number of tsr_rt (pyproject.toml reads it).
+project(tsr_rt VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+option(TSR_RT_BUILD_TESTS "Build the C++ tests (needs doctest)" OFF)
+option(TSR_RT_WERROR "Treat warnings on the project's own code as errors" OFF)
+
+# Eigen from the cmeel-eigen wheel lives under <prefix>/cmeel.prefix; system Eigen also works.
+set(_tsr_cmeel "")
+foreach(_p IN LISTS CMAKE_PREFIX_PATH)
+  list(APPEND _tsr_cmeel "${_p}/cmeel.prefix")
+endforeach()
+list(APPEND CMAKE_PREFIX_PATH ${_tsr_cmeel})
+find_package(Eigen3 3.3 CONFIG REQUIRED)
+
+add_library(tsr_model_c OBJECT cpp/generated/tsr_model.c)
+target_include_directories(tsr_model_c PUBLIC cpp/generated)
+# Generated code: unused-variable warnings are the generator's, not ours.
+target_compile_options(tsr_model_c PRIVATE -w)
+
+add_library(tsr_rt STATIC
+  cpp/src/model.cpp
+  cpp/src/qp.cpp
+  cpp/src/controller.cpp
+  $<TARGET_OBJECTS:tsr_model_c>)
+target_include_directories(tsr_rt PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/generated>)
+target_link_libraries(tsr_rt PUBLIC Eigen3::Eigen)
+target_compile_options(tsr_rt PRIVATE -Wall -Wextra -Wpedantic -Wshadow)
+if(TSR_RT_WERROR)
+  target_compile_options(tsr_rt PRIVATE -Werror)
+endif()
+add_library(tsr_rt::tsr_rt ALIAS tsr_rt)
+
+if(SKBUILD)
+  find_package(Python COMPONENTS Interpreter Development.Module REQUIRED)
+  find_package(pybind11 CONFIG REQUIRED)
+  pybind11_add_module(_core cpp/bindings/core_module.cpp)
+  target_link_libraries(_core PRIVATE tsr_rt)
+  target_compile_definitions(_core PRIVATE TSR_RT_VERSION="${PROJECT_VERSION}")
+  install(TARGETS _core DESTINATION tsr_rt)
+endif()
+
+if(TSR_RT_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests/cpp)
+endif()

@@ -1,0 +1,147 @@
+// pybind11 bindings: tsr_rt._core. The Python package validates inputs before calling here.
+#include <pybind11/eigen.h>
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <limits>
+#include <stdexcept>
+
+#include "tsr_rt/controller.hpp"
+#include "tsr_rt/model.hpp"
+#include "tsr_rt/mrp.hpp"
+#include "tsr_rt/qp.hpp"
+
+namespace py = pybind11;
+using namespace tsr_rt;
+
+namespace {
+
+using RowMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+using ColMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor>;
+
+ParamVec to_params(const Eigen::VectorXd& p) {
+  if (p.size() != kNp) throw std::invalid_argument("p must have " + std::to_string(kNp) + " entries");
+  return p;
+}
+
+py::dict info_dict(const StepInfo& i) {
+  py::dict d;
+  d["status"] = static_cast<int>(i.status);
+  d["status_text"] = to_string(i.status);
+  d["qp_status"] = static_cast<int>(i.qp_status);
+  d["qp_iterations"] = i.qp_iterations;
+  d["sqp_iterations"] = i.sqp_iterations;
+  d["cost"] = i.cost;
+  d["prepare_time"] = i.prepare_time;
+  d["feedback_time"] = i.feedback_time;
+  d["relinearized"] = i.relinearized;
+  d["clipped"] = i.clipped;
+  d["x"] = Vec6(i.x);
+  return d;
+}
+
+}  // namespace
+
+PYBIND11_MODULE(_core, mod) {
+  mod.doc() = "tsr_rt compiled core: generated model, dense QP, SQP-RTI controller";
+  mod.attr("__version__") = TSR_RT_VERSION;
+  mod.attr("NX") = kNx;
+  mod.attr("NU") = kNu;
+  mod.attr("NP") = kNp;
+  mod.attr("MAX_HORIZON") = kMaxHorizon;
+  mod.attr("PARAM_LAYOUT") = TSR_P_NAMES;
+
+  // --- model -------------------------------------------------------------------------
+  mod.def("ode", [](const Vec6& x, const Vec4& u, const Eigen::VectorXd& p) {
+    Model m; m.set_param_vector(to_params(p)); Vec6 xd; m.ode(x, u, xd); return xd;
+  }, py::arg("x"), py::arg("u"), py::arg("p"), "Continuous error dynamics f(x, u, p).");
+  mod.def("step", [](const Vec6& x, const Vec4& u, const Eigen::VectorXd& p) {
+    Model m; m.set_param_vector(to_params(p)); Vec6 xn; m.step(x, u, xn); return xn;
+  }, py::arg("x"), py::arg("u"), py::arg("p"), "Discrete step F(x, u, p): m RK4 substeps of dT/m.");
+  mod.def("step_jac", [](const Vec6& x, const Vec4& u, const Eigen::VectorXd& p) {
+    Model m; m.set_param_vector(to_params(p)); Vec6 xn; Mat66 A; Mat64 B;
+    m.step_jac(x, u, xn, A, B);
+    return py::make_tuple(xn, A, B);
+  }, py::arg("x"), py::arg("u"), py::arg("p"), "F(x, u, p) and its Jacobians A = dF/dx, B = dF/du.");
+
+  // --- QP ----------------------------------------------------------------------------
+  py::class_<DenseQp>(mod, "DenseQp")
+      .def(py::init<int, int>(), py::arg("n_max"), py::arg("m_max"))
+      .def("solve", [](DenseQp& s, const ColMat& H, const Eigen::VectorXd& g, const Eigen::VectorXd& lb,
+                       const Eigen::VectorXd& ub, const ColMat& A, const Eigen::VectorXd& lbA,
+                       const Eigen::VectorXd& ubA, bool warm, int max_iter) {
+        const int n = static_cast<int>(g.size());
+        const int m = static_cast<int>(A.rows());
+        if (H.rows() != n || H.cols() != n || lb.size() != n || ub.size() != n ||
+            (m > 0 && A.cols() != n) || lbA.size() != m || ubA.size() != m)
+          throw std::invalid_argument("DenseQp.solve: inconsistent sizes");
+        if (n > s.n_max() || m > s.m_max()) throw std::invalid_argument("DenseQp.solve: over capacity");
+        s.settings().max_iter = max_iter;
+        Eigen::VectorXd z(n);
+        const QpStatus st = s.solve(n, m, H.data(), g.data(), lb.data(), ub.data(),
+                                    m ? A.data() : nullptr, m ? lbA.data() : nullptr,
+                                    m ? ubA.data() : nullptr, z.data(), warm);
+        Eigen::VectorXd y = Eigen::Map<const Eigen::VectorXd>(s.multipliers(), n + m);
+        return py::make_tuple(static_cast<int>(st), z, y, s.iterations());
+      }, py::arg("H"), py::arg("g"), py::arg("lb"), py::arg("ub"), py::arg("A"), py::arg("lbA"),
+         py::arg("ubA"), py::arg("warm_start") = false, py::arg("max_iter") = 1000,
+         "Solve min 1/2 z'Hz + g'z s.t. lb<=z<=ub, lbA<=Az<=ubA. Returns (status, z, y, iterations).");
+  mod.def("qp_status_text", [](int s) { return to_string(static_cast<QpStatus>(s)); });
+
+  // --- controller --------------------------------------------------------------------
+  py::class_<ControllerConfig>(mod, "ControllerConfig")
+      .def(py::init<>())
+      .def_property("p", [](const ControllerConfig& c) { return Eigen::VectorXd(pack_params(c.model)); },
+                    [](ControllerConfig& c, const Eigen::VectorXd& p) {
+                      const ParamVec v = to_params(p);
+                      ModelParams& mp = c.model;
+                      mp.J << v(TSR_P_J), v(TSR_P_J + 3), v(TSR_P_J + 4), v(TSR_P_J + 3), v(TSR_P_J + 1),
+                          v(TSR_P_J + 5), v(TSR_P_J + 4), v(TSR_P_J + 5), v(TSR_P_J + 2);
+                      mp.C = v.segment<3>(TSR_P_C);
+                      mp.alpha = v(TSR_P_ALPHA);
+                      mp.beta = v(TSR_P_BETA);
+                      mp.l0 = v(TSR_P_L0);
+                      mp.T = v.segment<3>(TSR_P_T);
+                      mp.sigma_eq = v.segment<3>(TSR_P_SIGMA_EQ);
+                      mp.dT = v(TSR_P_DT);
+                      const double m = v(TSR_P_M);
+                      if (!(m >= 1.0 && m <= 1e6 && m == static_cast<double>(static_cast<int>(m))))
+                        throw std::invalid_argument("m must be an integer >= 1");
+                      mp.m = static_cast<int>(m);
+                    }, "Model parameter vector (layout PARAM_LAYOUT).")
+      .def_readwrite("N", &ControllerConfig::N)
+      .def_readwrite("Q", &ControllerConfig::Q)
+      .def_readwrite("R", &ControllerConfig::R)
+      .def_readwrite("u_min", &ControllerConfig::u_min)
+      .def_readwrite("u_max", &ControllerConfig::u_max)
+      .def_readwrite("terminal_weight", &ControllerConfig::terminal_weight)
+      .def_readwrite("terminal_soft", &ControllerConfig::terminal_soft)
+      .def_readwrite("max_sqp_iter", &ControllerConfig::max_sqp_iter)
+      .def_readwrite("sqp_tol", &ControllerConfig::sqp_tol)
+      .def_readwrite("qp_max_iter", &ControllerConfig::qp_max_iter)
+      .def_readwrite("relinearize_threshold", &ControllerConfig::relinearize_threshold);
+
+  py::class_<Controller>(mod, "Controller")
+      .def(py::init<const ControllerConfig&>(), py::arg("config"))
+      .def("step", [](Controller& c, const Vec3& s, const Vec3& w) {
+        Vec4 u; StepInfo info; c.step(s, w, u, info); return py::make_tuple(u, info_dict(info));
+      })
+      .def("feedback", [](Controller& c, const Vec3& s, const Vec3& w) {
+        Vec4 u; StepInfo info; c.feedback(s, w, u, info); return py::make_tuple(u, info_dict(info));
+      })
+      .def("prepare", [](Controller& c) {
+        StepInfo info; c.prepare(&info); return info.prepare_time;
+      })
+      .def("reset", [](Controller& c, const Vec4& u) { c.reset(u); }, py::arg("u_prev"))
+      .def("set_tension", [](Controller& c, const Vec3& T) { c.set_tension(T); })
+      .def("error_state", &Controller::error_state)
+      .def("plan", [](const Controller& c) {
+        Eigen::MatrixXd P(c.config().N, kNu);
+        for (int k = 0; k < c.config().N; ++k) P.row(k) = c.plan(k).transpose();
+        return P;
+      })
+      .def_property_readonly("previous_control", [](const Controller& c) { return Vec4(c.previous_control()); });
+
+  mod.def("status_text", [](int s) { return to_string(static_cast<Status>(s)); });
+}

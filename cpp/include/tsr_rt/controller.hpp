@@ -1,0 +1,110 @@
+// SQP real-time-iteration NMPC for the towed-debris error model (paper Section 3).
+//
+// Each sample: feedback(measurement) solves one condensed QP on a linearisation prepared in
+// advance and returns the control; prepare() then linearises along the shifted solution
+// for the next sample. step() does both. Nothing on this path allocates or throws.
+#pragma once
+
+#include <vector>
+
+#include "tsr_rt/model.hpp"
+#include "tsr_rt/qp.hpp"
+#include "tsr_rt/types.hpp"
+
+namespace tsr_rt {
+
+enum class Status : int {
+  kOk = 0,
+  kQpIterationLimit = 1,    // QP stopped at its cap; the output is the clipped iterate
+  kQpInfeasible = 2,        // cannot happen with box bounds only; output is the held plan
+  kQpNumericalFailure = 3,  // output is the held plan, clipped to the bounds
+  kInvalidMeasurement = 4,  // non-finite sigma/omega; output is the safe control (see below)
+  kNotConverged = 5,        // max_sqp_iter > 1 and the SQP step did not reach sqp_tol
+};
+
+const char* to_string(Status s) noexcept;
+
+struct ControllerConfig {
+  ModelParams model;
+  int N = 2;                         // horizon, 1..kMaxHorizon
+  Mat66 Q = Mat66::Identity();       // stage weight on x(0)..x(N-1) (Eq. 9)
+  Mat44 R = Mat44::Identity();       // weight on control increments, blockdiag(R_l, R_tau)
+  Vec4 u_min = Vec4::Constant(-1.0); // [0, tau_min]
+  Vec4 u_max = Vec4::Constant(1.0);  // [dl_max, tau_max]
+  double terminal_weight = 0.0;      // adds terminal_weight * Q on x(N)
+  double terminal_soft = 0.0;        // soft x(N) = 0: adds terminal_soft * I on x(N)
+  int max_sqp_iter = 1;              // 1 = real-time iteration; more iterates to convergence
+  double sqp_tol = 1e-10;            // stop iterating when max |du| is below this
+  int qp_max_iter = 500;
+  double relinearize_threshold = 0.25;  // max |sigma_e - predicted| before re-linearising
+};
+
+struct StepInfo {
+  Status status = Status::kOk;
+  QpStatus qp_status = QpStatus::kOptimal;
+  int qp_iterations = 0;    // summed over SQP iterations
+  int sqp_iterations = 0;
+  double cost = 0.0;        // Eq. 9 (+ terminal terms) on the predicted trajectory
+  double prepare_time = 0.0;   // seconds, steady clock
+  double feedback_time = 0.0;  // seconds, steady clock
+  bool relinearized = false;   // feedback had to linearise at the measurement
+  bool clipped = false;        // output was clipped to the bounds (non-optimal QP only)
+  Vec6 x = Vec6::Zero();       // error state used (sigma_e in the |sigma_e| <= 1 set)
+};
+
+class Controller {
+ public:
+  // Throws std::invalid_argument for an unusable configuration (this is the only throw).
+  explicit Controller(const ControllerConfig& cfg);
+
+  const ControllerConfig& config() const noexcept { return cfg_; }
+
+  // Forget the plan; u_prev is the control applied before the first step (clipped to bounds).
+  void reset(const Vec4& u_prev = Vec4::Zero()) noexcept;
+
+  // Linearise and condense along the shifted plan. Needs no measurement.
+  Status prepare(StepInfo* info = nullptr) noexcept;
+
+  // sigma: MRP of the body relative to LVLH; omega: body rate [rad/s]. Writes u (in bounds).
+  Status feedback(const Vec3& sigma, const Vec3& omega, Vec4& u, StepInfo& info) noexcept;
+
+  // feedback() then prepare() for the next sample.
+  Status step(const Vec3& sigma, const Vec3& omega, Vec4& u, StepInfo& info) noexcept;
+
+  // New tension (LVLH); the next feedback re-linearises with it.
+  void set_tension(const Vec3& T) noexcept;
+
+  // Error state of Eq. 4 in the |sigma_e| <= 1 set.
+  Vec6 error_state(const Vec3& sigma, const Vec3& omega) const noexcept;
+
+  // The current plan u(0..N-1) (after the last feedback, before the shift).
+  const Vec4& plan(int k) const noexcept { return ubar_[static_cast<size_t>(k)]; }
+  const Vec4& previous_control() const noexcept { return u_prev_; }
+
+ private:
+  void linearize(const Vec6& x0) noexcept;
+  void condense() noexcept;
+  Vec4 clip(const Vec4& u) const noexcept;
+  Vec4 safe_control() const noexcept;
+  double predicted_cost(const Vec6& x0) noexcept;
+
+  ControllerConfig cfg_;
+  Model model_;
+  int n_;  // QP size 4N
+  Mat66 P_;
+  DenseQp qp_;
+  // Trajectory and linearisation (sized at construction).
+  std::vector<Vec6> xbar_;   // N+1
+  std::vector<Vec4> ubar_;   // N
+  std::vector<Mat66> A_;     // N
+  std::vector<Mat64> B_;     // N
+  std::vector<Mat66> Phi_, Lam_;  // N+1
+  std::vector<Mat64> Gam_, Y_;    // N+1 (one column block at a time)
+  std::vector<double> H_, g0_, M_, g_, lb_, ub_, dz_;
+  Vec4 u_prev_ = Vec4::Zero();
+  Vec6 x_last_ = Vec6::Zero();
+  bool have_last_ = false;
+  bool prepared_ = false;
+};
+
+}  // namespace tsr_rt

@@ -1,0 +1,56 @@
+// The generated error model (codegen/) behind a typed C++ interface.
+#pragma once
+
+#include <array>
+
+#include "tsr_rt/types.hpp"
+#include "tsr_model_layout.h"
+
+namespace tsr_rt {
+
+inline constexpr int kNp = TSR_NP;
+using ParamVec = Eigen::Matrix<double, kNp, 1>;
+
+// Physical and discretisation parameters of the model, in SI units and radians.
+struct ModelParams {
+  Mat3 J = Mat3::Identity();      // symmetric positive-definite inertia [kg m^2]
+  Vec3 C = Vec3::Zero();          // capture point, body frame [m]
+  double alpha = 0.0;             // TM axis angles [rad]
+  double beta = 0.0;
+  double l0 = 1.0;                // initial TM length [m]
+  Vec3 T = Vec3::Zero();          // tension, LVLH [N]
+  Vec3 sigma_eq = Vec3::Zero();   // equilibrium attitude (MRP, LVLH -> body)
+  double dT = 0.1;                // sample time [s]
+  int m = 5;                      // RK4 substeps per sample
+};
+
+// Pack into the generated code's runtime parameter vector (layout in codegen/layout.py).
+ParamVec pack_params(const ModelParams& mp) noexcept;
+
+// TM axis a and the lever BN0 = C + l0 a (Eq. 1 and NOTES.md).
+Vec3 tm_axis(double alpha, double beta) noexcept;
+
+// Discrete model x+ = F(x, u) over one sample (m RK4 substeps), and its Jacobians.
+// The work arrays of the generated code live in the object: no allocation, not re-entrant
+// across threads for one instance.
+class Model {
+ public:
+  void set_params(const ModelParams& mp) noexcept;
+  // Raw parameter vector; m is read from its "m" entry (rounded, at least 1).
+  void set_param_vector(const ParamVec& p) noexcept;
+  const ParamVec& params() const noexcept { return p_; }
+  int substeps() const noexcept { return m_; }
+
+  void ode(const Vec6& x, const Vec4& u, Vec6& xdot) noexcept;
+  void step(const Vec6& x, const Vec4& u, Vec6& xn) noexcept;
+  // Chains the exact Jacobians of the m substeps (see codegen/model.py for why).
+  void step_jac(const Vec6& x, const Vec4& u, Vec6& xn, Mat66& A, Mat64& B) noexcept;
+
+ private:
+  ParamVec p_ = ParamVec::Zero();
+  int m_ = 1;
+  std::array<long long, TSR_SZ_IW> iw_{};
+  std::array<double, TSR_SZ_W> w_{};
+};
+
+}  // namespace tsr_rt

@@ -1,0 +1,99 @@
+// A dense, strictly convex QP solver: the dual active-set method of Goldfarb and Idnani.
+//
+// Problem form:
+//     minimise    1/2 z' H z + g' z
+//     subject to  lb  <= z   <= ub     (n simple bounds)
+//                 lbA <= A z <= ubA    (m general rows)
+// H must be symmetric positive definite. Infinite bounds (+-inf) mean "no bound".
+// lb == ub (or lbA == ubA) is an equality.
+//
+// Why a dual method: it starts from the unconstrained minimiser, so the QP of an MPC step
+// needs no feasible starting point, and each added constraint raises the dual objective,
+// so an early stop still leaves a useful (bounded) iterate. The factor of H can be computed
+// once per Hessian (factorize) and reused across solves with new g and bounds (the RTI
+// feedback phase changes only those).
+//
+// All memory is allocated in the constructor; factorize() and solve() never allocate and
+// never throw.
+#pragma once
+
+#include <vector>
+
+namespace tsr_rt {
+
+enum class QpStatus : int {
+  kOptimal = 0,           // KKT conditions hold to the tolerances below
+  kIterationLimit = 1,    // max_iter active-set changes reached; z is not optimal (may be infeasible)
+  kInfeasible = 2,        // the constraints admit no point (proved by the dual being unbounded)
+  kNumericalFailure = 3,  // H not positive definite, or a degenerate/cycling active set
+  kInvalidInput = 4,      // sizes out of capacity, non-finite data, or factorize() not called
+};
+
+const char* to_string(QpStatus s) noexcept;
+
+struct QpSettings {
+  int max_iter = 1000;        // cap on active-set changes (adds + drops) per solve
+  double tol_primal = 1e-11;  // a constraint counts as violated below -tol_primal * max(1, |bound|)
+  double tol_dependent = 1e-12;  // relative size under which a new constraint is linearly dependent
+  int max_degenerate = 0;     // zero-length steps in a row before declaring cycling; 0 = 2*(n+m)+10
+};
+
+class DenseQp {
+ public:
+  // Capacity: at most n_max variables and m_max general rows.
+  DenseQp(int n_max, int m_max);
+
+  int n_max() const noexcept { return n_max_; }
+  int m_max() const noexcept { return m_max_; }
+  QpSettings& settings() noexcept { return settings_; }
+
+  // Factor H (n x n, column-major, leading dimension n; both triangles read as symmetric).
+  // Returns kOptimal on success, kNumericalFailure if H is not positive definite,
+  // kInvalidInput if n is out of range or H is not finite.
+  QpStatus factorize(int n, const double* H) noexcept;
+
+  // Solve with the factor of the last factorize().
+  //   m:            number of general rows (0..m_max); A, lbA, ubA may be null when m == 0
+  //   g:            in, gradient (n)
+  //   lb, ub:       in, simple bounds (n), may be null for "none"
+  //   A:            in, m x n, column-major, leading dimension m
+  //   lbA, ubA:     in, row bounds (m)
+  //   z:            out, the solution (n); on a non-optimal status, the last iterate
+  //   warm_start:   in, if true, the active set of the previous solve is tried first
+  QpStatus solve(int m, const double* g, const double* lb, const double* ub, const double* A,
+                 const double* lbA, const double* ubA, double* z, bool warm_start) noexcept;
+
+  // factorize() then solve().
+  QpStatus solve(int n, int m, const double* H, const double* g, const double* lb,
+                 const double* ub, const double* A, const double* lbA, const double* ubA,
+                 double* z, bool warm_start) noexcept;
+
+  // After solve(): active-set changes used, and the multipliers y (n + m entries) with
+  // H z + g = sum_i y_i a_i; y_i > 0 at a lower bound, y_i < 0 at an upper bound, 0 if inactive.
+  int iterations() const noexcept { return iter_; }
+  int active_count() const noexcept { return q_; }
+  const double* multipliers() const noexcept { return y_.data(); }
+
+ private:
+  double normal_dot_J(int c, int side, int col) const noexcept;
+  double slack(int c, int side, const double* z) const noexcept;
+  void add_constraint(int c, int side, double mult) noexcept;
+  void drop_constraint(int k) noexcept;
+  bool pick_violated(const double* z, int& c, int& side, double& s) const noexcept;
+
+  int n_max_, m_max_;
+  QpSettings settings_;
+  int n_ = 0, m_ = 0, q_ = 0, iter_ = 0;
+  bool factored_ = false;
+  // Problem data of the current solve (borrowed, not owned).
+  const double *lb_ = nullptr, *ub_ = nullptr, *A_ = nullptr, *lbA_ = nullptr, *ubA_ = nullptr;
+  std::vector<double> J0_;   // L^-T from factorize (n x n, upper triangular)
+  std::vector<double> J_;    // L^-T Q, updated by the active-set changes
+  std::vector<double> R_;    // upper triangular factor of the active normals
+  std::vector<double> d_, zdir_, r_, u_, y_, work_;
+  std::vector<int> act_c_, act_side_;        // active constraints (index, +1 lower / -1 upper)
+  std::vector<int> warm_c_, warm_side_;      // active set of the previous solve
+  int warm_q_ = 0;
+};
+
+}  // namespace tsr_rt

@@ -1,0 +1,309 @@
+#include "tsr_rt/controller.hpp"
+
+#include <Eigen/Cholesky>
+
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "tsr_rt/mrp.hpp"
+
+namespace tsr_rt {
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) noexcept {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+bool all_finite(const double* v, int n) noexcept {
+  for (int i = 0; i < n; ++i)
+    if (!std::isfinite(v[i])) return false;
+  return true;
+}
+void require(bool ok, const std::string& what) {
+  if (!ok) throw std::invalid_argument("tsr_rt::Controller: " + what);
+}
+}  // namespace
+
+const char* to_string(Status s) noexcept {
+  switch (s) {
+    case Status::kOk: return "ok";
+    case Status::kQpIterationLimit: return "QP iteration limit";
+    case Status::kQpInfeasible: return "QP infeasible";
+    case Status::kQpNumericalFailure: return "QP numerical failure";
+    case Status::kInvalidMeasurement: return "invalid measurement";
+    case Status::kNotConverged: return "SQP not converged";
+  }
+  return "unknown";
+}
+
+Controller::Controller(const ControllerConfig& cfg)
+    : cfg_(cfg), n_(kNu * cfg.N), qp_(kNu * std::max(cfg.N, 1), std::max(cfg.N, 1)) {
+  const ModelParams& mp = cfg.model;
+  require(cfg.N >= 1 && cfg.N <= kMaxHorizon,
+          "N must be in 1.." + std::to_string(kMaxHorizon) + ", got " + std::to_string(cfg.N));
+  require(mp.m >= 1, "m (RK4 substeps) must be >= 1");
+  require(std::isfinite(mp.dT) && mp.dT > 0.0, "dT must be finite and > 0");
+  require(mp.J.allFinite() && mp.C.allFinite() && mp.T.allFinite() && mp.sigma_eq.allFinite() &&
+              std::isfinite(mp.alpha) && std::isfinite(mp.beta) && std::isfinite(mp.l0),
+          "model parameters must be finite");
+  require((mp.J - mp.J.transpose()).cwiseAbs().maxCoeff() <= 1e-12 * mp.J.cwiseAbs().maxCoeff(),
+          "J must be symmetric");
+  require(Eigen::LLT<Mat3>(mp.J).info() == Eigen::Success,
+          "J must be positive definite");
+  require(mp.l0 > 0.0, "l0 must be > 0");
+  require(cfg.Q.allFinite() && cfg.R.allFinite(), "weights must be finite");
+  require(cfg.u_min.allFinite() && cfg.u_max.allFinite(), "control bounds must be finite");
+  require((cfg.u_min.array() <= cfg.u_max.array()).all(), "u_min must be <= u_max");
+  require(cfg.terminal_weight >= 0.0 && cfg.terminal_soft >= 0.0, "terminal weights must be >= 0");
+  require(cfg.max_sqp_iter >= 1 && cfg.qp_max_iter >= 1, "iteration caps must be >= 1");
+  P_ = cfg.terminal_weight * cfg.Q + cfg.terminal_soft * Mat66::Identity();
+  model_.set_params(mp);
+  const size_t N = static_cast<size_t>(cfg.N);
+  xbar_.assign(N + 1, Vec6::Zero());
+  ubar_.assign(N, Vec4::Zero());
+  A_.assign(N, Mat66::Zero());
+  B_.assign(N, Mat64::Zero());
+  Phi_.assign(N + 1, Mat66::Zero());
+  Lam_.assign(N + 1, Mat66::Zero());
+  Gam_.assign(N + 1, Mat64::Zero());
+  Y_.assign(N + 1, Mat64::Zero());
+  const size_t n = static_cast<size_t>(n_);
+  H_.assign(n * n, 0.0);
+  g0_.assign(n, 0.0);
+  M_.assign(n * kNx, 0.0);
+  g_.assign(n, 0.0);
+  lb_.assign(n, 0.0);
+  ub_.assign(n, 0.0);
+  dz_.assign(n, 0.0);
+  qp_.settings().max_iter = cfg.qp_max_iter;
+  // The condensed Hessian must be positive definite: R must be, on the increments.
+  require(Eigen::LLT<Mat44>(0.5 * (cfg.R + cfg.R.transpose())).info() == Eigen::Success,
+          "R (blockdiag(R_l, R_tau)) must be positive definite");
+  reset();
+}
+
+Vec4 Controller::clip(const Vec4& u) const noexcept {
+  return u.cwiseMax(cfg_.u_min).cwiseMin(cfg_.u_max);
+}
+
+// Policy on a bad measurement: hold the TM length, no thrust (both clipped into the bounds).
+Vec4 Controller::safe_control() const noexcept {
+  Vec4 u = Vec4::Zero();
+  u(0) = u_prev_(0);
+  return clip(u);
+}
+
+void Controller::reset(const Vec4& u_prev) noexcept {
+  u_prev_ = u_prev.allFinite() ? clip(u_prev) : clip(Vec4::Zero());
+  for (auto& u : ubar_) u = u_prev_;
+  have_last_ = false;
+  prepared_ = false;
+}
+
+void Controller::set_tension(const Vec3& T) noexcept {
+  ModelParams mp = cfg_.model;
+  mp.T = T;
+  cfg_.model = mp;
+  model_.set_params(mp);
+  prepared_ = false;
+}
+
+Vec6 Controller::error_state(const Vec3& sigma, const Vec3& omega) const noexcept {
+  Vec6 x;
+  // Both attitudes in the |s| <= 1 set keep Eq. 5's denominator away from zero.
+  x.head<3>() = mrp::shortest(mrp::relative(mrp::shortest(sigma), mrp::shortest(cfg_.model.sigma_eq)));
+  x.tail<3>() = omega;  // omega_d = 0 (paper), so omega_e = omega
+  return x;
+}
+
+void Controller::linearize(const Vec6& x0) noexcept {
+  xbar_[0] = x0;
+  for (int k = 0; k < cfg_.N; ++k) {
+    model_.step_jac(xbar_[k], ubar_[k], xbar_[k + 1], A_[k], B_[k]);
+  }
+}
+
+// Condensing (single shooting): dx_k = Phi_k dx_0 + sum_j Gam_kj du_j. The QP in du is
+// 1/2 du' H du + (g0 + M dx_0)' du, half of Eq. 9's second-order model (same minimiser).
+void Controller::condense() noexcept {
+  const int N = cfg_.N;
+  const int n = n_;
+  const Mat66& Q = cfg_.Q;
+  const Mat44& R = cfg_.R;
+  auto W = [&](int k) -> const Mat66& { return k == N ? P_ : Q; };
+  // Phi forward; adjoints of the state gradient and of its dx_0 sensitivity backward.
+  Phi_[0].setIdentity();
+  for (int k = 0; k < N; ++k) Phi_[k + 1].noalias() = A_[k] * Phi_[k];
+  Vec6 lam = W(N) * xbar_[N];
+  Lam_[N].noalias() = W(N) * Phi_[N];
+  for (int k = N - 1; k >= 0; --k) {
+    const int i = k;  // gradient of control block i comes from the adjoint at i+1
+    Eigen::Map<Vec4> gi(g0_.data() + kNu * i);
+    gi.noalias() = B_[i].transpose() * lam;
+    Eigen::Matrix<double, kNu, kNx> Mb = B_[i].transpose() * Lam_[k + 1];
+    for (int c = 0; c < kNx; ++c)
+      for (int r = 0; r < kNu; ++r) M_[static_cast<size_t>(kNu * i + r) + static_cast<size_t>(c) * n] = Mb(r, c);
+    if (k >= 1) {
+      lam = W(k) * xbar_[k] + A_[k].transpose() * lam;
+      Lam_[k].noalias() = W(k) * Phi_[k];
+      Lam_[k].noalias() += A_[k].transpose() * Lam_[k + 1];
+    }
+  }
+  // Hessian block column j: Gam_{k,j} forward, then Y backward, H_ij = B_i' Y_{i+1}.
+  Eigen::Map<Eigen::MatrixXd> H(H_.data(), n, n);
+  for (int j = 0; j < N; ++j) {
+    Gam_[j + 1] = B_[j];
+    for (int k = j + 1; k < N; ++k) Gam_[k + 1].noalias() = A_[k] * Gam_[k];
+    Y_[N].noalias() = W(N) * Gam_[N];
+    for (int k = N - 1; k >= j + 1; --k) {
+      Y_[k].noalias() = W(k) * Gam_[k];
+      Y_[k].noalias() += A_[k].transpose() * Y_[k + 1];
+    }
+    for (int i = j; i < N; ++i) {
+      const Mat44 Hij = B_[i].transpose() * Y_[i + 1];
+      H.block<kNu, kNu>(kNu * i, kNu * j) = Hij;
+      H.block<kNu, kNu>(kNu * j, kNu * i) = Hij.transpose();
+    }
+  }
+  // Increment penalty: sum_k (u_k - u_{k-1})' R (u_k - u_{k-1}), u_{-1} = u_prev.
+  for (int k = 0; k < N; ++k) {
+    H.block<kNu, kNu>(kNu * k, kNu * k) += (k < N - 1 ? 2.0 : 1.0) * R;
+    if (k + 1 < N) {
+      H.block<kNu, kNu>(kNu * k, kNu * (k + 1)) -= R;
+      H.block<kNu, kNu>(kNu * (k + 1), kNu * k) -= R;
+    }
+    const Vec4 dk = ubar_[k] - (k == 0 ? u_prev_ : ubar_[k - 1]);
+    Eigen::Map<Vec4> gk(g0_.data() + kNu * k);
+    gk += R * dk;
+    if (k >= 1) {
+      Eigen::Map<Vec4> gp(g0_.data() + kNu * (k - 1));
+      gp -= R * dk;
+    }
+  }
+  for (int k = 0; k < N; ++k) {
+    for (int r = 0; r < kNu; ++r) {
+      lb_[static_cast<size_t>(kNu * k + r)] = cfg_.u_min(r) - ubar_[k](r);
+      ub_[static_cast<size_t>(kNu * k + r)] = cfg_.u_max(r) - ubar_[k](r);
+    }
+  }
+  qp_.factorize(n, H_.data());
+}
+
+Status Controller::prepare(StepInfo* info) noexcept {
+  const auto t0 = Clock::now();
+  Vec6 x0 = Vec6::Zero();
+  if (have_last_) {
+    model_.step(x_last_, u_prev_, x0);
+    x0.head<3>() = mrp::shortest(x0.head<3>());
+  }
+  linearize(x0);
+  condense();
+  // Without a previous measurement there is no prediction: feedback linearises at the state.
+  prepared_ = have_last_;
+  if (info) info->prepare_time = seconds_since(t0);
+  return Status::kOk;
+}
+
+double Controller::predicted_cost(const Vec6& x0) noexcept {
+  const int N = cfg_.N;
+  double J = x0.dot(cfg_.Q * x0);
+  Vec6 x = x0;
+  Vec4 up = u_prev_;
+  for (int k = 0; k < N; ++k) {
+    const Vec4 du = ubar_[k] - up;
+    J += du.dot(cfg_.R * du);
+    Vec6 xn;
+    model_.step(x, ubar_[k], xn);
+    x = xn;
+    J += x.dot((k + 1 == N ? P_ : cfg_.Q) * x);
+    up = ubar_[k];
+  }
+  return J;
+}
+
+Status Controller::feedback(const Vec3& sigma, const Vec3& omega, Vec4& u, StepInfo& info) noexcept {
+  const auto t0 = Clock::now();
+  info = StepInfo{};
+  if (!all_finite(sigma.data(), 3) || !all_finite(omega.data(), 3)) {
+    u = safe_control();
+    info.status = Status::kInvalidMeasurement;
+    info.feedback_time = seconds_since(t0);
+    // The plan was built for a state we no longer trust: start afresh at the next good one.
+    u_prev_ = u;
+    for (auto& ub : ubar_) ub = u;
+    have_last_ = false;
+    prepared_ = false;
+    return info.status;
+  }
+  const Vec6 x0 = error_state(sigma, omega);
+  info.x = x0;
+  if (!prepared_ || (x0.head<3>() - xbar_[0].head<3>()).cwiseAbs().maxCoeff() > cfg_.relinearize_threshold) {
+    // No usable prediction (first step, shadow-set switch, new tension): linearise here.
+    linearize(x0);
+    condense();
+    info.relinearized = true;
+  }
+  const int n = n_;
+  Status status = Status::kOk;
+  for (int it = 0; it < cfg_.max_sqp_iter; ++it) {
+    const Vec6 dx0 = x0 - xbar_[0];
+    Eigen::Map<const Eigen::MatrixXd> M(M_.data(), n, kNx);
+    Eigen::Map<Eigen::VectorXd> g(g_.data(), n);
+    g = Eigen::Map<const Eigen::VectorXd>(g0_.data(), n);
+    g.noalias() += M * dx0;
+    const QpStatus qs = qp_.solve(0, g_.data(), lb_.data(), ub_.data(), nullptr, nullptr, nullptr,
+                                  dz_.data(), true);
+    info.qp_status = qs;
+    info.qp_iterations += qp_.iterations();
+    info.sqp_iterations = it + 1;
+    if (qs != QpStatus::kOptimal) {
+      status = qs == QpStatus::kIterationLimit ? Status::kQpIterationLimit
+               : qs == QpStatus::kInfeasible   ? Status::kQpInfeasible
+                                               : Status::kQpNumericalFailure;
+      if (qs == QpStatus::kIterationLimit && all_finite(dz_.data(), n)) {
+        for (int k = 0; k < cfg_.N; ++k) {
+          const Vec4 cand = ubar_[k] + Eigen::Map<const Vec4>(dz_.data() + kNu * k);
+          const Vec4 c = clip(cand);
+          info.clipped = info.clipped || (c - cand).cwiseAbs().maxCoeff() > 0.0;
+          ubar_[k] = c;
+        }
+      }
+      break;
+    }
+    double step_max = 0.0;
+    for (int k = 0; k < cfg_.N; ++k) {
+      const Eigen::Map<const Vec4> d(dz_.data() + kNu * k);
+      ubar_[k] = clip(ubar_[k] + d);  // exact in-bounds value; clip only removes rounding
+      step_max = std::max(step_max, d.cwiseAbs().maxCoeff());
+    }
+    if (cfg_.max_sqp_iter == 1) break;
+    if (step_max < cfg_.sqp_tol) break;
+    if (it + 1 == cfg_.max_sqp_iter) {
+      status = Status::kNotConverged;
+      break;
+    }
+    linearize(x0);
+    condense();
+  }
+  u = clip(ubar_[0]);
+  info.status = status;
+  info.feedback_time = seconds_since(t0);
+  info.cost = predicted_cost(x0);
+  // Shift the plan for the next sample; the last move is repeated.
+  for (int k = 0; k + 1 < cfg_.N; ++k) ubar_[k] = ubar_[k + 1];
+  u_prev_ = u;
+  x_last_ = x0;
+  have_last_ = true;
+  prepared_ = false;
+  return status;
+}
+
+Status Controller::step(const Vec3& sigma, const Vec3& omega, Vec4& u, StepInfo& info) noexcept {
+  const Status s = feedback(sigma, omega, u, info);
+  prepare(&info);
+  return s;
+}
+
+}  // namespace tsr_rt

@@ -1,0 +1,392 @@
+#include "tsr_rt/qp.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace tsr_rt {
+
+namespace {
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+inline void givens(double a, double b, double& c, double& s, double& h) noexcept {
+  h = std::hypot(a, b);
+  if (h == 0.0) {
+    c = 1.0;
+    s = 0.0;
+  } else {
+    c = a / h;
+    s = b / h;
+  }
+}
+
+inline bool finite_or_null(const double* v, int k, bool allow_inf) noexcept {
+  if (v == nullptr) return true;
+  for (int i = 0; i < k; ++i) {
+    if (std::isnan(v[i])) return false;
+    if (!allow_inf && std::isinf(v[i])) return false;
+  }
+  return true;
+}
+}  // namespace
+
+const char* to_string(QpStatus s) noexcept {
+  switch (s) {
+    case QpStatus::kOptimal: return "optimal";
+    case QpStatus::kIterationLimit: return "iteration limit";
+    case QpStatus::kInfeasible: return "infeasible";
+    case QpStatus::kNumericalFailure: return "numerical failure";
+    case QpStatus::kInvalidInput: return "invalid input";
+  }
+  return "unknown";
+}
+
+DenseQp::DenseQp(int n_max, int m_max)
+    : n_max_(std::max(n_max, 1)),
+      m_max_(std::max(m_max, 0)),
+      J0_(static_cast<size_t>(n_max_) * n_max_),
+      J_(static_cast<size_t>(n_max_) * n_max_),
+      R_(static_cast<size_t>(n_max_) * n_max_),
+      d_(n_max_),
+      zdir_(n_max_),
+      r_(n_max_),
+      u_(n_max_),
+      y_(static_cast<size_t>(n_max_) + m_max_),
+      work_(n_max_),
+      act_c_(n_max_),
+      act_side_(n_max_),
+      warm_c_(n_max_),
+      warm_side_(n_max_) {}
+
+QpStatus DenseQp::factorize(int n, const double* H) noexcept {
+  factored_ = false;
+  if (n < 1 || n > n_max_ || H == nullptr || !finite_or_null(H, n * n, false)) {
+    return QpStatus::kInvalidInput;
+  }
+  if (n != n_) warm_q_ = 0;
+  n_ = n;
+  // Cholesky H = L L' into J_ (lower triangle), then J0 = L^-T.
+  double* L = J_.data();
+  for (int j = 0; j < n; ++j) {
+    for (int i = j; i < n; ++i) {
+      double v = 0.5 * (H[i + j * n] + H[j + i * n]);
+      for (int k = 0; k < j; ++k) v -= L[i + k * n] * L[j + k * n];
+      if (i == j) {
+        if (!(v > 0.0)) return QpStatus::kNumericalFailure;
+        L[j + j * n] = std::sqrt(v);
+      } else {
+        L[i + j * n] = v / L[j + j * n];
+      }
+    }
+  }
+  // Solve L' X = I column by column: X = L^-T is upper triangular.
+  double* X = J0_.data();
+  std::fill(X, X + n * n, 0.0);
+  for (int c = 0; c < n; ++c) {
+    for (int i = c; i >= 0; --i) {
+      double v = (i == c) ? 1.0 : 0.0;
+      for (int k = i + 1; k <= c; ++k) v -= L[k + i * n] * X[k + c * n];
+      X[i + c * n] = v / L[i + i * n];
+    }
+  }
+  factored_ = true;
+  return QpStatus::kOptimal;
+}
+
+// (J' n_c)_col where n_c = side * a_c.
+double DenseQp::normal_dot_J(int c, int side, int col) const noexcept {
+  const int n = n_;
+  const double* Jc = J_.data() + static_cast<size_t>(col) * n;
+  double v;
+  if (c < n) {
+    v = Jc[c];
+  } else {
+    const int row = c - n;
+    v = 0.0;
+    for (int l = 0; l < n; ++l) v += A_[row + l * m_] * Jc[l];
+  }
+  return side * v;
+}
+
+// side * (a_c' z - bound); >= 0 when the constraint side is satisfied.
+double DenseQp::slack(int c, int side, const double* z) const noexcept {
+  const int n = n_;
+  double az;
+  double lo, hi;
+  if (c < n) {
+    az = z[c];
+    lo = lb_ ? lb_[c] : -kInf;
+    hi = ub_ ? ub_[c] : kInf;
+  } else {
+    const int row = c - n;
+    az = 0.0;
+    for (int l = 0; l < n; ++l) az += A_[row + l * m_] * z[l];
+    lo = lbA_[row];
+    hi = ubA_[row];
+  }
+  return side > 0 ? az - lo : hi - az;
+}
+
+bool DenseQp::pick_violated(const double* z, int& c, int& side, double& s) const noexcept {
+  auto threshold = [&](int ci, int sd) {
+    double b;
+    if (ci < n_) {
+      b = sd > 0 ? (lb_ ? lb_[ci] : -kInf) : (ub_ ? ub_[ci] : kInf);
+    } else {
+      b = sd > 0 ? lbA_[ci - n_] : ubA_[ci - n_];
+    }
+    return -settings_.tol_primal * std::max(1.0, std::fabs(b));
+  };
+  auto is_active = [&](int ci) {
+    for (int k = 0; k < q_; ++k)
+      if (act_c_[k] == ci) return true;
+    return false;
+  };
+  // Constraints active in the previous solve first: when the active set does not change
+  // between MPC steps, each is added in one step.
+  double best = 0.0;
+  bool found = false;
+  for (int k = 0; k < warm_q_; ++k) {
+    const int ci = warm_c_[k], sd = warm_side_[k];
+    const double sv = slack(ci, sd, z);
+    if (sv < threshold(ci, sd) && sv < best && !is_active(ci)) {
+      best = sv;
+      c = ci;
+      side = sd;
+      found = true;
+    }
+  }
+  if (found) {
+    s = best;
+    return true;
+  }
+  const int total = n_ + m_;
+  for (int ci = 0; ci < total; ++ci) {
+    for (int sd = 1; sd >= -1; sd -= 2) {
+      const double sv = slack(ci, sd, z);
+      if (std::isinf(sv)) continue;  // unbounded side
+      // Normalise general rows by their norm so "most violated" is a distance.
+      double scale = 1.0;
+      if (ci >= n_) {
+        double a2 = 0.0;
+        for (int l = 0; l < n_; ++l) a2 += A_[(ci - n_) + l * m_] * A_[(ci - n_) + l * m_];
+        scale = a2 > 0.0 ? 1.0 / std::sqrt(a2) : 1.0;
+      }
+      if (sv < threshold(ci, sd) && sv * scale < best && !is_active(ci)) {
+        best = sv * scale;
+        c = ci;
+        side = sd;
+        found = true;
+      }
+    }
+  }
+  if (found) s = slack(c, side, z);
+  return found;
+}
+
+void DenseQp::add_constraint(int c, int side, double mult) noexcept {
+  const int n = n_;
+  // d = J' n_c is in d_ already. Rotate d[q+1..n-1] into d[q], applying the rotations to J.
+  double* J = J_.data();
+  for (int j = n - 1; j > q_; --j) {
+    double cs, sn, h;
+    givens(d_[j - 1], d_[j], cs, sn, h);
+    if (sn == 0.0) continue;
+    d_[j - 1] = h;
+    d_[j] = 0.0;
+    double* Ja = J + static_cast<size_t>(j - 1) * n;
+    double* Jb = J + static_cast<size_t>(j) * n;
+    for (int l = 0; l < n; ++l) {
+      const double a = Ja[l], b = Jb[l];
+      Ja[l] = cs * a + sn * b;
+      Jb[l] = -sn * a + cs * b;
+    }
+  }
+  double* Rq = R_.data() + static_cast<size_t>(q_) * n;
+  for (int i = 0; i <= q_; ++i) Rq[i] = d_[i];
+  act_c_[q_] = c;
+  act_side_[q_] = side;
+  u_[q_] = mult;
+  ++q_;
+}
+
+void DenseQp::drop_constraint(int k) noexcept {
+  const int n = n_;
+  double* R = R_.data();
+  double* J = J_.data();
+  for (int j = k; j < q_ - 1; ++j) {
+    act_c_[j] = act_c_[j + 1];
+    act_side_[j] = act_side_[j + 1];
+    u_[j] = u_[j + 1];
+    for (int i = 0; i <= j + 1; ++i) R[i + j * n] = R[i + (j + 1) * n];
+  }
+  --q_;
+  // R is now upper Hessenberg from column k: restore triangular form with row rotations,
+  // applied to the matching columns of J.
+  for (int j = k; j < q_; ++j) {
+    double cs, sn, h;
+    givens(R[j + j * n], R[(j + 1) + j * n], cs, sn, h);
+    R[j + j * n] = h;
+    R[(j + 1) + j * n] = 0.0;
+    if (sn == 0.0) continue;
+    for (int l = j + 1; l < q_; ++l) {
+      const double a = R[j + l * n], b = R[(j + 1) + l * n];
+      R[j + l * n] = cs * a + sn * b;
+      R[(j + 1) + l * n] = -sn * a + cs * b;
+    }
+    double* Ja = J + static_cast<size_t>(j) * n;
+    double* Jb = J + static_cast<size_t>(j + 1) * n;
+    for (int l = 0; l < n; ++l) {
+      const double a = Ja[l], b = Jb[l];
+      Ja[l] = cs * a + sn * b;
+      Jb[l] = -sn * a + cs * b;
+    }
+  }
+}
+
+QpStatus DenseQp::solve(int n, int m, const double* H, const double* g, const double* lb,
+                        const double* ub, const double* A, const double* lbA, const double* ubA,
+                        double* z, bool warm_start) noexcept {
+  const QpStatus f = factorize(n, H);
+  if (f != QpStatus::kOptimal) return f;
+  return solve(m, g, lb, ub, A, lbA, ubA, z, warm_start);
+}
+
+QpStatus DenseQp::solve(int m, const double* g, const double* lb, const double* ub,
+                        const double* A, const double* lbA, const double* ubA, double* z,
+                        bool warm_start) noexcept {
+  iter_ = 0;
+  const int n = n_;
+  if (!factored_ || m < 0 || m > m_max_ || g == nullptr || z == nullptr ||
+      (m > 0 && (A == nullptr || lbA == nullptr || ubA == nullptr))) {
+    return QpStatus::kInvalidInput;
+  }
+  if (!finite_or_null(g, n, false) || !finite_or_null(lb, n, true) || !finite_or_null(ub, n, true) ||
+      !finite_or_null(A, n * m, false) || !finite_or_null(lbA, m, true) ||
+      !finite_or_null(ubA, m, true)) {
+    return QpStatus::kInvalidInput;
+  }
+  if (m != m_) warm_q_ = 0;
+  m_ = m;
+  lb_ = lb;
+  ub_ = ub;
+  A_ = A;
+  lbA_ = lbA;
+  ubA_ = ubA;
+  std::fill(y_.begin(), y_.begin() + n + m, 0.0);
+  q_ = 0;
+  for (int i = 0; i < n; ++i) {
+    if (lb && ub && lb[i] > ub[i]) { warm_q_ = 0; return QpStatus::kInfeasible; }
+    if ((lb && lb[i] == kInf) || (ub && ub[i] == -kInf)) { warm_q_ = 0; return QpStatus::kInfeasible; }
+  }
+  for (int i = 0; i < m; ++i) {
+    if (lbA[i] > ubA[i] || lbA[i] == kInf || ubA[i] == -kInf) { warm_q_ = 0; return QpStatus::kInfeasible; }
+  }
+  if (!warm_start) warm_q_ = 0;
+
+  // Unconstrained minimiser z = -J0 J0' g.
+  std::copy(J0_.begin(), J0_.begin() + static_cast<size_t>(n) * n, J_.begin());
+  const double* J = J_.data();
+  for (int k = 0; k < n; ++k) {
+    double v = 0.0;
+    for (int l = 0; l <= k; ++l) v += J[l + k * n] * g[l];
+    work_[k] = v;
+  }
+  for (int l = 0; l < n; ++l) {
+    double v = 0.0;
+    for (int k = l; k < n; ++k) v += J[l + k * n] * work_[k];
+    z[l] = -v;
+  }
+
+  const int max_degenerate =
+      settings_.max_degenerate > 0 ? settings_.max_degenerate : 2 * (n + m) + 10;
+  int degenerate = 0;
+  QpStatus status = QpStatus::kOptimal;
+  int c = -1, side = 1;
+  double sp = 0.0;
+  while (pick_violated(z, c, side, sp)) {
+    double up = 0.0;  // multiplier of the constraint being added
+    for (;;) {
+      if (++iter_ > settings_.max_iter) {
+        status = QpStatus::kIterationLimit;
+        goto done;
+      }
+      // d = J' n_c; primal direction in the null space of the active set; dual direction.
+      double dnorm2 = 0.0;
+      for (int k = 0; k < n; ++k) {
+        d_[k] = normal_dot_J(c, side, k);
+        dnorm2 += d_[k] * d_[k];
+      }
+      double null2 = 0.0;
+      for (int k = q_; k < n; ++k) null2 += d_[k] * d_[k];
+      for (int l = 0; l < n; ++l) {
+        double v = 0.0;
+        for (int k = q_; k < n; ++k) v += J_[l + static_cast<size_t>(k) * n] * d_[k];
+        zdir_[l] = v;
+      }
+      for (int i = q_ - 1; i >= 0; --i) {
+        double v = d_[i];
+        for (int k = i + 1; k < q_; ++k) v -= R_[i + static_cast<size_t>(k) * n] * r_[k];
+        r_[i] = v / R_[i + static_cast<size_t>(i) * n];
+      }
+      // Dual (partial) step: the first active multiplier to reach zero.
+      double rmax = 0.0;
+      for (int k = 0; k < q_; ++k) rmax = std::max(rmax, std::fabs(r_[k]));
+      double t1 = kInf;
+      int kdrop = -1;
+      for (int k = 0; k < q_; ++k) {
+        if (r_[k] > 1e-14 * std::max(1.0, rmax)) {
+          const double t = u_[k] / r_[k];
+          if (t < t1) {
+            t1 = t;
+            kdrop = k;
+          }
+        }
+      }
+      // Primal (full) step: the length that makes the new constraint active.
+      const bool dependent = null2 <= settings_.tol_dependent * settings_.tol_dependent * dnorm2;
+      double t2 = kInf;
+      if (!dependent) t2 = -sp / null2;  // n_c' zdir = |d[q:]|^2
+      if (t1 == kInf && t2 == kInf) {
+        status = QpStatus::kInfeasible;
+        goto done;
+      }
+      const double t = std::min(t1, t2);
+      if (t == 0.0) {
+        if (++degenerate > max_degenerate) {
+          status = QpStatus::kNumericalFailure;
+          goto done;
+        }
+      } else {
+        degenerate = 0;
+      }
+      if (t2 < kInf) {
+        for (int l = 0; l < n; ++l) z[l] += t * zdir_[l];
+      }
+      for (int k = 0; k < q_; ++k) u_[k] -= t * r_[k];
+      up += t;
+      if (t2 <= t1) {
+        add_constraint(c, side, up);
+        break;
+      }
+      drop_constraint(kdrop);
+      sp = slack(c, side, z);
+      if (sp >= 0.0) break;  // the drop alone satisfied it (possible with dependent rows)
+    }
+  }
+done:
+  for (int k = 0; k < q_; ++k) y_[act_c_[k]] = act_side_[k] * u_[k];
+  // Remember the active set for the next warm start (only an optimal one is worth reusing).
+  if (status == QpStatus::kOptimal) {
+    warm_q_ = q_;
+    for (int k = 0; k < q_; ++k) {
+      warm_c_[k] = act_c_[k];
+      warm_side_[k] = act_side_[k];
+    }
+  } else {
+    warm_q_ = 0;
+  }
+  return status;
+}
+
+}  // namespace tsr_rt

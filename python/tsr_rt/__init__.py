@@ -1,5 +1,9 @@
 """tsr_rt: real-time NMPC detumbling of debris towed by a tethered space robot."""
 
 from ._core import __version__
+from .controller import Controller, StepInfo
+from .equilibrium import equilibrium
+from .scenario import Scenario
+from .simulate import SimResult, simulate
 
-__all__ = ["__version__"]
+__all__ = ["Controller", "Scenario", "SimResult", "StepInfo", "equilibrium", "simulate", "__version__"]

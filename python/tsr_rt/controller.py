@@ -1,0 +1,128 @@
+"""Python face of the C++ SQP-RTI controller (tsr_rt._core.Controller)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from . import _core
+from .scenario import Scenario
+
+Arr = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class StepInfo:
+    """What one control step did. Times are seconds, measured in C++ (steady clock)."""
+
+    status: int             # 0 ok; see status_text (C++ tsr_rt::Status)
+    status_text: str
+    qp_status: int
+    qp_iterations: int
+    sqp_iterations: int
+    cost: float             # Eq. 9 (+ terminal terms) along the predicted trajectory
+    prepare_time: float     # of the preparation run by this call (0 if none)
+    feedback_time: float
+    relinearized: bool      # the feedback had to linearise at the measurement
+    clipped: bool           # a non-optimal QP iterate was clipped to the bounds
+    x: Arr                  # the error state [sigma_e, omega_e] used
+
+    @property
+    def ok(self) -> bool:
+        return self.status == 0
+
+
+def _vec(name: str, v: ArrayLike, n: int) -> Arr:
+    a = np.asarray(v)
+    if a.shape != (n,):
+        raise ValueError(f"{name} must have shape ({n},), got {a.shape}")
+    if not np.issubdtype(a.dtype, np.number) or np.iscomplexobj(a):
+        raise ValueError(f"{name} must be real numbers, got dtype {a.dtype}")
+    a = a.astype(float)
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{name} must be finite, got {a}")
+    return a
+
+
+def make_config(scenario: Scenario, *, max_sqp_iter: int = 1, sqp_tol: float = 1e-10,
+                qp_max_iter: int = 500) -> "_core.ControllerConfig":
+    """The C++ configuration equivalent to a Scenario."""
+    s = scenario
+    cfg = _core.ControllerConfig()
+    cfg.p = s.param_vector()
+    cfg.N = s.N
+    cfg.Q = s.Q
+    cfg.R = s.R
+    cfg.u_min = s.u_min
+    cfg.u_max = s.u_max
+    cfg.terminal_weight = s.terminal_weight
+    cfg.terminal_soft = s.terminal_soft
+    cfg.max_sqp_iter = int(max_sqp_iter)
+    cfg.sqp_tol = float(sqp_tol)
+    cfg.qp_max_iter = int(qp_max_iter)
+    return cfg
+
+
+class Controller:
+    """SQP real-time-iteration NMPC of the paper (Section 3) on a Scenario.
+
+    ``step`` takes the navigation solution: sigma, the MRP of the debris body relative to
+    LVLH, and omega, the body rate [rad/s]. The error state of Eq. 4 and the MRP shadow set
+    are handled inside. ``max_sqp_iter > 1`` iterates each step to convergence (for checks).
+    """
+
+    def __init__(self, scenario: Scenario, *, max_sqp_iter: int = 1, sqp_tol: float = 1e-10,
+                 qp_max_iter: int = 500) -> None:
+        self.scenario = scenario
+        cfg = make_config(scenario, max_sqp_iter=max_sqp_iter, sqp_tol=sqp_tol, qp_max_iter=qp_max_iter)
+        try:
+            self._c = _core.Controller(cfg)
+        except (ValueError, RuntimeError) as e:  # std::invalid_argument arrives as ValueError
+            raise ValueError(str(e)) from None
+        self._tension = np.array(scenario.T, dtype=float)
+
+    def _set_tension(self, tension: ArrayLike | None) -> None:
+        if tension is None:
+            return
+        T = _vec("tension", tension, 3)
+        if not np.array_equal(T, self._tension):
+            self._tension = T
+            self._c.set_tension(T)
+
+    @staticmethod
+    def _info(d: dict) -> StepInfo:
+        return StepInfo(**d)
+
+    def step(self, sigma: ArrayLike, omega: ArrayLike, tension: ArrayLike | None = None
+             ) -> tuple[Arr, StepInfo]:
+        """Feedback on the measurement, then prepare the next sample. Returns (u, info)."""
+        s, w = _vec("sigma", sigma, 3), _vec("omega", omega, 3)
+        self._set_tension(tension)
+        u, d = self._c.step(s, w)
+        return np.array(u), self._info(d)
+
+    def feedback(self, sigma: ArrayLike, omega: ArrayLike, tension: ArrayLike | None = None
+                 ) -> tuple[Arr, StepInfo]:
+        """Only the measurement-dependent half: QP on the prepared linearisation."""
+        s, w = _vec("sigma", sigma, 3), _vec("omega", omega, 3)
+        self._set_tension(tension)
+        u, d = self._c.feedback(s, w)
+        return np.array(u), self._info(d)
+
+    def prepare(self) -> float:
+        """Linearise along the shifted plan for the next feedback; returns its time [s]."""
+        return float(self._c.prepare())
+
+    def reset(self, u_prev: ArrayLike | None = None) -> None:
+        """Forget the plan. ``u_prev`` is the control applied before the next step (default 0)."""
+        self._c.reset(np.zeros(4) if u_prev is None else _vec("u_prev", u_prev, 4))
+
+    def error_state(self, sigma: ArrayLike, omega: ArrayLike) -> Arr:
+        """Eq. 4's error state [sigma_e, omega_e] with |sigma_e| <= 1."""
+        return np.array(self._c.error_state(_vec("sigma", sigma, 3), _vec("omega", omega, 3)))
+
+    def plan(self) -> Arr:
+        """The current control plan, shape (N, 4)."""
+        return np.array(self._c.plan())

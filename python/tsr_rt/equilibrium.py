@@ -1,0 +1,73 @@
+"""Attitude equilibria of Eq. 3: the tether pulls through the debris CoM."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from . import mrp
+from .geometry import lever_arm
+
+if TYPE_CHECKING:
+    from .scenario import Scenario
+
+
+def _rotation(axis: NDArray[np.float64], angle: float) -> NDArray[np.float64]:
+    """Active rotation matrix (rotates vectors) about a unit axis."""
+    K = mrp.skew(axis)
+    return np.eye(3) + np.sin(angle) * K + (1.0 - np.cos(angle)) * (K @ K)
+
+
+def equilibrium(scenario: "Scenario", twist: float | None = None,
+                reference: ArrayLike | None = None) -> NDArray[np.float64]:
+    """Solve Eq. 3, BN0 x R(sigma_eq) T = 0, on its stable branch (BN0 along +R(sigma_eq) T).
+
+    The solutions form a circle: any rotation about the tether line keeps Eq. 3. This returns
+    the one reached from ``reference`` (an MRP, LVLH-aligned by default) by the smallest
+    rotation, then turned by ``twist`` radians about the tether line. Returns an MRP with
+    |sigma| <= 1. Raises ValueError when BN0 or T is zero.
+    """
+    s = scenario
+    arm = lever_arm(s.C, s.alpha, s.beta, s.l0)
+    T = np.asarray(s.T, dtype=float)
+    return equilibrium_from(arm, T, twist=twist, reference=reference)
+
+
+def equilibrium_from(arm: ArrayLike, T: ArrayLike, twist: float | None = None,
+                     reference: ArrayLike | None = None) -> NDArray[np.float64]:
+    """equilibrium() from the lever arm BN0 (body) and the tension T (LVLH) directly."""
+    arm = np.asarray(arm, dtype=float)
+    T = np.asarray(T, dtype=float)
+    na, nt = np.linalg.norm(arm), np.linalg.norm(T)
+    if not (np.all(np.isfinite(arm)) and np.all(np.isfinite(T))):
+        raise ValueError("equilibrium: lever arm and tension must be finite")
+    if na < 1e-12:
+        raise ValueError("equilibrium: the lever arm BN0 is zero; every attitude is an equilibrium")
+    if nt < 1e-12:
+        raise ValueError("equilibrium: the tension T is zero; the equilibrium is undefined")
+    b = arm / na
+    R_ref = np.eye(3) if reference is None else mrp.dcm(reference)
+    v = R_ref @ (T / nt)  # tether direction in body axes at the reference attitude
+    axis = np.cross(v, b)
+    sin_a, cos_a = np.linalg.norm(axis), float(np.clip(v @ b, -1.0, 1.0))
+    if sin_a < 1e-12:
+        if cos_a > 0.0:
+            R_d = np.eye(3)
+        else:  # antiparallel: any half turn about an axis normal to b
+            e = np.eye(3)[int(np.argmin(np.abs(b)))]
+            n = np.cross(b, e)
+            R_d = _rotation(n / np.linalg.norm(n), np.pi)
+    else:
+        R_d = _rotation(axis / sin_a, float(np.arctan2(sin_a, cos_a)))
+    R = R_d @ R_ref
+    if twist:
+        R = _rotation(b, float(twist)) @ R
+    return mrp.from_dcm(R)
+
+
+def residual_torque(scenario: "Scenario", sigma_eq: ArrayLike) -> NDArray[np.float64]:
+    """Tension torque BN0 x R(sigma_eq) T at Delta-l = 0 (zero at an equilibrium)."""
+    s = scenario
+    return np.cross(lever_arm(s.C, s.alpha, s.beta, s.l0), mrp.dcm(sigma_eq) @ np.asarray(s.T, float))

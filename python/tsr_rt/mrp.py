@@ -1,0 +1,125 @@
+"""Modified Rodrigues parameters and Euler 1-2-3 angles (conventions of NOTES.md).
+
+R(sigma) is the DCM from LVLH to body: a vector's body components are R @ v_lvlh.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+Vec = NDArray[np.float64]
+
+
+def skew(v: ArrayLike) -> Vec:
+    """Cross-product matrix: skew(a) @ b == cross(a, b)."""
+    x, y, z = np.asarray(v, dtype=float)
+    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+
+
+def dcm(sigma: ArrayLike) -> Vec:
+    """R(sigma) of Section 2.1 (LVLH -> body)."""
+    s = np.asarray(sigma, dtype=float)
+    s2 = s @ s
+    S = skew(s)
+    d = (1.0 + s2) ** 2
+    return np.eye(3) - 4.0 * (1.0 - s2) / d * S + 8.0 / d * (S @ S)
+
+
+def from_dcm(R: ArrayLike) -> Vec:
+    """The MRP with |sigma| <= 1 whose dcm() is R (via the quaternion, Shepperd's method)."""
+    C = np.asarray(R, dtype=float)
+    tr = np.trace(C)
+    # Quaternion (q0, q) with C = (q0^2 - q.q) I + 2 q q' - 2 q0 skew(q).
+    cand = np.array([tr, C[0, 0], C[1, 1], C[2, 2]])
+    i = int(np.argmax(cand))
+    if i == 0:
+        q0 = 0.5 * np.sqrt(1.0 + tr)
+        q = np.array([C[1, 2] - C[2, 1], C[2, 0] - C[0, 2], C[0, 1] - C[1, 0]]) / (4.0 * q0)
+    else:
+        j, k = (i % 3) + 1, ((i + 1) % 3) + 1
+        a = i - 1
+        b, c = j - 1, k - 1
+        qa = 0.5 * np.sqrt(max(1.0 + 2.0 * C[a, a] - tr, 0.0))
+        q = np.zeros(3)
+        q[a] = qa
+        q0 = (C[b, c] - C[c, b]) / (4.0 * qa)
+        q[b] = (C[a, b] + C[b, a]) / (4.0 * qa)
+        q[c] = (C[a, c] + C[c, a]) / (4.0 * qa)
+    if q0 < 0.0:
+        q0, q = -q0, -q
+    return q / (1.0 + q0)
+
+
+def shadow(sigma: ArrayLike) -> Vec:
+    """The shadow set -sigma/|sigma|^2: same attitude, the other way round."""
+    s = np.asarray(sigma, dtype=float)
+    return -s / (s @ s)
+
+
+def shortest(sigma: ArrayLike) -> Vec:
+    """The representation with |sigma| <= 1."""
+    s = np.asarray(sigma, dtype=float)
+    return shadow(s) if s @ s > 1.0 else s.copy()
+
+
+def compose(a: ArrayLike, b: ArrayLike) -> Vec:
+    """sigma with dcm(sigma) == dcm(a) @ dcm(b): rotation b, then a."""
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    a2, b2 = a @ a, b @ b
+    return ((1.0 - b2) * a + (1.0 - a2) * b - 2.0 * np.cross(a, b)) / (1.0 + a2 * b2 - 2.0 * (a @ b))
+
+
+def relative(sigma: ArrayLike, sigma_ref: ArrayLike) -> Vec:
+    """Eq. 5: sigma (x) sigma_ref^-1, so that dcm(sigma) == dcm(relative) @ dcm(sigma_ref)."""
+    s = np.asarray(sigma, dtype=float)
+    r = np.asarray(sigma_ref, dtype=float)
+    a, b = r @ r, s @ s
+    return ((1.0 - a) * s + (b - 1.0) * r - 2.0 * np.cross(r, s)) / (1.0 + a * b + 2.0 * (r @ s))
+
+
+def kinematics(sigma: ArrayLike) -> Vec:
+    """G(sigma) of Eq. 2: d sigma/dt = G(sigma) omega."""
+    s = np.asarray(sigma, dtype=float)
+    return 0.25 * ((1.0 - s @ s) * np.eye(3) + 2.0 * skew(s) + 2.0 * np.outer(s, s))
+
+
+def _r1(a: float) -> Vec:
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, s], [0.0, -s, c]])
+
+
+def _r2(a: float) -> Vec:
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, 0.0, -s], [0.0, 1.0, 0.0], [s, 0.0, c]])
+
+
+def _r3(a: float) -> Vec:
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def euler123_to_dcm(angles: ArrayLike) -> Vec:
+    """R = R3(psi) R2(theta) R1(phi) for angles (phi, theta, psi) in radians."""
+    phi, theta, psi = np.asarray(angles, dtype=float)
+    return _r3(psi) @ _r2(theta) @ _r1(phi)
+
+
+def dcm_to_euler123(R: ArrayLike) -> Vec:
+    """Inverse of euler123_to_dcm, theta in [-pi/2, pi/2]."""
+    C = np.asarray(R, dtype=float)
+    theta = np.arcsin(np.clip(C[2, 0], -1.0, 1.0))
+    phi = np.arctan2(-C[2, 1], C[2, 2])
+    psi = np.arctan2(-C[1, 0], C[0, 0])
+    return np.array([phi, theta, psi])
+
+
+def from_euler123(angles: ArrayLike) -> Vec:
+    """MRP (|sigma| <= 1) of Euler 1-2-3 angles in radians."""
+    return from_dcm(euler123_to_dcm(angles))
+
+
+def to_euler123(sigma: ArrayLike) -> Vec:
+    """Euler 1-2-3 angles in radians of an MRP."""
+    return dcm_to_euler123(dcm(sigma))

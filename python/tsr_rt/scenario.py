@@ -1,0 +1,254 @@
+"""The scenario: every parameter of the plant and of the OCP, validated on construction."""
+
+from __future__ import annotations
+
+import dataclasses
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from . import mrp
+from .geometry import lever_arm
+
+Arr = NDArray[np.float64]
+
+# (name, shape) of the array fields; shape () is a float. Order is the TOML order.
+_ARRAYS: dict[str, tuple[int, ...]] = {
+    "J": (3, 3), "C": (3,), "T": (3,), "tau_min": (3,), "tau_max": (3,), "Q": (6, 6), "R_tau": (3, 3),
+}
+_FLOATS = ("alpha", "beta", "l0", "dl_max", "dT", "R_l", "terminal_weight", "terminal_soft")
+_INTS = ("m", "N")
+MAX_HORIZON = 50  # compiled limit of the C++ controller (kMaxHorizon)
+
+
+def _is_pd(M: Arr) -> bool:
+    try:
+        np.linalg.cholesky(M)
+        return True
+    except np.linalg.LinAlgError:
+        return False
+
+
+@dataclass(frozen=True, eq=False)
+class Scenario:
+    """Plant, bounds, discretisation and cost of the detumbling problem. SI units, radians.
+
+    Arrays are stored as read-only float64 copies. Use ``dataclasses.replace`` to vary a field;
+    the result is validated again. ``sigma_eq=None`` means "use :func:`tsr_rt.equilibrium`".
+    """
+
+    J: Arr                      # inertia, symmetric positive definite (3, 3) [kg m^2]
+    C: Arr                      # capture point, body frame (3,) [m]
+    alpha: float                # TM axis angle [rad]
+    beta: float                 # TM axis angle [rad]
+    l0: float                   # initial TM length |CN0| [m]
+    T: Arr                      # tension vector, LVLH (3,) [N]
+    dl_max: float               # 0 <= dl <= dl_max [m]
+    tau_min: Arr                # thruster torque lower bounds (3,) [N m]
+    tau_max: Arr                # thruster torque upper bounds (3,) [N m]
+    dT: float                   # MPC sample time [s]
+    m: int                      # RK4 substeps per sample
+    N: int                      # horizon (samples)
+    Q: Arr                      # state weight (6, 6) on [sigma_e, omega_e]
+    R_l: float                  # weight on Delta-l increments
+    R_tau: Arr                  # weight on thrust increments (3, 3)
+    sigma_eq: Arr | None = None  # equilibrium MRP (3,), or None for the computed one
+    terminal_weight: float = 0.0  # adds terminal_weight * Q on x(N)
+    terminal_soft: float = 0.0    # soft terminal condition x(N) = 0: adds terminal_soft * I
+
+    def __post_init__(self) -> None:
+        for name, shape in _ARRAYS.items():
+            v = np.array(getattr(self, name), dtype=float)
+            if v.shape != shape:
+                raise ValueError(f"Scenario.{name} must have shape {shape}, got {v.shape}")
+            v.setflags(write=False)
+            object.__setattr__(self, name, v)
+        if self.sigma_eq is not None:
+            v = np.array(self.sigma_eq, dtype=float)
+            if v.shape != (3,):
+                raise ValueError(f"Scenario.sigma_eq must have shape (3,) or be None, got {v.shape}")
+            v.setflags(write=False)
+            object.__setattr__(self, "sigma_eq", v)
+        for name in _FLOATS:
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)):
+                raise ValueError(f"Scenario.{name} must be a number, got {v!r}")
+            object.__setattr__(self, name, float(v))
+        for name in _INTS:
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) and not (
+                isinstance(v, float) and v.is_integer()
+            ):
+                raise ValueError(f"Scenario.{name} must be an integer, got {v!r}")
+            object.__setattr__(self, name, int(v))
+        self._validate()
+
+    def _validate(self) -> None:
+        for name in (*_ARRAYS, *_FLOATS):
+            if not np.all(np.isfinite(getattr(self, name))):
+                raise ValueError(f"Scenario.{name} must be finite")
+        if self.sigma_eq is not None and not np.all(np.isfinite(self.sigma_eq)):
+            raise ValueError("Scenario.sigma_eq must be finite")
+        J = self.J
+        if not np.allclose(J, J.T, rtol=0.0, atol=1e-12 * np.abs(J).max()):
+            raise ValueError("Scenario.J must be symmetric")
+        if not _is_pd(J):
+            raise ValueError(f"Scenario.J must be positive definite (eigenvalues {np.linalg.eigvalsh(J)})")
+        if not self.l0 > 0.0:
+            raise ValueError(f"Scenario.l0 must be > 0, got {self.l0}")
+        if np.linalg.norm(self.T) == 0.0:
+            raise ValueError("Scenario.T must be nonzero")
+        if np.linalg.norm(lever_arm(self.C, self.alpha, self.beta, self.l0)) < 1e-9:
+            raise ValueError("Scenario: the lever arm BN0 = C + l0 a is zero")
+        if not self.dl_max > 0.0:
+            raise ValueError(f"Scenario.dl_max must be > 0, got {self.dl_max}")
+        if not np.all(self.tau_min < self.tau_max):
+            raise ValueError(f"Scenario: tau_min {self.tau_min} must be below tau_max {self.tau_max}")
+        if not self.dT > 0.0:
+            raise ValueError(f"Scenario.dT must be > 0, got {self.dT}")
+        if self.m < 1:
+            raise ValueError(f"Scenario.m must be >= 1, got {self.m}")
+        if not 1 <= self.N <= MAX_HORIZON:
+            raise ValueError(f"Scenario.N must be in 1..{MAX_HORIZON}, got {self.N}")
+        Q = self.Q
+        if not np.allclose(Q, Q.T) or np.linalg.eigvalsh(0.5 * (Q + Q.T)).min() < 0.0:
+            raise ValueError("Scenario.Q must be symmetric positive semidefinite")
+        if not self.R_l > 0.0:
+            raise ValueError(f"Scenario.R_l must be > 0, got {self.R_l}")
+        if not np.allclose(self.R_tau, self.R_tau.T) or not _is_pd(self.R_tau):
+            raise ValueError("Scenario.R_tau must be symmetric positive definite")
+        if self.terminal_weight < 0.0 or self.terminal_soft < 0.0:
+            raise ValueError("Scenario.terminal_weight and terminal_soft must be >= 0")
+
+    # --- presets --------------------------------------------------------------------
+    @classmethod
+    def paper(cls) -> "Scenario":
+        """Section 4 of the paper, with the values reconstructed in NOTES.md."""
+        return cls(
+            J=np.diag([1500.0, 2000.0, 3000.0]),
+            C=np.array([2.0, 0.0, 0.577]),
+            alpha=np.radians(2.0),
+            beta=np.radians(2.0),
+            l0=1.7,
+            T=np.array([0.0, 75.0, 0.0]),
+            dl_max=1.0,
+            tau_min=np.full(3, -15.0),
+            tau_max=np.full(3, 15.0),
+            dT=0.1,
+            m=5,
+            N=2,
+            Q=np.diag([1.2e4, 1.5e4, 1e4, 2500.0, 2500.0, 2500.0]),
+            R_l=5.0,
+            R_tau=np.diag([1e-3, 1e-3, 1e-3]),
+            # The paper's reported equilibrium, so its figures can be compared (NOTES.md).
+            sigma_eq=mrp.from_euler123(np.radians([-13.48, -5.78, 49.11])),
+        )
+
+    # --- derived --------------------------------------------------------------------
+    def equilibrium_mrp(self) -> Arr:
+        """sigma_eq, or the smallest-rotation equilibrium when sigma_eq is None."""
+        if self.sigma_eq is not None:
+            return np.array(self.sigma_eq)
+        from .equilibrium import equilibrium
+
+        return equilibrium(self)
+
+    @property
+    def u_min(self) -> Arr:
+        """Lower control bounds [0, tau_min]."""
+        return np.concatenate([[0.0], self.tau_min])
+
+    @property
+    def u_max(self) -> Arr:
+        """Upper control bounds [dl_max, tau_max]."""
+        return np.concatenate([[self.dl_max], self.tau_max])
+
+    @property
+    def R(self) -> Arr:
+        """Increment weight blockdiag(R_l, R_tau) on u = [dl, tau]."""
+        R = np.zeros((4, 4))
+        R[0, 0] = self.R_l
+        R[1:, 1:] = self.R_tau
+        return R
+
+    def param_vector(self, T: Arr | None = None) -> Arr:
+        """The generated model's parameter vector p (layout from the compiled core)."""
+        from ._core import PARAM_LAYOUT
+
+        J = self.J
+        values: dict[str, Any] = {
+            "J": [J[0, 0], J[1, 1], J[2, 2], J[0, 1], J[0, 2], J[1, 2]],
+            "C": self.C, "alpha": self.alpha, "beta": self.beta, "l0": self.l0,
+            "T": self.T if T is None else T, "sigma_eq": self.equilibrium_mrp(),
+            "dT": self.dT, "m": float(self.m),
+        }
+        parts = []
+        for item in PARAM_LAYOUT.split(","):
+            name, size = item.split(":")
+            v = np.atleast_1d(np.asarray(values[name], dtype=float))
+            if v.size != int(size):
+                raise AssertionError(f"layout mismatch for {name}")
+            parts.append(v)
+        return np.concatenate(parts)
+
+    # --- TOML -----------------------------------------------------------------------
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-Python values (lists and numbers), as written to TOML."""
+        out: dict[str, Any] = {}
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if v is None:
+                continue
+            out[f.name] = v.tolist() if isinstance(v, np.ndarray) else v
+        return out
+
+    def to_toml(self, path: str | Path) -> None:
+        """Write every field to a TOML file (angles in radians; sigma_eq omitted when None)."""
+        lines = ["# tsr_rt scenario: SI units, angles in radians"]
+        for k, v in self.to_dict().items():
+            lines.append(f"{k} = {_toml_value(v)}")
+        Path(path).write_text("\n".join(lines) + "\n")
+
+    @classmethod
+    def from_toml(cls, path: str | Path) -> "Scenario":
+        """Read a scenario. Missing fields are taken from ``Scenario.paper()``; a key
+        ``sigma_eq = "computed"`` selects the computed equilibrium. Unknown keys are errors."""
+        data = tomllib.loads(Path(path).read_text())
+        return cls.from_dict(data)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> "Scenario":
+        """Build from a mapping of field values over the paper defaults (see from_toml)."""
+        names = {f.name for f in dataclasses.fields(cls)}
+        unknown = set(data) - names
+        if unknown:
+            raise ValueError(f"Scenario: unknown field(s) {sorted(unknown)}")
+        data = dict(data)
+        if data.get("sigma_eq") == "computed":
+            data["sigma_eq"] = None
+        return dataclasses.replace(cls.paper(), **data)
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Scenario):
+            return NotImplemented
+        for f in dataclasses.fields(self):
+            a, b = getattr(self, f.name), getattr(other, f.name)
+            if (a is None) != (b is None) or (a is not None and not np.array_equal(a, b)):
+                return False
+        return True
+
+    __hash__ = None  # type: ignore[assignment]
+
+
+def _toml_value(v: Any) -> str:
+    if isinstance(v, list):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    return repr(float(v))  # repr round-trips a float exactly

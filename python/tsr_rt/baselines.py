@@ -1,0 +1,248 @@
+"""Reference controllers for checking the SQP-RTI controller.
+
+:class:`IpoptController` solves the same optimal control problem as :class:`tsr_rt.Controller`
+(``cpp/src/controller.cpp``) to full convergence with CasADi + IPOPT at every sample:
+
+    min   x_0' Q x_0 + sum_{k=1}^{N-1} x_k' Q x_k + x_N' P x_N
+          + sum_{k=0}^{N-1} (u_k - u_{k-1})' R (u_k - u_{k-1}),     u_{-1} = previous control
+    s.t.  x_{k+1} = F(x_k, u_k, p)   (m RK4 substeps of dT/m, ``codegen.model.rk4_substep``)
+          u_min <= u_k <= u_max,     x_0 = error state of the measurement (Eq. 4),
+
+with P = terminal_weight * Q + terminal_soft * I and R = blockdiag(R_l, R_tau). The x_0 term
+is a constant; it is kept so that ``info.cost`` is the same quantity the C++ controller reports.
+
+It is slow (milliseconds per step) and allocates; it exists only as a converged reference.
+casadi is an optional dependency (the ``test`` extra: ``pip install -e .[test]``).
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from . import mrp
+from .controller import _vec
+from .scenario import Scenario
+
+Arr = NDArray[np.float64]
+
+try:
+    import casadi as ca
+except ImportError as _e:  # pragma: no cover - depends on the environment
+    raise ImportError(
+        "tsr_rt.baselines needs casadi, an optional dependency of tsr_rt: "
+        "install the 'test' extra (pip install -e '.[test]' or pip install 'tsr_rt[test]')"
+    ) from _e
+
+
+def _import_model() -> Any:
+    """``codegen.model`` (the one symbolic definition of the dynamics).
+
+    ``codegen`` lives at the repository root, next to ``python/``, and is not part of the
+    installed package; when it is not importable from ``sys.path`` the source tree that holds
+    this file is tried.
+    """
+    try:
+        from codegen import model
+    except ImportError:
+        root = Path(__file__).resolve().parents[2]
+        if not (root / "codegen" / "model.py").is_file():
+            raise ImportError(
+                "tsr_rt.baselines needs the 'codegen' package of the tsr_rt source tree "
+                "(run from the repository root or put it on PYTHONPATH)"
+            ) from None
+        sys.path.insert(0, str(root))
+        from codegen import model
+    return model
+
+
+_model = _import_model()
+
+# IPOPT return statuses reported as success. Only a full convergence to ``tol`` counts.
+_OK = {"Solve_Succeeded"}
+
+
+@dataclass(frozen=True)
+class IpoptInfo:
+    """What one IPOPT step did (the fields of :class:`tsr_rt.StepInfo` that apply)."""
+
+    status: int              # 0 converged to tol; 1 IPOPT stopped otherwise (see status_text)
+    status_text: str         # IPOPT's return_status
+    qp_iterations: int       # IPOPT iterations
+    sqp_iterations: int      # 1: one NLP solve
+    cost: float              # the OCP objective at the solution (x_0 term included)
+    prepare_time: float      # 0.0: nothing is prepared in advance
+    feedback_time: float     # wall time of the solve [s]
+    relinearized: bool       # always False
+    clipped: bool            # always False (the output is only rounded into the bounds)
+    x: Arr                   # the error state [sigma_e, omega_e] used
+
+    @property
+    def ok(self) -> bool:
+        return self.status == 0
+
+
+class IpoptController:
+    """Fully converged NMPC on the OCP of :class:`tsr_rt.Controller`, by CasADi + IPOPT.
+
+    Multiple shooting: decision variables u_0..u_{N-1} and x_1..x_N, parameters
+    (x_0, u_prev, p) so that the NLP is built once. Each step warm-starts from the previous
+    solution shifted by one sample (last move repeated), the states of the guess being
+    rolled out from the new x_0. Exact Hessian, ``tol`` on IPOPT's scaled NLP error, no
+    bound relaxation, so the returned control is the converged optimum within the bounds.
+    """
+
+    def __init__(self, scenario: Scenario, tol: float = 1e-10, print_level: int = 0) -> None:
+        """Build the NLP of ``scenario``. ``print_level`` is IPOPT's (0 silent .. 12)."""
+        if not (np.isfinite(tol) and tol > 0.0):
+            raise ValueError(f"tol must be > 0, got {tol}")
+        self.scenario = s = scenario
+        self.tol = float(tol)
+        N, m = s.N, s.m
+        nx, nu = _model.NX, _model.NU
+        self._N, self._nx, self._nu = N, nx, nu
+        self._u_min = np.asarray(s.u_min, dtype=float)
+        self._u_max = np.asarray(s.u_max, dtype=float)
+        self._sigma_eq = mrp.shortest(s.equilibrium_mrp())
+        self._tension = np.array(s.T, dtype=float)
+        self._p = np.asarray(s.param_vector(), dtype=float)
+        if self._p.size != _model.NP:
+            raise ValueError(f"param_vector has {self._p.size} entries, codegen.model expects {_model.NP}")
+
+        # Discrete step F(x, u, p): m RK4 substeps, exactly as the generated C chains them.
+        xs, us, ps = _model.symbols()
+        xn = xs
+        for _ in range(m):
+            xn = _model.rk4_substep(xn, us, ps)
+        self._F = ca.Function("F", [xs, us, ps], [xn], ["x", "u", "p"], ["xn"])
+
+        Q = ca.DM(np.asarray(s.Q, dtype=float))
+        R = ca.DM(np.asarray(s.R, dtype=float))
+        P = ca.DM(s.terminal_weight * np.asarray(s.Q, dtype=float) + s.terminal_soft * np.eye(nx))
+
+        U = ca.SX.sym("U", nu, N)
+        X = ca.SX.sym("X", nx, N)          # x_1 .. x_N
+        x0 = ca.SX.sym("x0", nx)
+        up = ca.SX.sym("u_prev", nu)
+        p = ca.SX.sym("p", _model.NP)
+
+        J = ca.bilin(Q, x0, x0)
+        g = []
+        x_k, u_km1 = x0, up
+        for k in range(N):
+            du = U[:, k] - u_km1
+            J += ca.bilin(R, du, du)
+            g.append(X[:, k] - self._F(x_k, U[:, k], p))
+            x_k, u_km1 = X[:, k], U[:, k]
+            J += ca.bilin(P if k == N - 1 else Q, x_k, x_k)
+        # Variables interleaved per stage [u_k, x_{k+1}] keep the KKT matrix banded.
+        w = ca.vertcat(*[ca.vertcat(U[:, k], X[:, k]) for k in range(N)])
+        nlp = {"x": w, "p": ca.vertcat(x0, up, p), "f": J, "g": ca.vertcat(*g)}
+        opts = {
+            "print_time": False,
+            "ipopt": {
+                "tol": self.tol,
+                "acceptable_tol": self.tol,
+                "acceptable_iter": 0,
+                "constr_viol_tol": self.tol,
+                "dual_inf_tol": self.tol,
+                "compl_inf_tol": self.tol,
+                "bound_relax_factor": 0.0,
+                "max_iter": 500,
+                "print_level": int(print_level),
+                "sb": "yes",
+                "hessian_approximation": "exact",
+                "mu_strategy": "adaptive",
+            },
+        }
+        self._solver = ca.nlpsol("tsr_ipopt", "ipopt", nlp, opts)
+        self._nw = (nu + nx) * N
+        lb = np.tile(np.concatenate([self._u_min, np.full(nx, -np.inf)]), N)
+        ub = np.tile(np.concatenate([self._u_max, np.full(nx, np.inf)]), N)
+        self._lbw, self._ubw = lb, ub
+        self._g0 = np.zeros(nx * N)
+        self.reset()
+
+    # ------------------------------------------------------------------------------------
+    def reset(self, u_prev: ArrayLike | None = None) -> None:
+        """Forget the plan. ``u_prev`` is the control applied before the next step (default 0),
+        clipped into the bounds like the C++ controller does."""
+        up = np.zeros(self._nu) if u_prev is None else _vec("u_prev", u_prev, self._nu)
+        self._u_prev = np.clip(up, self._u_min, self._u_max)
+        self._U = np.tile(self._u_prev, (self._N, 1))  # (N, nu) guess for the next solve
+
+    def error_state(self, sigma: ArrayLike, omega: ArrayLike) -> Arr:
+        """Eq. 4's error state [sigma_e, omega_e] with |sigma_e| <= 1 (as the C++ one)."""
+        s, w = _vec("sigma", sigma, 3), _vec("omega", omega, 3)
+        se = mrp.shortest(mrp.relative(mrp.shortest(s), self._sigma_eq))
+        return np.concatenate([se, w])
+
+    def plan(self) -> Arr:
+        """The control plan of the last solve, shifted (the next warm start), shape (N, 4)."""
+        return self._U.copy()
+
+    def _set_tension(self, tension: ArrayLike | None) -> None:
+        if tension is None:
+            return
+        T = _vec("tension", tension, 3)
+        if not np.array_equal(T, self._tension):
+            self._tension = T
+            self._p = np.asarray(self.scenario.param_vector(T=T), dtype=float)
+
+    def _rollout(self, x0: Arr, U: Arr) -> Arr:
+        X = np.empty((self._N, self._nx))
+        x = x0
+        for k in range(self._N):
+            x = np.asarray(self._F(x, U[k], self._p)).ravel()
+            X[k] = x
+        return X
+
+    def step(self, sigma: ArrayLike, omega: ArrayLike, tension: ArrayLike | None = None
+             ) -> tuple[Arr, IpoptInfo]:
+        """Solve the OCP at the measurement; returns (u, info). ``tension`` (LVLH, N) replaces
+        the scenario's from this step on."""
+        x0 = self.error_state(sigma, omega)
+        self._set_tension(tension)
+        U0 = self._U
+        X0 = self._rollout(x0, U0)
+        w0 = np.hstack([U0, X0]).ravel()
+        t0 = time.perf_counter()
+        sol = self._solver(
+            x0=w0, p=np.concatenate([x0, self._u_prev, self._p]),
+            lbx=self._lbw, ubx=self._ubw, lbg=self._g0, ubg=self._g0,
+        )
+        elapsed = time.perf_counter() - t0
+        st = self._solver.stats()
+        text = str(st.get("return_status", "unknown"))
+        W = np.asarray(sol["x"]).ravel().reshape(self._N, self._nu + self._nx)
+        Usol = W[:, : self._nu]
+        status = 0 if text in _OK and np.all(np.isfinite(Usol)) else 1
+        if not np.all(np.isfinite(Usol)):
+            Usol = np.tile(self._u_prev, (self._N, 1))
+        Usol = np.clip(Usol, self._u_min, self._u_max)  # removes rounding only (no relaxation)
+        u = Usol[0].copy()
+        info = IpoptInfo(
+            status=status,
+            status_text=text,
+            qp_iterations=int(st.get("iter_count", 0)),
+            sqp_iterations=1,
+            cost=float(sol["f"]),
+            prepare_time=0.0,
+            feedback_time=elapsed,
+            relinearized=False,
+            clipped=False,
+            x=x0,
+        )
+        # Shift for the next warm start; the last move is repeated.
+        self._U = np.vstack([Usol[1:], Usol[-1:]])
+        self._u_prev = u
+        return u, info
+
+
+__all__ = ["IpoptController", "IpoptInfo"]

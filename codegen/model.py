@@ -90,24 +90,26 @@ def symbols() -> tuple[ca.SX, ca.SX, ca.SX]:
 def exported_functions() -> list[ca.Function]:
     """The functions written to C.
 
-    Route for the Jacobians: the symbolic Jacobian of ONE substep is exported and the m
-    substeps are chained at run time (A = A_m...A_1, B = sum of A_m..A_{k+1} B_k). This is
-    exact (chain rule) and about 2x cheaper than differentiating the whole m-substep RK4
-    symbolically (~9.5k instructions per substep Jacobian against ~62k for the 5-substep
-    one), and it keeps m a runtime parameter at no cost.
+    Route for the Jacobians of the discrete step: forward sensitivities. The C++ Model
+    propagates S = d(state)/d(x0, u) through the four stages of every RK4 substep using the
+    exported ODE Jacobians (df/dx, df/du); that is the exact derivative of the discrete map
+    (the chain rule applied to Eqs. 7-8), keeps m a runtime parameter, and is the cheapest
+    exact route measured: the symbolic Jacobian of the whole 5-substep RK4 is ~62k
+    instructions, that of one substep ~9.5k (x5 = ~48k when chained), while 20 ODE Jacobians
+    plus the 6x6-by-6x10 products cost a fraction of that (bench/README.md has the figures).
     """
     x, u, p = symbols()
-    xn = rk4_substep(x, u, p)
+    xdot = ode(x, u, p)
     return [
-        ca.Function("tsr_ode", [x, u, p], [ode(x, u, p)], ["x", "u", "p"], ["xdot"]),
-        ca.Function("tsr_substep", [x, u, p], [xn], ["x", "u", "p"], ["xn"]),
+        ca.Function("tsr_ode", [x, u, p], [xdot], ["x", "u", "p"], ["xdot"]),
         ca.Function(
-            "tsr_substep_jac",
+            "tsr_ode_jac",
             [x, u, p],
-            [xn, ca.densify(ca.jacobian(xn, x)), ca.densify(ca.jacobian(xn, u))],
+            [xdot, ca.densify(ca.jacobian(xdot, x)), ca.densify(ca.jacobian(xdot, u))],
             ["x", "u", "p"],
-            ["xn", "A", "B"],
+            ["xdot", "fx", "fu"],
         ),
+        ca.Function("tsr_substep", [x, u, p], [rk4_substep(x, u, p)], ["x", "u", "p"], ["xn"]),
     ]
 
 

@@ -35,6 +35,24 @@ int tsr_ode_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw
 #define tsr_ode_SZ_RES 1
 #define tsr_ode_SZ_IW 0
 #define tsr_ode_SZ_W 0
+int tsr_ode_jac(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int tsr_ode_jac_checkout(void);
+void tsr_ode_jac_release(int mem);
+void tsr_ode_jac_incref(void);
+void tsr_ode_jac_decref(void);
+casadi_int tsr_ode_jac_n_in(void);
+casadi_int tsr_ode_jac_n_out(void);
+casadi_real tsr_ode_jac_default_in(casadi_int i);
+const char* tsr_ode_jac_name_in(casadi_int i);
+const char* tsr_ode_jac_name_out(casadi_int i);
+const casadi_int* tsr_ode_jac_sparsity_in(casadi_int i);
+const casadi_int* tsr_ode_jac_sparsity_out(casadi_int i);
+int tsr_ode_jac_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int tsr_ode_jac_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define tsr_ode_jac_SZ_ARG 3
+#define tsr_ode_jac_SZ_RES 3
+#define tsr_ode_jac_SZ_IW 0
+#define tsr_ode_jac_SZ_W 0
 int tsr_substep(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int tsr_substep_checkout(void);
 void tsr_substep_release(int mem);
@@ -53,24 +71,6 @@ int tsr_substep_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *s
 #define tsr_substep_SZ_RES 1
 #define tsr_substep_SZ_IW 0
 #define tsr_substep_SZ_W 0
-int tsr_substep_jac(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int tsr_substep_jac_checkout(void);
-void tsr_substep_jac_release(int mem);
-void tsr_substep_jac_incref(void);
-void tsr_substep_jac_decref(void);
-casadi_int tsr_substep_jac_n_in(void);
-casadi_int tsr_substep_jac_n_out(void);
-casadi_real tsr_substep_jac_default_in(casadi_int i);
-const char* tsr_substep_jac_name_in(casadi_int i);
-const char* tsr_substep_jac_name_out(casadi_int i);
-const casadi_int* tsr_substep_jac_sparsity_in(casadi_int i);
-const casadi_int* tsr_substep_jac_sparsity_out(casadi_int i);
-int tsr_substep_jac_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int tsr_substep_jac_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define tsr_substep_jac_SZ_ARG 3
-#define tsr_substep_jac_SZ_RES 3
-#define tsr_substep_jac_SZ_IW 0
-#define tsr_substep_jac_SZ_W 0
 void tsr_model_casadi_version(int* major, int* minor, int* patch);
 int tsr_model_casadi_int_size(void);
 int tsr_model_casadi_real_size(void);

@@ -26,5 +26,5 @@
 #define TSR_SZ_ARG 3
 #define TSR_SZ_RES 3
 #define TSR_SZ_IW 1
-#define TSR_SZ_W 311
+#define TSR_SZ_W 76
 #endif

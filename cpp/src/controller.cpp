@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -206,19 +207,22 @@ Status Controller::prepare(StepInfo* info) noexcept {
   return Status::kOk;
 }
 
+// Eq. 9 (+ terminal terms) along the QP's linear prediction: cheap, and it is the
+// quantity the QP minimised. Call right after a QP solve, before the plan is updated.
 double Controller::predicted_cost(const Vec6& x0) noexcept {
   const int N = cfg_.N;
   double J = x0.dot(cfg_.Q * x0);
-  Vec6 x = x0;
+  Vec6 dx = x0 - xbar_[0];
   Vec4 up = u_prev_;
   for (int k = 0; k < N; ++k) {
-    const Vec4 du = ubar_[k] - up;
-    J += du.dot(cfg_.R * du);
-    Vec6 xn;
-    model_.step(x, ubar_[k], xn);
-    x = xn;
+    const Eigen::Map<const Vec4> du(dz_.data() + kNu * k);
+    const Vec4 uk = ubar_[k] + du;
+    const Vec4 inc = uk - up;
+    J += inc.dot(cfg_.R * inc);
+    dx = (A_[k] * dx + B_[k] * du).eval();
+    const Vec6 x = xbar_[k + 1] + dx;
     J += x.dot((k + 1 == N ? P_ : cfg_.Q) * x);
-    up = ubar_[k];
+    up = uk;
   }
   return J;
 }
@@ -256,6 +260,7 @@ Status Controller::feedback(const Vec3& sigma, const Vec3& omega, Vec4& u, StepI
     const QpStatus qs = qp_.solve(0, g_.data(), lb_.data(), ub_.data(), nullptr, nullptr, nullptr,
                                   dz_.data(), true);
     info.qp_status = qs;
+    info.cost = std::numeric_limits<double>::quiet_NaN();  // no prediction unless optimal
     info.qp_iterations += qp_.iterations();
     info.sqp_iterations = it + 1;
     if (qs != QpStatus::kOptimal) {
@@ -272,6 +277,7 @@ Status Controller::feedback(const Vec3& sigma, const Vec3& omega, Vec4& u, StepI
       }
       break;
     }
+    info.cost = predicted_cost(x0);
     double step_max = 0.0;
     for (int k = 0; k < cfg_.N; ++k) {
       const Eigen::Map<const Vec4> d(dz_.data() + kNu * k);
@@ -290,7 +296,6 @@ Status Controller::feedback(const Vec3& sigma, const Vec3& omega, Vec4& u, StepI
   u = clip(ubar_[0]);
   info.status = status;
   info.feedback_time = seconds_since(t0);
-  info.cost = predicted_cost(x0);
   // Shift the plan for the next sample; the last move is repeated.
   for (int k = 0; k + 1 < cfg_.N; ++k) ubar_[k] = ubar_[k + 1];
   u_prev_ = u;

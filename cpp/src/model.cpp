@@ -55,21 +55,51 @@ void Model::step(const Vec6& x, const Vec4& u, Vec6& xn) noexcept {
   }
 }
 
+// Forward sensitivities through each RK4 stage: S = d(state)/d[x0, u] (6 x 10).
 void Model::step_jac(const Vec6& x, const Vec4& u, Vec6& xn, Mat66& A, Mat64& B) noexcept {
-  Vec6 cur = x;
-  Mat66 As;
-  Mat64 Bs;
-  const double* arg[TSR_SZ_ARG] = {cur.data(), u.data(), p_.data()};
-  double* res[TSR_SZ_RES] = {xn.data(), As.data(), Bs.data()};
-  tsr_substep_jac(arg, res, iw_.data(), w_.data(), 0);
-  A = As;
-  B = Bs;
-  for (int k = 1; k < m_; ++k) {
-    cur = xn;
-    tsr_substep_jac(arg, res, iw_.data(), w_.data(), 0);
-    B = (As * B + Bs).eval();
-    A = (As * A).eval();
+  using Mat6x10 = Eigen::Matrix<double, kNx, kNx + kNu>;
+  const double h = p_(TSR_P_DT) / static_cast<double>(m_);
+  Vec6 y = x, ys, k;
+  Mat66 fx;
+  Mat64 fu;
+  Mat6x10 S, Ss, D, acc;
+  S.setZero();
+  S.leftCols<kNx>().setIdentity();
+  const double* arg[TSR_SZ_ARG] = {ys.data(), u.data(), p_.data()};
+  double* res[TSR_SZ_RES] = {k.data(), fx.data(), fu.data()};
+  // One stage: k = f(ys), D = fx Ss + [0 fu].
+  auto stage = [&]() {
+    tsr_ode_jac(arg, res, iw_.data(), w_.data(), 0);
+    D.noalias() = fx * Ss;
+    D.rightCols<kNu>() += fu;
+  };
+  for (int s = 0; s < m_; ++s) {
+    ys = y;
+    Ss = S;
+    stage();
+    Vec6 ksum = k;
+    acc = D;
+    ys = y + 0.5 * h * k;
+    Ss = S + 0.5 * h * D;
+    stage();
+    ksum += 2.0 * k;
+    acc += 2.0 * D;
+    ys = y + 0.5 * h * k;
+    Ss = S + 0.5 * h * D;
+    stage();
+    ksum += 2.0 * k;
+    acc += 2.0 * D;
+    ys = y + h * k;
+    Ss = S + h * D;
+    stage();
+    ksum += k;
+    acc += D;
+    y += (h / 6.0) * ksum;
+    S += (h / 6.0) * acc;
   }
+  xn = y;
+  A = S.leftCols<kNx>();
+  B = S.rightCols<kNu>();
 }
 
 }  // namespace tsr_rt

@@ -44,7 +44,7 @@ struct StepInfo {
   QpStatus qp_status = QpStatus::kOptimal;
   int qp_iterations = 0;    // summed over SQP iterations
   int sqp_iterations = 0;
-  double cost = 0.0;        // Eq. 9 (+ terminal terms) on the predicted trajectory
+  double cost = 0.0;        // Eq. 9 (+ terminal terms) on the QP's linear prediction; NaN if the QP failed
   double prepare_time = 0.0;   // seconds, steady clock
   double feedback_time = 0.0;  // seconds, steady clock
   bool relinearized = false;   // feedback had to linearise at the measurement

@@ -43,7 +43,7 @@ class Model {
 
   void ode(const Vec6& x, const Vec4& u, Vec6& xdot) noexcept;
   void step(const Vec6& x, const Vec4& u, Vec6& xn) noexcept;
-  // Chains the exact Jacobians of the m substeps (see codegen/model.py for why).
+  // Exact Jacobians of step() by forward sensitivities (see codegen/model.py for why).
   void step_jac(const Vec6& x, const Vec4& u, Vec6& xn, Mat66& A, Mat64& B) noexcept;
 
  private:

@@ -1,0 +1,72 @@
+// Pure C++ latency bench: closed loop on the paper scenario, prepare / feedback / step times.
+// Usage: tsr_rt_bench [N] [steps_per_case] [cases]
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <vector>
+
+#include "paper_config.hpp"
+#include "tsr_rt/mrp.hpp"
+
+using namespace tsr_rt;
+using Clock = std::chrono::steady_clock;
+
+static double pct(std::vector<double> v, double p) {
+  std::sort(v.begin(), v.end());
+  const size_t i = std::min(v.size() - 1, static_cast<size_t>(p / 100.0 * static_cast<double>(v.size())));
+  return v[i];
+}
+
+int main(int argc, char** argv) {
+  const int N = argc > 1 ? std::atoi(argv[1]) : 2;
+  const int steps = argc > 2 ? std::atoi(argv[2]) : 2000;
+  const int cases = argc > 3 ? std::atoi(argv[3]) : 5;
+  ControllerConfig cfg = bench::paper_config(N);
+  Controller ctrl(cfg);
+  Model plant;  // the controller's own discrete model as plant: this bench times, it does not validate
+  plant.set_params(cfg.model);
+  std::vector<double> tp, tf, ts;
+  std::vector<int> it;
+  tp.reserve(static_cast<size_t>(steps * cases));
+  tf.reserve(tp.capacity());
+  ts.reserve(tp.capacity());
+  it.reserve(tp.capacity());
+  for (int c = 0; c < cases; ++c) {
+    // Initial conditions: rest at LVLH (sigma = 0) and tumbles of a few deg/s.
+    Vec6 x = Vec6::Zero();
+    x.head<3>() = mrp::relative(Vec3::Zero(), cfg.model.sigma_eq);
+    x.tail<3>() = Vec3(0.03 * (c % 3), -0.02 * (c % 2), 0.05 * (c > 2)) ;
+    ctrl.reset();
+    const Vec3 seq = cfg.model.sigma_eq;
+    for (int k = 0; k < steps; ++k) {
+      // sigma from the error state: sigma = sigma_e (+) sigma_eq.
+      const Vec3 se = x.head<3>();
+      const double a = se.squaredNorm(), b = seq.squaredNorm();
+      const Vec3 sigma = ((1.0 - b) * se + (1.0 - a) * seq - 2.0 * se.cross(seq)) / (1.0 + a * b - 2.0 * se.dot(seq));
+      Vec4 u;
+      StepInfo info;
+      const auto t0 = Clock::now();
+      ctrl.feedback(sigma, x.tail<3>(), u, info);
+      const auto t1 = Clock::now();
+      ctrl.prepare(&info);
+      const auto t2 = Clock::now();
+      tf.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
+      tp.push_back(std::chrono::duration<double, std::micro>(t2 - t1).count());
+      ts.push_back(std::chrono::duration<double, std::micro>(t2 - t0).count());
+      it.push_back(info.qp_iterations);
+      Vec6 xn;
+      plant.step(x, u, xn);
+      x = xn;
+      x.head<3>() = mrp::shortest(x.head<3>());
+    }
+  }
+  std::vector<double> itd(it.begin(), it.end());
+  std::printf("N=%d samples=%zu\n", N, ts.size());
+  std::printf("%-10s %9s %9s %9s %9s\n", "[us]", "median", "p99", "p99.9", "max");
+  for (auto [name, v] : {std::pair{"prepare", &tp}, {"feedback", &tf}, {"step", &ts}}) {
+    std::printf("%-10s %9.2f %9.2f %9.2f %9.2f\n", name, pct(*v, 50), pct(*v, 99), pct(*v, 99.9), pct(*v, 100));
+  }
+  std::printf("qp_iterations median %.0f max %.0f\n", pct(itd, 50), pct(itd, 100));
+  return 0;
+}

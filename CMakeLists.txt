@@ -29,16 +29,38 @@ add_library(tsr_rt STATIC
   cpp/src/model.cpp
   cpp/src/qp.cpp
   cpp/src/controller.cpp
+  cpp/src/c_api.cpp
   $<TARGET_OBJECTS:tsr_model_c>)
 target_include_directories(tsr_rt PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/generated>)
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/generated>
+  $<INSTALL_INTERFACE:include>)
+# A C program linking this static C++ library needs the C++ runtime on its link line.
+target_link_libraries(tsr_rt INTERFACE $<$<LINK_LANGUAGE:C>:stdc++> $<$<LINK_LANGUAGE:C>:m>)
 target_link_libraries(tsr_rt PUBLIC Eigen3::Eigen)
+target_compile_definitions(tsr_rt PRIVATE TSR_RT_VERSION_STRING="${PROJECT_VERSION}")
 target_compile_options(tsr_rt PRIVATE -Wall -Wextra -Wpedantic -Wshadow)
 if(TSR_RT_WERROR)
   target_compile_options(tsr_rt PRIVATE -Werror)
 endif()
 add_library(tsr_rt::tsr_rt ALIAS tsr_rt)
+
+# Installable CMake package: find_package(tsr_rt CONFIG REQUIRED) -> tsr_rt::tsr_rt.
+if(NOT SKBUILD)
+  include(GNUInstallDirs)
+  include(CMakePackageConfigHelpers)
+  install(TARGETS tsr_rt EXPORT tsr_rtTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  install(DIRECTORY cpp/include/tsr_rt DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  install(FILES cpp/generated/tsr_model.h cpp/generated/tsr_model_layout.h
+          DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  install(EXPORT tsr_rtTargets NAMESPACE tsr_rt:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tsr_rt)
+  configure_package_config_file(cmake/tsr_rtConfig.cmake.in
+    ${CMAKE_CURRENT_BINARY_DIR}/tsr_rtConfig.cmake INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tsr_rt)
+  write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/tsr_rtConfigVersion.cmake
+    COMPATIBILITY SameMinorVersion)
+  install(FILES ${CMAKE_CURRENT_BINARY_DIR}/tsr_rtConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/tsr_rtConfigVersion.cmake
+          DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tsr_rt)
+endif()
 
 if(SKBUILD)
   find_package(Python COMPONENTS Interpreter Development.Module REQUIRED)

@@ -305,6 +305,19 @@ Status Controller::feedback(const Vec3& sigma, const Vec3& omega, Vec4& u, StepI
   return status;
 }
 
+namespace {
+template <class V>
+std::size_t bytes(const V& v) noexcept {
+  return v.capacity() * sizeof(typename V::value_type);
+}
+}  // namespace
+
+std::size_t Controller::memory_bytes() const noexcept {
+  return sizeof(Controller) + qp_.buffer_bytes() + bytes(xbar_) + bytes(ubar_) + bytes(A_) + bytes(B_) +
+         bytes(Phi_) + bytes(Lam_) + bytes(Gam_) + bytes(Y_) + bytes(H_) + bytes(g0_) + bytes(M_) +
+         bytes(g_) + bytes(lb_) + bytes(ub_) + bytes(dz_);
+}
+
 Status Controller::step(const Vec3& sigma, const Vec3& omega, Vec4& u, StepInfo& info) noexcept {
   const Status s = feedback(sigma, omega, u, info);
   prepare(&info);

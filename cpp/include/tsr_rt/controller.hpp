@@ -81,6 +81,9 @@ class Controller {
   const Vec4& plan(int k) const noexcept { return ubar_[static_cast<size_t>(k)]; }
   const Vec4& previous_control() const noexcept { return u_prev_; }
 
+  // Bytes this instance occupies: the object plus every buffer it allocated at construction.
+  std::size_t memory_bytes() const noexcept;
+
  private:
   void linearize(const Vec6& x0) noexcept;
   void condense() noexcept;

@@ -17,6 +17,7 @@
 // never throw.
 #pragma once
 
+#include <cstddef>
 #include <vector>
 
 namespace tsr_rt {
@@ -33,7 +34,8 @@ const char* to_string(QpStatus s) noexcept;
 
 struct QpSettings {
   int max_iter = 1000;        // cap on active-set changes (adds + drops) per solve
-  double tol_primal = 1e-11;  // a constraint counts as violated below -tol_primal * max(1, |bound|)
+  double tol_primal = 1e-11;  // a constraint counts as violated below
+                              // -tol_primal * max(1, |bound|, sum_l |a_l z_l|)
   double tol_dependent = 1e-12;  // relative size under which a new constraint is linearly dependent
   int max_degenerate = 0;     // zero-length steps in a row before declaring cycling; 0 = 2*(n+m)+10
 };
@@ -72,6 +74,12 @@ class DenseQp {
   // H z + g = sum_i y_i a_i; y_i > 0 at a lower bound, y_i < 0 at an upper bound, 0 if inactive.
   int iterations() const noexcept { return iter_; }
   int active_count() const noexcept { return q_; }
+  // Bytes of the buffers allocated by the constructor (not counting the object itself).
+  std::size_t buffer_bytes() const noexcept {
+    auto b = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
+    return b(J0_) + b(J_) + b(R_) + b(d_) + b(zdir_) + b(r_) + b(u_) + b(y_) + b(work_) + b(act_c_) +
+           b(act_side_) + b(warm_c_) + b(warm_side_);
+  }
   const double* multipliers() const noexcept { return y_.data(); }
 
  private:

@@ -1,0 +1,97 @@
+/* tsr_rt C API: the SQP-RTI detumbling controller for flight software.
+ *
+ * Plain C types, no exceptions cross this boundary, every function returns a status.
+ * Call sequence of a 10 Hz task:
+ *     tsr_rt_params_paper(&p);  (edit p)  tsr_rt_create(&p, &c);
+ *     each period: tsr_rt_feedback(c, sigma, omega, u, &info);  send u;  tsr_rt_prepare(c, &info);
+ *     tsr_rt_destroy(c);
+ * Memory: tsr_rt_create allocates once; no other call allocates. One instance must not be
+ * used from two threads at once; separate instances are independent.
+ */
+#ifndef TSR_RT_H
+#define TSR_RT_H
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef enum tsr_rt_status {
+  TSR_RT_OK = 0,                    /* control computed, QP optimal */
+  TSR_RT_QP_ITERATION_LIMIT = 1,    /* QP stopped at its cap; u is the in-bounds clipped iterate */
+  TSR_RT_QP_INFEASIBLE = 2,         /* QP infeasible (not expected with box bounds); u = held plan */
+  TSR_RT_QP_NUMERICAL_FAILURE = 3,  /* QP failed numerically; u = held plan, in bounds */
+  TSR_RT_INVALID_MEASUREMENT = 4,   /* non-finite sigma/omega; u = hold dl, zero thrust (in bounds) */
+  TSR_RT_NOT_CONVERGED = 5,         /* max_sqp_iter > 1 and the SQP did not converge; u in bounds */
+  TSR_RT_INVALID_ARGUMENT = 100,    /* null pointer or non-finite argument; nothing changed */
+  TSR_RT_INVALID_PARAMS = 101,      /* tsr_rt_create: the parameters are unusable (see message) */
+  TSR_RT_OUT_OF_MEMORY = 102        /* tsr_rt_create: allocation failed */
+} tsr_rt_status;
+
+/* Every parameter of the problem, SI units and radians. Matrices are row-major. */
+typedef struct tsr_rt_params {
+  double J[9];          /* inertia, symmetric positive definite [kg m^2] */
+  double C[3];          /* capture point, body frame [m] */
+  double alpha, beta;   /* TM axis angles [rad] */
+  double l0;            /* initial TM length [m], > 0 */
+  double T[3];          /* tension, LVLH [N] */
+  double sigma_eq[3];   /* equilibrium attitude (MRP, LVLH -> body) */
+  double dT;            /* sample time [s] */
+  int m;                /* RK4 substeps per sample, >= 1 */
+  int N;                /* horizon, 1..50 */
+  double Q[36];         /* state weight on [sigma_e, omega_e] */
+  double R_l;           /* weight on dl increments, > 0 */
+  double R_tau[9];      /* weight on thrust increments, positive definite */
+  double dl_max;        /* 0 <= dl <= dl_max [m] */
+  double tau_min[3];    /* thrust bounds [N m] */
+  double tau_max[3];
+  double terminal_weight;  /* adds terminal_weight * Q on x(N) (0 = off, as in the paper) */
+  double terminal_soft;    /* soft x(N) = 0: adds terminal_soft * I on x(N) (0 = off) */
+  int max_sqp_iter;        /* 1 = real-time iteration */
+  int qp_max_iter;         /* cap on QP active-set changes per solve */
+} tsr_rt_params;
+
+typedef struct tsr_rt_info {
+  int status;            /* tsr_rt_status of this call */
+  int qp_status;         /* 0 optimal, 1 iteration limit, 2 infeasible, 3 numerical, 4 invalid input */
+  int qp_iterations;
+  int sqp_iterations;
+  int relinearized;      /* 1 if feedback had to linearise at the measurement */
+  int clipped;           /* 1 if a non-optimal QP iterate was clipped to the bounds */
+  double cost;           /* predicted cost (Eq. 9), NaN if the QP failed */
+  double prepare_time;   /* seconds */
+  double feedback_time;  /* seconds */
+  double x[6];           /* error state used */
+} tsr_rt_info;
+
+typedef struct tsr_rt_controller tsr_rt_controller;
+
+/* The paper's scenario (NOTES.md), with its reported equilibrium. */
+void tsr_rt_params_paper(tsr_rt_params* p);
+
+/* Validate p and allocate a controller into *out. On TSR_RT_INVALID_PARAMS, if msg is not
+ * NULL, a description is written into msg (at most msg_len bytes, NUL-terminated). */
+tsr_rt_status tsr_rt_create(const tsr_rt_params* p, tsr_rt_controller** out, char* msg, int msg_len);
+void tsr_rt_destroy(tsr_rt_controller* c);
+
+/* feedback then prepare. sigma: MRP body relative to LVLH; omega: body rate [rad/s];
+ * u: out [dl, tau_x, tau_y, tau_z], always within the bounds. info may be NULL. */
+tsr_rt_status tsr_rt_step(tsr_rt_controller* c, const double sigma[3], const double omega[3],
+                          double u[4], tsr_rt_info* info);
+tsr_rt_status tsr_rt_feedback(tsr_rt_controller* c, const double sigma[3], const double omega[3],
+                              double u[4], tsr_rt_info* info);
+tsr_rt_status tsr_rt_prepare(tsr_rt_controller* c, tsr_rt_info* info);
+/* Forget the plan; u_prev (may be NULL for zero) is the control applied before the next step. */
+tsr_rt_status tsr_rt_reset(tsr_rt_controller* c, const double u_prev[4]);
+/* New tension vector (LVLH); the next feedback re-linearises. */
+tsr_rt_status tsr_rt_set_tension(tsr_rt_controller* c, const double T[3]);
+
+const char* tsr_rt_status_string(tsr_rt_status s);
+/* Bytes allocated by tsr_rt_create for this instance (the controller object and its buffers). */
+unsigned long tsr_rt_footprint(const tsr_rt_controller* c);
+const char* tsr_rt_version(void);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* TSR_RT_H */

@@ -1,0 +1,189 @@
+// The C API (tsr_rt.h) over tsr_rt::Controller.
+#include "tsr_rt/tsr_rt.h"
+
+#include <cmath>
+#include <cstring>
+#include <exception>
+#include <new>
+
+#include "tsr_rt/controller.hpp"
+
+struct tsr_rt_controller {
+  explicit tsr_rt_controller(const tsr_rt::ControllerConfig& cfg) : ctrl(cfg) {}
+  tsr_rt::Controller ctrl;
+};
+
+namespace {
+
+using namespace tsr_rt;
+
+bool finite(const double* v, int n) {
+  for (int i = 0; i < n; ++i)
+    if (!std::isfinite(v[i])) return false;
+  return true;
+}
+
+void write_msg(char* msg, int len, const char* text) {
+  if (msg == nullptr || len <= 0) return;
+  std::strncpy(msg, text, static_cast<size_t>(len) - 1);
+  msg[len - 1] = '\0';
+}
+
+ControllerConfig to_config(const tsr_rt_params& p) {
+  ControllerConfig c;
+  c.model.J = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(p.J);
+  c.model.C = Eigen::Map<const Vec3>(p.C);
+  c.model.alpha = p.alpha;
+  c.model.beta = p.beta;
+  c.model.l0 = p.l0;
+  c.model.T = Eigen::Map<const Vec3>(p.T);
+  c.model.sigma_eq = Eigen::Map<const Vec3>(p.sigma_eq);
+  c.model.dT = p.dT;
+  c.model.m = p.m;
+  c.N = p.N;
+  c.Q = Eigen::Map<const Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(p.Q);
+  c.R.setZero();
+  c.R(0, 0) = p.R_l;
+  c.R.bottomRightCorner<3, 3>() = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(p.R_tau);
+  c.u_min << 0.0, p.tau_min[0], p.tau_min[1], p.tau_min[2];
+  c.u_max << p.dl_max, p.tau_max[0], p.tau_max[1], p.tau_max[2];
+  c.terminal_weight = p.terminal_weight;
+  c.terminal_soft = p.terminal_soft;
+  c.max_sqp_iter = p.max_sqp_iter;
+  c.qp_max_iter = p.qp_max_iter;
+  return c;
+}
+
+void to_info(const StepInfo& s, tsr_rt_info* out) {
+  if (out == nullptr) return;
+  out->status = static_cast<int>(s.status);
+  out->qp_status = static_cast<int>(s.qp_status);
+  out->qp_iterations = s.qp_iterations;
+  out->sqp_iterations = s.sqp_iterations;
+  out->relinearized = s.relinearized ? 1 : 0;
+  out->clipped = s.clipped ? 1 : 0;
+  out->cost = s.cost;
+  out->prepare_time = s.prepare_time;
+  out->feedback_time = s.feedback_time;
+  for (int i = 0; i < 6; ++i) out->x[i] = s.x(i);
+}
+
+}  // namespace
+
+extern "C" {
+
+void tsr_rt_params_paper(tsr_rt_params* p) {
+  if (p == nullptr) return;
+  std::memset(p, 0, sizeof(*p));
+  const double deg = std::acos(-1.0) / 180.0;
+  p->J[0] = 1500.0;
+  p->J[4] = 2000.0;
+  p->J[8] = 3000.0;
+  p->C[0] = 2.0;
+  p->C[2] = 0.577;
+  p->alpha = 2.0 * deg;
+  p->beta = 2.0 * deg;
+  p->l0 = 1.7;
+  p->T[1] = 75.0;
+  // Euler 1-2-3 [-13.48, -5.78, 49.11] deg, the paper's reported equilibrium, as an MRP.
+  p->sigma_eq[0] = -0.06707575238;
+  p->sigma_eq[1] = 0.00166795848;
+  p->sigma_eq[2] = 0.21980244395;
+  p->dT = 0.1;
+  p->m = 5;
+  p->N = 2;
+  const double q[6] = {1.2e4, 1.5e4, 1e4, 2500.0, 2500.0, 2500.0};
+  for (int i = 0; i < 6; ++i) p->Q[i * 7] = q[i];
+  p->R_l = 5.0;
+  for (int i = 0; i < 3; ++i) {
+    p->R_tau[i * 4] = 1e-3;
+    p->tau_min[i] = -15.0;
+    p->tau_max[i] = 15.0;
+  }
+  p->dl_max = 1.0;
+  p->max_sqp_iter = 1;
+  p->qp_max_iter = 500;
+}
+
+tsr_rt_status tsr_rt_create(const tsr_rt_params* p, tsr_rt_controller** out, char* msg, int msg_len) {
+  if (out == nullptr) return TSR_RT_INVALID_ARGUMENT;
+  *out = nullptr;
+  if (p == nullptr) return TSR_RT_INVALID_ARGUMENT;
+  try {
+    *out = new tsr_rt_controller(to_config(*p));
+  } catch (const std::bad_alloc&) {
+    write_msg(msg, msg_len, "out of memory");
+    return TSR_RT_OUT_OF_MEMORY;
+  } catch (const std::exception& e) {
+    write_msg(msg, msg_len, e.what());
+    return TSR_RT_INVALID_PARAMS;
+  } catch (...) {
+    write_msg(msg, msg_len, "unknown error");
+    return TSR_RT_INVALID_PARAMS;
+  }
+  write_msg(msg, msg_len, "");
+  return TSR_RT_OK;
+}
+
+void tsr_rt_destroy(tsr_rt_controller* c) { delete c; }
+
+tsr_rt_status tsr_rt_feedback(tsr_rt_controller* c, const double sigma[3], const double omega[3],
+                              double u[4], tsr_rt_info* info) {
+  if (c == nullptr || sigma == nullptr || omega == nullptr || u == nullptr) return TSR_RT_INVALID_ARGUMENT;
+  Vec4 uo;
+  StepInfo si;
+  const Status s = c->ctrl.feedback(Eigen::Map<const Vec3>(sigma), Eigen::Map<const Vec3>(omega), uo, si);
+  for (int i = 0; i < 4; ++i) u[i] = uo(i);
+  to_info(si, info);
+  return static_cast<tsr_rt_status>(s);
+}
+
+tsr_rt_status tsr_rt_prepare(tsr_rt_controller* c, tsr_rt_info* info) {
+  if (c == nullptr) return TSR_RT_INVALID_ARGUMENT;
+  StepInfo si;
+  const Status s = c->ctrl.prepare(&si);
+  if (info != nullptr) info->prepare_time = si.prepare_time;
+  return static_cast<tsr_rt_status>(s);
+}
+
+tsr_rt_status tsr_rt_step(tsr_rt_controller* c, const double sigma[3], const double omega[3],
+                          double u[4], tsr_rt_info* info) {
+  if (c == nullptr || sigma == nullptr || omega == nullptr || u == nullptr) return TSR_RT_INVALID_ARGUMENT;
+  Vec4 uo;
+  StepInfo si;
+  const Status s = c->ctrl.step(Eigen::Map<const Vec3>(sigma), Eigen::Map<const Vec3>(omega), uo, si);
+  for (int i = 0; i < 4; ++i) u[i] = uo(i);
+  to_info(si, info);
+  return static_cast<tsr_rt_status>(s);
+}
+
+tsr_rt_status tsr_rt_reset(tsr_rt_controller* c, const double u_prev[4]) {
+  if (c == nullptr) return TSR_RT_INVALID_ARGUMENT;
+  if (u_prev != nullptr && !finite(u_prev, 4)) return TSR_RT_INVALID_ARGUMENT;
+  c->ctrl.reset(u_prev ? Vec4(Eigen::Map<const Vec4>(u_prev)) : Vec4::Zero());
+  return TSR_RT_OK;
+}
+
+tsr_rt_status tsr_rt_set_tension(tsr_rt_controller* c, const double T[3]) {
+  if (c == nullptr || T == nullptr || !finite(T, 3)) return TSR_RT_INVALID_ARGUMENT;
+  c->ctrl.set_tension(Eigen::Map<const Vec3>(T));
+  return TSR_RT_OK;
+}
+
+const char* tsr_rt_status_string(tsr_rt_status s) {
+  switch (s) {
+    case TSR_RT_INVALID_ARGUMENT: return "invalid argument";
+    case TSR_RT_INVALID_PARAMS: return "invalid parameters";
+    case TSR_RT_OUT_OF_MEMORY: return "out of memory";
+    default: return to_string(static_cast<Status>(s));
+  }
+}
+
+unsigned long tsr_rt_footprint(const tsr_rt_controller* c) {
+  if (c == nullptr) return 0;
+  return static_cast<unsigned long>(sizeof(tsr_rt_controller) - sizeof(Controller) + c->ctrl.memory_bytes());
+}
+
+const char* tsr_rt_version(void) { return TSR_RT_VERSION_STRING; }
+
+}  // extern "C"

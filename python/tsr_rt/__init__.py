@@ -2,7 +2,7 @@
 
 from ._core import __version__
 from .controller import Controller, StepInfo
-from .equilibrium import equilibrium
+from .equilibria import equilibrium
 from .scenario import Scenario
 from .simulate import SimResult, simulate
 

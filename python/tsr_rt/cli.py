@@ -46,7 +46,7 @@ def _cmd_simulate(a: argparse.Namespace) -> int:
 
 
 def _cmd_scenario(a: argparse.Namespace) -> int:
-    from .equilibrium import equilibrium, residual_torque
+    from .equilibria import equilibrium, residual_torque
 
     s = _scenario(a.scenario)
     for k, v in s.to_dict().items():

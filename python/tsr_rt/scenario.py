@@ -62,13 +62,13 @@ class Scenario:
 
     def __post_init__(self) -> None:
         for name, shape in _ARRAYS.items():
-            v = np.array(getattr(self, name), dtype=float)
+            v = _as_array(name, getattr(self, name))
             if v.shape != shape:
                 raise ValueError(f"Scenario.{name} must have shape {shape}, got {v.shape}")
             v.setflags(write=False)
             object.__setattr__(self, name, v)
         if self.sigma_eq is not None:
-            v = np.array(self.sigma_eq, dtype=float)
+            v = _as_array("sigma_eq", self.sigma_eq)
             if v.shape != (3,):
                 raise ValueError(f"Scenario.sigma_eq must have shape (3,) or be None, got {v.shape}")
             v.setflags(write=False)
@@ -153,7 +153,7 @@ class Scenario:
         """sigma_eq, or the smallest-rotation equilibrium when sigma_eq is None."""
         if self.sigma_eq is not None:
             return np.array(self.sigma_eq)
-        from .equilibrium import equilibrium
+        from .equilibria import equilibrium
 
         return equilibrium(self)
 
@@ -197,17 +197,18 @@ class Scenario:
 
     # --- TOML -----------------------------------------------------------------------
     def to_dict(self) -> dict[str, Any]:
-        """Plain-Python values (lists and numbers), as written to TOML."""
+        """Plain-Python values (lists and numbers), as written to TOML; a computed
+        equilibrium (sigma_eq None) is written as the string "computed"."""
         out: dict[str, Any] = {}
         for f in dataclasses.fields(self):
             v = getattr(self, f.name)
             if v is None:
-                continue
+                v = "computed"
             out[f.name] = v.tolist() if isinstance(v, np.ndarray) else v
         return out
 
     def to_toml(self, path: str | Path) -> None:
-        """Write every field to a TOML file (angles in radians; sigma_eq omitted when None)."""
+        """Write every field to a TOML file (angles in radians)."""
         lines = ["# tsr_rt scenario: SI units, angles in radians"]
         for k, v in self.to_dict().items():
             lines.append(f"{k} = {_toml_value(v)}")
@@ -244,7 +245,17 @@ class Scenario:
     __hash__ = None  # type: ignore[assignment]
 
 
+def _as_array(name: str, value: Any) -> Arr:
+    try:
+        return np.array(value, dtype=float)
+    except (TypeError, ValueError) as e:
+        raise ValueError(f"Scenario.{name} must be an array of numbers: {e}") from None
+
+
 def _toml_value(v: Any) -> str:
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
     if isinstance(v, list):
         return "[" + ", ".join(_toml_value(x) for x in v) + "]"
     if isinstance(v, bool):

@@ -1,0 +1,321 @@
+"""tsr_rt.Scenario: paper values (NOTES.md table), TOML round trips, validation.
+
+Reference values are the numbers of NOTES.md typed in here. Fixed seeds throughout.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import tomllib
+
+import numpy as np
+import pytest
+
+from tsr_rt import mrp
+from tsr_rt.equilibria import equilibrium
+from tsr_rt.scenario import Scenario
+
+ARRAY_FIELDS = ("J", "C", "T", "tau_min", "tau_max", "Q", "R_tau")
+FLOAT_FIELDS = ("alpha", "beta", "l0", "dl_max", "dT", "R_l", "terminal_weight", "terminal_soft")
+
+
+@pytest.fixture
+def paper() -> Scenario:
+    return Scenario.paper()
+
+
+def replace(s, **kw):
+    return dataclasses.replace(s, **kw)
+
+
+def assert_identical(a: Scenario, b: Scenario) -> None:
+    """Field by field, bit for bit (and same None-ness)."""
+    for f in dataclasses.fields(Scenario):
+        x, y = getattr(a, f.name), getattr(b, f.name)
+        assert (x is None) == (y is None), f.name
+        if x is None:
+            continue
+        xa, ya = np.asarray(x), np.asarray(y)
+        assert xa.shape == ya.shape, f.name
+        assert xa.dtype == ya.dtype, f.name
+        assert xa.tobytes() == ya.tobytes(), f"{f.name}: {x!r} != {y!r}"
+        assert type(x) is type(y), f.name
+    assert a == b
+
+
+# --------------------------------------------------------------------------------------
+# paper values (NOTES.md)
+# --------------------------------------------------------------------------------------
+def test_paper_values(paper):
+    s = paper
+    np.testing.assert_array_equal(s.J, np.diag([1500.0, 2000.0, 3000.0]))
+    np.testing.assert_array_equal(s.C, [2.0, 0.0, 0.577])
+    assert s.l0 == 1.7
+    np.testing.assert_array_equal(s.T, [0.0, 75.0, 0.0])
+    assert s.alpha == pytest.approx(2.0 * np.pi / 180.0, rel=1e-15)
+    assert s.beta == pytest.approx(2.0 * np.pi / 180.0, rel=1e-15)
+    assert s.dl_max == 1.0
+    np.testing.assert_array_equal(s.tau_min, [-15.0] * 3)
+    np.testing.assert_array_equal(s.tau_max, [15.0] * 3)
+    assert (s.dT, s.m, s.N) == (0.1, 5, 2)
+    assert isinstance(s.m, int) and isinstance(s.N, int)
+    np.testing.assert_array_equal(s.Q, np.diag([1.2e4, 1.5e4, 1e4, 2500.0, 2500.0, 2500.0]))
+    assert s.R_l == 5.0
+    np.testing.assert_array_equal(s.R_tau, np.diag([1e-3] * 3))
+    assert s.terminal_weight == 0.0 and s.terminal_soft == 0.0
+    # derived
+    np.testing.assert_array_equal(s.u_min, [0.0, -15.0, -15.0, -15.0])
+    np.testing.assert_array_equal(s.u_max, [1.0, 15.0, 15.0, 15.0])
+    np.testing.assert_array_equal(s.R, np.diag([5.0, 1e-3, 1e-3, 1e-3]))
+    assert s.dT / s.m == pytest.approx(0.02, rel=1e-15)
+
+
+def test_paper_sigma_eq_is_reported_equilibrium(paper):
+    """The paper's Euler 1-2-3 [-13.48, -5.78, 49.11] deg; NOTES.md gives the MRP to 6 decimals."""
+    np.testing.assert_allclose(paper.sigma_eq, [-0.067076, 0.001668, 0.219802], rtol=0, atol=1e-6)
+    phi, th, psi = np.radians([-13.48, -5.78, 49.11])
+    c, s_ = np.cos, np.sin
+    R1 = np.array([[1, 0, 0], [0, c(phi), s_(phi)], [0, -s_(phi), c(phi)]])
+    R2 = np.array([[c(th), 0, -s_(th)], [0, 1, 0], [s_(th), 0, c(th)]])
+    R3 = np.array([[c(psi), s_(psi), 0], [-s_(psi), c(psi), 0], [0, 0, 1]])
+    np.testing.assert_allclose(mrp.dcm(paper.sigma_eq), R3 @ R2 @ R1, rtol=0, atol=1e-14)
+    np.testing.assert_array_equal(paper.equilibrium_mrp(), paper.sigma_eq)
+
+
+def test_computed_equilibrium_when_sigma_eq_none(paper):
+    s = replace(paper, sigma_eq=None)
+    assert s.sigma_eq is None
+    np.testing.assert_allclose(s.equilibrium_mrp(), [-0.067847, 0.0, 0.219568], rtol=0, atol=1e-6)
+    np.testing.assert_array_equal(s.equilibrium_mrp(), equilibrium(s))
+
+
+# --------------------------------------------------------------------------------------
+# TOML
+# --------------------------------------------------------------------------------------
+def _random_scenario(rng) -> Scenario:
+    q, r = np.linalg.qr(rng.normal(size=(3, 3)))
+    J = q @ np.diag(rng.uniform(500, 4000, 3)) @ q.T
+    J = 0.5 * (J + J.T)
+    Qm = rng.normal(size=(6, 6))
+    lo = -rng.uniform(1, 20, 3)
+    return dataclasses.replace(
+        Scenario.paper(),
+        J=J, C=np.array([rng.normal(), -0.0, 1e-300 + rng.normal()]), alpha=rng.normal(), beta=rng.normal(),
+        l0=rng.uniform(0.1, 3), T=rng.normal(size=3) * 1e3, dl_max=rng.uniform(0.1, 2), tau_min=lo,
+        tau_max=lo + rng.uniform(1e-9, 30, 3), dT=rng.uniform(0.01, 1), m=int(rng.integers(1, 20)),
+        N=int(rng.integers(1, 51)), Q=Qm @ Qm.T, R_l=rng.uniform(1e-6, 1e6), R_tau=np.diag(rng.uniform(1e-5, 1, 3)),
+        sigma_eq=rng.normal(size=3) * 0.3, terminal_weight=rng.uniform(0, 10), terminal_soft=1e-17,
+    )
+
+
+def test_toml_round_trip_paper(tmp_path, paper):
+    p = tmp_path / "paper.toml"
+    paper.to_toml(p)
+    assert_identical(Scenario.from_toml(p), paper)
+    data = tomllib.loads(p.read_text())
+    assert set(data) == {f.name for f in dataclasses.fields(Scenario)}
+
+
+def test_toml_round_trip_random_exact(tmp_path):
+    rng = np.random.default_rng(99)
+    for k in range(30):
+        s = _random_scenario(rng)
+        p = tmp_path / f"s{k}.toml"
+        s.to_toml(p)
+        back = Scenario.from_toml(p)
+        assert_identical(back, s)
+        # and once more: a fixed point
+        back.to_toml(tmp_path / "again.toml")
+        assert (tmp_path / "again.toml").read_text() == p.read_text()
+
+
+def test_toml_round_trip_computed_sigma_eq(tmp_path, paper):
+    s = replace(paper, sigma_eq=None)
+    p = tmp_path / "computed.toml"
+    s.to_toml(p)
+    back = Scenario.from_toml(p)
+    assert back.sigma_eq is None
+    assert_identical(back, s)
+
+
+def test_from_toml_partial(tmp_path, paper):
+    p = tmp_path / "partial.toml"
+    p.write_text("# only a few fields\nl0 = 2\nN = 7\nT = [10.0, -5, 0.5]\n")
+    s = Scenario.from_toml(p)
+    assert s.l0 == 2.0 and isinstance(s.l0, float)
+    assert s.N == 7
+    np.testing.assert_array_equal(s.T, [10.0, -5.0, 0.5])
+    assert_identical(replace(s, l0=paper.l0, N=paper.N, T=paper.T), paper)
+
+
+def test_from_toml_sigma_eq_computed(tmp_path, paper):
+    p = tmp_path / "c.toml"
+    p.write_text('sigma_eq = "computed"\nC = [1.5, 0.2, 0.3]\n')
+    s = Scenario.from_toml(p)
+    assert s.sigma_eq is None
+    np.testing.assert_array_equal(s.C, [1.5, 0.2, 0.3])
+    np.testing.assert_array_equal(s.equilibrium_mrp(), equilibrium(s))
+    # the computed equilibrium satisfies Eq. 3 for this geometry (torque recomputed here)
+    a = np.array([np.cos(s.beta) * np.sin(s.alpha), np.cos(s.beta) * np.cos(s.alpha), np.sin(s.beta)])
+    assert np.linalg.norm(np.cross(s.C + s.l0 * a, mrp.dcm(s.equilibrium_mrp()) @ s.T)) < 1e-10
+    # an explicit vector is kept
+    p.write_text("sigma_eq = [0.1, 0.2, -0.3]\n")
+    np.testing.assert_array_equal(Scenario.from_toml(p).sigma_eq, [0.1, 0.2, -0.3])
+
+
+def test_from_toml_unknown_key(tmp_path):
+    p = tmp_path / "u.toml"
+    p.write_text("l0 = 1.0\nbogus_field = 3\n")
+    with pytest.raises(ValueError, match="bogus_field"):
+        Scenario.from_toml(p)
+    with pytest.raises(ValueError, match="nope"):
+        Scenario.from_dict({"nope": 1})
+
+
+def test_from_toml_invalid_value(tmp_path):
+    p = tmp_path / "bad.toml"
+    p.write_text("l0 = -1.0\n")
+    with pytest.raises(ValueError, match=r"Scenario\.l0"):
+        Scenario.from_toml(p)
+
+
+# --------------------------------------------------------------------------------------
+# validation: every class, each message names the field
+# --------------------------------------------------------------------------------------
+@pytest.mark.parametrize("kw, field", [
+    (dict(tau_min=[-15.0, 20.0, -15.0]), "tau_min"),             # crossed on one axis
+    (dict(tau_max=[15.0, 15.0, -16.0]), "tau_max"),
+    (dict(tau_min=[15.0, -15.0, -15.0]), "tau_min"),              # equal: empty interval
+    (dict(J=np.diag([1500.0, -1.0, 3000.0])), "J"),               # not PD
+    (dict(J=np.array([[1.0, 2.0, 0], [2.0, 1.0, 0], [0, 0, 1.0]])), "J"),  # symmetric, indefinite
+    (dict(J=np.zeros((3, 3))), "J"),
+    (dict(J=np.array([[1500.0, 1.0, 0], [0.0, 2000.0, 0], [0, 0, 3000.0]])), "J"),  # not symmetric
+    (dict(l0=0.0), "l0"),
+    (dict(l0=-1.7), "l0"),
+    (dict(T=np.zeros(3)), "T"),
+    (dict(N=0), "N"),
+    (dict(N=51), "N"),
+    (dict(N=-3), "N"),
+    (dict(m=0), "m"),
+    (dict(m=-2), "m"),
+    (dict(m=2.5), "m"),
+    (dict(N=1.5), "N"),
+    (dict(m=True), "m"),
+    (dict(dl_max=0.0), "dl_max"),
+    (dict(dT=0.0), "dT"),
+    (dict(dT=-0.1), "dT"),
+    (dict(R_l=0.0), "R_l"),
+    (dict(R_tau=np.diag([1e-3, 0.0, 1e-3])), "R_tau"),
+    (dict(R_tau=np.array([[1.0, 0.5, 0], [0.0, 1.0, 0], [0, 0, 1.0]])), "R_tau"),
+    (dict(Q=-np.eye(6)), "Q"),
+    (dict(terminal_weight=-1.0), "terminal_weight"),
+    (dict(terminal_soft=-1e-9), "terminal_soft"),
+    (dict(alpha="0.1"), "alpha"),
+    (dict(beta=None), "beta"),
+    (dict(l0=True), "l0"),
+])
+def test_validation_errors(paper, kw, field):
+    with pytest.raises(ValueError, match=rf"\b{field}\b"):
+        replace(paper, **kw)
+
+
+@pytest.mark.parametrize("field, value", [
+    ("J", np.ones(3)), ("J", np.eye(4)), ("C", [1.0, 2.0]), ("C", np.zeros((3, 1))), ("T", [1.0, 2.0, 3.0, 4.0]),
+    ("tau_min", [-1.0]), ("tau_max", 15.0), ("Q", np.eye(5)), ("Q", np.ones((6, 5))), ("R_tau", np.eye(2)),
+    ("sigma_eq", [0.1, 0.2]), ("sigma_eq", np.zeros((3, 3))),
+])
+def test_bad_shapes(paper, field, value):
+    with pytest.raises(ValueError, match=rf"\b{field}\b.*shape"):
+        replace(paper, **{field: value})
+
+
+@pytest.mark.parametrize("field, value", [
+    ("J", [[1.0, 2.0, 3.0], [1.0, 2.0]]), ("C", [1.0, "a", 2.0]), ("sigma_eq", "bogus"),
+])
+def test_bad_array_values_name_the_field(paper, field, value):
+    with pytest.raises(ValueError, match=rf"\b{field}\b"):
+        replace(paper, **{field: value})
+
+
+@pytest.mark.parametrize("field", [*ARRAY_FIELDS, *FLOAT_FIELDS, "sigma_eq"])
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+def test_non_finite(paper, field, bad):
+    v = getattr(paper, field)
+    if isinstance(v, np.ndarray):
+        v = np.array(v)
+        v.flat[v.size // 2] = bad
+    else:
+        v = bad
+    with pytest.raises(ValueError, match=rf"\b{field}\b"):
+        replace(paper, **{field: v})
+
+
+def test_zero_lever_arm(paper):
+    s = paper
+    a = np.array([np.cos(s.beta) * np.sin(s.alpha), np.cos(s.beta) * np.cos(s.alpha), np.sin(s.beta)])
+    with pytest.raises(ValueError, match=r"lever arm.*C"):
+        replace(s, C=-s.l0 * a)
+    # also when it is l0 that makes it vanish (C along -a, |C| = l0)
+    with pytest.raises(ValueError, match=r"lever arm"):
+        replace(s, C=-2.5 * a, l0=2.5)
+
+
+def test_limits_accepted(paper):
+    """The boundaries of the valid ranges are accepted."""
+    assert replace(paper, N=1).N == 1
+    assert replace(paper, N=50).N == 50
+    assert replace(paper, m=1).m == 1
+    s = replace(paper, m=3.0, N=np.int64(4))
+    assert (s.m, s.N) == (3, 4) and type(s.m) is int and type(s.N) is int
+    assert replace(paper, Q=np.zeros((6, 6))).Q.sum() == 0.0  # PSD is enough for Q
+    J = np.array([[1500.0, 10.0, -20.0], [10.0, 2000.0, 5.0], [-20.0, 5.0, 3000.0]])
+    np.testing.assert_array_equal(replace(paper, J=J).J, J)  # products of inertia allowed
+
+
+# --------------------------------------------------------------------------------------
+# immutability
+# --------------------------------------------------------------------------------------
+def test_replace_revalidates(paper):
+    s = replace(paper, l0=2.0)
+    assert s.l0 == 2.0 and paper.l0 == 1.7
+    with pytest.raises(ValueError, match="l0"):
+        replace(s, l0=-2.0)
+    with pytest.raises(ValueError, match="tau_min"):
+        replace(s, tau_max=np.full(3, -20.0))
+
+
+def test_frozen_and_read_only(paper):
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        paper.l0 = 3.0  # type: ignore[misc]
+    for name in (*ARRAY_FIELDS, "sigma_eq"):
+        arr = getattr(paper, name)
+        assert arr.dtype == np.float64
+        assert not arr.flags.writeable, name
+        with pytest.raises(ValueError):
+            arr[(0,) * arr.ndim] = 1.0
+
+
+def test_inputs_are_copied(paper):
+    J = np.diag([1.0, 2.0, 3.0])
+    C = np.array([1.0, 2.0, 3.0])
+    seq = np.array([0.1, 0.0, 0.0])
+    s = replace(paper, J=J, C=C, sigma_eq=seq)
+    J[0, 0] = 100.0
+    C[0] = -5.0
+    seq[0] = 0.9
+    assert s.J[0, 0] == 1.0 and s.C[0] == 1.0 and s.sigma_eq[0] == 0.1
+    # derived arrays are fresh, so mutating them does not touch the scenario
+    e = s.equilibrium_mrp()
+    e[0] = 7.0
+    assert s.sigma_eq[0] == 0.1
+    um = s.u_min
+    um[0] = 9.0
+    assert s.u_min[0] == 0.0
+
+
+def test_equality(paper):
+    assert paper == Scenario.paper()
+    assert paper != replace(paper, l0=1.71)
+    assert paper != replace(paper, sigma_eq=None)
+    with pytest.raises(TypeError):
+        hash(paper)

@@ -141,6 +141,14 @@ PYBIND11_MODULE(_core, mod) {
         for (int k = 0; k < c.config().N; ++k) P.row(k) = c.plan(k).transpose();
         return P;
       })
+      .def("last_qp", [](const Controller& c) {
+        const int n = c.qp_size();
+        using V = Eigen::VectorXd;
+        return py::make_tuple(Eigen::MatrixXd(Eigen::Map<const Eigen::MatrixXd>(c.qp_hessian(), n, n)),
+                              V(Eigen::Map<const V>(c.qp_gradient(), n)), V(Eigen::Map<const V>(c.qp_lower(), n)),
+                              V(Eigen::Map<const V>(c.qp_upper(), n)), V(Eigen::Map<const V>(c.qp_solution(), n)));
+      }, "(H, g, lb, ub, z) of the QP solved by the last feedback; valid until the next prepare.")
+      .def_property_readonly("memory_bytes", &Controller::memory_bytes)
       .def_property_readonly("previous_control", [](const Controller& c) { return Vec4(c.previous_control()); });
 
   mod.def("status_text", [](int s) { return to_string(static_cast<Status>(s)); });

@@ -123,6 +123,16 @@ class Controller:
         """Eq. 4's error state [sigma_e, omega_e] with |sigma_e| <= 1."""
         return np.array(self._c.error_state(_vec("sigma", sigma, 3), _vec("omega", omega, 3)))
 
+    def last_qp(self) -> tuple[Arr, Arr, Arr, Arr, Arr]:
+        """(H, g, lb, ub, z) of the QP solved by the last feedback (valid until prepare):
+        min 1/2 z'Hz + g'z s.t. lb <= z <= ub over the stacked control corrections."""
+        return tuple(np.array(a) for a in self._c.last_qp())  # type: ignore[return-value]
+
+    @property
+    def memory_bytes(self) -> int:
+        """Bytes of the C++ controller instance and all its buffers."""
+        return int(self._c.memory_bytes)
+
     def plan(self) -> Arr:
         """The current control plan, shape (N, 4)."""
         return np.array(self._c.plan())

@@ -81,6 +81,16 @@ class Controller {
   const Vec4& plan(int k) const noexcept { return ubar_[static_cast<size_t>(k)]; }
   const Vec4& previous_control() const noexcept { return u_prev_; }
 
+  // The QP solved by the last feedback(), valid until the next prepare(): minimise
+  // 1/2 z'Hz + g'z s.t. lb <= z <= ub, z = control corrections (4N, stacked u(0..N-1)),
+  // H column-major 4N x 4N. z is the solution the controller used. For benchmarks and checks.
+  int qp_size() const noexcept { return n_; }
+  const double* qp_hessian() const noexcept { return H_.data(); }
+  const double* qp_gradient() const noexcept { return g_.data(); }
+  const double* qp_lower() const noexcept { return lb_.data(); }
+  const double* qp_upper() const noexcept { return ub_.data(); }
+  const double* qp_solution() const noexcept { return dz_.data(); }
+
   // Bytes this instance occupies: the object plus every buffer it allocated at construction.
   std::size_t memory_bytes() const noexcept;
 

@@ -40,10 +40,7 @@ int main(int argc, char** argv) {
     ctrl.reset();
     const Vec3 seq = cfg.model.sigma_eq;
     for (int k = 0; k < steps; ++k) {
-      // sigma from the error state: sigma = sigma_e (+) sigma_eq.
-      const Vec3 se = x.head<3>();
-      const double a = se.squaredNorm(), b = seq.squaredNorm();
-      const Vec3 sigma = ((1.0 - b) * se + (1.0 - a) * seq - 2.0 * se.cross(seq)) / (1.0 + a * b - 2.0 * se.dot(seq));
+        const Vec3 sigma = mrp::compose(x.head<3>(), seq);
       Vec4 u;
       StepInfo info;
       const auto t0 = Clock::now();

@@ -31,6 +31,12 @@ inline Vec3 relative(const Vec3& s, const Vec3& sref) noexcept {
   return num / (1.0 + a * b + 2.0 * sref.dot(s));
 }
 
+// a (+) b: the MRP with dcm(compose(a, b)) = dcm(a) dcm(b).
+inline Vec3 compose(const Vec3& a, const Vec3& b) noexcept {
+  const double a2 = a.squaredNorm(), b2 = b.squaredNorm();
+  return ((1.0 - b2) * a + (1.0 - a2) * b - 2.0 * a.cross(b)) / (1.0 + a2 * b2 - 2.0 * a.dot(b));
+}
+
 // Shadow set: the same attitude with |s| <= 1 (the shorter rotation).
 inline Vec3 shortest(const Vec3& s) noexcept {
   const double s2 = s.squaredNorm();

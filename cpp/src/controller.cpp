@@ -1,6 +1,7 @@
 #include "tsr_rt/controller.hpp"
 
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 
 #include <chrono>
 #include <cmath>
@@ -55,6 +56,13 @@ Controller::Controller(const ControllerConfig& cfg)
           "J must be positive definite");
   require(mp.l0 > 0.0, "l0 must be > 0");
   require(cfg.Q.allFinite() && cfg.R.allFinite(), "weights must be finite");
+  require((cfg.Q - cfg.Q.transpose()).cwiseAbs().maxCoeff() <= 1e-12 * std::max(1.0, cfg.Q.cwiseAbs().maxCoeff()),
+          "Q must be symmetric");
+  require((cfg.R - cfg.R.transpose()).cwiseAbs().maxCoeff() <= 1e-12 * std::max(1.0, cfg.R.cwiseAbs().maxCoeff()),
+          "R must be symmetric");
+  require(Eigen::SelfAdjointEigenSolver<Mat66>(cfg.Q, Eigen::EigenvaluesOnly).eigenvalues().minCoeff() >=
+              -1e-12 * std::max(1.0, cfg.Q.cwiseAbs().maxCoeff()),
+          "Q must be positive semidefinite");
   require(cfg.u_min.allFinite() && cfg.u_max.allFinite(), "control bounds must be finite");
   require((cfg.u_min.array() <= cfg.u_max.array()).all(), "u_min must be <= u_max");
   require(cfg.terminal_weight >= 0.0 && cfg.terminal_soft >= 0.0, "terminal weights must be >= 0");
@@ -80,7 +88,7 @@ Controller::Controller(const ControllerConfig& cfg)
   dz_.assign(n, 0.0);
   qp_.settings().max_iter = cfg.qp_max_iter;
   // The condensed Hessian must be positive definite: R must be, on the increments.
-  require(Eigen::LLT<Mat44>(0.5 * (cfg.R + cfg.R.transpose())).info() == Eigen::Success,
+  require(Eigen::LLT<Mat44>(cfg.R).info() == Eigen::Success,
           "R (blockdiag(R_l, R_tau)) must be positive definite");
   reset();
 }

@@ -94,8 +94,12 @@ class IpoptController:
     Multiple shooting: decision variables u_0..u_{N-1} and x_1..x_N, parameters
     (x_0, u_prev, p) so that the NLP is built once. Each step warm-starts from the previous
     solution shifted by one sample (last move repeated), the states of the guess being
-    rolled out from the new x_0. Exact Hessian, ``tol`` on IPOPT's scaled NLP error, no
-    bound relaxation, so the returned control is the converged optimum within the bounds.
+    rolled out from the new x_0. Exact Hessian, ``tol`` on IPOPT's scaled NLP error and on
+    the constraint and dual infeasibilities, a much tighter complementarity tolerance and no
+    bound relaxation, so the returned control is the converged optimum within the bounds
+    (it matches a converged SQP to ~1e-12 on the paper scenario). One interior-point limit
+    remains: a move on a bound with a zero multiplier (e.g. u_1 = u_0 when N = 2 and u_0 is
+    saturated) stops ~sqrt(1e-3 tol / (2 R_tau)), ~7e-6 for the paper, inside the bound.
     """
 
     def __init__(self, scenario: Scenario, tol: float = 1e-10, print_level: int = 0) -> None:
@@ -149,16 +153,29 @@ class IpoptController:
             "ipopt": {
                 "tol": self.tol,
                 "acceptable_tol": self.tol,
-                "acceptable_iter": 0,
+                "acceptable_iter": 0,  # 0 disables IPOPT's "acceptable" early stop
                 "constr_viol_tol": self.tol,
                 "dual_inf_tol": self.tol,
-                "compl_inf_tol": self.tol,
+                # The complementarity test is absolute: with the default (1e-4) or even tol, a
+                # control a little above a bound it does not touch (dl ~ 1e-4 m near dl = 0) is
+                # pushed off its optimum by mu/dl. These two make that error negligible.
+                # mu_min acts on the scaled problem, the test on the unscaled one: it is set
+                # well below so that the test can be met whatever the objective scaling.
+                "compl_inf_tol": 1e-3 * self.tol,
+                "mu_min": 1e-7 * self.tol,
                 "bound_relax_factor": 0.0,
                 "max_iter": 500,
                 "print_level": int(print_level),
                 "sb": "yes",
                 "hessian_approximation": "exact",
                 "mu_strategy": "adaptive",
+                # Warm start of the multipliers as well as of the primal point (shifted
+                # solution): ~2.5x fewer iterations than a primal-only warm start. After a
+                # reset the multipliers start at 0 (pushed off zero by IPOPT).
+                "warm_start_init_point": "yes",
+                "warm_start_bound_push": 1e-9,
+                "warm_start_mult_bound_push": 1e-9,
+                "warm_start_slack_bound_push": 1e-9,
             },
         }
         self._solver = ca.nlpsol("tsr_ipopt", "ipopt", nlp, opts)
@@ -176,6 +193,8 @@ class IpoptController:
         up = np.zeros(self._nu) if u_prev is None else _vec("u_prev", u_prev, self._nu)
         self._u_prev = np.clip(up, self._u_min, self._u_max)
         self._U = np.tile(self._u_prev, (self._N, 1))  # (N, nu) guess for the next solve
+        self._lam_x = np.zeros(self._nw)                 # bound multipliers, per stage [u, x]
+        self._lam_g = np.zeros(self._nx * self._N)       # dynamics multipliers
 
     def error_state(self, sigma: ArrayLike, omega: ArrayLike) -> Arr:
         """Eq. 4's error state [sigma_e, omega_e] with |sigma_e| <= 1 (as the C++ one)."""
@@ -216,6 +235,7 @@ class IpoptController:
         sol = self._solver(
             x0=w0, p=np.concatenate([x0, self._u_prev, self._p]),
             lbx=self._lbw, ubx=self._ubw, lbg=self._g0, ubg=self._g0,
+            lam_x0=self._lam_x, lam_g0=self._lam_g,
         )
         elapsed = time.perf_counter() - t0
         st = self._solver.stats()
@@ -239,8 +259,16 @@ class IpoptController:
             clipped=False,
             x=x0,
         )
-        # Shift for the next warm start; the last move is repeated.
+        # Shift for the next warm start; the last stage is repeated.
         self._U = np.vstack([Usol[1:], Usol[-1:]])
+        lam_x = np.asarray(sol["lam_x"]).ravel().reshape(self._N, -1)
+        lam_g = np.asarray(sol["lam_g"]).ravel().reshape(self._N, -1)
+        if status == 0:
+            self._lam_x = np.vstack([lam_x[1:], lam_x[-1:]]).ravel()
+            self._lam_g = np.vstack([lam_g[1:], lam_g[-1:]]).ravel()
+        else:
+            self._lam_x = np.zeros(self._nw)
+            self._lam_g = np.zeros(self._nx * self._N)
         self._u_prev = u
         return u, info
 

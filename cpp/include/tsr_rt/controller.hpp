@@ -77,7 +77,8 @@ class Controller {
   // Error state of Eq. 4 in the |sigma_e| <= 1 set.
   Vec6 error_state(const Vec3& sigma, const Vec3& omega) const noexcept;
 
-  // The current plan u(0..N-1) (after the last feedback, before the shift).
+  // The plan for the coming samples: after feedback() it is already shifted, so plan(0) is
+  // the move planned for the next sample (u(1) of the last solution; the last move repeats).
   const Vec4& plan(int k) const noexcept { return ubar_[static_cast<size_t>(k)]; }
   const Vec4& previous_control() const noexcept { return u_prev_; }
 

@@ -6,7 +6,7 @@
 #include <cstdlib>
 #include <vector>
 
-#include "paper_config.hpp"
+#include "tsr_rt/paper.hpp"
 #include "tsr_rt/mrp.hpp"
 
 using namespace tsr_rt;
@@ -22,7 +22,7 @@ int main(int argc, char** argv) {
   const int N = argc > 1 ? std::atoi(argv[1]) : 2;
   const int steps = argc > 2 ? std::atoi(argv[2]) : 2000;
   const int cases = argc > 3 ? std::atoi(argv[3]) : 5;
-  ControllerConfig cfg = bench::paper_config(N);
+  ControllerConfig cfg = paper_config(N);
   Controller ctrl(cfg);
   Model plant;  // the controller's own discrete model as plant: this bench times, it does not validate
   plant.set_params(cfg.model);

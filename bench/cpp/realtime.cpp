@@ -13,7 +13,7 @@
 #include <thread>
 #include <vector>
 
-#include "paper_config.hpp"
+#include "tsr_rt/paper.hpp"
 #include "tsr_rt/mrp.hpp"
 
 using namespace tsr_rt;
@@ -56,7 +56,7 @@ int main(int argc, char** argv) {
   const int cpu = argc > 3 ? std::atoi(argv[3]) : 0;
   const int N = argc > 4 ? std::atoi(argv[4]) : 2;
   const int ncpu = static_cast<int>(std::thread::hardware_concurrency());
-  ControllerConfig cfg = bench::paper_config(N);
+  ControllerConfig cfg = paper_config(N);
   Controller ctrl(cfg);
   Model plant;
   plant.set_params(cfg.model);

@@ -5,12 +5,15 @@
 #include <pybind11/stl.h>
 
 #include <limits>
+#include <memory>
+#include <vector>
 #include <stdexcept>
 
 #include "tsr_rt/controller.hpp"
 #include "tsr_rt/model.hpp"
 #include "tsr_rt/mrp.hpp"
 #include "tsr_rt/qp.hpp"
+#include "tsr_rt/tsr_rt.h"
 
 namespace py = pybind11;
 using namespace tsr_rt;
@@ -150,6 +153,45 @@ PYBIND11_MODULE(_core, mod) {
       }, "(H, g, lb, ub, z) of the QP solved by the last feedback; valid until the next prepare.")
       .def_property_readonly("memory_bytes", &Controller::memory_bytes)
       .def_property_readonly("previous_control", [](const Controller& c) { return Vec4(c.previous_control()); });
+
+  // --- the C API, driven from Python so tests can compare it with the binding above ----
+  struct CApi {
+    tsr_rt_controller* c = nullptr;
+    ~CApi() { tsr_rt_destroy(c); }
+  };
+  py::class_<CApi>(mod, "CApiController")
+      .def(py::init([](const py::dict& fields) {
+             tsr_rt_params p;
+             tsr_rt_params_paper(&p);
+             auto arr = [&](const char* k, double* dst, int n) {
+               if (!fields.contains(k)) return;
+               const auto v = fields[k].cast<std::vector<double>>();
+               if (static_cast<int>(v.size()) != n) throw std::invalid_argument(std::string(k) + ": wrong size");
+               std::copy(v.begin(), v.end(), dst);
+             };
+             auto num = [&](const char* k, double& dst) { if (fields.contains(k)) dst = fields[k].cast<double>(); };
+             auto integer = [&](const char* k, int& dst) { if (fields.contains(k)) dst = fields[k].cast<int>(); };
+             arr("J", p.J, 9); arr("C", p.C, 3); num("alpha", p.alpha); num("beta", p.beta); num("l0", p.l0);
+             arr("T", p.T, 3); arr("sigma_eq", p.sigma_eq, 3); num("dT", p.dT); integer("m", p.m);
+             integer("N", p.N); arr("Q", p.Q, 36); num("R_l", p.R_l); arr("R_tau", p.R_tau, 9);
+             num("dl_max", p.dl_max); arr("tau_min", p.tau_min, 3); arr("tau_max", p.tau_max, 3);
+             num("terminal_weight", p.terminal_weight); num("terminal_soft", p.terminal_soft);
+             integer("max_sqp_iter", p.max_sqp_iter); integer("qp_max_iter", p.qp_max_iter);
+             auto h = std::make_unique<CApi>();
+             char msg[256];
+             const tsr_rt_status st = tsr_rt_create(&p, &h->c, msg, static_cast<int>(sizeof msg));
+             if (st != TSR_RT_OK) throw std::invalid_argument(std::string(tsr_rt_status_string(st)) + ": " + msg);
+             return h;
+           }), py::arg("fields") = py::dict(),
+           "A controller made through the C API from tsr_rt_params fields (row-major matrices); "
+           "missing fields take tsr_rt_params_paper() values.")
+      .def("step", [](CApi& h, const Vec3& s, const Vec3& w) {
+        double u[4];
+        tsr_rt_info info;
+        const int st = tsr_rt_step(h.c, s.data(), w.data(), u, &info);
+        return py::make_tuple(Vec4(Eigen::Map<const Vec4>(u)), st);
+      })
+      .def_property_readonly("footprint", [](const CApi& h) { return tsr_rt_footprint(h.c); });
 
   mod.def("status_text", [](int s) { return to_string(static_cast<Status>(s)); });
 }

@@ -7,6 +7,7 @@
 #include <new>
 
 #include "tsr_rt/controller.hpp"
+#include "tsr_rt/paper.hpp"
 
 struct tsr_rt_controller {
   explicit tsr_rt_controller(const tsr_rt::ControllerConfig& cfg) : ctrl(cfg) {}
@@ -75,34 +76,27 @@ extern "C" {
 void tsr_rt_params_paper(tsr_rt_params* p) {
   if (p == nullptr) return;
   std::memset(p, 0, sizeof(*p));
-  const double deg = std::acos(-1.0) / 180.0;
-  p->J[0] = 1500.0;
-  p->J[4] = 2000.0;
-  p->J[8] = 3000.0;
-  p->C[0] = 2.0;
-  p->C[2] = 0.577;
-  p->alpha = 2.0 * deg;
-  p->beta = 2.0 * deg;
-  p->l0 = 1.7;
-  p->T[1] = 75.0;
-  // Euler 1-2-3 [-13.48, -5.78, 49.11] deg, the paper's reported equilibrium, as an MRP.
-  p->sigma_eq[0] = -0.06707575238;
-  p->sigma_eq[1] = 0.00166795848;
-  p->sigma_eq[2] = 0.21980244395;
-  p->dT = 0.1;
-  p->m = 5;
-  p->N = 2;
-  const double q[6] = {1.2e4, 1.5e4, 1e4, 2500.0, 2500.0, 2500.0};
-  for (int i = 0; i < 6; ++i) p->Q[i * 7] = q[i];
-  p->R_l = 5.0;
-  for (int i = 0; i < 3; ++i) {
-    p->R_tau[i * 4] = 1e-3;
-    p->tau_min[i] = -15.0;
-    p->tau_max[i] = 15.0;
-  }
-  p->dl_max = 1.0;
-  p->max_sqp_iter = 1;
-  p->qp_max_iter = 500;
+  const ControllerConfig c = paper_config(2);
+  Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(p->J) = c.model.J;
+  Eigen::Map<Vec3>(p->C) = c.model.C;
+  p->alpha = c.model.alpha;
+  p->beta = c.model.beta;
+  p->l0 = c.model.l0;
+  Eigen::Map<Vec3>(p->T) = c.model.T;
+  Eigen::Map<Vec3>(p->sigma_eq) = c.model.sigma_eq;
+  p->dT = c.model.dT;
+  p->m = c.model.m;
+  p->N = c.N;
+  Eigen::Map<Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(p->Q) = c.Q;
+  p->R_l = c.R(0, 0);
+  Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(p->R_tau) = c.R.bottomRightCorner<3, 3>();
+  p->dl_max = c.u_max(0);
+  Eigen::Map<Vec3>(p->tau_min) = c.u_min.tail<3>();
+  Eigen::Map<Vec3>(p->tau_max) = c.u_max.tail<3>();
+  p->terminal_weight = c.terminal_weight;
+  p->terminal_soft = c.terminal_soft;
+  p->max_sqp_iter = c.max_sqp_iter;
+  p->qp_max_iter = c.qp_max_iter;
 }
 
 tsr_rt_status tsr_rt_create(const tsr_rt_params* p, tsr_rt_controller** out, char* msg, int msg_len) {

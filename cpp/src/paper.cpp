@@ -1,13 +1,10 @@
-// The paper scenario (NOTES.md) as a ControllerConfig, for the C++ bench.
-#pragma once
+#include "tsr_rt/paper.hpp"
 
 #include <cmath>
 
-#include "tsr_rt/controller.hpp"
+namespace tsr_rt {
 
-namespace tsr_rt::bench {
-
-inline ControllerConfig paper_config(int N = 2) {
+ControllerConfig paper_config(int N) {
   ControllerConfig c;
   const double deg = std::acos(-1.0) / 180.0;
   c.model.J = Vec3(1500.0, 2000.0, 3000.0).asDiagonal();
@@ -16,8 +13,9 @@ inline ControllerConfig paper_config(int N = 2) {
   c.model.beta = 2.0 * deg;
   c.model.l0 = 1.7;
   c.model.T = Vec3(0.0, 75.0, 0.0);
-  // The paper's reported equilibrium, Euler 1-2-3 [-13.48, -5.78, 49.11] deg, as an MRP.
-  c.model.sigma_eq = Vec3(-0.06707575, 0.00166796, 0.21980244);
+  // The paper's reported equilibrium, Euler 1-2-3 [-13.48, -5.78, 49.11] deg, as an MRP
+  // (Scenario.paper().sigma_eq to full double precision).
+  c.model.sigma_eq = Vec3(-0.06707575127298279, 0.0016679625692543182, 0.21980244429055765);
   c.model.dT = 0.1;
   c.model.m = 5;
   c.N = N;
@@ -30,4 +28,4 @@ inline ControllerConfig paper_config(int N = 2) {
   return c;
 }
 
-}  // namespace tsr_rt::bench
+}  // namespace tsr_rt

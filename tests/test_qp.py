@@ -81,8 +81,35 @@ class Qp:
             x, _, flag, _ = daqp.solve(self.H, self.g, np.ascontiguousarray(self.A), bu, bl,
                                        sense.copy(), primal_tol=ptol, dual_tol=1e-13,
                                        iter_limit=100000)
+            if flag == -6:  # daqp: "overdetermined" equality set; retry them as two-sided rows
+                x, _, flag, _ = daqp.solve(self.H, self.g, np.ascontiguousarray(self.A), bu, bl,
+                                           np.zeros_like(sense), primal_tol=ptol,
+                                           dual_tol=1e-13, iter_limit=100000)
             if flag == 1 or not expect_feasible:
                 break
+        if flag == -6 and expect_feasible:
+            # consistent but dependent equalities: give daqp a maximal independent subset
+            # (the others are implied by it) and leave the rest unbounded
+            N = np.vstack([np.eye(self.n), self.A])
+            keep = []
+            for i in np.flatnonzero(bu == bl):
+                if np.linalg.matrix_rank(N[keep + [i]], tol=1e-9 * np.abs(N).max()) > len(keep):
+                    keep.append(i)
+                else:
+                    bu[i], bl[i], sense[i] = INF, -INF, 0
+            x, _, flag, _ = daqp.solve(self.H, self.g, np.ascontiguousarray(self.A), bu, bl,
+                                       sense, primal_tol=1e-11, dual_tol=1e-13,
+                                       iter_limit=100000)
+        if flag == -6 and not expect_feasible:
+            # daqp always treats lb == ub as an equality and refuses a dependent equality set.
+            # Widen the equalities slightly: if this relaxation is infeasible, so is the problem.
+            eq = bu == bl
+            w = 1e-9 * np.maximum(1.0, np.abs(bu[eq]))
+            bu[eq] += w
+            bl[eq] -= w
+            x, _, flag, _ = daqp.solve(self.H, self.g, np.ascontiguousarray(self.A), bu, bl,
+                                       np.zeros_like(sense), primal_tol=1e-12, dual_tol=1e-13,
+                                       iter_limit=100000)
         return flag, np.asarray(x)
 
 
@@ -117,13 +144,17 @@ def kkt_errors(p: Qp, z, y):
     return dict(primal=primal, stat=stat, comp=comp, sign=sign)
 
 
-def check_feasible(p: Qp, solver, label, failures, tol=TOL):
-    flag, x_ref = p.daqp()
-    assert flag in (1, 2), f"{label}: daqp exitflag {flag} on a problem built to be feasible"
-    st, z, y, it = p.solve(solver)
+def check_feasible(p: Qp, solver, label, failures, tol=TOL, max_iter=1000, use_daqp=True):
+    """Status optimal, KKT to tol, and (if use_daqp) z equal to daqp's to tol."""
+    if use_daqp:
+        flag, x_ref = p.daqp()
+        assert flag == 1, f"{label}: daqp exitflag {flag} on a problem built to be feasible"
+    st, z, y, it = p.solve(solver, max_iter=max_iter)
     if st != OPTIMAL:
         failures.append(f"{label}: status {st} (expected 0), n={p.n} m={p.m}")
         return None
+    if not use_daqp:
+        x_ref = z
     err_z = np.max(np.abs(z - x_ref)) / max(1.0, np.max(np.abs(x_ref)))
     k = kkt_errors(p, z, y)
     bad = {key: v for key, v in k.items() if not v <= tol}
@@ -184,7 +215,6 @@ def gen_generic(rng, n=None, p_inf=0.1):
 def gen_duplicate(rng):
     p = gen_generic(rng)
     n, m = p.n, p.m
-    zf = np.clip(np.zeros(n), p.lb, p.ub)  # not needed for feasibility; rows copy bounds
     rows, lo, hi = [p.A], [p.lbA], [p.ubA]
     if m > 0:
         idx = rng.integers(0, m, int(rng.integers(1, m + 1)))
@@ -209,7 +239,6 @@ def gen_duplicate(rng):
             l, u = -u, -l
         s = abs(e[0, j])
         rows.append(e), lo.append([s * l]), hi.append([s * u])
-    del zf
     return Qp(p.H, p.g, p.lb, p.ub, np.vstack(rows), np.concatenate(lo), np.concatenate(hi))
 
 
@@ -277,6 +306,57 @@ def gen_lincomb(rng):
         g = rng.standard_normal(n) * 3.0
     perm = rng.permutation(A.shape[0])
     return Qp(H, g, lb, ub, A[perm], lbA[perm], ubA[perm])
+
+
+def gen_dependent_equalities(rng):
+    """Base rows plus many linear combinations of them, about half of all rows equalities
+    through zf (an over-determined but consistent equality set), the rest one- or two-sided.
+    In half the cases |zf| ~ 100 and the base rows are orthogonal to zf, so the row bounds are
+    near zero by cancellation (|b| << sum_l |a_l z_l|): rounding in a'z then exceeds a
+    tolerance relative to |b| alone."""
+    n = int(rng.integers(4, 30))
+    H = rand_spd(rng, n)
+    big = rng.random() < 0.5
+    zf = rng.standard_normal(n) * (100.0 if big else 1.0)
+    lb, ub = box_around(rng, zf, 0.2)
+    k = int(rng.integers(1, n + 1))
+    A1 = rng.standard_normal((k, n))
+    if big:
+        A1 -= np.outer(A1 @ zf, zf) / (zf @ zf)
+    C = rng.standard_normal((int(rng.integers(1, 3 * n)), k)) * rng.choice([1.0, 10.0])
+    A = np.vstack([A1, C @ A1])
+    az = A @ zf
+    lbA, ubA = az.copy(), az.copy()
+    loose = rng.random(len(az)) < 0.5
+    lbA[loose] -= 1.0
+    ubA[loose] += rng.choice([1.0, INF])
+    g = rng.standard_normal(n) * 3.0
+    perm = rng.permutation(len(az))
+    return Qp(H, g, lb, ub, A[perm], lbA[perm], ubA[perm])
+
+
+def gen_integer_ties(rng):
+    """Small integer data (H = I, integer diagonal, or B B' + I with B in {-1,0,1}): exact ties
+    between step lengths, exact zeros in the factors, many degenerate vertices."""
+    n = int(rng.integers(4, 12))
+    kind = rng.integers(0, 3)
+    if kind == 0:
+        H = np.eye(n)
+    elif kind == 1:
+        H = np.diag(rng.integers(1, 4, n).astype(float))
+    else:
+        B = rng.integers(-1, 2, (n, n)).astype(float)
+        H = B @ B.T + np.eye(n)
+    m = int(rng.integers(0, 2 * n + 1))
+    A = rng.integers(-1, 2, (m, n)).astype(float)
+    lb = -rng.integers(0, 3, n).astype(float)  # z = 0 is feasible
+    ub = rng.integers(0, 3, n).astype(float)
+    lbA = -rng.integers(0, 3, m).astype(float)
+    ubA = rng.integers(0, 3, m).astype(float)
+    lbA[rng.random(m) < 0.3] = -INF
+    ubA[rng.random(m) < 0.3] = INF
+    g = rng.integers(-6, 7, n).astype(float)
+    return Qp(H, g, lb, ub, A, lbA, ubA)
 
 
 def gen_infinite(rng):
@@ -366,6 +446,8 @@ FEASIBLE_CLASSES = {
     "all_bounds_active": (gen_all_active, 1000, 4),
     "linear_combinations": (gen_lincomb, 1200, 5),
     "infinite_bounds": (gen_infinite, 1000, 6),
+    "integer_ties": (gen_integer_ties, 2000, 8),
+    "dependent_equalities": (gen_dependent_equalities, 1500, 9),
 }
 
 INFEASIBLE_KINDS = ["contradictory_rows", "crossed_bounds", "crossed_rows", "unreachable_row",
@@ -410,9 +492,27 @@ def test_random_large():
             A = np.vstack([A1, A1[: m // 4], rng.random((m // 4, m)) @ A1]) if m else A1
             lbA, ubA = rows_around(rng, A, zf, 0.1, p_tight=0.2)
             g = rng.standard_normal(n) * 3.0
-            check_feasible(Qp(H, g, lb, ub, A, lbA, ubA), solver, f"large n={n}", failures)
+            check_feasible(Qp(H, g, lb, ub, A, lbA, ubA), solver, f"large n={n}", failures,
+                           max_iter=20000)
             count += 1
     report(failures, count, "large")
+
+
+def test_random_ill_conditioned_kkt_only():
+    """cond(H) = 1e6 and row norms spread over 1e-3..1e3. daqp is not a reliable reference
+    here (it returns points violating constraints by O(1) with exitflag 1 on a few of these),
+    so only the KKT conditions are checked; they certify the unique optimum on their own."""
+    rng = np.random.default_rng(10)
+    solver = new_solver()
+    failures = []
+    count = 1000
+    for i in range(count):
+        p = gen_generic(rng) if i % 2 else gen_lincomb(rng)
+        sc = 10.0 ** rng.uniform(-3.0, 3.0, p.m)
+        p = Qp(rand_spd(rng, p.n, cond=1e6), p.g, p.lb, p.ub, p.A * sc[:, None], p.lbA * sc,
+               p.ubA * sc)
+        check_feasible(p, solver, f"ill[{i}]", failures, use_daqp=False)
+    report(failures, count, "ill-conditioned")
 
 
 # --------------------------------------------------------------------------------------
@@ -430,15 +530,14 @@ def test_warm_start_sequences():
         g, lb, ub, lbA, ubA = base.g.copy(), base.lb.copy(), base.ub.copy(), base.lbA.copy(), \
             base.ubA.copy()
         for k in range(nstep):
+            # small drift of g and of the feasible set (translated by dz: stays feasible)
             g += 0.02 * rng.standard_normal(len(g))
-            shift = 0.01 * rng.standard_normal(len(lb))
-            lb, ub = lb + shift, ub + shift
-            if len(lbA):
-                shiftA = 0.01 * rng.standard_normal(len(lbA))
-                lbA, ubA = lbA + shiftA, ubA + shiftA
+            dz = 0.01 * rng.standard_normal(len(lb))
+            lb, ub = lb + dz, ub + dz
+            lbA, ubA = lbA + base.A @ dz, ubA + base.A @ dz
             p = Qp(base.H, g, lb, ub, base.A, lbA, ubA)
             flag, x_ref = p.daqp()
-            assert flag in (1, 2)
+            assert flag == 1
             sc, zc, yc, ic = p.solve(cold, warm=False)
             sw, zw, yw, iw = p.solve(warm, warm=True)
             it_cold += ic
@@ -567,10 +666,22 @@ def test_handmade_degenerate():
     ]
     for i, (g, lb, ub, A, lbA, ubA) in enumerate(cases):
         check_feasible(Qp(H, g, lb, ub, A, lbA, ubA), solver, f"hand[{i}]", failures)
+    # regression: a partial step whose length ties with the full step (t1 == t2 up to
+    # rounding) leaves the new constraint exactly at its bound; it must still be added with
+    # its multiplier (dropping it broke stationarity)
+    A = [[0, 1, 0, 1, 1, -1, -1, 1, -1], [0, -1, 1, 1, 0, 0, 1, 0, 0],
+         [0, 0, 0, 1, 0, 0, -1, 0, 1], [-1, -1, -1, -1, -1, 0, 0, 1, 0],
+         [0, -1, -1, 1, -1, 0, 0, 0, 1], [-1, 1, 1, 0, -1, 0, -1, 0, 0],
+         [-1, -1, 0, 0, 0, 0, 1, -1, -1], [-1, 0, 1, 1, -1, -1, 1, -1, 1],
+         [1, 0, 1, 1, 0, 1, 1, -1, -1], [0, -1, 0, -1, 0, 0, 0, 1, 0]]
+    check_feasible(Qp(np.eye(9), [1, -5, 3, -2, 3, -4, -2, 3, -5], [-2, 0, -1, -2, 0, -1, -2, 0, 0],
+                      [0, 2, 2, 1, 2, 2, 1, 0, 1], A,
+                      [-2, -INF, -2, 0, -INF, -INF, -INF, 0, -1, -INF],
+                      [2, 2, INF, 0, 1, 0, INF, 0, INF, 0]), solver, "tie", failures)
     # unconstrained / no rows at all
     check_feasible(Qp(np.eye(4) * 2, np.ones(4), [-INF] * 4, [INF] * 4, np.zeros((0, 4)), [], []),
                    solver, "free", failures)
-    report(failures, len(cases) + 1, "handmade")
+    report(failures, len(cases) + 2, "handmade")
 
 
 def test_timing_summary():

@@ -128,59 +128,65 @@ double DenseQp::slack(int c, int side, const double* z) const noexcept {
 }
 
 bool DenseQp::pick_violated(const double* z, int& c, int& side, double& s) const noexcept {
-  auto threshold = [&](int ci, int sd) {
-    double b;
-    if (ci < n_) {
-      b = sd > 0 ? (lb_ ? lb_[ci] : -kInf) : (ub_ ? ub_[ci] : kInf);
-    } else {
-      b = sd > 0 ? lbA_[ci - n_] : ubA_[ci - n_];
-    }
-    return -settings_.tol_primal * std::max(1.0, std::fabs(b));
-  };
+  const int n = n_;
   auto is_active = [&](int ci) {
     for (int k = 0; k < q_; ++k)
       if (act_c_[k] == ci) return true;
     return false;
   };
-  // Constraints active in the previous solve first: when the active set does not change
-  // between MPC steps, each is added in one step.
+  // Looks at constraint ci (side sd, or both if sd == 0). A side counts as violated when its
+  // slack is below -tol_primal * max(1, |bound|, sum_l |a_l z_l|): the rounding error of a'z
+  // grows with the size of its terms, not with the bound (a row that is a combination of
+  // active ones, with a bound near zero, must not be taken as violated by rounding noise; a
+  // dependent row counts as proof of infeasibility). Candidates are ranked by distance,
+  // slack / |a|.
   double best = 0.0;
   bool found = false;
-  for (int k = 0; k < warm_q_; ++k) {
-    const int ci = warm_c_[k], sd = warm_side_[k];
-    const double sv = slack(ci, sd, z);
-    if (sv < threshold(ci, sd) && sv < best && !is_active(ci)) {
-      best = sv;
-      c = ci;
-      side = sd;
-      found = true;
-    }
-  }
-  if (found) {
-    s = best;
-    return true;
-  }
-  const int total = n_ + m_;
-  for (int ci = 0; ci < total; ++ci) {
-    for (int sd = 1; sd >= -1; sd -= 2) {
-      const double sv = slack(ci, sd, z);
-      if (std::isinf(sv)) continue;  // unbounded side
-      // Normalise general rows by their norm so "most violated" is a distance.
-      double scale = 1.0;
-      if (ci >= n_) {
-        double a2 = 0.0;
-        for (int l = 0; l < n_; ++l) a2 += A_[(ci - n_) + l * m_] * A_[(ci - n_) + l * m_];
-        scale = a2 > 0.0 ? 1.0 / std::sqrt(a2) : 1.0;
+  auto consider = [&](int ci, int sd_only) {
+    double az = 0.0, mag = 0.0, inv_norm = 1.0, lo, hi;
+    if (ci < n) {
+      az = z[ci];
+      mag = std::fabs(az);
+      lo = lb_ ? lb_[ci] : -kInf;
+      hi = ub_ ? ub_[ci] : kInf;
+    } else {
+      const int row = ci - n;
+      double a2 = 0.0;
+      for (int l = 0; l < n; ++l) {
+        const double a = A_[row + static_cast<size_t>(l) * m_];
+        az += a * z[l];
+        mag += std::fabs(a * z[l]);
+        a2 += a * a;
       }
-      if (sv < threshold(ci, sd) && sv * scale < best && !is_active(ci)) {
-        best = sv * scale;
+      inv_norm = a2 > 0.0 ? 1.0 / std::sqrt(a2) : 1.0;
+      lo = lbA_[row];
+      hi = ubA_[row];
+    }
+    for (int sd = 1; sd >= -1; sd -= 2) {
+      if (sd_only != 0 && sd != sd_only) continue;
+      const double b = sd > 0 ? lo : hi;
+      if (std::isinf(b)) continue;  // no bound on this side
+      const double sv = sd > 0 ? az - b : b - az;
+      const double thr = -settings_.tol_primal * std::max({1.0, std::fabs(b), mag});
+      if (sv < thr && sv * inv_norm < best) {
+        best = sv * inv_norm;
         c = ci;
         side = sd;
+        s = sv;
         found = true;
       }
     }
+  };
+  // Constraints active in the previous solve first: when the active set does not change
+  // between MPC steps, each is added in one step.
+  for (int k = 0; k < warm_q_; ++k) {
+    if (!is_active(warm_c_[k])) consider(warm_c_[k], warm_side_[k]);
   }
-  if (found) s = slack(c, side, z);
+  if (found) return true;
+  const int total = n + m_;
+  for (int ci = 0; ci < total; ++ci) {
+    if (!is_active(ci)) consider(ci, 0);
+  }
   return found;
 }
 
@@ -336,7 +342,8 @@ QpStatus DenseQp::solve(int m, const double* g, const double* lb, const double* 
       int kdrop = -1;
       for (int k = 0; k < q_; ++k) {
         if (r_[k] > 1e-14 * std::max(1.0, rmax)) {
-          const double t = u_[k] / r_[k];
+          // u_k can be a rounding error below zero; a negative step would undo progress.
+          const double t = std::max(u_[k], 0.0) / r_[k];
           if (t < t1) {
             t1 = t;
             kdrop = k;
@@ -346,9 +353,14 @@ QpStatus DenseQp::solve(int m, const double* g, const double* lb, const double* 
       // Primal (full) step: the length that makes the new constraint active.
       const bool dependent = null2 <= settings_.tol_dependent * settings_.tol_dependent * dnorm2;
       double t2 = kInf;
-      if (!dependent) t2 = -sp / null2;  // n_c' zdir = |d[q:]|^2
+      // n_c' zdir = |d[q:]|^2. After a partial step that tied with the full one, sp can be
+      // zero or a rounding error above it: the constraint is then added with a zero step.
+      if (!dependent) t2 = std::max(-sp, 0.0) / null2;
       if (t1 == kInf && t2 == kInf) {
-        status = QpStatus::kInfeasible;
+        // Dependent and no multiplier can absorb the step: the dual is unbounded, which
+        // proves infeasibility while the constraint is violated. (sp >= 0 here would need a
+        // partial step to have made it dependent, which only rounding could do.)
+        status = sp < 0.0 ? QpStatus::kInfeasible : QpStatus::kNumericalFailure;
         goto done;
       }
       const double t = std::min(t1, t2);
@@ -369,9 +381,12 @@ QpStatus DenseQp::solve(int m, const double* g, const double* lb, const double* 
         add_constraint(c, side, up);
         break;
       }
+      // Partial step: drop the blocking constraint and retry the same one. It must not be
+      // abandoned here even if it now looks satisfied (t1 ~ t2): it carries the multiplier up,
+      // and leaving it out would break stationarity. A partial step from an independent
+      // state cannot make it dependent, so the next pass adds it (t2 = 0 at worst).
       drop_constraint(kdrop);
       sp = slack(c, side, z);
-      if (sp >= 0.0) break;  // the drop alone satisfied it (possible with dependent rows)
     }
   }
 done:

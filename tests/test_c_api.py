@@ -21,12 +21,16 @@ def _fields(s: tsr_rt.Scenario) -> dict:
         "Q": s.Q.ravel().tolist(), "R_l": s.R_l, "R_tau": s.R_tau.ravel().tolist(), "dl_max": s.dl_max,
         "tau_min": s.tau_min.tolist(), "tau_max": s.tau_max.tolist(),
         "terminal_weight": s.terminal_weight, "terminal_soft": s.terminal_soft,
+        "S_l": s.S_l, "S_tau": s.S_tau.ravel().tolist(), "terminal_riccati": int(s.terminal_riccati),
+        "stage_from_one": int(s.stage_from_one), "dl_rate_max": s.dl_rate_max,
     }
 
 
 @pytest.mark.parametrize("variant", [
     {},
     {"N": 5, "terminal_weight": 3.0},
+    {"N": 10, "S_l": 5.0, "S_tau": np.eye(3) * 0.01, "terminal_riccati": True, "stage_from_one": True,
+     "dl_rate_max": 0.05},
     {"J": np.array([[1500.0, 30.0, -20.0], [30.0, 2000.0, 10.0], [-20.0, 10.0, 3000.0]]), "sigma_eq": None},
 ])
 def test_c_api_matches_python_binding(variant: dict) -> None:

@@ -120,6 +120,10 @@ PYBIND11_MODULE(_core, mod) {
       .def_readwrite("u_max", &ControllerConfig::u_max)
       .def_readwrite("terminal_weight", &ControllerConfig::terminal_weight)
       .def_readwrite("terminal_soft", &ControllerConfig::terminal_soft)
+      .def_readwrite("S", &ControllerConfig::S)
+      .def_readwrite("terminal_riccati", &ControllerConfig::terminal_riccati)
+      .def_readwrite("stage_from_one", &ControllerConfig::stage_from_one)
+      .def_readwrite("dl_rate_max", &ControllerConfig::dl_rate_max)
       .def_readwrite("max_sqp_iter", &ControllerConfig::max_sqp_iter)
       .def_readwrite("sqp_tol", &ControllerConfig::sqp_tol)
       .def_readwrite("qp_max_iter", &ControllerConfig::qp_max_iter)
@@ -152,6 +156,7 @@ PYBIND11_MODULE(_core, mod) {
                               V(Eigen::Map<const V>(c.qp_upper(), n)), V(Eigen::Map<const V>(c.qp_solution(), n)));
       }, "(H, g, lb, ub, z) of the QP solved by the last feedback; valid until the next prepare.")
       .def_property_readonly("memory_bytes", &Controller::memory_bytes)
+      .def_property_readonly("riccati_weight", [](const Controller& c) { return Mat66(c.riccati_weight()); })
       .def_property_readonly("previous_control", [](const Controller& c) { return Vec4(c.previous_control()); });
 
   // --- the C API, driven from Python so tests can compare it with the binding above ----
@@ -176,6 +181,8 @@ PYBIND11_MODULE(_core, mod) {
              integer("N", p.N); arr("Q", p.Q, 36); num("R_l", p.R_l); arr("R_tau", p.R_tau, 9);
              num("dl_max", p.dl_max); arr("tau_min", p.tau_min, 3); arr("tau_max", p.tau_max, 3);
              num("terminal_weight", p.terminal_weight); num("terminal_soft", p.terminal_soft);
+             num("S_l", p.S_l); arr("S_tau", p.S_tau, 9); integer("terminal_riccati", p.terminal_riccati);
+             integer("stage_from_one", p.stage_from_one); num("dl_rate_max", p.dl_rate_max);
              integer("max_sqp_iter", p.max_sqp_iter); integer("qp_max_iter", p.qp_max_iter);
              auto h = std::make_unique<CApi>();
              char msg[256];

@@ -50,6 +50,12 @@ ControllerConfig to_config(const tsr_rt_params& p) {
   c.u_max << p.dl_max, p.tau_max[0], p.tau_max[1], p.tau_max[2];
   c.terminal_weight = p.terminal_weight;
   c.terminal_soft = p.terminal_soft;
+  c.S.setZero();
+  c.S(0, 0) = p.S_l;
+  c.S.bottomRightCorner<3, 3>() = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(p.S_tau);
+  c.terminal_riccati = p.terminal_riccati != 0;
+  c.stage_from_one = p.stage_from_one != 0;
+  c.dl_rate_max = p.dl_rate_max;
   c.max_sqp_iter = p.max_sqp_iter;
   c.qp_max_iter = p.qp_max_iter;
   return c;
@@ -95,6 +101,11 @@ void tsr_rt_params_paper(tsr_rt_params* p) {
   Eigen::Map<Vec3>(p->tau_max) = c.u_max.tail<3>();
   p->terminal_weight = c.terminal_weight;
   p->terminal_soft = c.terminal_soft;
+  p->S_l = c.S(0, 0);
+  Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(p->S_tau) = c.S.bottomRightCorner<3, 3>();
+  p->terminal_riccati = c.terminal_riccati ? 1 : 0;
+  p->stage_from_one = c.stage_from_one ? 1 : 0;
+  p->dl_rate_max = c.dl_rate_max;
   p->max_sqp_iter = c.max_sqp_iter;
   p->qp_max_iter = c.qp_max_iter;
 }

@@ -67,8 +67,17 @@ Controller::Controller(const ControllerConfig& cfg)
   require((cfg.u_min.array() <= cfg.u_max.array()).all(), "u_min must be <= u_max");
   require(cfg.terminal_weight >= 0.0 && cfg.terminal_soft >= 0.0, "terminal weights must be >= 0");
   require(cfg.max_sqp_iter >= 1 && cfg.qp_max_iter >= 1, "iteration caps must be >= 1");
-  P_ = cfg.terminal_weight * cfg.Q + cfg.terminal_soft * Mat66::Identity();
+  require(cfg.S.allFinite() && (cfg.S - cfg.S.transpose()).cwiseAbs().maxCoeff() <=
+                                   1e-12 * std::max(1.0, cfg.S.cwiseAbs().maxCoeff()),
+          "S must be finite and symmetric");
+  require(Eigen::SelfAdjointEigenSolver<Mat44>(cfg.S, Eigen::EigenvaluesOnly).eigenvalues().minCoeff() >=
+              -1e-12 * std::max(1.0, cfg.S.cwiseAbs().maxCoeff()),
+          "S must be positive semidefinite");
+  require(cfg.dl_rate_max > 0.0, "dl_rate_max must be > 0 (infinity = no limit)");
   model_.set_params(mp);
+  if (cfg.terminal_riccati) riccati_terminal();
+  P_ = cfg.terminal_weight * cfg.Q + cfg.terminal_soft * Mat66::Identity() + P_riccati_;
+  PN_ = P_ + (cfg.stage_from_one ? cfg.Q : Mat66::Zero());
   const size_t N = static_cast<size_t>(cfg.N);
   xbar_.assign(N + 1, Vec6::Zero());
   ubar_.assign(N, Vec4::Zero());
@@ -86,6 +95,17 @@ Controller::Controller(const ControllerConfig& cfg)
   lb_.assign(n, 0.0);
   ub_.assign(n, 0.0);
   dz_.assign(n, 0.0);
+  if (std::isfinite(cfg.dl_rate_max)) {
+    // Row k: dl(k) - dl(k-1) (row 0 against the applied u_prev, which sits in the bounds).
+    rows_ = cfg.N;
+    Arows_.assign(static_cast<size_t>(rows_) * n, 0.0);
+    for (int k = 0; k < cfg.N; ++k) {
+      Arows_[static_cast<size_t>(k) + static_cast<size_t>(kNu * k) * rows_] = 1.0;
+      if (k > 0) Arows_[static_cast<size_t>(k) + static_cast<size_t>(kNu * (k - 1)) * rows_] = -1.0;
+    }
+    lbA_.assign(static_cast<size_t>(rows_), 0.0);
+    ubA_.assign(static_cast<size_t>(rows_), 0.0);
+  }
   qp_.settings().max_iter = cfg.qp_max_iter;
   // The condensed Hessian must be positive definite: R must be, on the increments.
   require(Eigen::LLT<Mat44>(cfg.R).info() == Eigen::Success,
@@ -95,6 +115,41 @@ Controller::Controller(const ControllerConfig& cfg)
 
 Vec4 Controller::clip(const Vec4& u) const noexcept {
   return u.cwiseMax(cfg_.u_min).cwiseMin(cfg_.u_max);
+}
+
+Vec4 Controller::clip_output(const Vec4& u) const noexcept {
+  Vec4 c = clip(u);
+  if (rows_ > 0) {
+    const double step = cfg_.dl_rate_max * cfg_.model.dT;
+    c(0) = std::min(std::max(c(0), u_prev_(0) - step), u_prev_(0) + step);
+    c(0) = std::min(std::max(c(0), cfg_.u_min(0)), cfg_.u_max(0));  // u_prev is in bounds
+  }
+  return c;
+}
+
+// P = Q + A'PA - A'PB (Rd + B'PB)^-1 B'PA for the model linearised at x = 0, u = 0, with
+// Rd = R + S (at a standstill the increment weight acts on the control). Fixed-point
+// iteration at construction; throws if it does not converge.
+void Controller::riccati_terminal() {
+  Mat66 A;
+  Mat64 B;
+  Vec6 xn;
+  model_.step_jac(Vec6::Zero(), Vec4::Zero(), xn, A, B);
+  const Mat44 Rd = cfg_.R + cfg_.S;
+  Mat66 P = cfg_.Q;
+  for (int it = 0; it < 1000000; ++it) {
+    const Mat44 G = Rd + B.transpose() * P * B;
+    const Eigen::Matrix<double, kNu, kNx> K = G.llt().solve(B.transpose() * P * A);
+    Mat66 Pn = cfg_.Q + A.transpose() * P * (A - B * K);
+    Pn = 0.5 * (Pn + Pn.transpose()).eval();
+    const double change = (Pn - P).cwiseAbs().maxCoeff();
+    P = Pn;
+    if (change <= 1e-12 * P.cwiseAbs().maxCoeff()) {
+      P_riccati_ = P;
+      return;
+    }
+  }
+  require(false, "terminal Riccati iteration did not converge");
 }
 
 // Policy on a bad measurement: hold the TM length, no thrust (both clipped into the bounds).
@@ -141,7 +196,8 @@ void Controller::condense() noexcept {
   const int n = n_;
   const Mat66& Q = cfg_.Q;
   const Mat44& R = cfg_.R;
-  auto W = [&](int k) -> const Mat66& { return k == N ? P_ : Q; };
+  auto W = [&](int k) -> const Mat66& { return k == N ? PN_ : Q; };
+  const Mat44& S = cfg_.S;
   // Phi forward; adjoints of the state gradient and of its dx_0 sensitivity backward.
   Phi_[0].setIdentity();
   for (int k = 0; k < N; ++k) Phi_[k + 1].noalias() = A_[k] * Phi_[k];
@@ -186,6 +242,15 @@ void Controller::condense() noexcept {
     const Vec4 dk = ubar_[k] - (k == 0 ? u_prev_ : ubar_[k - 1]);
     Eigen::Map<Vec4> gk(g0_.data() + kNu * k);
     gk += R * dk;
+    // Deviation from the equilibrium control (Delta-l = 0, tau_F = 0): u_k' S u_k.
+    H.block<kNu, kNu>(kNu * k, kNu * k) += S;
+    gk += S * ubar_[k];
+    if (rows_ > 0) {
+      const double step = cfg_.dl_rate_max * cfg_.model.dT;
+      const double prev = k == 0 ? u_prev_(0) : ubar_[k - 1](0);
+      lbA_[static_cast<size_t>(k)] = -step - (ubar_[k](0) - prev);
+      ubA_[static_cast<size_t>(k)] = step - (ubar_[k](0) - prev);
+    }
     if (k >= 1) {
       Eigen::Map<Vec4> gp(g0_.data() + kNu * (k - 1));
       gp -= R * dk;
@@ -219,17 +284,17 @@ Status Controller::prepare(StepInfo* info) noexcept {
 // quantity the QP minimised. Call right after a QP solve, before the plan is updated.
 double Controller::predicted_cost(const Vec6& x0) noexcept {
   const int N = cfg_.N;
-  double J = x0.dot(cfg_.Q * x0);
+  double J = cfg_.stage_from_one ? 0.0 : x0.dot(cfg_.Q * x0);
   Vec6 dx = x0 - xbar_[0];
   Vec4 up = u_prev_;
   for (int k = 0; k < N; ++k) {
     const Eigen::Map<const Vec4> du(dz_.data() + kNu * k);
     const Vec4 uk = ubar_[k] + du;
     const Vec4 inc = uk - up;
-    J += inc.dot(cfg_.R * inc);
+    J += inc.dot(cfg_.R * inc) + uk.dot(cfg_.S * uk);
     dx = (A_[k] * dx + B_[k] * du).eval();
     const Vec6 x = xbar_[k + 1] + dx;
-    J += x.dot((k + 1 == N ? P_ : cfg_.Q) * x);
+    J += x.dot((k + 1 == N ? PN_ : cfg_.Q) * x);
     up = uk;
   }
   return J;
@@ -265,8 +330,10 @@ Status Controller::feedback(const Vec3& sigma, const Vec3& omega, Vec4& u, StepI
     Eigen::Map<Eigen::VectorXd> g(g_.data(), n);
     g = Eigen::Map<const Eigen::VectorXd>(g0_.data(), n);
     g.noalias() += M * dx0;
-    const QpStatus qs = qp_.solve(0, g_.data(), lb_.data(), ub_.data(), nullptr, nullptr, nullptr,
-                                  dz_.data(), true);
+    const QpStatus qs =
+        rows_ > 0 ? qp_.solve(rows_, g_.data(), lb_.data(), ub_.data(), Arows_.data(), lbA_.data(),
+                              ubA_.data(), dz_.data(), true)
+                  : qp_.solve(0, g_.data(), lb_.data(), ub_.data(), nullptr, nullptr, nullptr, dz_.data(), true);
     info.qp_status = qs;
     info.cost = std::numeric_limits<double>::quiet_NaN();  // no prediction unless optimal
     info.qp_iterations += qp_.iterations();
@@ -301,7 +368,9 @@ Status Controller::feedback(const Vec3& sigma, const Vec3& omega, Vec4& u, StepI
     linearize(x0);
     condense();
   }
-  u = clip(ubar_[0]);
+  const Vec4 planned = ubar_[0];
+  u = clip_output(planned);
+  info.clipped = info.clipped || (u - planned).cwiseAbs().maxCoeff() > 1e-9;
   info.status = status;
   info.feedback_time = seconds_since(t0);
   // Shift the plan for the next sample; the last move is repeated.
@@ -323,7 +392,7 @@ std::size_t bytes(const V& v) noexcept {
 std::size_t Controller::memory_bytes() const noexcept {
   return sizeof(Controller) + qp_.buffer_bytes() + bytes(xbar_) + bytes(ubar_) + bytes(A_) + bytes(B_) +
          bytes(Phi_) + bytes(Lam_) + bytes(Gam_) + bytes(Y_) + bytes(H_) + bytes(g0_) + bytes(M_) +
-         bytes(g_) + bytes(lb_) + bytes(ub_) + bytes(dz_);
+         bytes(g_) + bytes(lb_) + bytes(ub_) + bytes(dz_) + bytes(Arows_) + bytes(lbA_) + bytes(ubA_);
 }
 
 Status Controller::step(const Vec3& sigma, const Vec3& omega, Vec4& u, StepInfo& info) noexcept {

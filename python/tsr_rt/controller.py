@@ -59,6 +59,10 @@ def make_config(scenario: Scenario, *, max_sqp_iter: int = 1, sqp_tol: float = 1
     cfg.u_max = s.u_max
     cfg.terminal_weight = s.terminal_weight
     cfg.terminal_soft = s.terminal_soft
+    cfg.S = s.S
+    cfg.terminal_riccati = s.terminal_riccati
+    cfg.stage_from_one = s.stage_from_one
+    cfg.dl_rate_max = s.dl_rate_max
     cfg.max_sqp_iter = int(max_sqp_iter)
     cfg.sqp_tol = float(sqp_tol)
     cfg.qp_max_iter = int(qp_max_iter)

@@ -19,8 +19,11 @@ Arr = NDArray[np.float64]
 # (name, shape) of the array fields; shape () is a float. Order is the TOML order.
 _ARRAYS: dict[str, tuple[int, ...]] = {
     "J": (3, 3), "C": (3,), "T": (3,), "tau_min": (3,), "tau_max": (3,), "Q": (6, 6), "R_tau": (3, 3),
+    "S_tau": (3, 3),
 }
-_FLOATS = ("alpha", "beta", "l0", "dl_max", "dT", "R_l", "terminal_weight", "terminal_soft")
+_FLOATS = ("alpha", "beta", "l0", "dl_max", "dT", "R_l", "S_l", "terminal_weight", "terminal_soft",
+           "dl_rate_max")
+_BOOLS = ("terminal_riccati", "stage_from_one")
 _INTS = ("m", "N")
 MAX_HORIZON = 50  # compiled limit of the C++ controller (kMaxHorizon)
 
@@ -57,8 +60,14 @@ class Scenario:
     R_l: float                  # weight on Delta-l increments
     R_tau: Arr                  # weight on thrust increments (3, 3)
     sigma_eq: Arr | None = None  # equilibrium MRP (3,), or None for the computed one
+    # Formulation options beyond the paper (all off in Scenario.paper()):
+    S_l: float = 0.0              # weight on dl itself: its deviation from the equilibrium value 0
+    S_tau: Arr = field(default_factory=lambda: np.zeros((3, 3)))  # weight on tau_F itself (3, 3)
     terminal_weight: float = 0.0  # adds terminal_weight * Q on x(N)
     terminal_soft: float = 0.0    # soft terminal condition x(N) = 0: adds terminal_soft * I
+    terminal_riccati: bool = False  # adds the discrete Riccati solution at the equilibrium on x(N)
+    stage_from_one: bool = False  # stage cost on x(1..N) instead of Eq. 9's x(0..N-1)
+    dl_rate_max: float = float("inf")  # TM speed limit |dl(n) - dl(n-1)| <= dl_rate_max * dT [m/s]
 
     def __post_init__(self) -> None:
         for name, shape in _ARRAYS.items():
@@ -78,6 +87,11 @@ class Scenario:
             if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)):
                 raise ValueError(f"Scenario.{name} must be a number, got {v!r}")
             object.__setattr__(self, name, float(v))
+        for name in _BOOLS:
+            v = getattr(self, name)
+            if not isinstance(v, (bool, np.bool_)):
+                raise ValueError(f"Scenario.{name} must be true or false, got {v!r}")
+            object.__setattr__(self, name, bool(v))
         for name in _INTS:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) and not (
@@ -89,6 +103,8 @@ class Scenario:
 
     def _validate(self) -> None:
         for name in (*_ARRAYS, *_FLOATS):
+            if name == "dl_rate_max":
+                continue  # +inf means no limit; checked below
             if not np.all(np.isfinite(getattr(self, name))):
                 raise ValueError(f"Scenario.{name} must be finite")
         if self.sigma_eq is not None and not np.all(np.isfinite(self.sigma_eq)):
@@ -123,6 +139,12 @@ class Scenario:
             raise ValueError("Scenario.R_tau must be symmetric positive definite")
         if self.terminal_weight < 0.0 or self.terminal_soft < 0.0:
             raise ValueError("Scenario.terminal_weight and terminal_soft must be >= 0")
+        if not self.S_l >= 0.0:
+            raise ValueError(f"Scenario.S_l must be >= 0, got {self.S_l}")
+        if not np.allclose(self.S_tau, self.S_tau.T) or np.linalg.eigvalsh(self.S_tau).min() < -1e-12:
+            raise ValueError("Scenario.S_tau must be symmetric positive semidefinite")
+        if not (self.dl_rate_max > 0.0):  # also rejects nan
+            raise ValueError(f"Scenario.dl_rate_max must be > 0 (inf = no limit), got {self.dl_rate_max}")
 
     # --- presets --------------------------------------------------------------------
     @classmethod
@@ -166,6 +188,14 @@ class Scenario:
     def u_max(self) -> Arr:
         """Upper control bounds [dl_max, tau_max]."""
         return np.concatenate([[self.dl_max], self.tau_max])
+
+    @property
+    def S(self) -> Arr:
+        """Weight blockdiag(S_l, S_tau) on u itself (deviation from the equilibrium control)."""
+        S = np.zeros((4, 4))
+        S[0, 0] = self.S_l
+        S[1:, 1:] = self.S_tau
+        return S
 
     @property
     def R(self) -> Arr:
@@ -262,4 +292,7 @@ def _toml_value(v: Any) -> str:
         return "true" if v else "false"
     if isinstance(v, int):
         return str(v)
-    return repr(float(v))  # repr round-trips a float exactly
+    f = float(v)
+    if np.isinf(f):
+        return "inf" if f > 0 else "-inf"
+    return repr(f)  # repr round-trips a float exactly

@@ -5,6 +5,7 @@
 // for the next sample. step() does both. Nothing on this path allocates or throws.
 #pragma once
 
+#include <limits>
 #include <vector>
 
 #include "tsr_rt/model.hpp"
@@ -31,8 +32,12 @@ struct ControllerConfig {
   Mat44 R = Mat44::Identity();       // weight on control increments, blockdiag(R_l, R_tau)
   Vec4 u_min = Vec4::Constant(-1.0); // [0, tau_min]
   Vec4 u_max = Vec4::Constant(1.0);  // [dl_max, tau_max]
+  Mat44 S = Mat44::Zero();           // weight on u itself: deviation from the equilibrium control 0
   double terminal_weight = 0.0;      // adds terminal_weight * Q on x(N)
   double terminal_soft = 0.0;        // soft x(N) = 0: adds terminal_soft * I on x(N)
+  bool terminal_riccati = false;     // adds the DARE solution at the equilibrium on x(N)
+  bool stage_from_one = false;       // stage cost on x(1)..x(N) instead of Eq. 9's x(0)..x(N-1)
+  double dl_rate_max = std::numeric_limits<double>::infinity();  // |dl(n)-dl(n-1)| <= this * dT
   int max_sqp_iter = 1;              // 1 = real-time iteration; more iterates to convergence
   double sqp_tol = 1e-10;            // stop iterating when max |du| is below this
   int qp_max_iter = 500;
@@ -92,6 +97,9 @@ class Controller {
   const double* qp_upper() const noexcept { return ub_.data(); }
   const double* qp_solution() const noexcept { return dz_.data(); }
 
+  // Terminal weight from the discrete Riccati equation (zero unless terminal_riccati).
+  const Mat66& riccati_weight() const noexcept { return P_riccati_; }
+
   // Bytes this instance occupies: the object plus every buffer it allocated at construction.
   std::size_t memory_bytes() const noexcept;
 
@@ -99,13 +107,18 @@ class Controller {
   void linearize(const Vec6& x0) noexcept;
   void condense() noexcept;
   Vec4 clip(const Vec4& u) const noexcept;
+  Vec4 clip_output(const Vec4& u) const noexcept;  // bounds and the TM rate limit vs u_prev
+  void riccati_terminal();
   Vec4 safe_control() const noexcept;
   double predicted_cost(const Vec6& x0) noexcept;
 
   ControllerConfig cfg_;
   Model model_;
   int n_;  // QP size 4N
-  Mat66 P_;
+  Mat66 P_;   // terminal weight on x(N) (terminal options)
+  Mat66 PN_;  // everything weighting x(N): P_, plus Q when stage_from_one
+  Mat66 P_riccati_ = Mat66::Zero();
+  int rows_ = 0;  // general QP rows: the TM rate limit, one per stage, when enabled
   DenseQp qp_;
   // Trajectory and linearisation (sized at construction).
   std::vector<Vec6> xbar_;   // N+1
@@ -115,6 +128,7 @@ class Controller {
   std::vector<Mat66> Phi_, Lam_;  // N+1
   std::vector<Mat64> Gam_, Y_;    // N+1 (one column block at a time)
   std::vector<double> H_, g0_, M_, g_, lb_, ub_, dz_;
+  std::vector<double> Arows_, lbA_, ubA_;
   Vec4 u_prev_ = Vec4::Zero();
   Vec6 x_last_ = Vec6::Zero();
   bool have_last_ = false;

@@ -46,6 +46,11 @@ typedef struct tsr_rt_params {
   double tau_max[3];
   double terminal_weight;  /* adds terminal_weight * Q on x(N) (0 = off, as in the paper) */
   double terminal_soft;    /* soft x(N) = 0: adds terminal_soft * I on x(N) (0 = off) */
+  double S_l;              /* weight on dl itself (deviation from 0); 0 = off */
+  double S_tau[9];         /* weight on tau_F itself, positive semidefinite; 0 = off */
+  int terminal_riccati;    /* 1: add the DARE solution at the equilibrium on x(N) */
+  int stage_from_one;      /* 1: stage cost on x(1..N) instead of Eq. 9's x(0..N-1) */
+  double dl_rate_max;      /* TM speed limit [m/s] as hard QP rows; INFINITY = off */
   int max_sqp_iter;        /* 1 = real-time iteration */
   int qp_max_iter;         /* cap on QP active-set changes per solve */
 } tsr_rt_params;

@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "tsr_rt/controller.hpp"
+#include "tsr_rt/equilibrium.hpp"
 #include "tsr_rt/model.hpp"
 #include "tsr_rt/mrp.hpp"
 #include "tsr_rt/qp.hpp"
@@ -40,6 +41,7 @@ py::dict info_dict(const StepInfo& i) {
   d["feedback_time"] = i.feedback_time;
   d["relinearized"] = i.relinearized;
   d["clipped"] = i.clipped;
+  d["slack"] = i.slack;
   d["x"] = Vec6(i.x);
   return d;
 }
@@ -67,6 +69,14 @@ PYBIND11_MODULE(_core, mod) {
     m.step_jac(x, u, xn, A, B);
     return py::make_tuple(xn, A, B);
   }, py::arg("x"), py::arg("u"), py::arg("p"), "F(x, u, p) and its Jacobians A = dF/dx, B = dF/du.");
+
+  mod.def("equilibrium", [](const Vec3& arm, const Vec3& T, const Vec3& reference, double twist) {
+    Vec3 s;
+    if (!equilibrium(arm, T, reference, twist, s))
+      throw std::invalid_argument("equilibrium undefined: zero or non-finite lever arm or tension");
+    return s;
+  }, py::arg("arm"), py::arg("T"), py::arg("reference"), py::arg("twist"),
+     "Smallest-rotation equilibrium of Eq. 3 from `reference`, turned by `twist` (C++).");
 
   // --- QP ----------------------------------------------------------------------------
   py::class_<DenseQp>(mod, "DenseQp")
@@ -127,7 +137,10 @@ PYBIND11_MODULE(_core, mod) {
       .def_readwrite("max_sqp_iter", &ControllerConfig::max_sqp_iter)
       .def_readwrite("sqp_tol", &ControllerConfig::sqp_tol)
       .def_readwrite("qp_max_iter", &ControllerConfig::qp_max_iter)
-      .def_readwrite("relinearize_threshold", &ControllerConfig::relinearize_threshold);
+      .def_readwrite("relinearize_threshold", &ControllerConfig::relinearize_threshold)
+      .def_readwrite("slack_tension", &ControllerConfig::slack_tension)
+      .def_readwrite("follow_tension", &ControllerConfig::follow_tension)
+      .def_readwrite("max_measured_rate", &ControllerConfig::max_measured_rate);
 
   py::class_<Controller>(mod, "Controller")
       .def(py::init<const ControllerConfig&>(), py::arg("config"))
@@ -141,7 +154,8 @@ PYBIND11_MODULE(_core, mod) {
         StepInfo info; c.prepare(&info); return info.prepare_time;
       })
       .def("reset", [](Controller& c, const Vec4& u) { c.reset(u); }, py::arg("u_prev"))
-      .def("set_tension", [](Controller& c, const Vec3& T) { c.set_tension(T); })
+      .def("set_tension", [](Controller& c, const Vec3& T) { return c.set_tension(T); })
+      .def_property_readonly("sigma_eq", [](const Controller& c) { return Vec3(c.sigma_eq()); })
       .def("error_state", &Controller::error_state)
       .def("plan", [](const Controller& c) {
         Eigen::MatrixXd P(c.config().N, kNu);

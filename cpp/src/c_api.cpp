@@ -69,6 +69,7 @@ void to_info(const StepInfo& s, tsr_rt_info* out) {
   out->sqp_iterations = s.sqp_iterations;
   out->relinearized = s.relinearized ? 1 : 0;
   out->clipped = s.clipped ? 1 : 0;
+  out->slack = s.slack ? 1 : 0;
   out->cost = s.cost;
   out->prepare_time = s.prepare_time;
   out->feedback_time = s.feedback_time;

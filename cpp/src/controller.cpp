@@ -9,6 +9,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "tsr_rt/equilibrium.hpp"
 #include "tsr_rt/mrp.hpp"
 
 namespace tsr_rt {
@@ -74,7 +75,11 @@ Controller::Controller(const ControllerConfig& cfg)
               -1e-12 * std::max(1.0, cfg.S.cwiseAbs().maxCoeff()),
           "S must be positive semidefinite");
   require(cfg.dl_rate_max > 0.0, "dl_rate_max must be > 0 (infinity = no limit)");
+  require(cfg.slack_tension >= 0.0 && cfg.max_measured_rate > 0.0, "slack_tension >= 0 and max_measured_rate > 0");
   model_.set_params(mp);
+  arm_ = mp.C + mp.l0 * tm_axis(mp.alpha, mp.beta);
+  require(arm_.norm() > 1e-9, "the lever arm BN0 = C + l0 a must be nonzero");
+  slack_ = mp.T.norm() < cfg.slack_tension;
   if (cfg.terminal_riccati) riccati_terminal();
   P_ = cfg.terminal_weight * cfg.Q + cfg.terminal_soft * Mat66::Identity() + P_riccati_;
   PN_ = P_ + (cfg.stage_from_one ? cfg.Q : Mat66::Zero());
@@ -166,12 +171,20 @@ void Controller::reset(const Vec4& u_prev) noexcept {
   prepared_ = false;
 }
 
-void Controller::set_tension(const Vec3& T) noexcept {
-  ModelParams mp = cfg_.model;
+bool Controller::set_tension(const Vec3& T) noexcept {
+  if (!T.allFinite()) return false;
+  ModelParams& mp = cfg_.model;
+  slack_ = T.norm() < cfg_.slack_tension;
+  // Only the direction sets the equilibrium; keep it while slack (no direction to follow).
+  if (cfg_.follow_tension && !slack_ && mp.T.norm() > 0.0 &&
+      T.normalized().cross(mp.T.normalized()).norm() > 1e-12) {
+    Vec3 s;
+    if (equilibrium(arm_, T, mp.sigma_eq, 0.0, s)) mp.sigma_eq = s;
+  }
   mp.T = T;
-  cfg_.model = mp;
   model_.set_params(mp);
   prepared_ = false;
+  return true;
 }
 
 Vec6 Controller::error_state(const Vec3& sigma, const Vec3& omega) const noexcept {
@@ -303,7 +316,9 @@ double Controller::predicted_cost(const Vec6& x0) noexcept {
 Status Controller::feedback(const Vec3& sigma, const Vec3& omega, Vec4& u, StepInfo& info) noexcept {
   const auto t0 = Clock::now();
   info = StepInfo{};
-  if (!all_finite(sigma.data(), 3) || !all_finite(omega.data(), 3)) {
+  info.slack = slack_;
+  if (!all_finite(sigma.data(), 3) || !all_finite(omega.data(), 3) ||
+      omega.cwiseAbs().maxCoeff() > cfg_.max_measured_rate) {
     u = safe_control();
     info.status = Status::kInvalidMeasurement;
     info.feedback_time = seconds_since(t0);
@@ -367,6 +382,13 @@ Status Controller::feedback(const Vec3& sigma, const Vec3& omega, Vec4& u, StepI
     }
     linearize(x0);
     condense();
+  }
+  bool plan_ok = true;
+  for (const auto& ub : ubar_) plan_ok = plan_ok && ub.allFinite();
+  if (!plan_ok) {
+    // Cannot happen with finite data; if it does, fall back to the safe control.
+    for (auto& ub : ubar_) ub = safe_control();
+    status = Status::kQpNumericalFailure;
   }
   const Vec4 planned = ubar_[0];
   u = clip_output(planned);

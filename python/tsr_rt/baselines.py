@@ -27,6 +27,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import mrp
+from .equilibria import equilibrium_from
+from .geometry import lever_arm
 from .controller import _vec
 from .scenario import Scenario
 
@@ -211,8 +213,15 @@ class IpoptController:
             return
         T = _vec("tension", tension, 3)
         if not np.array_equal(T, self._tension):
+            # Same rule as the C++ controller (ControllerConfig::follow_tension, slack_tension
+            # = 1 N): a new direction moves sigma_eq to the nearest equilibrium of it.
+            old = self._tension / np.linalg.norm(self._tension)
+            if np.linalg.norm(T) >= 1.0 and np.linalg.norm(np.cross(T / np.linalg.norm(T), old)) > 1e-12:
+                s = self.scenario
+                arm = lever_arm(s.C, s.alpha, s.beta, s.l0)
+                self._sigma_eq = mrp.shortest(equilibrium_from(arm, T, reference=self._sigma_eq))
             self._tension = T
-            self._p = np.asarray(self.scenario.param_vector(T=T), dtype=float)
+            self._p = np.asarray(self.scenario.param_vector(T=T, sigma_eq=self._sigma_eq), dtype=float)
 
     def _rollout(self, x0: Arr, U: Arr) -> Arr:
         X = np.empty((self._N, self._nx))
@@ -226,8 +235,8 @@ class IpoptController:
              ) -> tuple[Arr, IpoptInfo]:
         """Solve the OCP at the measurement; returns (u, info). ``tension`` (LVLH, N) replaces
         the scenario's from this step on."""
+        self._set_tension(tension)  # first: a new direction moves sigma_eq, hence x0
         x0 = self.error_state(sigma, omega)
-        self._set_tension(tension)
         U0 = self._U
         X0 = self._rollout(x0, U0)
         w0 = np.hstack([U0, X0]).ravel()

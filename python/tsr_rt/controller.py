@@ -26,7 +26,8 @@ class StepInfo:
     prepare_time: float     # of the preparation run by this call (0 if none)
     feedback_time: float
     relinearized: bool      # the feedback had to linearise at the measurement
-    clipped: bool           # a non-optimal QP iterate was clipped to the bounds
+    clipped: bool           # the output was clipped to the bounds or the TM rate limit
+    slack: bool             # the last tension is below the slack threshold: thrusters only
     x: Arr                  # the error state [sigma_e, omega_e] used
 
     @property
@@ -136,6 +137,11 @@ class Controller:
     def memory_bytes(self) -> int:
         """Bytes of the C++ controller instance and all its buffers."""
         return int(self._c.memory_bytes)
+
+    @property
+    def sigma_eq(self) -> Arr:
+        """The equilibrium the controller regulates to (moves with the tension direction)."""
+        return np.array(self._c.sigma_eq)
 
     def plan(self) -> Arr:
         """The current control plan, shape (N, 4)."""

@@ -7,17 +7,11 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import mrp
+from . import _core, mrp
 from .geometry import lever_arm
 
 if TYPE_CHECKING:
     from .scenario import Scenario
-
-
-def _rotation(axis: NDArray[np.float64], angle: float) -> NDArray[np.float64]:
-    """Active rotation matrix (rotates vectors) about a unit axis."""
-    K = mrp.skew(axis)
-    return np.eye(3) + np.sin(angle) * K + (1.0 - np.cos(angle)) * (K @ K)
 
 
 def equilibrium(scenario: "Scenario", twist: float | None = None,
@@ -47,24 +41,10 @@ def equilibrium_from(arm: ArrayLike, T: ArrayLike, twist: float | None = None,
         raise ValueError("equilibrium: the lever arm BN0 is zero; every attitude is an equilibrium")
     if nt < 1e-12:
         raise ValueError("equilibrium: the tension T is zero; the equilibrium is undefined")
-    b = arm / na
-    R_ref = np.eye(3) if reference is None else mrp.dcm(reference)
-    v = R_ref @ (T / nt)  # tether direction in body axes at the reference attitude
-    axis = np.cross(v, b)
-    sin_a, cos_a = np.linalg.norm(axis), float(np.clip(v @ b, -1.0, 1.0))
-    if sin_a < 1e-12:
-        if cos_a > 0.0:
-            R_d = np.eye(3)
-        else:  # antiparallel: any half turn about an axis normal to b
-            e = np.eye(3)[int(np.argmin(np.abs(b)))]
-            n = np.cross(b, e)
-            R_d = _rotation(n / np.linalg.norm(n), np.pi)
-    else:
-        R_d = _rotation(axis / sin_a, float(np.arctan2(sin_a, cos_a)))
-    R = R_d @ R_ref
-    if twist:
-        R = _rotation(b, float(twist)) @ R
-    return mrp.from_dcm(R)
+    ref = np.zeros(3) if reference is None else np.asarray(reference, dtype=float)
+    # The computation lives in C++ (tsr_rt::equilibrium), which the controller also uses
+    # when a new tension direction is measured.
+    return np.array(_core.equilibrium(arm, T, ref, float(twist or 0.0)))
 
 
 def residual_torque(scenario: "Scenario", sigma_eq: ArrayLike) -> NDArray[np.float64]:

@@ -205,15 +205,17 @@ class Scenario:
         R[1:, 1:] = self.R_tau
         return R
 
-    def param_vector(self, T: Arr | None = None) -> Arr:
-        """The generated model's parameter vector p (layout from the compiled core)."""
+    def param_vector(self, T: Arr | None = None, sigma_eq: Arr | None = None) -> Arr:
+        """The generated model's parameter vector p (layout from the compiled core);
+        T and sigma_eq override the scenario's."""
         from ._core import PARAM_LAYOUT
 
         J = self.J
         values: dict[str, Any] = {
             "J": [J[0, 0], J[1, 1], J[2, 2], J[0, 1], J[0, 2], J[1, 2]],
             "C": self.C, "alpha": self.alpha, "beta": self.beta, "l0": self.l0,
-            "T": self.T if T is None else T, "sigma_eq": self.equilibrium_mrp(),
+            "T": self.T if T is None else T,
+            "sigma_eq": self.equilibrium_mrp() if sigma_eq is None else sigma_eq,
             "dT": self.dT, "m": float(self.m),
         }
         parts = []

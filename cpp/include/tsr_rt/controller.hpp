@@ -42,6 +42,13 @@ struct ControllerConfig {
   double sqp_tol = 1e-10;            // stop iterating when max |du| is below this
   int qp_max_iter = 500;
   double relinearize_threshold = 0.25;  // max |sigma_e - predicted| before re-linearising
+  // Tension handling (set_tension): below slack_tension [N] the tether counts as slack, the
+  // equilibrium is held and only the thrusters have authority. With follow_tension, a new
+  // tension direction moves sigma_eq to the nearest equilibrium of the new direction.
+  double slack_tension = 1.0;
+  bool follow_tension = true;
+  // A measured |omega| above this [rad/s] is treated as invalid (no debris tumbles that fast).
+  double max_measured_rate = 10.0;
 };
 
 struct StepInfo {
@@ -54,6 +61,7 @@ struct StepInfo {
   double feedback_time = 0.0;  // seconds, steady clock
   bool relinearized = false;   // feedback had to linearise at the measurement
   bool clipped = false;        // output was clipped to the bounds (non-optimal QP only)
+  bool slack = false;          // the last set tension is below slack_tension
   Vec6 x = Vec6::Zero();       // error state used (sigma_e in the |sigma_e| <= 1 set)
 };
 
@@ -76,8 +84,11 @@ class Controller {
   // feedback() then prepare() for the next sample.
   Status step(const Vec3& sigma, const Vec3& omega, Vec4& u, StepInfo& info) noexcept;
 
-  // New tension (LVLH); the next feedback re-linearises with it.
-  void set_tension(const Vec3& T) noexcept;
+  // New tension measurement (LVLH). The next feedback re-linearises with it; see
+  // ControllerConfig::follow_tension and slack_tension. Non-finite T is ignored (returns false).
+  bool set_tension(const Vec3& T) noexcept;
+  const Vec3& sigma_eq() const noexcept { return cfg_.model.sigma_eq; }
+  bool slack() const noexcept { return slack_; }
 
   // Error state of Eq. 4 in the |sigma_e| <= 1 set.
   Vec6 error_state(const Vec3& sigma, const Vec3& omega) const noexcept;
@@ -132,6 +143,8 @@ class Controller {
   Vec4 u_prev_ = Vec4::Zero();
   Vec6 x_last_ = Vec6::Zero();
   bool have_last_ = false;
+  bool slack_ = false;
+  Vec3 arm_ = Vec3::Zero();  // BN0, for re-solving the equilibrium
   bool prepared_ = false;
 };
 

@@ -3,6 +3,9 @@
 
 #include <Eigen/Geometry>
 
+#include <algorithm>
+#include <cmath>
+
 #include "tsr_rt/types.hpp"
 
 namespace tsr_rt::mrp {
@@ -19,6 +22,33 @@ inline Mat3 dcm(const Vec3& s) noexcept {
   const double d = (1.0 + s2) * (1.0 + s2);
   const Mat3 S = skew(s);
   return Mat3::Identity() - (4.0 * (1.0 - s2) / d) * S + (8.0 / d) * (S * S);
+}
+
+// The MRP with |s| <= 1 whose dcm() is R (through the quaternion, Shepperd's method).
+inline Vec3 from_dcm(const Mat3& C) noexcept {
+  const double tr = C.trace();
+  const double cand[4] = {tr, C(0, 0), C(1, 1), C(2, 2)};
+  int i = 0;
+  for (int k = 1; k < 4; ++k)
+    if (cand[k] > cand[i]) i = k;
+  double q0;
+  Vec3 q;
+  if (i == 0) {
+    q0 = 0.5 * std::sqrt(1.0 + tr);
+    q = Vec3(C(1, 2) - C(2, 1), C(2, 0) - C(0, 2), C(0, 1) - C(1, 0)) / (4.0 * q0);
+  } else {
+    const int a = i - 1, b = i % 3, c = (i + 1) % 3;
+    const double qa = 0.5 * std::sqrt(std::max(1.0 + 2.0 * C(a, a) - tr, 0.0));
+    q(a) = qa;
+    q0 = (C(b, c) - C(c, b)) / (4.0 * qa);
+    q(b) = (C(a, b) + C(b, a)) / (4.0 * qa);
+    q(c) = (C(a, c) + C(c, a)) / (4.0 * qa);
+  }
+  if (q0 < 0.0) {
+    q0 = -q0;
+    q = -q;
+  }
+  return q / (1.0 + q0);
 }
 
 // Eq. 5: sigma (x) sigma_ref^-1, the attitude of sigma relative to sigma_ref.

@@ -20,7 +20,8 @@ typedef enum tsr_rt_status {
   TSR_RT_QP_ITERATION_LIMIT = 1,    /* QP stopped at its cap; u is the in-bounds clipped iterate */
   TSR_RT_QP_INFEASIBLE = 2,         /* QP infeasible (not expected with box bounds); u = held plan */
   TSR_RT_QP_NUMERICAL_FAILURE = 3,  /* QP failed numerically; u = held plan, in bounds */
-  TSR_RT_INVALID_MEASUREMENT = 4,   /* non-finite sigma/omega; u = hold dl, zero thrust (in bounds) */
+  TSR_RT_INVALID_MEASUREMENT = 4,   /* non-finite sigma/omega or |omega| > 10 rad/s; u = hold dl,
+                                       zero thrust (in bounds); the next good one recovers */
   TSR_RT_NOT_CONVERGED = 5,         /* max_sqp_iter > 1 and the SQP did not converge; u in bounds */
   TSR_RT_INVALID_ARGUMENT = 100,    /* null pointer or non-finite argument; nothing changed */
   TSR_RT_INVALID_PARAMS = 101,      /* tsr_rt_create: the parameters are unusable (see message) */
@@ -61,7 +62,8 @@ typedef struct tsr_rt_info {
   int qp_iterations;
   int sqp_iterations;
   int relinearized;      /* 1 if feedback had to linearise at the measurement */
-  int clipped;           /* 1 if a non-optimal QP iterate was clipped to the bounds */
+  int clipped;           /* 1 if the output had to be clipped to the bounds or rate limit */
+  int slack;             /* 1 if the last tension is below the slack threshold (thrusters only) */
   double cost;           /* predicted cost (Eq. 9), NaN if the QP failed */
   double prepare_time;   /* seconds */
   double feedback_time;  /* seconds */
@@ -87,7 +89,8 @@ tsr_rt_status tsr_rt_feedback(tsr_rt_controller* c, const double sigma[3], const
 tsr_rt_status tsr_rt_prepare(tsr_rt_controller* c, tsr_rt_info* info);
 /* Forget the plan; u_prev (may be NULL for zero) is the control applied before the next step. */
 tsr_rt_status tsr_rt_reset(tsr_rt_controller* c, const double u_prev[4]);
-/* New tension vector (LVLH); the next feedback re-linearises. */
+/* New tension measurement (LVLH); the next feedback re-linearises. Its direction moves the
+ * equilibrium to the nearest one of the new direction; below 1 N the tether counts as slack. */
 tsr_rt_status tsr_rt_set_tension(tsr_rt_controller* c, const double T[3]);
 
 const char* tsr_rt_status_string(tsr_rt_status s);

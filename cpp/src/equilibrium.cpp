@@ -1,0 +1,47 @@
+#include "tsr_rt/equilibrium.hpp"
+
+#include <cmath>
+
+#include "tsr_rt/mrp.hpp"
+
+namespace tsr_rt {
+
+namespace {
+// Active rotation (rotates vectors) by `angle` about the unit `axis`.
+Mat3 rotation(const Vec3& axis, double angle) noexcept {
+  const Mat3 K = mrp::skew(axis);
+  return Mat3::Identity() + std::sin(angle) * K + (1.0 - std::cos(angle)) * (K * K);
+}
+}  // namespace
+
+bool equilibrium(const Vec3& arm, const Vec3& T, const Vec3& reference, double twist,
+                 Vec3& sigma) noexcept {
+  if (!arm.allFinite() || !T.allFinite() || !reference.allFinite() || !std::isfinite(twist)) return false;
+  const double na = arm.norm(), nt = T.norm();
+  if (na < 1e-12 || nt < 1e-12) return false;
+  const Vec3 b = arm / na;
+  const Mat3 R_ref = mrp::dcm(reference);
+  const Vec3 v = R_ref * (T / nt);  // tether direction in body axes at the reference attitude
+  const Vec3 axis = v.cross(b);
+  const double s = axis.norm();
+  const double c = std::min(1.0, std::max(-1.0, v.dot(b)));
+  Mat3 R_d;
+  if (s < 1e-12) {
+    if (c > 0.0) {
+      R_d.setIdentity();
+    } else {  // antiparallel: a half turn about any axis normal to b
+      Eigen::Index i;
+      b.cwiseAbs().minCoeff(&i);
+      const Vec3 n = b.cross(Vec3::Unit(i));
+      R_d = rotation(n.normalized(), std::acos(-1.0));
+    }
+  } else {
+    R_d = rotation(axis / s, std::atan2(s, c));
+  }
+  Mat3 R = R_d * R_ref;
+  if (twist != 0.0) R = rotation(b, twist) * R;
+  sigma = mrp::from_dcm(R);
+  return true;
+}
+
+}  // namespace tsr_rt

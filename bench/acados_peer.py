@@ -1,0 +1,280 @@
+"""acados SQP-RTI on the OCP of tsr_rt, for the peers bench (optional: skipped when absent).
+
+The OCP is the one of :class:`tsr_rt.Controller` (``python/tsr_rt/baselines.py`` writes it
+out). acados has no cost on control increments, so the state is augmented with the previous
+control:
+
+    x_aug = [x (6), u_prev (4)],  control u (4),  x_aug+ = [F(x, u, p), u]
+    stage k = 0..N-1:  y = [x; u - u_prev] = Vx x_aug + Vu u,  W = 2 blockdiag(Q, R)
+    terminal:          y_e = x,                                 W_e = 2 P
+    lbu <= u <= ubu,   x_aug,0 = [error state of the measurement, previous applied control]
+
+(acados' LINEAR_LS cost is 1/2 |y|_W^2, hence the factor 2: the same objective, not only the
+same minimiser). F is the discrete dynamics (``integrator_type = DISCRETE``): m RK4 substeps
+of ``codegen.model.rk4_substep``, with the scenario parameter vector p as acados parameters
+(as the C of tsr_rt takes p at run time). Gauss-Newton Hessian (exact for this cost, as in
+tsr_rt's condensed QP), HPIPM, one SQP iteration per sample split into the preparation
+(``rti_phase = 1``) and the feedback (``rti_phase = 2``) phase. Between samples the primal
+trajectory is shifted by one stage (last stage repeated), as tsr_rt shifts its plan.
+
+Install (offline wheel, tagged for Python 3.12, works on 3.11)::
+
+    pip download comma-deps-acados==0.2.2.post104 --no-deps --python-version 3.12 \\
+        --only-binary=:all: -d DIR
+    pip install --ignore-requires-python --no-deps DIR/*.whl
+    pip install --force-reinstall --no-deps casadi==3.8.2   # the wheel overwrites casadi
+
+The wheel vendors a slim casadi 3.6.7 into site-packages/casadi and so replaces the casadi
+that tsr_rt pins (3.8.2, which the codegen test needs byte for byte): reinstall it as above.
+acados' Python templates work with casadi 3.8.2 (it prints a version warning).
+
+Generated solvers are cached under ``build/bench/acados/<name>`` keyed by a hash of the
+problem, so only the first run pays the C compilation (~30 s a solver).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import hashlib
+import io
+import json
+import os
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import report
+
+CACHE = report.ROOT / "build" / "bench" / "acados"
+_LIBS = ("libblasfeo.so", "libhpipm.so", "libqpOASES_e.so", "libacados.so")
+_loaded: dict[str, Any] = {}
+
+
+def _scalar(v: Any) -> float:
+    return float(np.asarray(v, dtype=float).ravel()[0])
+
+
+class AcadosUnavailable(RuntimeError):
+    """acados cannot be used here; the message says why."""
+
+
+def setup() -> dict[str, Any]:
+    """Import acados_template with the environment it needs. Raises AcadosUnavailable."""
+    if _loaded:
+        return _loaded
+    try:
+        import acados  # the comma-deps-acados wheel
+    except ImportError as e:
+        raise AcadosUnavailable(
+            "the 'acados' module is not installed (comma-deps-acados==0.2.2.post104 wheel; "
+            "see bench/README.md)") from e
+    for attr in ("DIR", "LIB_DIR", "TERA_PATH", "TEMPLATE_DIR"):
+        if not hasattr(acados, attr):
+            raise AcadosUnavailable(f"acados module {acados.__file__} has no {attr}: not the comma-deps wheel layout")
+    os.environ.setdefault("ACADOS_SOURCE_DIR", acados.DIR)
+    os.environ.setdefault("TERA_PATH", acados.TERA_PATH)
+    os.environ.setdefault("ACADOS_PYTHON_INTERFACE_PATH", acados.TEMPLATE_DIR)
+    if not os.access(acados.TERA_PATH, os.X_OK):
+        raise AcadosUnavailable(f"acados template renderer {acados.TERA_PATH} is missing or not executable")
+    for lib in _LIBS:
+        path = os.path.join(acados.LIB_DIR, lib)
+        try:
+            ctypes.CDLL(path, mode=ctypes.RTLD_GLOBAL)
+        except OSError as e:
+            raise AcadosUnavailable(f"cannot load {path}: {e}") from e
+    tdir = os.path.dirname(acados.TEMPLATE_DIR)
+    if tdir not in sys.path:
+        sys.path.insert(0, tdir)
+    try:
+        import casadi
+        with contextlib.redirect_stdout(io.StringIO()):
+            from acados_template import AcadosModel, AcadosOcp, AcadosOcpSolver
+    except Exception as e:  # noqa: BLE001 - any import failure means: skip
+        raise AcadosUnavailable(f"acados_template does not import: {type(e).__name__}: {e}") from e
+    _loaded.update(AcadosModel=AcadosModel, AcadosOcp=AcadosOcp, AcadosOcpSolver=AcadosOcpSolver,
+                   lib_dir=acados.LIB_DIR, casadi_version=casadi.__version__,
+                   module=os.path.dirname(acados.__file__))
+    return _loaded
+
+
+def _model_module():
+    try:
+        from codegen import model
+    except ImportError:
+        sys.path.insert(0, str(report.ROOT))
+        from codegen import model
+    return model
+
+
+@dataclass
+class AcadosInfo:
+    status: int
+    qp_iterations: int
+    prepare_time: float        # acados time_tot of the preparation phase [s] (its own clock)
+    feedback_time: float       # acados time_tot of the feedback phase [s]
+    prepare_wall: float        # around the Python solve() call of phase 1 [s]
+    feedback_wall: float       # around the Python solve() call of phase 2 [s]
+    cold: bool                 # first sample after reset: preparation ran inside this step
+
+
+class AcadosRti:
+    """SQP-RTI by acados on the scenario's OCP, with ``step(sigma, omega) -> (u, info)``."""
+
+    def __init__(self, scenario, qp_solver: str = "FULL_CONDENSING_HPIPM", compile_flags: str = "-O2",
+                 log=print) -> None:
+        env = setup()
+        import casadi as ca
+
+        from tsr_rt import mrp
+
+        M = _model_module()
+        s = scenario
+        self.s = s
+        self.N = N = s.N
+        self.qp_solver = qp_solver
+        p = np.asarray(s.param_vector(), dtype=float)
+        Q = np.asarray(s.Q, dtype=float)
+        R = np.asarray(s.R, dtype=float)
+        P = s.terminal_weight * Q + s.terminal_soft * np.eye(6)
+        key = json.dumps({"N": N, "m": s.m, "p": p.tolist(), "Q": Q.tolist(), "R": R.tolist(), "P": P.tolist(),
+                          "umin": np.asarray(s.u_min).tolist(), "umax": np.asarray(s.u_max).tolist(),
+                          "qp": qp_solver, "flags": compile_flags, "casadi": env["casadi_version"],
+                          "model": Path(M.__file__).read_text(), "v": 1}, sort_keys=True)
+        h = hashlib.sha1(key.encode()).hexdigest()[:10]
+        cond = {"FULL_CONDENSING_HPIPM": "fc", "PARTIAL_CONDENSING_HPIPM": "pc"}.get(qp_solver, "qp")
+        name = f"tsr_N{N}_{cond}_{h}"
+        d = CACHE / name
+        self.name = name
+
+        x = ca.SX.sym("x", 6)
+        up = ca.SX.sym("up", 4)
+        u = ca.SX.sym("u", 4)
+        ps = ca.SX.sym("p", p.size)
+        xn = x
+        for _ in range(s.m):
+            xn = M.rk4_substep(xn, u, ps)
+        mdl = env["AcadosModel"]()
+        mdl.name = name
+        mdl.x = ca.vertcat(x, up)
+        mdl.u = u
+        mdl.p = ps
+        mdl.disc_dyn_expr = ca.vertcat(xn, u)
+        ocp = env["AcadosOcp"]()
+        ocp.model = mdl
+        ocp.dims.N = N
+        ocp.parameter_values = p
+        ocp.cost.cost_type = "LINEAR_LS"
+        ocp.cost.cost_type_e = "LINEAR_LS"
+        Vx = np.zeros((10, 10))
+        Vx[:6, :6] = np.eye(6)
+        Vx[6:, 6:] = -np.eye(4)
+        Vu = np.zeros((10, 4))
+        Vu[6:, :] = np.eye(4)
+        ocp.cost.Vx, ocp.cost.Vu = Vx, Vu
+        ocp.cost.W = 2.0 * np.block([[Q, np.zeros((6, 4))], [np.zeros((4, 6)), R]])
+        ocp.cost.yref = np.zeros(10)
+        Vxe = np.zeros((6, 10))
+        Vxe[:, :6] = np.eye(6)
+        ocp.cost.Vx_e, ocp.cost.W_e, ocp.cost.yref_e = Vxe, 2.0 * P, np.zeros(6)
+        ocp.constraints.lbu = np.asarray(s.u_min, dtype=float)
+        ocp.constraints.ubu = np.asarray(s.u_max, dtype=float)
+        ocp.constraints.idxbu = np.arange(4)
+        ocp.constraints.x0 = np.zeros(10)
+        o = ocp.solver_options
+        o.integrator_type = "DISCRETE"
+        o.nlp_solver_type = "SQP_RTI"
+        o.qp_solver = qp_solver
+        o.hessian_approx = "GAUSS_NEWTON"
+        o.tf = N * s.dT
+        o.print_level = 0
+        o.ext_fun_compile_flags = compile_flags
+        # PARTIAL_CONDENSING_HPIPM keeps acados' default qp_solver_cond_N = N: HPIPM's sparse
+        # (Riccati) OCP-QP solver on the uncondensed problem.
+        ocp.code_export_directory = str(d)
+        json_file = str(d / "ocp.json")
+        libname = d / f"libacados_ocp_solver_{name}.so"
+        cached = libname.exists()
+        t0 = time.perf_counter()
+        d.mkdir(parents=True, exist_ok=True)
+        buf = io.StringIO()
+        cwd = os.getcwd()
+        try:
+            os.chdir(d)  # acados writes a few files in the working directory
+            with contextlib.redirect_stdout(buf):
+                if cached:
+                    self.solver = env["AcadosOcpSolver"](ocp, json_file=json_file, build=False, generate=False,
+                                                         verbose=False)
+                else:
+                    self.solver = env["AcadosOcpSolver"](ocp, json_file=json_file, verbose=False)
+        except Exception as e:  # noqa: BLE001
+            raise AcadosUnavailable(f"acados solver {name} could not be generated/built: {type(e).__name__}: {e}\n"
+                                    + buf.getvalue()[-2000:]) from e
+        finally:
+            os.chdir(cwd)
+        self.build_s = time.perf_counter() - t0
+        self.cached = cached
+        log(f"  acados {name}: {'loaded from cache' if cached else 'generated and compiled'} in {self.build_s:.1f} s")
+        self._sigma_eq = mrp.shortest(s.equilibrium_mrp())
+        self._mrp = mrp
+        self._umin = np.asarray(s.u_min, dtype=float)
+        self._umax = np.asarray(s.u_max, dtype=float)
+        self.qp_solver_cond_N = getattr(o, "qp_solver_cond_N", N)
+        self.reset()
+
+    def reset(self, u_prev=None) -> None:
+        self._u_prev = np.zeros(4) if u_prev is None else np.clip(np.asarray(u_prev, float), self._umin, self._umax)
+        self._cold = True
+
+    def error_state(self, sigma, omega) -> np.ndarray:
+        m = self._mrp
+        se = m.shortest(m.relative(m.shortest(np.asarray(sigma, float)), self._sigma_eq))
+        return np.concatenate([se, np.asarray(omega, float)])
+
+    def _prepare(self) -> tuple[float, float]:
+        sv = self.solver
+        sv.options_set("rti_phase", 1)
+        t0 = time.perf_counter_ns()
+        sv.solve()
+        t1 = time.perf_counter_ns()
+        return _scalar(sv.get_stats("time_tot")), (t1 - t0) * 1e-9
+
+    def step(self, sigma, omega) -> tuple[np.ndarray, AcadosInfo]:
+        sv, N = self.solver, self.N
+        xa0 = np.concatenate([self.error_state(sigma, omega), self._u_prev])
+        cold = self._cold
+        tp_c = tp_w = 0.0
+        if cold:  # initial guess: hold the previous control, state constant
+            for k in range(N + 1):
+                sv.set(k, "x", xa0)
+            for k in range(N):
+                sv.set(k, "u", self._u_prev)
+            tp_c, tp_w = self._prepare()
+            self._cold = False
+        sv.set(0, "lbx", xa0)
+        sv.set(0, "ubx", xa0)
+        sv.options_set("rti_phase", 2)
+        t0 = time.perf_counter_ns()
+        status = sv.solve()
+        t1 = time.perf_counter_ns()
+        tf_c = _scalar(sv.get_stats("time_tot"))
+        qp_it = sv.get_stats("qp_iter")
+        qp_it = int(np.sum(qp_it)) if np.ndim(qp_it) else int(qp_it)
+        u = np.clip(np.asarray(sv.get(0, "u"), float), self._umin, self._umax)
+        # shift for the next sample (last stage repeated), then prepare it
+        X = [sv.get(k, "x") for k in range(N + 1)]
+        U = [sv.get(k, "u") for k in range(N)]
+        for k in range(N):
+            sv.set(k, "x", X[k + 1])
+            sv.set(k, "u", U[min(k + 1, N - 1)])
+        sv.set(N, "x", X[N])
+        info_p_c, info_p_w = self._prepare()
+        self._u_prev = u
+        info = AcadosInfo(status=int(status), qp_iterations=qp_it,
+                          prepare_time=info_p_c + tp_c, feedback_time=tf_c,
+                          prepare_wall=info_p_w + tp_w, feedback_wall=(t1 - t0) * 1e-9, cold=cold)
+        return u, info

@@ -339,6 +339,8 @@ Status Controller::feedback(const Vec3& sigma, const Vec3& omega, Vec4& u, StepI
   }
   const int n = n_;
   Status status = Status::kOk;
+  // The plan moved one stage since the last solve: so does its active set.
+  if (have_last_) qp_.shift_warm_start(kNu, rows_ > 0 ? 1 : 0);
   for (int it = 0; it < cfg_.max_sqp_iter; ++it) {
     const Vec6 dx0 = x0 - xbar_[0];
     Eigen::Map<const Eigen::MatrixXd> M(M_.data(), n, kNx);

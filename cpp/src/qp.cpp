@@ -30,6 +30,39 @@ inline bool finite_or_null(const double* v, int k, bool allow_inf) noexcept {
 }
 }  // namespace
 
+void DenseQp::shift_warm_start(int var_shift, int row_shift) noexcept {
+  const int n = n_, m = m_;
+  int q = 0;
+  const int q_old = warm_q_;
+  // Keep the shifted entries, then repeat those of the last block (the shifted plan repeats
+  // its last stage). Entries are only hints: pick_violated adds one only if it is violated.
+  for (int pass = 0; pass < 2; ++pass) {
+    for (int k = 0; k < q_old && q < n_max_; ++k) {
+      const int c = warm_c_[k];
+      const bool is_var = c < n;
+      const int shift = is_var ? var_shift : row_shift;
+      const int idx = is_var ? c : c - n;
+      const int size = is_var ? n : m;
+      int moved;
+      if (pass == 0) {
+        moved = idx - shift;
+        if (moved < 0) continue;
+      } else {
+        if (shift <= 0 || idx < size - shift) continue;
+        moved = idx;
+      }
+      tmp_c_[q] = is_var ? moved : n + moved;
+      tmp_side_[q] = warm_side_[k];
+      ++q;
+    }
+  }
+  for (int k = 0; k < q; ++k) {
+    warm_c_[k] = tmp_c_[k];
+    warm_side_[k] = tmp_side_[k];
+  }
+  warm_q_ = q;
+}
+
 const char* to_string(QpStatus s) noexcept {
   switch (s) {
     case QpStatus::kOptimal: return "optimal";
@@ -56,7 +89,10 @@ DenseQp::DenseQp(int n_max, int m_max)
       act_c_(n_max_),
       act_side_(n_max_),
       warm_c_(n_max_),
-      warm_side_(n_max_) {}
+      warm_side_(n_max_),
+      tmp_c_(n_max_),
+      tmp_side_(n_max_),
+      active_(static_cast<size_t>(n_max_) + static_cast<size_t>(m_max_)) {}
 
 QpStatus DenseQp::factorize(int n, const double* H) noexcept {
   factored_ = false;
@@ -129,11 +165,7 @@ double DenseQp::slack(int c, int side, const double* z) const noexcept {
 
 bool DenseQp::pick_violated(const double* z, int& c, int& side, double& s) const noexcept {
   const int n = n_;
-  auto is_active = [&](int ci) {
-    for (int k = 0; k < q_; ++k)
-      if (act_c_[k] == ci) return true;
-    return false;
-  };
+  auto is_active = [&](int ci) { return active_[static_cast<size_t>(ci)] != 0; };
   // Looks at constraint ci (side sd, or both if sd == 0). A side counts as violated when its
   // slack is below -tol_primal * max(1, |bound|, sum_l |a_l z_l|): the rounding error of a'z
   // grows with the size of its terms, not with the bound (a row that is a combination of
@@ -212,6 +244,7 @@ void DenseQp::add_constraint(int c, int side, double mult) noexcept {
   for (int i = 0; i <= q_; ++i) Rq[i] = d_[i];
   act_c_[q_] = c;
   act_side_[q_] = side;
+  active_[static_cast<size_t>(c)] = 1;
   u_[q_] = mult;
   ++q_;
 }
@@ -220,6 +253,7 @@ void DenseQp::drop_constraint(int k) noexcept {
   const int n = n_;
   double* R = R_.data();
   double* J = J_.data();
+  active_[static_cast<size_t>(act_c_[k])] = 0;
   for (int j = k; j < q_ - 1; ++j) {
     act_c_[j] = act_c_[j + 1];
     act_side_[j] = act_side_[j + 1];
@@ -279,6 +313,7 @@ QpStatus DenseQp::solve(int m, const double* g, const double* lb, const double* 
   A_ = A;
   lbA_ = lbA;
   ubA_ = ubA;
+  std::fill(active_.begin(), active_.begin() + n + m, static_cast<char>(0));
   std::fill(y_.begin(), y_.begin() + n + m, 0.0);
   q_ = 0;
   for (int i = 0; i < n; ++i) {

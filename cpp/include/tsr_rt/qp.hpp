@@ -65,6 +65,11 @@ class DenseQp {
   QpStatus solve(int m, const double* g, const double* lb, const double* ub, const double* A,
                  const double* lbA, const double* ubA, double* z, bool warm_start) noexcept;
 
+  // Receding horizon: re-index the stored active set (the warm start) after the variables
+  // moved var_shift places and the rows row_shift places toward the front; entries moved
+  // out are dropped and those of the last block are repeated.
+  void shift_warm_start(int var_shift, int row_shift) noexcept;
+
   // factorize() then solve().
   QpStatus solve(int n, int m, const double* H, const double* g, const double* lb,
                  const double* ub, const double* A, const double* lbA, const double* ubA,
@@ -78,7 +83,7 @@ class DenseQp {
   std::size_t buffer_bytes() const noexcept {
     auto b = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
     return b(J0_) + b(J_) + b(R_) + b(d_) + b(zdir_) + b(r_) + b(u_) + b(y_) + b(work_) + b(act_c_) +
-           b(act_side_) + b(warm_c_) + b(warm_side_);
+           b(act_side_) + b(warm_c_) + b(warm_side_) + b(tmp_c_) + b(tmp_side_) + b(active_);
   }
   const double* multipliers() const noexcept { return y_.data(); }
 
@@ -101,6 +106,8 @@ class DenseQp {
   std::vector<double> d_, zdir_, r_, u_, y_, work_;
   std::vector<int> act_c_, act_side_;        // active constraints (index, +1 lower / -1 upper)
   std::vector<int> warm_c_, warm_side_;      // active set of the previous solve
+  std::vector<int> tmp_c_, tmp_side_;
+  std::vector<char> active_;                 // per constraint: in the active set now
   int warm_q_ = 0;
 };
 

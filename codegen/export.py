@@ -8,7 +8,7 @@ from pathlib import Path
 import casadi as ca
 
 from .layout import NP, NU, NX, PARAMS, offsets
-from .model import exported_functions
+from .model import NQ, exported_functions
 
 NAME = "tsr_model"
 
@@ -21,6 +21,7 @@ def _layout_header(funcs: list[ca.Function]) -> str:
         f"#define TSR_NX {NX}",
         f"#define TSR_NU {NU}",
         f"#define TSR_NP {NP}",
+        f"#define TSR_NQ {NQ}",
     ]
     for name, (off, size) in offsets().items():
         lines.append(f"#define TSR_P_{name.upper()} {off}")

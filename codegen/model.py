@@ -56,31 +56,57 @@ def inertia(jv: ca.SX) -> tuple[ca.SX, ca.SX]:
     return J, adj / det
 
 
-def ode(x: ca.SX, u: ca.SX, p: ca.SX) -> ca.SX:
-    """Continuous error dynamics f(x, u, p) of Eq. 6 (omega_d = 0, so omega_e = omega)."""
+# Parameter-only terms, computed once per parameter set (tsr_derived) instead of at every
+# model call: J and J^-1 (6 unique entries each), BN0, the TM axis a, R(sigma_eq) T, h = dT/m.
+NQ = 22
+
+
+def derived(p: ca.SX) -> ca.SX:
+    """q(p): the parameter-only quantities the dynamics use."""
     q = unpack(p)
-    sig, w = x[0:3], x[3:6]
-    dl, tau_f = u[0], u[1:4]
     al, be = q["alpha"], q["beta"]
     axis = ca.vertcat(ca.cos(be) * ca.sin(al), ca.cos(be) * ca.cos(al), ca.sin(be))
     bn0 = q["C"] + q["l0"] * axis
-    # R(sigma) = R(sigma_e) R(sigma_eq) (NOTES.md), so the body-frame tension needs both.
-    t_body = mrp_dcm(sig) @ (mrp_dcm(q["sigma_eq"]) @ q["T"])
-    tau_t = ca.cross(bn0 + dl * axis, t_body)
-    J, Jinv = inertia(q["J"])
+    # R(sigma) = R(sigma_e) R(sigma_eq) (NOTES.md): the equilibrium part is parameter-only.
+    t_eq = mrp_dcm(q["sigma_eq"]) @ q["T"]
+    _, Jinv = inertia(q["J"])
+    jinv = ca.vertcat(Jinv[0, 0], Jinv[1, 1], Jinv[2, 2], Jinv[0, 1], Jinv[0, 2], Jinv[1, 2])
+    return ca.vertcat(q["J"], jinv, bn0, axis, t_eq, q["dT"] / q["m"])
+
+
+def _sym3(v: ca.SX) -> ca.SX:
+    return ca.vertcat(ca.horzcat(v[0], v[3], v[4]), ca.horzcat(v[3], v[1], v[5]), ca.horzcat(v[4], v[5], v[2]))
+
+
+def ode_derived(x: ca.SX, u: ca.SX, q: ca.SX) -> ca.SX:
+    """f(x, u) of Eq. 6 on the derived parameters q (omega_d = 0, so omega_e = omega)."""
+    J, Jinv = _sym3(q[0:6]), _sym3(q[6:12])
+    bn0, axis, t_eq = q[12:15], q[15:18], q[18:21]
+    sig, w = x[0:3], x[3:6]
+    dl, tau_f = u[0], u[1:4]
+    tau_t = ca.cross(bn0 + dl * axis, mrp_dcm(sig) @ t_eq)
     wdot = Jinv @ (-ca.cross(w, J @ w) + tau_t + tau_f)
     return ca.vertcat(mrp_kinematics(sig) @ w, wdot)
 
 
+def rk4_substep_derived(x: ca.SX, u: ca.SX, q: ca.SX) -> ca.SX:
+    """One RK4 substep of length h = q[21] = dT/m (Eqs. 7-8)."""
+    h = q[21]
+    k1 = h * ode_derived(x, u, q)
+    k2 = h * ode_derived(x + 0.5 * k1, u, q)
+    k3 = h * ode_derived(x + 0.5 * k2, u, q)
+    k4 = h * ode_derived(x + k3, u, q)
+    return x + (k1 + 2 * k2 + 2 * k3 + k4) / 6
+
+
+def ode(x: ca.SX, u: ca.SX, p: ca.SX) -> ca.SX:
+    """Continuous error dynamics f(x, u, p) of Eq. 6."""
+    return ode_derived(x, u, derived(p))
+
+
 def rk4_substep(x: ca.SX, u: ca.SX, p: ca.SX) -> ca.SX:
     """One RK4 substep of length dT/m (Eqs. 7-8)."""
-    q = unpack(p)
-    h = q["dT"] / q["m"]
-    k1 = h * ode(x, u, p)
-    k2 = h * ode(x + 0.5 * k1, u, p)
-    k3 = h * ode(x + 0.5 * k2, u, p)
-    k4 = h * ode(x + k3, u, p)
-    return x + (k1 + 2 * k2 + 2 * k3 + k4) / 6
+    return rk4_substep_derived(x, u, derived(p))
 
 
 def symbols() -> tuple[ca.SX, ca.SX, ca.SX]:
@@ -97,19 +123,24 @@ def exported_functions() -> list[ca.Function]:
     exact route measured: the symbolic Jacobian of the whole 5-substep RK4 is ~62k
     instructions, that of one substep ~9.5k (x5 = ~48k when chained), while 20 ODE Jacobians
     plus the 6x6-by-6x10 products cost a fraction of that (bench/README.md has the figures).
+    The model functions take the derived vector q = tsr_derived(p), which the C++ Model
+    computes once per parameter change, so no call repeats the sin/cos, the inverse inertia
+    or R(sigma_eq) T.
     """
     x, u, p = symbols()
-    xdot = ode(x, u, p)
+    q = ca.SX.sym("q", NQ)
+    xdot = ode_derived(x, u, q)
     return [
-        ca.Function("tsr_ode", [x, u, p], [xdot], ["x", "u", "p"], ["xdot"]),
+        ca.Function("tsr_derived", [p], [derived(p)], ["p"], ["q"]),
+        ca.Function("tsr_ode", [x, u, q], [xdot], ["x", "u", "q"], ["xdot"]),
         ca.Function(
             "tsr_ode_jac",
-            [x, u, p],
+            [x, u, q],
             [xdot, ca.densify(ca.jacobian(xdot, x)), ca.densify(ca.jacobian(xdot, u))],
-            ["x", "u", "p"],
+            ["x", "u", "q"],
             ["xdot", "fx", "fu"],
         ),
-        ca.Function("tsr_substep", [x, u, p], [rk4_substep(x, u, p)], ["x", "u", "p"], ["xn"]),
+        ca.Function("tsr_substep", [x, u, q], [rk4_substep_derived(x, u, q)], ["x", "u", "q"], ["xn"]),
     ]
 
 

@@ -17,6 +17,24 @@ extern "C" {
 #define casadi_int long long int
 #endif
 
+int tsr_derived(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int tsr_derived_checkout(void);
+void tsr_derived_release(int mem);
+void tsr_derived_incref(void);
+void tsr_derived_decref(void);
+casadi_int tsr_derived_n_in(void);
+casadi_int tsr_derived_n_out(void);
+casadi_real tsr_derived_default_in(casadi_int i);
+const char* tsr_derived_name_in(casadi_int i);
+const char* tsr_derived_name_out(casadi_int i);
+const casadi_int* tsr_derived_sparsity_in(casadi_int i);
+const casadi_int* tsr_derived_sparsity_out(casadi_int i);
+int tsr_derived_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int tsr_derived_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define tsr_derived_SZ_ARG 1
+#define tsr_derived_SZ_RES 1
+#define tsr_derived_SZ_IW 0
+#define tsr_derived_SZ_W 0
 int tsr_ode(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int tsr_ode_checkout(void);
 void tsr_ode_release(int mem);

@@ -4,6 +4,7 @@
 #define TSR_NX 6
 #define TSR_NU 4
 #define TSR_NP 20
+#define TSR_NQ 22
 #define TSR_P_J 0
 #define TSR_P_J_SIZE 6
 #define TSR_P_C 6
@@ -26,5 +27,5 @@
 #define TSR_SZ_ARG 3
 #define TSR_SZ_RES 3
 #define TSR_SZ_IW 1
-#define TSR_SZ_W 76
+#define TSR_SZ_W 73
 #endif

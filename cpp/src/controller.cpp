@@ -83,6 +83,7 @@ Controller::Controller(const ControllerConfig& cfg)
   if (cfg.terminal_riccati) riccati_terminal();
   P_ = cfg.terminal_weight * cfg.Q + cfg.terminal_soft * Mat66::Identity() + P_riccati_;
   PN_ = P_ + (cfg.stage_from_one ? cfg.Q : Mat66::Zero());
+  x_last_free_ = PN_.isZero(0.0);
   const size_t N = static_cast<size_t>(cfg.N);
   xbar_.assign(N + 1, Vec6::Zero());
   ubar_.assign(N, Vec4::Zero());
@@ -197,7 +198,10 @@ Vec6 Controller::error_state(const Vec3& sigma, const Vec3& omega) const noexcep
 
 void Controller::linearize(const Vec6& x0) noexcept {
   xbar_[0] = x0;
-  for (int k = 0; k < cfg_.N; ++k) {
+  // Without a terminal weight x(N) is in neither cost nor constraints (Eq. 9 stops at
+  // x(N-1)), so the last stage's Jacobians would only be multiplied by zero: skip them.
+  const int K = x_last_free_ ? cfg_.N - 1 : cfg_.N;
+  for (int k = 0; k < K; ++k) {
     model_.step_jac(xbar_[k], ubar_[k], xbar_[k + 1], A_[k], B_[k]);
   }
 }

@@ -37,17 +37,20 @@ void Model::set_param_vector(const ParamVec& p) noexcept {
   const double m = std::round(p(TSR_P_M));
   m_ = (std::isfinite(m) && m >= 1.0) ? static_cast<int>(std::min(m, 1e6)) : 1;
   p_(TSR_P_M) = static_cast<double>(m_);
+  const double* arg[TSR_SZ_ARG] = {p_.data()};
+  double* res[TSR_SZ_RES] = {q_.data()};
+  tsr_derived(arg, res, iw_.data(), w_.data(), 0);
 }
 
 void Model::ode(const Vec6& x, const Vec4& u, Vec6& xdot) noexcept {
-  const double* arg[TSR_SZ_ARG] = {x.data(), u.data(), p_.data()};
+  const double* arg[TSR_SZ_ARG] = {x.data(), u.data(), q_.data()};
   double* res[TSR_SZ_RES] = {xdot.data()};
   tsr_ode(arg, res, iw_.data(), w_.data(), 0);
 }
 
 void Model::step(const Vec6& x, const Vec4& u, Vec6& xn) noexcept {
   Vec6 cur = x;
-  const double* arg[TSR_SZ_ARG] = {cur.data(), u.data(), p_.data()};
+  const double* arg[TSR_SZ_ARG] = {cur.data(), u.data(), q_.data()};
   double* res[TSR_SZ_RES] = {xn.data()};
   for (int k = 0; k < m_; ++k) {
     tsr_substep(arg, res, iw_.data(), w_.data(), 0);
@@ -58,14 +61,14 @@ void Model::step(const Vec6& x, const Vec4& u, Vec6& xn) noexcept {
 // Forward sensitivities through each RK4 stage: S = d(state)/d[x0, u] (6 x 10).
 void Model::step_jac(const Vec6& x, const Vec4& u, Vec6& xn, Mat66& A, Mat64& B) noexcept {
   using Mat6x10 = Eigen::Matrix<double, kNx, kNx + kNu>;
-  const double h = p_(TSR_P_DT) / static_cast<double>(m_);
+  const double h = q_[TSR_NQ - 1];  // dT / m
   Vec6 y = x, ys, k;
   Mat66 fx;
   Mat64 fu;
   Mat6x10 S, Ss, D, acc;
   S.setZero();
   S.leftCols<kNx>().setIdentity();
-  const double* arg[TSR_SZ_ARG] = {ys.data(), u.data(), p_.data()};
+  const double* arg[TSR_SZ_ARG] = {ys.data(), u.data(), q_.data()};
   double* res[TSR_SZ_RES] = {k.data(), fx.data(), fu.data()};
   // One stage: k = f(ys), D = fx Ss + [0 fu].
   auto stage = [&]() {

@@ -129,6 +129,7 @@ class Controller {
   Mat66 P_;   // terminal weight on x(N) (terminal options)
   Mat66 PN_;  // everything weighting x(N): P_, plus Q when stage_from_one
   Mat66 P_riccati_ = Mat66::Zero();
+  bool x_last_free_ = false;  // no weight on x(N): its linearisation is not needed
   int rows_ = 0;  // general QP rows: the TM rate limit, one per stage, when enabled
   DenseQp qp_;
   // Trajectory and linearisation (sized at construction).

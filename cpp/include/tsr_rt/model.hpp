@@ -48,6 +48,7 @@ class Model {
 
  private:
   ParamVec p_ = ParamVec::Zero();
+  std::array<double, TSR_NQ> q_{};  // tsr_derived(p): parameter-only terms
   int m_ = 1;
   std::array<long long, TSR_SZ_IW> iw_{};
   std::array<double, TSR_SZ_W> w_{};

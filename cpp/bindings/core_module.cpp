@@ -29,21 +29,16 @@ ParamVec to_params(const Eigen::VectorXd& p) {
   return p;
 }
 
-py::dict info_dict(const StepInfo& i) {
-  py::dict d;
-  d["status"] = static_cast<int>(i.status);
-  d["status_text"] = to_string(i.status);
-  d["qp_status"] = static_cast<int>(i.qp_status);
-  d["qp_iterations"] = i.qp_iterations;
-  d["sqp_iterations"] = i.sqp_iterations;
-  d["cost"] = i.cost;
-  d["prepare_time"] = i.prepare_time;
-  d["feedback_time"] = i.feedback_time;
-  d["relinearized"] = i.relinearized;
-  d["clipped"] = i.clipped;
-  d["slack"] = i.slack;
-  d["x"] = Vec6(i.x);
-  return d;
+// In the field order of the Python dataclass tsr_rt.StepInfo (a tuple is cheaper than a dict).
+py::tuple info_tuple(const StepInfo& i) {
+  return py::make_tuple(static_cast<int>(i.status), to_string(i.status), static_cast<int>(i.qp_status),
+                        i.qp_iterations, i.sqp_iterations, i.cost, i.prepare_time, i.feedback_time,
+                        i.relinearized, i.clipped, i.slack, Vec6(i.x));
+}
+
+// The Python API raises on non-finite measurements rather than taking the C++ safe path.
+void require_finite(const char* name, const Vec3& v) {
+  if (!v.allFinite()) throw py::value_error(std::string(name) + " must be finite");
 }
 
 }  // namespace
@@ -145,10 +140,14 @@ PYBIND11_MODULE(_core, mod) {
   py::class_<Controller>(mod, "Controller")
       .def(py::init<const ControllerConfig&>(), py::arg("config"))
       .def("step", [](Controller& c, const Vec3& s, const Vec3& w) {
-        Vec4 u; StepInfo info; c.step(s, w, u, info); return py::make_tuple(u, info_dict(info));
+        require_finite("sigma", s);
+        require_finite("omega", w);
+        Vec4 u; StepInfo info; c.step(s, w, u, info); return py::make_tuple(u, info_tuple(info));
       })
       .def("feedback", [](Controller& c, const Vec3& s, const Vec3& w) {
-        Vec4 u; StepInfo info; c.feedback(s, w, u, info); return py::make_tuple(u, info_dict(info));
+        require_finite("sigma", s);
+        require_finite("omega", w);
+        Vec4 u; StepInfo info; c.feedback(s, w, u, info); return py::make_tuple(u, info_tuple(info));
       })
       .def("prepare", [](Controller& c) {
         StepInfo info; c.prepare(&info); return info.prepare_time;

@@ -13,7 +13,7 @@ from .scenario import Scenario
 Arr = NDArray[np.float64]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class StepInfo:
     """What one control step did. Times are seconds, measured in C++ (steady clock)."""
 
@@ -33,6 +33,13 @@ class StepInfo:
     @property
     def ok(self) -> bool:
         return self.status == 0
+
+
+def _meas(name: str, v: ArrayLike) -> Arr:
+    """A measurement 3-vector for the binding, which itself raises ValueError if not finite."""
+    if type(v) is np.ndarray and v.dtype == np.float64 and v.shape == (3,):
+        return v  # fast path: the per-step Python overhead is most of a step's cost
+    return _vec(name, v, 3)
 
 
 def _vec(name: str, v: ArrayLike, n: int) -> Arr:
@@ -93,28 +100,25 @@ class Controller:
             return
         T = _vec("tension", tension, 3)
         if not np.array_equal(T, self._tension):
-            self._tension = T
+            self._tension = T.copy()
             self._c.set_tension(T)
 
-    @staticmethod
-    def _info(d: dict) -> StepInfo:
-        return StepInfo(**d)
 
     def step(self, sigma: ArrayLike, omega: ArrayLike, tension: ArrayLike | None = None
              ) -> tuple[Arr, StepInfo]:
         """Feedback on the measurement, then prepare the next sample. Returns (u, info)."""
-        s, w = _vec("sigma", sigma, 3), _vec("omega", omega, 3)
+        s, w = _meas("sigma", sigma), _meas("omega", omega)
         self._set_tension(tension)
-        u, d = self._c.step(s, w)
-        return np.array(u), self._info(d)
+        u, t = self._c.step(s, w)
+        return u, StepInfo(*t)
 
     def feedback(self, sigma: ArrayLike, omega: ArrayLike, tension: ArrayLike | None = None
                  ) -> tuple[Arr, StepInfo]:
         """Only the measurement-dependent half: QP on the prepared linearisation."""
-        s, w = _vec("sigma", sigma, 3), _vec("omega", omega, 3)
+        s, w = _meas("sigma", sigma), _meas("omega", omega)
         self._set_tension(tension)
-        u, d = self._c.feedback(s, w)
-        return np.array(u), self._info(d)
+        u, t = self._c.feedback(s, w)
+        return u, StepInfo(*t)
 
     def prepare(self) -> float:
         """Linearise along the shifted plan for the next feedback; returns its time [s]."""

@@ -1,0 +1,73 @@
+"""CMake helpers shared by the tests that build C/C++ (the ctest suites, the install tree and
+the flight-loop consumer). A missing tool is a failure with the install hint, never a skip."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sysconfig
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+INSTALL_HINT = (
+    "install the C++ test dependencies: `apt-get install cmake doctest-dev` "
+    "(doctest-dev provides doctestConfig.cmake; the README's test command installs it)"
+)
+
+
+def run(cmd: list[str], timeout: float, cwd: Path | None = None) -> subprocess.CompletedProcess:
+    """Run a command, stdout and stderr together, never raising on a non-zero exit."""
+    return subprocess.run([str(c) for c in cmd], cwd=cwd, stdout=subprocess.PIPE,
+                          stderr=subprocess.STDOUT, text=True, timeout=timeout, check=False)
+
+
+def tail(text: str, n: int = 200) -> str:
+    return "\n".join(text.splitlines()[-n:])
+
+
+def cmake() -> str:
+    exe = shutil.which("cmake")
+    if exe is None:
+        pytest.fail(f"cmake not found on PATH: {INSTALL_HINT}", pytrace=False)
+    return exe
+
+
+def ctest() -> str:
+    """The ctest next to this cmake first (same version), then PATH."""
+    sibling = Path(cmake()).resolve().with_name("ctest")
+    if sibling.is_file() and os.access(sibling, os.X_OK):
+        return str(sibling)
+    exe = shutil.which("ctest")
+    if exe is None:
+        pytest.fail(f"ctest not found: {INSTALL_HINT}", pytrace=False)
+    return exe
+
+
+def prefix_path(*extra: str | Path) -> str:
+    """CMAKE_PREFIX_PATH: extra prefixes, python's site-packages (the cmeel-eigen wheel) and
+    the environment's own."""
+    parts = [str(e) for e in extra] + [sysconfig.get_paths()["purelib"]]
+    parts += [p for p in os.environ.get("CMAKE_PREFIX_PATH", "").split(os.pathsep) if p]
+    return ";".join(parts)
+
+
+def jobs() -> str:
+    return str(max(1, min(os.cpu_count() or 1, 8)))
+
+
+def configure_and_build(src: Path, build: Path, *defs: str, timeout: float = 1800) -> None:
+    """cmake configure (retrying once on a stale cache) and build; fail with the log."""
+    cmd = [cmake(), "-S", src, "-B", build, *defs]
+    res = run(cmd, timeout=300)
+    if res.returncode != 0 and (build / "CMakeCache.txt").exists():
+        shutil.rmtree(build)
+        res = run(cmd, timeout=300)
+    if res.returncode != 0:
+        hint = f"{INSTALL_HINT}\n\n" if "doctest" in res.stdout else ""
+        pytest.fail(f"CMake configure of {src} failed: {hint}{tail(res.stdout)}", pytrace=False)
+    res = run([cmake(), "--build", build, "--parallel", jobs()], timeout=timeout)
+    if res.returncode != 0:
+        pytest.fail(f"build of {src} failed:\n{tail(res.stdout)}", pytrace=False)

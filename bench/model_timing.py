@@ -26,15 +26,7 @@ import numpy as np
 from tsr_rt import _core
 from tsr_rt.scenario import Scenario
 
-
-def cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.lower().startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
+from .report import cpu_model
 
 
 def time_calls(fn: Callable[[], object], calls: int, warmup: int) -> list[int]:

@@ -1,0 +1,18 @@
+# C++ unit tests (doctest). Enabled by -DTSR_RT_BUILD_TESTS=ON from the top-level CMakeLists.
+find_package(doctest CONFIG REQUIRED)
+find_package(Threads REQUIRED)
+
+# One executable per test file: test_allocation replaces the global operator new/delete (and,
+# on glibc, malloc), which must not leak into the other tests.
+set(_tsr_tests test_allocation test_qp test_controller)
+foreach(_t IN LISTS _tsr_tests)
+  add_executable(${_t} ${_t}.cpp doctest_main.cpp)
+  target_link_libraries(${_t} PRIVATE tsr_rt::tsr_rt doctest::doctest Threads::Threads)
+  target_include_directories(${_t} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_options(${_t} PRIVATE -Wall -Wextra -Wpedantic -Wshadow)
+  if(TSR_RT_WERROR)
+    target_compile_options(${_t} PRIVATE -Werror)
+  endif()
+  add_test(NAME cpp.${_t} COMMAND ${_t})
+  set_tests_properties(cpp.${_t} PROPERTIES TIMEOUT 600)
+endforeach()

@@ -1,0 +1,126 @@
+// Shared test fixtures: the paper scenario, MRP composition and a simple closed loop.
+#pragma once
+
+#include <cmath>
+#include <cstring>
+#include <vector>
+
+#include "tsr_rt/controller.hpp"
+#include "tsr_rt/model.hpp"
+#include "tsr_rt/mrp.hpp"
+#include "tsr_rt/types.hpp"
+
+namespace tsr_test {
+
+using namespace tsr_rt;
+
+inline constexpr double kPi = 3.14159265358979323846;
+inline double deg(double d) { return d * kPi / 180.0; }
+
+inline ModelParams paper_model() {
+  ModelParams mp;
+  mp.J = Vec3(1500.0, 2000.0, 3000.0).asDiagonal();
+  mp.C = Vec3(2.0, 0.0, 0.577);
+  mp.alpha = deg(2.0);
+  mp.beta = deg(2.0);
+  mp.l0 = 1.7;
+  mp.T = Vec3(0.0, 75.0, 0.0);
+  mp.sigma_eq = Vec3(-0.06707575, 0.00166796, 0.21980244);
+  mp.dT = 0.1;
+  mp.m = 5;
+  return mp;
+}
+
+inline ControllerConfig paper_config(int N) {
+  ControllerConfig c;
+  c.model = paper_model();
+  c.N = N;
+  Vec6 q;
+  q << 1.2e4, 1.5e4, 1e4, 2500.0, 2500.0, 2500.0;
+  c.Q = q.asDiagonal();
+  c.R = Vec4(5.0, 1e-3, 1e-3, 1e-3).asDiagonal();
+  c.u_min = Vec4(0.0, -15.0, -15.0, -15.0);
+  c.u_max = Vec4(1.0, 15.0, 15.0, 15.0);
+  return c;
+}
+
+// dcm(compose(a, b)) == dcm(a) * dcm(b): rotation b, then a. Inverse of mrp::relative:
+// relative(compose(e, ref), ref) == e.
+inline Vec3 compose(const Vec3& a, const Vec3& b) {
+  const double a2 = a.squaredNorm(), b2 = b.squaredNorm();
+  return ((1.0 - b2) * a + (1.0 - a2) * b - 2.0 * a.cross(b)) / (1.0 + a2 * b2 - 2.0 * a.dot(b));
+}
+
+// Plant: the error model itself, integrated with Model::step on the applied control.
+// The measurement is the body attitude sigma (LVLH -> body) and the body rate.
+struct Plant {
+  Model model;
+  Vec6 x = Vec6::Zero();  // [sigma_e, omega]
+  Vec3 sigma_eq = Vec3::Zero();
+
+  Plant(const ModelParams& mp, const Vec3& sigma_e0, const Vec3& omega0) : sigma_eq(mp.sigma_eq) {
+    model.set_params(mp);
+    x.head<3>() = mrp::shortest(sigma_e0);
+    x.tail<3>() = omega0;
+  }
+  void set_params(const ModelParams& mp) { model.set_params(mp); }
+  Vec3 sigma() const { return mrp::shortest(compose(x.head<3>(), sigma_eq)); }
+  Vec3 omega() const { return x.tail<3>(); }
+  void advance(const Vec4& u) {
+    Vec6 xn;
+    model.step(x, u, xn);
+    xn.head<3>() = mrp::shortest(xn.head<3>());
+    x = xn;
+  }
+};
+
+// What a closed-loop run produced, step by step (timings excluded: they are not deterministic).
+struct Record {
+  std::vector<Vec4> u;
+  std::vector<int> status;
+  std::vector<int> qp_iterations;
+  std::vector<double> cost;
+  std::vector<Vec6> x;
+  std::vector<Vec3> sigma, omega;  // the measurements fed in
+};
+
+// Bitwise equality of doubles (NaN-safe: compares representations).
+inline bool same_bits(double a, double b) {
+  return std::memcmp(&a, &b, sizeof(double)) == 0;
+}
+template <int R>
+bool same_bits(const Eigen::Matrix<double, R, 1>& a, const Eigen::Matrix<double, R, 1>& b) {
+  for (int i = 0; i < R; ++i)
+    if (!same_bits(a(i), b(i))) return false;
+  return true;
+}
+
+inline bool in_bounds(const Vec4& u, const ControllerConfig& c) {
+  for (int i = 0; i < kNu; ++i)
+    if (!(u(i) >= c.u_min(i) && u(i) <= c.u_max(i))) return false;  // false for NaN too
+  return true;
+}
+
+// Closed loop of `steps` samples from (sigma_e0, omega0). Deterministic for a given input.
+inline Record closed_loop(Controller& ctrl, const Vec3& sigma_e0, const Vec3& omega0, int steps) {
+  Plant plant(ctrl.config().model, sigma_e0, omega0);
+  Record r;
+  r.u.reserve(static_cast<size_t>(steps));
+  for (int k = 0; k < steps; ++k) {
+    const Vec3 s = plant.sigma(), w = plant.omega();
+    Vec4 u;
+    StepInfo info;
+    ctrl.step(s, w, u, info);
+    r.u.push_back(u);
+    r.status.push_back(static_cast<int>(info.status));
+    r.qp_iterations.push_back(info.qp_iterations);
+    r.cost.push_back(info.cost);
+    r.x.push_back(info.x);
+    r.sigma.push_back(s);
+    r.omega.push_back(w);
+    plant.advance(u);
+  }
+  return r;
+}
+
+}  // namespace tsr_test

@@ -1,0 +1,416 @@
+// The real-time path allocates nothing: Controller::step/prepare/feedback/reset/set_tension
+// and DenseQp::factorize/solve are run with every heap allocation counted.
+//
+// Counting covers the global operator new/delete (all replaceable forms) and, on glibc
+// without a sanitizer, malloc/calloc/realloc/aligned_alloc/posix_memalign/memalign too
+// (Eigen's dynamic matrices use malloc, not operator new).
+#include <doctest/doctest.h>
+
+#include <atomic>
+#include <cerrno>
+#include <cstddef>
+#include <cstdint>
+#include <cstdlib>
+#include <limits>
+#include <new>
+#include <string>
+#include <vector>
+
+#include "scenario.hpp"
+#include "tsr_rt/qp.hpp"
+
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define TSR_TEST_SANITIZED 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer) || \
+    __has_feature(memory_sanitizer)
+#define TSR_TEST_SANITIZED 1
+#endif
+#endif
+#if defined(__GLIBC__) && !defined(TSR_TEST_SANITIZED)
+#define TSR_TEST_HOOK_MALLOC 1
+#endif
+
+namespace {
+std::atomic<long> g_new_count{0};     // operator new (any form) while counting
+std::atomic<long> g_delete_count{0};  // operator delete (any form, non-null) while counting
+std::atomic<long> g_malloc_count{0};  // malloc family while counting (glibc only)
+thread_local bool t_counting = false;
+
+void* counted_new(std::size_t n) {
+  if (t_counting) g_new_count.fetch_add(1, std::memory_order_relaxed);
+  if (n == 0) n = 1;
+  for (;;) {
+    if (void* p = std::malloc(n)) return p;
+    std::new_handler h = std::get_new_handler();
+    if (!h) throw std::bad_alloc();
+    h();
+  }
+}
+void* counted_new_aligned(std::size_t n, std::align_val_t al) {
+  if (t_counting) g_new_count.fetch_add(1, std::memory_order_relaxed);
+  std::size_t a = static_cast<std::size_t>(al);
+  if (a < sizeof(void*)) a = sizeof(void*);
+  if (n == 0) n = 1;
+  for (;;) {
+    void* p = nullptr;
+    if (posix_memalign(&p, a, n) == 0 && p) return p;
+    std::new_handler h = std::get_new_handler();
+    if (!h) throw std::bad_alloc();
+    h();
+  }
+}
+void counted_delete(void* p) noexcept {
+  if (!p) return;
+  if (t_counting) g_delete_count.fetch_add(1, std::memory_order_relaxed);
+  std::free(p);
+}
+
+// Counting on for this thread while alive; resets the counters on entry.
+struct Counting {
+  Counting() {
+    g_new_count = 0;
+    g_delete_count = 0;
+    g_malloc_count = 0;
+    t_counting = true;
+  }
+  ~Counting() { t_counting = false; }
+  Counting(const Counting&) = delete;
+  Counting& operator=(const Counting&) = delete;
+};
+struct Counts {
+  long news, deletes, mallocs;
+  long total() const { return news + deletes + mallocs; }
+};
+Counts counts() { return {g_new_count.load(), g_delete_count.load(), g_malloc_count.load()}; }
+}  // namespace
+
+// ---- replaceable global allocation functions ------------------------------------------------
+void* operator new(std::size_t n) { return counted_new(n); }
+void* operator new[](std::size_t n) { return counted_new(n); }
+void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
+  try {
+    return counted_new(n);
+  } catch (...) {
+    return nullptr;
+  }
+}
+void* operator new[](std::size_t n, const std::nothrow_t&) noexcept {
+  try {
+    return counted_new(n);
+  } catch (...) {
+    return nullptr;
+  }
+}
+void* operator new(std::size_t n, std::align_val_t al) { return counted_new_aligned(n, al); }
+void* operator new[](std::size_t n, std::align_val_t al) { return counted_new_aligned(n, al); }
+void* operator new(std::size_t n, std::align_val_t al, const std::nothrow_t&) noexcept {
+  try {
+    return counted_new_aligned(n, al);
+  } catch (...) {
+    return nullptr;
+  }
+}
+void* operator new[](std::size_t n, std::align_val_t al, const std::nothrow_t&) noexcept {
+  try {
+    return counted_new_aligned(n, al);
+  } catch (...) {
+    return nullptr;
+  }
+}
+void operator delete(void* p) noexcept { counted_delete(p); }
+void operator delete[](void* p) noexcept { counted_delete(p); }
+void operator delete(void* p, std::size_t) noexcept { counted_delete(p); }
+void operator delete[](void* p, std::size_t) noexcept { counted_delete(p); }
+void operator delete(void* p, const std::nothrow_t&) noexcept { counted_delete(p); }
+void operator delete[](void* p, const std::nothrow_t&) noexcept { counted_delete(p); }
+void operator delete(void* p, std::align_val_t) noexcept { counted_delete(p); }
+void operator delete[](void* p, std::align_val_t) noexcept { counted_delete(p); }
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept { counted_delete(p); }
+void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { counted_delete(p); }
+void operator delete(void* p, std::align_val_t, const std::nothrow_t&) noexcept { counted_delete(p); }
+void operator delete[](void* p, std::align_val_t, const std::nothrow_t&) noexcept { counted_delete(p); }
+
+#ifdef TSR_TEST_HOOK_MALLOC
+// ---- glibc malloc interposition (forwarding to glibc's own allocator) ------------------------
+extern "C" {
+void* __libc_malloc(std::size_t);
+void* __libc_calloc(std::size_t, std::size_t);
+void* __libc_realloc(void*, std::size_t);
+void* __libc_memalign(std::size_t, std::size_t);
+void __libc_free(void*);
+
+static inline void note_malloc() {
+  if (t_counting) g_malloc_count.fetch_add(1, std::memory_order_relaxed);
+}
+void* malloc(std::size_t n) {
+  note_malloc();
+  return __libc_malloc(n);
+}
+void* calloc(std::size_t k, std::size_t n) {
+  note_malloc();
+  return __libc_calloc(k, n);
+}
+void* realloc(void* p, std::size_t n) {
+  note_malloc();
+  return __libc_realloc(p, n);
+}
+void free(void* p) { __libc_free(p); }
+void* memalign(std::size_t a, std::size_t n) {
+  note_malloc();
+  return __libc_memalign(a, n);
+}
+void* aligned_alloc(std::size_t a, std::size_t n) {
+  note_malloc();
+  return __libc_memalign(a, n);
+}
+int posix_memalign(void** out, std::size_t a, std::size_t n) {
+  note_malloc();
+  if (a < sizeof(void*) || (a & (a - 1)) != 0) return EINVAL;
+  void* p = __libc_memalign(a, n);
+  if (!p) return ENOMEM;
+  *out = p;
+  return 0;
+}
+}  // extern "C"
+#endif
+
+using namespace tsr_rt;
+using tsr_test::paper_config;
+
+TEST_CASE("allocation hook: counts what it should (so the zero-count tests can fail)") {
+  long vec_news = 0, vec_deletes = 0, arr = 0, aligned = 0, nothrow_ = 0;
+  {
+    Counting c;
+    {
+      std::vector<double> v(100);
+      v[3] = 1.0;
+      vec_news = g_new_count.load();
+    }
+    vec_deletes = g_delete_count.load();
+    const long before = g_new_count.load();
+    int* a = new int[7];
+    delete[] a;
+    arr = g_new_count.load() - before;
+    struct alignas(64) Big {
+      double d[8];
+    };
+    Big* b = new Big;
+    delete b;
+    aligned = g_new_count.load() - before - arr;
+    int* n = new (std::nothrow) int(3);
+    delete n;
+    nothrow_ = g_new_count.load() - before - arr - aligned;
+  }
+  CHECK(vec_news == 1);
+  CHECK(vec_deletes == 1);
+  CHECK(arr == 1);
+  CHECK(aligned == 1);
+  CHECK(nothrow_ == 1);
+#ifdef TSR_TEST_HOOK_MALLOC
+  long eigen_mallocs = 0;
+  {
+    Counting c;
+    Eigen::VectorXd x = Eigen::VectorXd::Ones(64);
+    x *= 2.0;
+    eigen_mallocs = g_malloc_count.load();
+  }
+  CHECK(eigen_mallocs >= 1);
+  MESSAGE("malloc hook active (glibc)");
+#else
+  MESSAGE("malloc hook inactive (sanitizer or non-glibc): only operator new/delete counted");
+#endif
+}
+
+TEST_CASE("allocation hook: building a Controller allocates (the library is counted)") {
+  long total = 0;
+  {
+    Counting c;
+    Controller ctrl(paper_config(2));
+    total = counts().total();
+  }
+  CHECK(total > 0);
+}
+
+namespace {
+
+// A closed loop on the paper scenario that exercises every real-time entry point, the
+// active-set changes of a saturating transient, a bad measurement, re-linearisation after a
+// tension change, and reset(). Returns counts; fills the statistics.
+struct LoopStats {
+  int steps = 0;
+  int qp_iter_total = 0;
+  int max_qp_iter = 0;
+  int torque_saturated = 0;    // some torque component at a bound
+  int active_set_changes = 0;  // samples whose set of components at a bound differs from the last
+  int invalid = 0;
+  int relinearized = 0;
+  bool all_in_bounds = true;
+};
+
+Counts run_counted_loop(const ControllerConfig& cfg, LoopStats& st) {
+  Controller ctrl(cfg);
+  tsr_test::Plant plant(cfg.model, Vec3(0.4, -0.3, 0.5), Vec3(0.2, -0.3, 0.25));
+  const Vec3 nan3 = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
+  const Vec3 inf3(0.0, std::numeric_limits<double>::infinity(), 0.0);
+  Vec4 u = Vec4::Zero();
+  StepInfo info;
+  Counts result{};
+  unsigned last_at_bound = 0;
+  {
+    Counting c;
+    ctrl.reset(Vec4(0.5, 0.0, 0.0, 0.0));
+    ctrl.prepare();
+    for (int k = 0; k < 400; ++k) {
+      Vec3 s = plant.sigma();
+      const Vec3 w = plant.omega();
+      if (k % 37 == 5) s = -s / s.squaredNorm();  // shadow set of the same attitude
+      Status status;
+      if (k == 120) {
+        status = ctrl.step(nan3, w, u, info);  // bad measurement
+      } else if (k == 121) {
+        status = ctrl.feedback(s, inf3, u, info);  // bad again, via feedback()
+        ctrl.prepare(&info);
+      } else if (k % 3 == 0) {
+        status = ctrl.feedback(s, w, u, info);  // split feedback/prepare
+        ctrl.prepare(&info);
+      } else if (k % 11 == 0) {
+        status = ctrl.feedback(s, w, u, info);  // feedback without a prepare in between
+      } else {
+        status = ctrl.step(s, w, u, info);
+      }
+      if (k == 200) ctrl.set_tension(Vec3(0.0, 40.0, 5.0));
+      if (k == 260) ctrl.set_tension(cfg.model.T);
+      if (k == 300) ctrl.reset(Vec4(0.2, 1.0, -1.0, 0.0));
+      if (k == 310) ctrl.reset();
+      // Book-keeping on plain variables only (no allocation).
+      ++st.steps;
+      st.qp_iter_total += info.qp_iterations;
+      if (info.qp_iterations > st.max_qp_iter) st.max_qp_iter = info.qp_iterations;
+      if (status == Status::kInvalidMeasurement) ++st.invalid;
+      if (info.relinearized) ++st.relinearized;
+      if (!tsr_test::in_bounds(u, cfg)) st.all_in_bounds = false;
+      unsigned at_bound = 0;
+      for (int i = 0; i < kNu; ++i) {
+        if (u(i) == cfg.u_min(i)) at_bound |= 1u << (2 * i);
+        if (u(i) == cfg.u_max(i)) at_bound |= 2u << (2 * i);
+      }
+      if (at_bound & ~3u) ++st.torque_saturated;
+      if (k > 0 && at_bound != last_at_bound) ++st.active_set_changes;
+      last_at_bound = at_bound;
+      plant.advance(u);
+      if (k == 150) plant.x.tail<3>() += Vec3(0.5, -0.4, 0.3);  // a kick: saturate again
+    }
+    result = counts();
+  }
+  return result;
+}
+
+}  // namespace
+
+TEST_CASE("Controller real-time path allocates nothing (paper scenario)") {
+  struct Case {
+    std::string name;
+    ControllerConfig cfg;
+  };
+  std::vector<Case> cases;
+  cases.push_back({"N=2", paper_config(2)});
+  cases.push_back({"N=50", paper_config(50)});
+  {
+    ControllerConfig c = paper_config(10);
+    c.max_sqp_iter = 4;  // SQP iterations re-linearise and re-condense inside feedback
+    cases.push_back({"N=10, max_sqp_iter=4", c});
+  }
+  {
+    ControllerConfig c = paper_config(20);
+    c.qp_max_iter = 1;  // iteration-limit path (clipped iterate)
+    cases.push_back({"N=20, qp_max_iter=1", c});
+  }
+  {
+    ControllerConfig c = paper_config(5);
+    c.terminal_weight = 3.0;
+    c.terminal_soft = 100.0;
+    cases.push_back({"N=5, terminal terms", c});
+  }
+  {
+    ControllerConfig c = paper_config(10);
+    c.dl_rate_max = 0.05;  // general rows in the QP
+    c.S = Vec4(1.0, 1e-3, 1e-3, 1e-3).asDiagonal();
+    c.terminal_riccati = true;
+    c.stage_from_one = true;
+    cases.push_back({"N=10, dl rate rows, S, Riccati terminal, stage_from_one", c});
+  }
+  for (const Case& cs : cases) {
+    CAPTURE(cs.name);
+    LoopStats st;
+    const Counts n = run_counted_loop(cs.cfg, st);
+    MESSAGE(cs.name << ": operator new " << n.news << ", delete " << n.deletes << ", malloc "
+                    << n.mallocs << " over " << st.steps << " samples; QP iterations total "
+                    << st.qp_iter_total << " (max " << st.max_qp_iter << "), torque-saturated samples "
+                    << st.torque_saturated << ", output active-set changes "
+                    << st.active_set_changes << ", re-linearised " << st.relinearized);
+    CHECK(n.news == 0);
+    CHECK(n.deletes == 0);
+    CHECK(n.mallocs == 0);
+    CHECK(st.all_in_bounds);
+    CHECK(st.invalid == 2);
+    // The loop really did exercise the active set (otherwise the test proves little).
+    CHECK(st.torque_saturated > 0);
+    CHECK(st.active_set_changes > 0);
+    CHECK(st.qp_iter_total > 0);
+  }
+}
+
+TEST_CASE("DenseQp factorize/solve allocate nothing") {
+  const int n = 12, m = 6;
+  DenseQp qp(n, m);
+  std::vector<double> H(n * n), g(n), lb(n), ub(n), A(m * n), lbA(m), ubA(m), z(n);
+  // Deterministic, well-conditioned data: H = I + 0.1 * (pattern), rows with mixed signs.
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) H[i + j * n] = (i == j ? 2.0 : 0.0) + 0.1 / (1.0 + i + j);
+  for (int r = 0; r < m; ++r)
+    for (int j = 0; j < n; ++j) A[r + j * m] = ((r + 2 * j) % 5) - 2.0;
+  const double inf = std::numeric_limits<double>::infinity();
+  int optimal = 0, iters = 0;
+  Counts cnt{};
+  {
+    Counting c;
+    for (int rep = 0; rep < 200; ++rep) {
+      for (int i = 0; i < n; ++i) {
+        g[i] = ((rep * 7 + i * 3) % 11) - 5.0;
+        lb[i] = (i % 4 == 0) ? -inf : -1.0 - 0.001 * rep;
+        ub[i] = (i % 5 == 0) ? inf : 0.5 + 0.001 * rep;
+      }
+      for (int r = 0; r < m; ++r) {
+        lbA[r] = (r % 2) ? -inf : -1.5;
+        ubA[r] = 1.0 + 0.1 * r;
+      }
+      if (rep % 10 == 0) {
+        H[1 + 0 * n] = H[0 + 1 * n] = 0.1 + 0.001 * rep;  // new Hessian now and then
+        qp.factorize(n, H.data());
+      }
+      const QpStatus s = qp.solve(m, g.data(), lb.data(), ub.data(), A.data(), lbA.data(),
+                                  ubA.data(), z.data(), rep % 3 != 0);
+      if (s == QpStatus::kOptimal) ++optimal;
+      iters += qp.iterations();
+      // The combined form, bounds only.
+      qp.solve(n, 0, H.data(), g.data(), lb.data(), ub.data(), nullptr, nullptr, nullptr,
+               z.data(), true);
+      iters += qp.iterations();
+    }
+    // Error paths allocate nothing either.
+    g[0] = std::numeric_limits<double>::quiet_NaN();
+    qp.solve(m, g.data(), lb.data(), ub.data(), A.data(), lbA.data(), ubA.data(), z.data(), true);
+    lb[1] = 2.0;
+    ub[1] = 1.0;
+    g[0] = 0.0;
+    qp.solve(m, g.data(), lb.data(), ub.data(), A.data(), lbA.data(), ubA.data(), z.data(), true);
+    cnt = counts();
+  }
+  MESSAGE("DenseQp: operator new " << cnt.news << ", delete " << cnt.deletes << ", malloc "
+                                   << cnt.mallocs << "; " << optimal << "/200 optimal, "
+                                   << iters << " active-set changes");
+  CHECK(cnt.total() == 0);
+  CHECK(optimal > 0);
+  CHECK(iters > 0);
+}

@@ -1,0 +1,431 @@
+// tsr_rt::Controller: bounds, determinism, bad measurements, configuration checks, threads.
+#include <doctest/doctest.h>
+
+#include <atomic>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "scenario.hpp"
+
+using namespace tsr_rt;
+using tsr_test::closed_loop;
+using tsr_test::in_bounds;
+using tsr_test::paper_config;
+using tsr_test::Record;
+using tsr_test::same_bits;
+
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define TSR_TEST_SANITIZED 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer) || \
+    __has_feature(memory_sanitizer)
+#define TSR_TEST_SANITIZED 1
+#endif
+#endif
+
+namespace {
+#ifdef TSR_TEST_SANITIZED
+constexpr bool kSanitized = true;
+#else
+constexpr bool kSanitized = false;
+#endif
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+struct Initial {
+  std::string name;
+  Vec3 sigma_e, omega;
+};
+
+std::vector<Initial> initial_conditions() {
+  return {
+      {"at equilibrium", Vec3::Zero(), Vec3::Zero()},
+      {"LVLH-aligned, at rest", -tsr_test::paper_model().sigma_eq, Vec3::Zero()},
+      {"moderate", Vec3(0.3, -0.2, 0.4), Vec3(0.05, -0.04, 0.03)},
+      {"fast rates", Vec3(0.1, 0.2, -0.1), Vec3(1.0, -2.0, 3.0)},
+      {"very fast, one axis", Vec3(0.0, 0.0, 0.0), Vec3(0.0, 0.0, 8.0)},
+      {"near 180 deg", Vec3(0.0, 0.99, 0.1), Vec3(0.3, 0.3, -0.3)},
+      {"shadow set given", Vec3(0.0, 0.0, 1.6), Vec3(-0.5, 0.2, 0.1)},
+  };
+}
+
+bool records_identical(const Record& a, const Record& b) {
+  if (a.u.size() != b.u.size()) return false;
+  for (size_t k = 0; k < a.u.size(); ++k) {
+    if (!same_bits(a.u[k], b.u[k]) || a.status[k] != b.status[k] ||
+        a.qp_iterations[k] != b.qp_iterations[k] || !same_bits(a.cost[k], b.cost[k]) ||
+        !same_bits(a.x[k], b.x[k]))
+      return false;
+  }
+  return true;
+}
+
+// First index at which the control differs bitwise, or -1.
+int first_difference(const Record& a, const Record& b) {
+  for (size_t k = 0; k < a.u.size() && k < b.u.size(); ++k)
+    if (!same_bits(a.u[k], b.u[k])) return static_cast<int>(k);
+  return a.u.size() == b.u.size() ? -1 : static_cast<int>(std::min(a.u.size(), b.u.size()));
+}
+
+// Open loop: feed a fixed measurement sequence, record the outputs.
+Record replay(Controller& ctrl, const std::vector<Vec3>& sigma, const std::vector<Vec3>& omega) {
+  Record r;
+  for (size_t k = 0; k < sigma.size(); ++k) {
+    Vec4 u;
+    StepInfo info;
+    ctrl.step(sigma[k], omega[k], u, info);
+    r.u.push_back(u);
+    r.status.push_back(static_cast<int>(info.status));
+    r.qp_iterations.push_back(info.qp_iterations);
+    r.cost.push_back(info.cost);
+    r.x.push_back(info.x);
+  }
+  return r;
+}
+}  // namespace
+
+TEST_CASE("outputs stay within bounds over closed loops") {
+  struct Cfg {
+    std::string name;
+    ControllerConfig c;
+  };
+  std::vector<Cfg> cfgs = {{"N=2", paper_config(2)}, {"N=50", paper_config(50)}};
+  {
+    ControllerConfig c = paper_config(10);
+    c.qp_max_iter = 1;  // iteration-limit path: clipped iterate
+    cfgs.push_back({"N=10, qp_max_iter=1", c});
+  }
+  {
+    ControllerConfig c = paper_config(8);
+    c.max_sqp_iter = 3;
+    cfgs.push_back({"N=8, max_sqp_iter=3", c});
+  }
+  {
+    ControllerConfig c = paper_config(4);
+    c.u_min = Vec4(0.2, -1.0, 0.5, -3.0);  // bounds that exclude zero thrust on one axis
+    c.u_max = Vec4(0.2, 2.0, 4.0, -1.0);   // and a fixed dl (u_min == u_max)
+    cfgs.push_back({"N=4, odd bounds", c});
+  }
+  {
+    ControllerConfig c = paper_config(10);
+    c.dl_rate_max = 0.05;
+    c.S = Vec4(1.0, 1e-3, 1e-3, 1e-3).asDiagonal();
+    c.terminal_riccati = true;
+    cfgs.push_back({"N=10, dl rate limit, S, Riccati terminal", c});
+  }
+  for (const Cfg& cf : cfgs) {
+    for (const Initial& ic : initial_conditions()) {
+      CAPTURE(cf.name);
+      CAPTURE(ic.name);
+      Controller ctrl(cf.c);
+      const Record r = closed_loop(ctrl, ic.sigma_e, ic.omega, cf.c.N >= 50 ? 200 : 400);
+      int out = 0, invalid = 0, first_out = -1, rate = 0;
+      const double dl_step = cf.c.dl_rate_max * cf.c.model.dT * (1.0 + 1e-12);
+      for (size_t k = 0; k < r.u.size(); ++k) {
+        const double dl_prev = k == 0 ? 0.0 : r.u[k - 1](0);  // reset() default u_prev = 0
+        if (std::fabs(r.u[k](0) - dl_prev) > dl_step) ++rate;
+        if (!in_bounds(r.u[k], cf.c)) {
+          if (first_out < 0) first_out = static_cast<int>(k);
+          ++out;
+        }
+        if (r.status[k] == static_cast<int>(Status::kInvalidMeasurement)) ++invalid;
+      }
+      CAPTURE(first_out);
+      CHECK(out == 0);
+      CHECK(rate == 0);
+      CHECK(invalid == 0);
+    }
+  }
+}
+
+TEST_CASE("the paper scenario detumbles from a moderate initial condition") {
+  // A coarse behavioural check: the error state shrinks (not a tuning test).
+  Controller ctrl(paper_config(10));
+  const Record r = closed_loop(ctrl, Vec3(0.3, -0.2, 0.4), Vec3(0.05, -0.04, 0.03), 2000);
+  const double first = r.x.front().norm();
+  const double last = r.x.back().norm();
+  MESSAGE("|x| first " << first << ", after 200 s " << last);
+  CHECK(std::isfinite(last));
+  CHECK(last < 0.1 * first);
+}
+
+TEST_CASE("determinism: two instances, and one instance run twice from scratch, are bit-identical") {
+  for (int N : {2, 10, 50}) {
+    CAPTURE(N);
+    const ControllerConfig cfg = paper_config(N);
+    const int steps = N == 50 ? 250 : 500;
+    Controller a(cfg);
+    const Record ra = closed_loop(a, Vec3(0.3, -0.2, 0.4), Vec3(0.6, -0.5, 0.4), steps);
+    // The same measurements, replayed open-loop, to a fresh instance.
+    Controller b(cfg);
+    const Record rb = replay(b, ra.sigma, ra.omega);
+    CHECK(first_difference(ra, rb) == -1);
+    CHECK(records_identical(ra, rb));
+    // The closed loop itself is reproducible too.
+    Controller b2(cfg);
+    const Record rb2 = closed_loop(b2, Vec3(0.3, -0.2, 0.4), Vec3(0.6, -0.5, 0.4), steps);
+    CHECK(records_identical(ra, rb2));
+  }
+}
+
+// KNOWN BUG (see the report), hence should_fail: this passes once it is fixed, and doctest
+// then reports it as failed: remove the decorator. Controller::reset() (and the bad-measurement
+// path) leave the QP's warm-start active set of the old problem in DenseQp, and feedback()
+// always solves with warm_start = true, so the first solve after reset() starts from a stale
+// active set: different rounding (N = 2, 10) and, for N = 50, 501 active-set changes instead
+// of 334, i.e. kQpIterationLimit and an output differing by the full dl range.
+TEST_CASE("determinism: a reset instance is bit-identical to a fresh one" * doctest::should_fail()) {
+  for (int N : {2, 10, 50}) {
+    CAPTURE(N);
+    const ControllerConfig cfg = paper_config(N);
+    const int steps = N == 50 ? 250 : 500;
+    Controller a(cfg);
+    const Record ra = closed_loop(a, Vec3(0.3, -0.2, 0.4), Vec3(0.6, -0.5, 0.4), steps);
+    // The same instance again after reset().
+    a.reset();
+    const Record ra2 = replay(a, ra.sigma, ra.omega);
+    CHECK(first_difference(ra, ra2) == -1);
+    CHECK(records_identical(ra, ra2));
+    CHECK(ra2.status.front() == static_cast<int>(Status::kOk));
+    // A used instance (other history, a bad measurement), then reset().
+    Controller c(cfg);
+    closed_loop(c, Vec3(-0.5, 0.1, 0.2), Vec3(-1.0, 2.0, 0.5), 137);
+    {
+      Vec4 u;
+      StepInfo info;
+      c.step(Vec3::Constant(kNaN), Vec3::Zero(), u, info);
+      c.step(Vec3(0.1, 0.1, 0.1), Vec3(0.2, 0.0, 0.0), u, info);
+    }
+    c.reset();
+    const Record rc = replay(c, ra.sigma, ra.omega);
+    CHECK(first_difference(ra, rc) == -1);
+    CHECK(records_identical(ra, rc));
+  }
+}
+
+TEST_CASE("a bad measurement gives the safe control and the controller recovers") {
+  const ControllerConfig cfg = paper_config(10);
+  Controller ctrl(cfg);
+  tsr_test::Plant plant(cfg.model, Vec3(0.3, -0.2, 0.4), Vec3(0.5, -0.4, 0.3));
+  Vec4 u;
+  StepInfo info;
+  for (int k = 0; k < 30; ++k) {
+    ctrl.step(plant.sigma(), plant.omega(), u, info);
+    plant.advance(u);
+  }
+  const Vec4 u_before = u;
+  const std::vector<std::pair<Vec3, Vec3>> bad = {
+      {Vec3(kNaN, 0.0, 0.0), Vec3::Zero()},
+      {Vec3::Zero(), Vec3(0.0, kNaN, 0.0)},
+      {Vec3(0.0, 0.0, kInf), Vec3::Zero()},
+      {Vec3::Zero(), Vec3(-kInf, 0.0, 0.0)},
+  };
+  for (size_t i = 0; i < bad.size(); ++i) {
+    CAPTURE(i);
+    const Status s = ctrl.step(bad[i].first, bad[i].second, u, info);
+    CHECK(s == Status::kInvalidMeasurement);
+    CHECK(info.status == Status::kInvalidMeasurement);
+    CHECK(in_bounds(u, cfg));
+    CHECK(u(0) == u_before(0));  // dl held
+    CHECK(u(1) == 0.0);          // no thrust
+    CHECK(u(2) == 0.0);
+    CHECK(u(3) == 0.0);
+    CHECK(ctrl.previous_control()(0) == u_before(0));
+  }
+  // Next good measurement: ok, in bounds, a fresh linearisation.
+  const Status s = ctrl.step(plant.sigma(), plant.omega(), u, info);
+  CHECK(s == Status::kOk);
+  CHECK(info.status == Status::kOk);
+  CHECK(info.relinearized);
+  CHECK(in_bounds(u, cfg));
+  CHECK(u.allFinite());
+  // And it keeps working.
+  int not_ok = 0;
+  for (int k = 0; k < 100; ++k) {
+    plant.advance(u);
+    if (ctrl.step(plant.sigma(), plant.omega(), u, info) != Status::kOk) ++not_ok;
+    CHECK(in_bounds(u, cfg));
+  }
+  CHECK(not_ok == 0);
+}
+
+TEST_CASE("a bad first measurement, and a safe control when zero thrust is out of bounds") {
+  ControllerConfig cfg = paper_config(3);
+  {
+    Controller ctrl(cfg);
+    Vec4 u = Vec4::Constant(123.0);
+    StepInfo info;
+    CHECK(ctrl.step(Vec3::Constant(kNaN), Vec3::Zero(), u, info) == Status::kInvalidMeasurement);
+    CHECK(u == Vec4::Zero());  // u_prev = 0 (reset default), zero thrust
+    CHECK(ctrl.step(Vec3(0.1, 0.0, 0.0), Vec3::Zero(), u, info) == Status::kOk);
+  }
+  {
+    Controller ctrl(cfg);
+    ctrl.reset(Vec4(0.7, 5.0, 5.0, 5.0));
+    Vec4 u;
+    StepInfo info;
+    CHECK(ctrl.feedback(Vec3::Zero(), Vec3::Constant(kNaN), u, info) ==
+          Status::kInvalidMeasurement);
+    CHECK(u == Vec4(0.7, 0.0, 0.0, 0.0));
+  }
+  cfg.u_min = Vec4(0.1, 1.0, -2.0, -4.0);
+  cfg.u_max = Vec4(0.9, 3.0, 2.0, -1.0);
+  {
+    Controller ctrl(cfg);
+    ctrl.reset(Vec4(2.0, 0.0, 0.0, 0.0));  // clipped to dl = 0.9
+    CHECK(ctrl.previous_control()(0) == 0.9);
+    Vec4 u;
+    StepInfo info;
+    CHECK(ctrl.step(Vec3::Constant(kNaN), Vec3::Zero(), u, info) == Status::kInvalidMeasurement);
+    CHECK(in_bounds(u, cfg));
+    CHECK(u == Vec4(0.9, 1.0, 0.0, -1.0));  // zero thrust clipped into the bounds
+  }
+}
+
+TEST_CASE("constructor rejects unusable configurations with std::invalid_argument") {
+  const ControllerConfig good = paper_config(2);
+  CHECK_NOTHROW(Controller{good});
+  CHECK_NOTHROW(Controller{paper_config(1)});
+  CHECK_NOTHROW(Controller{paper_config(kMaxHorizon)});
+  auto bad = [&](auto&& mutate) {
+    ControllerConfig c = good;
+    mutate(c);
+    return c;
+  };
+  struct Case {
+    std::string name;
+    ControllerConfig c;
+  };
+  const std::vector<Case> cases = {
+      {"N = 0", bad([](ControllerConfig& c) { c.N = 0; })},
+      {"N = -3", bad([](ControllerConfig& c) { c.N = -3; })},
+      {"N = 51", bad([](ControllerConfig& c) { c.N = kMaxHorizon + 1; })},
+      {"J not PD", bad([](ControllerConfig& c) { c.model.J = Vec3(1500.0, -2000.0, 3000.0).asDiagonal(); })},
+      {"J singular", bad([](ControllerConfig& c) { c.model.J(2, 2) = 0.0; })},
+      {"J not symmetric", bad([](ControllerConfig& c) { c.model.J(0, 1) = 10.0; })},
+      {"J NaN", bad([](ControllerConfig& c) { c.model.J(1, 1) = kNaN; })},
+      {"u_min > u_max", bad([](ControllerConfig& c) { c.u_min(2) = 16.0; })},
+      {"u_min > u_max (dl)", bad([](ControllerConfig& c) { c.u_min(0) = 1.5; })},
+      {"u bound NaN", bad([](ControllerConfig& c) { c.u_max(1) = kNaN; })},
+      {"u bound inf", bad([](ControllerConfig& c) { c.u_max(1) = kInf; })},
+      {"l0 = 0", bad([](ControllerConfig& c) { c.model.l0 = 0.0; })},
+      {"l0 < 0", bad([](ControllerConfig& c) { c.model.l0 = -1.7; })},
+      {"dT = 0", bad([](ControllerConfig& c) { c.model.dT = 0.0; })},
+      {"m = 0", bad([](ControllerConfig& c) { c.model.m = 0; })},
+      {"T NaN", bad([](ControllerConfig& c) { c.model.T(0) = kNaN; })},
+      {"R not PD", bad([](ControllerConfig& c) { c.R(1, 1) = 0.0; })},
+      {"Q NaN", bad([](ControllerConfig& c) { c.Q(0, 0) = kNaN; })},
+      {"terminal_weight < 0", bad([](ControllerConfig& c) { c.terminal_weight = -1.0; })},
+      {"max_sqp_iter = 0", bad([](ControllerConfig& c) { c.max_sqp_iter = 0; })},
+      {"qp_max_iter = 0", bad([](ControllerConfig& c) { c.qp_max_iter = 0; })},
+  };
+  for (const Case& cs : cases) {
+    CAPTURE(cs.name);
+    CHECK_THROWS_AS(Controller{cs.c}, std::invalid_argument);
+  }
+  // The message names the problem.
+  try {
+    Controller{cases[2].c};
+    FAIL("no throw");
+  } catch (const std::invalid_argument& e) {
+    CHECK(std::string(e.what()).find("N must be in 1..50") != std::string::npos);
+  }
+}
+
+// KNOWN BUG (see the report), hence should_fail (remove it once fixed): Controller's member
+// initialiser builds DenseQp(4 N, N) before the N range check, so N = 100000 asks for
+// 400000^2-double buffers and throws std::bad_alloc (and 4 N overflows int for
+// N > 536870911). Skipped under ASan, which aborts on the oversized request instead.
+TEST_CASE("constructor: a huge N is rejected with std::invalid_argument, not bad_alloc" *
+          doctest::should_fail() * doctest::skip(kSanitized)) {
+  ControllerConfig c = paper_config(2);
+  c.N = 100000;
+  CHECK_THROWS_AS(Controller{c}, std::invalid_argument);
+}
+
+// KNOWN BUG (see the report), hence should_fail (remove it once fixed): linearize() propagates
+// the MRP open-loop over the horizon without switching to the shadow set, so when the predicted
+// rotation passes 360 deg inside the horizon (|omega| N dT >~ 2 pi, e.g. 8 rad/s with N = 10 or
+// 5 rad/s with N = 20) the trajectory and Jacobians become non-finite, factorize() rejects H
+// (its status is ignored in condense()), and every sample ends in kQpNumericalFailure with the
+// held plan: the controller never acts and the body keeps spinning.
+TEST_CASE("fast rates: the controller still acts when the horizon spans a full turn" *
+          doctest::should_fail()) {
+  for (int N : {10, 20}) {
+    CAPTURE(N);
+    const ControllerConfig cfg = paper_config(N);
+    Controller ctrl(cfg);
+    const Record r = closed_loop(ctrl, Vec3::Zero(), Vec3(0.0, 0.0, 8.0), 300);
+    int not_ok = 0;
+    for (int s : r.status) not_ok += s != static_cast<int>(Status::kOk);
+    CHECK(not_ok == 0);
+    // Full thrust could take ~0.15 rad/s off the spin in 30 s (15 N m / 3000 kg m^2).
+    CHECK(r.x.back().tail<3>().norm() < 7.95);
+  }
+}
+
+TEST_CASE("fast rates: outputs stay in bounds even when the QP fails") {
+  // Whatever the status, the output is finite and in bounds (the held plan, clipped).
+  for (int N : {10, 20, 50}) {
+    CAPTURE(N);
+    const ControllerConfig cfg = paper_config(N);
+    Controller ctrl(cfg);
+    const Record r = closed_loop(ctrl, Vec3::Zero(), Vec3(0.0, 0.0, 8.0), 100);
+    int out = 0;
+    for (const Vec4& u : r.u) out += !in_bounds(u, cfg);
+    CHECK(out == 0);
+  }
+}
+
+TEST_CASE("status strings") {
+  CHECK(std::string(to_string(Status::kOk)) == "ok");
+  CHECK(std::string(to_string(Status::kQpIterationLimit)) == "QP iteration limit");
+  CHECK(std::string(to_string(Status::kQpInfeasible)) == "QP infeasible");
+  CHECK(std::string(to_string(Status::kQpNumericalFailure)) == "QP numerical failure");
+  CHECK(std::string(to_string(Status::kInvalidMeasurement)) == "invalid measurement");
+  CHECK(std::string(to_string(Status::kNotConverged)) == "SQP not converged");
+  CHECK(std::string(to_string(static_cast<Status>(42))) == "unknown");
+}
+
+TEST_CASE("error_state inverts the test's MRP composition") {
+  Controller ctrl(paper_config(2));
+  const Vec3 seq = ctrl.config().model.sigma_eq;
+  for (const Initial& ic : initial_conditions()) {
+    CAPTURE(ic.name);
+    const Vec3 e = mrp::shortest(ic.sigma_e);
+    const Vec3 sigma = mrp::shortest(tsr_test::compose(e, seq));
+    const Vec6 x = ctrl.error_state(sigma, ic.omega);
+    CHECK((x.head<3>() - e).cwiseAbs().maxCoeff() < 1e-12);
+    CHECK(same_bits(Vec3(x.tail<3>()), ic.omega));
+  }
+}
+
+TEST_CASE("independent instances in two threads match a single-threaded run bit for bit") {
+  for (int N : {2, 50}) {
+    CAPTURE(N);
+    const ControllerConfig cfg = paper_config(N);
+    const int steps = N == 50 ? 200 : 600;
+    const Vec3 s0(0.2, 0.3, -0.4), w0(1.0, -2.0, 3.0);
+    Controller single(cfg);
+    const Record ref = closed_loop(single, s0, w0, steps);
+    Record r[2];
+    std::atomic<int> ready{0};
+    auto worker = [&](int i) {
+      Controller ctrl(cfg);
+      ready.fetch_add(1);
+      while (ready.load() < 2) std::this_thread::yield();  // run both at the same time
+      r[i] = closed_loop(ctrl, s0, w0, steps);
+    };
+    std::thread t0(worker, 0), t1(worker, 1);
+    t0.join();
+    t1.join();
+    CHECK(first_difference(ref, r[0]) == -1);
+    CHECK(first_difference(ref, r[1]) == -1);
+    CHECK(records_identical(ref, r[0]));
+    CHECK(records_identical(ref, r[1]));
+  }
+}

@@ -1,0 +1,581 @@
+/* libFuzzer harness over the tsr_rt C API (tsr_rt.h).
+ *
+ * Each input is read as: one byte choosing how the parameters are drawn, the parameter
+ * draws, then a sequence of calls (step / feedback / prepare / reset / set_tension, with
+ * arbitrary doubles, NULL pointers now and then). Every output is checked against the
+ * header's contract and the harness aborts (a libFuzzer finding) on any violation:
+ *   - tsr_rt_create: OK, or INVALID_PARAMS / OUT_OF_MEMORY with out == NULL and a
+ *     NUL-terminated message inside msg_len;
+ *   - step/feedback: a status in 0..5, u finite and inside [0, dl_max] x [tau_min, tau_max]
+ *     exactly, the TM rate limit kept; status 4 exactly when the measurement is invalid
+ *     (non-finite sigma/omega or a component |omega_i| > 10 rad/s) and then u is the safe
+ *     control (hold dl, zero thrust, clipped into the bounds) bit for bit;
+ *   - NULL pointers and non-finite arguments: INVALID_ARGUMENT and nothing written;
+ *   - info (when given) agrees with the returned status, its flags are 0/1.
+ * With TSR_RT_FUZZ_STRICT=1 in the environment it also requires, for parameters drawn from
+ * the valid ranges, a finite error state info.x on every valid measurement and a non-NaN
+ * cost whenever the status is OK (stricter than the header promises; for exploring).
+ *
+ * LLVMFuzzerInitialize runs the fixed API contract checks once (NULL pointers, create
+ * messages, status strings), so they run on every fuzz campaign and regression replay.
+ * Build and run: fuzz/README.md.
+ */
+#include <float.h>
+#include <math.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "tsr_rt/tsr_rt.h"
+
+#define MAX_RATE 10.0   /* ControllerConfig::max_measured_rate (header: |omega| > 10 is invalid) */
+#define SLACK 1.0       /* ControllerConfig::slack_tension (header: below 1 N is slack) */
+#define MAX_OPS 64      /* calls per input (and a work budget below): executions stay short */
+
+static int g_strict = 0;
+static int g_verbose = 0;  /* TSR_RT_FUZZ_VERBOSE=1: print the parameters and every call (reproducers) */
+static int g_max_n = 0;    /* TSR_RT_FUZZ_MAX_N=k: garbage N reduced modulo k (0 = any int) */
+static int g_riccati = 0;  /* TSR_RT_FUZZ_RICCATI=1: draw terminal_riccati = 1 too (slow creates) */
+
+#define CHECK(cond, ...)                                                        \
+  do {                                                                          \
+    if (!(cond)) {                                                              \
+      fprintf(stderr, "\ntsr_rt fuzz: contract violated: %s\n  at %s:%d\n  ", #cond, \
+              __FILE__, __LINE__);                                              \
+      fprintf(stderr, __VA_ARGS__);                                             \
+      fprintf(stderr, "\n");                                                    \
+      abort();                                                                  \
+    }                                                                           \
+  } while (0)
+
+static void print_vec(const char* name, const double* v, int n) {
+  fprintf(stderr, "%s = [", name);
+  for (int i = 0; i < n; ++i) fprintf(stderr, "%s%.17g", i ? ", " : "", v[i]);
+  fprintf(stderr, "]\n");
+}
+
+/* ---- byte reader ------------------------------------------------------------------- */
+typedef struct {
+  const uint8_t* p;
+  size_t n;
+} reader;
+
+static uint8_t rd_u8(reader* r) {
+  if (r->n == 0) return 0;
+  r->n--;
+  return *r->p++;
+}
+static uint16_t rd_u16(reader* r) { return (uint16_t)(rd_u8(r) | (rd_u8(r) << 8)); }
+static uint32_t rd_u32(reader* r) { return (uint32_t)rd_u16(r) | ((uint32_t)rd_u16(r) << 16); }
+static double rd_raw(reader* r) {
+  uint64_t b = (uint64_t)rd_u32(r) | ((uint64_t)rd_u32(r) << 32);
+  double d;
+  memcpy(&d, &b, sizeof d);
+  return d;
+}
+static double rd_unit(reader* r) { return rd_u16(r) / 65535.0; }
+static double rd_range(reader* r, double lo, double hi) { return lo + (hi - lo) * rd_unit(r); }
+static double rd_log(reader* r, double lo, double hi) { return exp(rd_range(r, log(lo), log(hi))); }
+
+static const double k_special[] = {
+    0.0, -0.0, NAN, INFINITY, -INFINITY, 1e300, -1e300, DBL_MAX, -DBL_MAX, DBL_MIN,
+    4.9406564584124654e-324, 1.0, -1.0, 10.0, 10.000000000000002, -10.0, 9.999999999999998,
+    1e154, 1e-154, 1e-300, 0.5, 2.0, 1e8, -1e8};
+#define N_SPECIAL (sizeof k_special / sizeof k_special[0])
+
+/* An arbitrary double, biased towards the interesting ones. */
+static double rd_value(reader* r, double scale) {
+  const uint8_t m = rd_u8(r);
+  switch (m % 16) {
+    case 0: case 1: case 2: case 3: case 4: case 5:
+      return rd_range(r, -1.0, 1.0) * scale;
+    case 6: case 7:
+      return rd_range(r, -1.0, 1.0) * pow(10.0, rd_range(r, -12.0, 12.0));
+    case 8: case 9:
+      return rd_raw(r);
+    case 10: case 11:
+      return k_special[rd_u8(r) % N_SPECIAL];
+    default:
+      return rd_range(r, -1.0, 1.0) * scale * 1e-3;
+  }
+}
+
+/* ---- parameters ------------------------------------------------------------------- */
+static int draw_params(reader* r, tsr_rt_params* p) {
+  tsr_rt_params_paper(p);
+  const uint8_t mode = rd_u8(r);
+  const int keep_paper = mode < 24;  /* ~10%: the paper scenario as it is */
+  if (!keep_paper) {
+    const double d0 = rd_log(r, 1.0, 1e5), d1 = rd_log(r, 1.0, 1e5), d2 = rd_log(r, 1.0, 1e5);
+    const double f01 = rd_range(r, -0.3, 0.3), f02 = rd_range(r, -0.3, 0.3), f12 = rd_range(r, -0.3, 0.3);
+    const double J01 = f01 * sqrt(d0 * d1), J02 = f02 * sqrt(d0 * d2), J12 = f12 * sqrt(d1 * d2);
+    const double J[9] = {d0, J01, J02, J01, d1, J12, J02, J12, d2};
+    memcpy(p->J, J, sizeof J);
+    for (int i = 0; i < 3; ++i) p->C[i] = rd_range(r, -5.0, 5.0);
+    p->alpha = rd_range(r, -3.2, 3.2);
+    p->beta = rd_range(r, -1.6, 1.6);
+    p->l0 = rd_log(r, 0.05, 10.0);
+    const double tm = rd_log(r, 1e-3, 1e4);
+    double t[3] = {rd_range(r, -1, 1), rd_range(r, -1, 1), rd_range(r, -1, 1)};
+    const double tn = sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]);
+    for (int i = 0; i < 3; ++i) p->T[i] = tn > 1e-3 ? t[i] / tn * tm : (i == 1 ? tm : 0.0);
+    const uint8_t sm = rd_u8(r);
+    double s[3] = {rd_range(r, -1, 1), rd_range(r, -1, 1), rd_range(r, -1, 1)};
+    const double sn = sqrt(s[0] * s[0] + s[1] * s[1] + s[2] * s[2]);
+    for (int i = 0; i < 3; ++i) {
+      if (sm % 4 == 0 && sn > 1e-3) p->sigma_eq[i] = s[i] / sn;  /* on the shadow boundary */
+      else if (sm % 4 == 1) p->sigma_eq[i] = s[i] * 3.0;            /* long MRP (its shadow is used) */
+      else p->sigma_eq[i] = s[i] * 0.577;
+    }
+    p->dT = rd_log(r, 0.005, 1.0);
+    p->m = 1 + rd_u8(r) % 8;
+    const uint8_t nb = rd_u8(r);
+    p->N = nb < 180 ? 1 + nb % 5 : nb < 250 ? 6 + nb % 10 : 16 + nb % 35;
+    for (int i = 0; i < 36; ++i) p->Q[i] = 0.0;
+    for (int i = 0; i < 6; ++i) p->Q[i * 7] = rd_u8(r) < 25 ? 0.0 : rd_log(r, 1e-3, 1e5);
+    p->R_l = rd_log(r, 1e-4, 1e3);
+    for (int i = 0; i < 9; ++i) p->R_tau[i] = 0.0;
+    for (int i = 0; i < 3; ++i) p->R_tau[i * 4] = rd_log(r, 1e-6, 10.0);
+    p->dl_max = rd_u8(r) < 8 ? 0.0 : rd_log(r, 1e-4, 10.0);
+    const uint8_t bm = rd_u8(r);
+    for (int i = 0; i < 3; ++i) {
+      const double hi = rd_log(r, 1e-3, 1e3);
+      if (bm < 200) {  /* a box around zero */
+        p->tau_max[i] = hi;
+        p->tau_min[i] = -hi * rd_range(r, 0.0, 2.0);
+      } else {  /* a box that excludes zero thrust (or a single point) */
+        const double lo = hi * rd_range(r, 0.0, 1.0);
+        const int neg = bm & 1;
+        p->tau_min[i] = neg ? -hi : lo;
+        p->tau_max[i] = neg ? -lo : hi;
+      }
+    }
+    p->terminal_weight = rd_u8(r) < 150 ? 0.0 : rd_range(r, 0.0, 100.0);
+    p->terminal_soft = rd_u8(r) < 180 ? 0.0 : rd_log(r, 1e-3, 1e4);
+    p->S_l = rd_u8(r) < 150 ? 0.0 : rd_log(r, 1e-4, 100.0);
+    for (int i = 0; i < 9; ++i) p->S_tau[i] = 0.0;
+    if (rd_u8(r) >= 150)
+      for (int i = 0; i < 3; ++i) p->S_tau[i * 4] = rd_log(r, 1e-5, 1.0);
+    /* The DARE fixed-point iteration in tsr_rt_create can run up to 10^6 iterations
+     * (0.2 s optimised, tens of seconds under ASan): only on request (TSR_RT_FUZZ_RICCATI=1).
+     * tests/test_properties.py covers terminal_riccati on the optimised build. */
+    p->terminal_riccati = g_riccati && rd_u8(r) < 16;
+    p->stage_from_one = rd_u8(r) < 80;
+    p->dl_rate_max = rd_u8(r) < 150 ? INFINITY : rd_log(r, 1e-4, 1.0);
+    p->max_sqp_iter = rd_u8(r) < 230 ? 1 : 2 + rd_u8(r) % 3;
+    p->qp_max_iter = rd_u8(r) < 230 ? 500 : 1 + rd_u8(r) % 20;
+  }
+  /* ~1 in 8: garbage in a few fields (any double, any int). */
+  int garbage = 0;
+  if (mode >= 224) {
+    garbage = 1;
+    const int k = 1 + rd_u8(r) % 4;
+    for (int j = 0; j < k; ++j) {
+      const uint8_t f = rd_u8(r) % 24;
+      const double v = rd_value(r, 100.0);
+      const int iv = (int)(int32_t)rd_u32(r);
+      switch (f) {
+        case 0: p->J[rd_u8(r) % 9] = v; break;
+        case 1: p->C[rd_u8(r) % 3] = v; break;
+        case 2: p->alpha = v; break;
+        case 3: p->beta = v; break;
+        case 4: p->l0 = v; break;
+        case 5: p->T[rd_u8(r) % 3] = v; break;
+        case 6: p->sigma_eq[rd_u8(r) % 3] = v; break;
+        case 7: p->dT = v; break;
+        case 8: p->m = iv % 16; break;  /* small: a huge valid m makes every step slow */
+        case 9: p->N = g_max_n > 0 ? iv % g_max_n : iv; break;
+        case 10: p->Q[rd_u8(r) % 36] = v; break;
+        case 11: p->R_l = v; break;
+        case 12: p->R_tau[rd_u8(r) % 9] = v; break;
+        case 13: p->dl_max = v; break;
+        case 14: p->tau_min[rd_u8(r) % 3] = v; break;
+        case 15: p->tau_max[rd_u8(r) % 3] = v; break;
+        case 16: p->terminal_weight = v; break;
+        case 17: p->terminal_soft = v; break;
+        case 18: p->S_l = v; break;
+        case 19: p->S_tau[rd_u8(r) % 9] = v; break;
+        case 20: p->dl_rate_max = v; break;
+        case 21: p->max_sqp_iter = iv % 8; break;
+        case 22: p->qp_max_iter = iv % 1000; break;
+        default: p->stage_from_one = iv; break;
+      }
+    }
+  }
+  return garbage;
+}
+
+static void print_params(const tsr_rt_params* p, int garbage) {
+  fprintf(stderr, "params (%s):\n", garbage ? "with garbage fields" : "valid ranges");
+  print_vec("  J", p->J, 9);
+  print_vec("  C", p->C, 3);
+  fprintf(stderr, "  alpha = %.17g, beta = %.17g, l0 = %.17g\n", p->alpha, p->beta, p->l0);
+  print_vec("  T", p->T, 3);
+  print_vec("  sigma_eq", p->sigma_eq, 3);
+  fprintf(stderr, "  dT = %.17g, m = %d, N = %d\n", p->dT, p->m, p->N);
+  print_vec("  Q", p->Q, 36);
+  fprintf(stderr, "  R_l = %.17g\n", p->R_l);
+  print_vec("  R_tau", p->R_tau, 9);
+  fprintf(stderr, "  dl_max = %.17g\n", p->dl_max);
+  print_vec("  tau_min", p->tau_min, 3);
+  print_vec("  tau_max", p->tau_max, 3);
+  fprintf(stderr, "  terminal_weight = %.17g, terminal_soft = %.17g, S_l = %.17g\n", p->terminal_weight,
+          p->terminal_soft, p->S_l);
+  print_vec("  S_tau", p->S_tau, 9);
+  fprintf(stderr, "  terminal_riccati = %d, stage_from_one = %d, dl_rate_max = %.17g\n", p->terminal_riccati,
+          p->stage_from_one, p->dl_rate_max);
+  fprintf(stderr, "  max_sqp_iter = %d, qp_max_iter = %d\n", p->max_sqp_iter, p->qp_max_iter);
+}
+
+/* ---- the model of the contract ------------------------------------------------------ */
+typedef struct {
+  tsr_rt_params p;
+  double dl_prev;  /* the TM length the controller holds (its u_prev[0]) */
+  double T[3];     /* the last tension it was given */
+} expect;
+
+static double clampd(double x, double lo, double hi) { return x < lo ? lo : (x > hi ? hi : x); }
+
+static int valid_measurement(const double s[3], const double w[3]) {
+  for (int i = 0; i < 3; ++i)
+    if (!isfinite(s[i]) || !isfinite(w[i]) || fabs(w[i]) > MAX_RATE) return 0;
+  return 1;
+}
+
+static void check_output(const expect* e, int status, const double s[3], const double w[3],
+                         const double u[4], const tsr_rt_info* info, int strict) {
+  const tsr_rt_params* p = &e->p;
+  const int valid = valid_measurement(s, w);
+  if (status < 0 || status > 5 || (valid && status == 4) || (!valid && status != 4) ||
+      !isfinite(u[0]) || !isfinite(u[1]) || !isfinite(u[2]) || !isfinite(u[3])) {
+    print_vec("sigma", s, 3);
+    print_vec("omega", w, 3);
+    print_vec("u", u, 4);
+  }
+  CHECK(status >= 0 && status <= 5, "status %d", status);
+  CHECK(valid || status == TSR_RT_INVALID_MEASUREMENT, "invalid measurement gave status %d", status);
+  CHECK(!valid || status != TSR_RT_INVALID_MEASUREMENT, "valid measurement gave status 4");
+  for (int i = 0; i < 4; ++i) CHECK(isfinite(u[i]), "u[%d] = %g is not finite (status %d)", i, u[i], status);
+  CHECK(u[0] >= 0.0 && u[0] <= p->dl_max, "dl = %.17g outside [0, %.17g] (status %d)", u[0], p->dl_max, status);
+  for (int i = 0; i < 3; ++i)
+    CHECK(u[i + 1] >= p->tau_min[i] && u[i + 1] <= p->tau_max[i],
+          "tau[%d] = %.17g outside [%.17g, %.17g] (status %d)", i, u[i + 1], p->tau_min[i], p->tau_max[i], status);
+  if (isfinite(p->dl_rate_max)) {
+    const double step = p->dl_rate_max * p->dT;
+    const double tol = 1e-12 * (1.0 + fabs(e->dl_prev) + step);
+    CHECK(u[0] >= e->dl_prev - step - tol && u[0] <= e->dl_prev + step + tol,
+          "dl = %.17g moved more than %.17g from %.17g (status %d)", u[0], step, e->dl_prev, status);
+  }
+  if (status == TSR_RT_INVALID_MEASUREMENT) {
+    const double safe[4] = {clampd(e->dl_prev, 0.0, p->dl_max), clampd(0.0, p->tau_min[0], p->tau_max[0]),
+                            clampd(0.0, p->tau_min[1], p->tau_max[1]), clampd(0.0, p->tau_min[2], p->tau_max[2])};
+    for (int i = 0; i < 4; ++i)
+      CHECK(u[i] == safe[i], "safe control u[%d] = %.17g, expected %.17g", i, u[i], safe[i]);
+  }
+  if (info != NULL) {
+    CHECK(info->status == status, "info.status %d != returned %d", info->status, status);
+    CHECK(info->qp_status >= 0 && info->qp_status <= 4, "qp_status %d", info->qp_status);
+    CHECK(info->relinearized == 0 || info->relinearized == 1, "relinearized %d", info->relinearized);
+    CHECK(info->clipped == 0 || info->clipped == 1, "clipped %d", info->clipped);
+    CHECK(info->slack == 0 || info->slack == 1, "slack %d", info->slack);
+    CHECK(info->qp_iterations >= 0 && info->sqp_iterations >= 0, "iterations %d %d", info->qp_iterations,
+          info->sqp_iterations);
+    const double tn = sqrt(e->T[0] * e->T[0] + e->T[1] * e->T[1] + e->T[2] * e->T[2]);
+    if (isfinite(tn) && fabs(tn - SLACK) > 1e-9)
+      CHECK(info->slack == (tn < SLACK), "slack flag %d with |T| = %.17g", info->slack, tn);
+    if (strict && valid) {
+      for (int i = 0; i < 6; ++i) {
+        if (!isfinite(info->x[i])) {
+          print_vec("sigma", s, 3);
+          print_vec("sigma_eq", p->sigma_eq, 3);
+        }
+        CHECK(isfinite(info->x[i]), "strict: error state x[%d] = %g on a valid measurement", i, info->x[i]);
+      }
+      CHECK(status != TSR_RT_OK || !isnan(info->cost), "strict: status OK with a NaN cost");
+    }
+  }
+}
+
+static void log_call(const char* what, const double s[3], const double w[3], const double u[4], int st,
+                     const tsr_rt_info* info) {
+  fprintf(stderr, "%s -> %d", what, st);
+  if (info) fprintf(stderr, " (qp %d, relinearized %d, slack %d)", info->qp_status, info->relinearized, info->slack);
+  fprintf(stderr, "\n");
+  print_vec("  sigma", s, 3);
+  print_vec("  omega", w, 3);
+  print_vec("  u", u, 4);
+  if (info) print_vec("  x", info->x, 6);
+}
+
+static void rd_vec3(reader* r, double v[3], double scale) {
+  for (int i = 0; i < 3; ++i) v[i] = rd_value(r, scale);
+}
+
+/* A measurement attitude: anything, with the MRP boundaries and the equilibrium's shadow. */
+static void rd_sigma(reader* r, const expect* e, double s[3]) {
+  const uint8_t m = rd_u8(r) % 8;
+  rd_vec3(r, s, 1.0);
+  if (m == 5 || m == 6) {  /* |s| = 1 (+ a tiny offset): the shadow-set boundary */
+    const double n = sqrt(s[0] * s[0] + s[1] * s[1] + s[2] * s[2]);
+    const double k = m == 5 ? 1.0 : 1.0 + rd_range(r, -1e-9, 1e-9);
+    if (isfinite(n) && n > 1e-6)
+      for (int i = 0; i < 3; ++i) s[i] = s[i] / n * k;
+  } else if (m == 7) {  /* the equilibrium, its negative or its shadow: the same attitudes */
+    const uint8_t w = rd_u8(r) % 3;
+    const double* q = e->p.sigma_eq;
+    const double n2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2];
+    for (int i = 0; i < 3; ++i) s[i] = w == 0 ? q[i] : w == 1 ? -q[i] : (n2 > 0 ? -q[i] / n2 : 0.0);
+  }
+}
+
+static void rd_omega(reader* r, double w[3]) {
+  const uint8_t m = rd_u8(r) % 4;
+  rd_vec3(r, w, m == 0 ? 12.0 : m == 1 ? 1.0 : 0.1);
+}
+
+/* ---- fixed API checks, once per process -------------------------------------------- */
+static void contract_checks(void) {
+  tsr_rt_params p;
+  tsr_rt_params_paper(&p);
+  tsr_rt_params_paper(NULL);
+  tsr_rt_controller* c = (tsr_rt_controller*)0x1;
+  char msg[128];
+  CHECK(tsr_rt_create(NULL, &c, msg, sizeof msg) == TSR_RT_INVALID_ARGUMENT && c == NULL, "create(NULL params)");
+  CHECK(tsr_rt_create(&p, NULL, msg, sizeof msg) == TSR_RT_INVALID_ARGUMENT, "create(NULL out)");
+  /* Bad parameters: a message, NUL-terminated, truncated to msg_len; NULL msg is allowed. */
+  tsr_rt_params bad = p;
+  bad.N = 0;
+  c = (tsr_rt_controller*)0x1;
+  memset(msg, 'x', sizeof msg);
+  CHECK(tsr_rt_create(&bad, &c, msg, sizeof msg) == TSR_RT_INVALID_PARAMS && c == NULL, "create(N = 0)");
+  CHECK(memchr(msg, '\0', sizeof msg) != NULL && strstr(msg, "N must be") != NULL, "message: %.100s", msg);
+  memset(msg, 'x', sizeof msg);
+  CHECK(tsr_rt_create(&bad, &c, msg, 8) == TSR_RT_INVALID_PARAMS && msg[7] == '\0' && strlen(msg) == 7 &&
+            msg[8] == 'x', "message truncated to msg_len = 8");
+  memset(msg, 'x', sizeof msg);
+  CHECK(tsr_rt_create(&bad, &c, msg, 1) == TSR_RT_INVALID_PARAMS && msg[0] == '\0' && msg[1] == 'x', "msg_len 1");
+  memset(msg, 'x', sizeof msg);
+  CHECK(tsr_rt_create(&bad, &c, msg, 0) == TSR_RT_INVALID_PARAMS && msg[0] == 'x', "msg_len 0 writes nothing");
+  CHECK(tsr_rt_create(&bad, &c, NULL, 64) == TSR_RT_INVALID_PARAMS && c == NULL, "NULL msg");
+  CHECK(tsr_rt_create(&bad, &c, msg, -5) == TSR_RT_INVALID_PARAMS && msg[0] == 'x', "negative msg_len");
+
+  CHECK(tsr_rt_create(&p, &c, msg, sizeof msg) == TSR_RT_OK && c != NULL && msg[0] == '\0', "create(paper)");
+  const double s[3] = {0.0, 0.0, 0.0}, w[3] = {0.01, -0.02, 0.03};
+  const double sentinel = -12345.0;
+  double u[4] = {sentinel, sentinel, sentinel, sentinel};
+  tsr_rt_info info;
+  CHECK(tsr_rt_step(NULL, s, w, u, &info) == TSR_RT_INVALID_ARGUMENT, "step(NULL c)");
+  CHECK(tsr_rt_step(c, NULL, w, u, &info) == TSR_RT_INVALID_ARGUMENT, "step(NULL sigma)");
+  CHECK(tsr_rt_step(c, s, NULL, u, &info) == TSR_RT_INVALID_ARGUMENT, "step(NULL omega)");
+  CHECK(tsr_rt_step(c, s, w, NULL, &info) == TSR_RT_INVALID_ARGUMENT, "step(NULL u)");
+  CHECK(tsr_rt_feedback(NULL, s, w, u, &info) == TSR_RT_INVALID_ARGUMENT, "feedback(NULL c)");
+  CHECK(tsr_rt_feedback(c, NULL, w, u, &info) == TSR_RT_INVALID_ARGUMENT, "feedback(NULL sigma)");
+  CHECK(tsr_rt_feedback(c, s, NULL, u, &info) == TSR_RT_INVALID_ARGUMENT, "feedback(NULL omega)");
+  CHECK(tsr_rt_feedback(c, s, w, NULL, &info) == TSR_RT_INVALID_ARGUMENT, "feedback(NULL u)");
+  for (int i = 0; i < 4; ++i) CHECK(u[i] == sentinel, "u written by a call that returned INVALID_ARGUMENT");
+  CHECK(tsr_rt_prepare(NULL, &info) == TSR_RT_INVALID_ARGUMENT, "prepare(NULL)");
+  CHECK(tsr_rt_reset(NULL, NULL) == TSR_RT_INVALID_ARGUMENT, "reset(NULL)");
+  const double nan4[4] = {NAN, 0, 0, 0}, inf4[4] = {0, 0, INFINITY, 0};
+  CHECK(tsr_rt_reset(c, nan4) == TSR_RT_INVALID_ARGUMENT, "reset(NaN)");
+  CHECK(tsr_rt_reset(c, inf4) == TSR_RT_INVALID_ARGUMENT, "reset(inf)");
+  const double Tn[3] = {0, NAN, 0}, Ti[3] = {-INFINITY, 0, 0}, T0[3] = {0, 75, 0};
+  CHECK(tsr_rt_set_tension(NULL, T0) == TSR_RT_INVALID_ARGUMENT, "set_tension(NULL c)");
+  CHECK(tsr_rt_set_tension(c, NULL) == TSR_RT_INVALID_ARGUMENT, "set_tension(NULL T)");
+  CHECK(tsr_rt_set_tension(c, Tn) == TSR_RT_INVALID_ARGUMENT, "set_tension(NaN)");
+  CHECK(tsr_rt_set_tension(c, Ti) == TSR_RT_INVALID_ARGUMENT, "set_tension(-inf)");
+  /* None of the rejected calls changed anything: the first step equals a fresh controller's. */
+  tsr_rt_controller* fresh = NULL;
+  CHECK(tsr_rt_create(&p, &fresh, NULL, 0) == TSR_RT_OK, "create(paper) again");
+  double u2[4];
+  CHECK(tsr_rt_step(c, s, w, u, NULL) == TSR_RT_OK, "step with info NULL");
+  CHECK(tsr_rt_step(fresh, s, w, u2, &info) == TSR_RT_OK && info.status == 0, "fresh step");
+  CHECK(memcmp(u, u2, sizeof u) == 0, "a rejected call changed the controller");
+  /* Feedback without info, prepare without info. */
+  CHECK(tsr_rt_feedback(c, s, w, u, NULL) == TSR_RT_OK && tsr_rt_prepare(c, NULL) == TSR_RT_OK, "NULL info");
+  CHECK(tsr_rt_footprint(NULL) == 0 && tsr_rt_footprint(c) > 0, "footprint");
+  CHECK(tsr_rt_version() != NULL && tsr_rt_version()[0] != '\0', "version");
+  const int codes[] = {0, 1, 2, 3, 4, 5, 100, 101, 102, 6, 99, 127};
+  for (size_t i = 0; i < sizeof codes / sizeof codes[0]; ++i)
+    CHECK(tsr_rt_status_string((tsr_rt_status)codes[i]) != NULL, "status_string(%d)", codes[i]);
+  /* A C caller may hand any int (e.g. -1 or 1000) to tsr_rt_status_string. Those lie outside
+   * the C++ enum's range of values, which UBSan reports (known finding, fuzz/README.md):
+   * checked only on request, by tests/test_fuzz.py. */
+  const char* wide = getenv("TSR_RT_FUZZ_STATUS_RANGE");
+  if (wide != NULL && wide[0] == '1') {
+    CHECK(tsr_rt_status_string((tsr_rt_status)-1) != NULL, "status_string(-1)");
+    CHECK(tsr_rt_status_string((tsr_rt_status)1000) != NULL, "status_string(1000)");
+  }
+  CHECK(strcmp(tsr_rt_status_string(TSR_RT_INVALID_MEASUREMENT), "invalid measurement") == 0, "status 4 text");
+  tsr_rt_destroy(c);
+  tsr_rt_destroy(fresh);
+  tsr_rt_destroy(NULL);
+}
+
+int LLVMFuzzerInitialize(int* argc, char*** argv) {
+  (void)argc;
+  (void)argv;
+  const char* strict = getenv("TSR_RT_FUZZ_STRICT");
+  g_strict = strict != NULL && strict[0] == '1';
+  const char* verbose = getenv("TSR_RT_FUZZ_VERBOSE");
+  g_verbose = verbose != NULL && verbose[0] == '1';
+  const char* riccati = getenv("TSR_RT_FUZZ_RICCATI");
+  g_riccati = riccati != NULL && riccati[0] == '1';
+  const char* max_n = getenv("TSR_RT_FUZZ_MAX_N");
+  g_max_n = max_n != NULL ? atoi(max_n) : 0;
+  contract_checks();
+  return 0;
+}
+
+int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  reader r = {data, size};
+  expect e;
+  const int garbage = draw_params(&r, &e.p);
+  const int strict = g_strict && !garbage;
+  memcpy(e.T, e.p.T, sizeof e.T);
+  e.dl_prev = 0.0;
+
+  char msg[128];
+  const int msg_len = (int)(rd_u8(&r) % 100);  /* 0..99, sometimes shorter than the message */
+  memset(msg, 'x', sizeof msg);
+  tsr_rt_controller* c = (tsr_rt_controller*)0x1;
+  const tsr_rt_status cs = tsr_rt_create(&e.p, &c, msg, msg_len);
+  if (g_verbose) {
+    print_params(&e.p, garbage);
+    fprintf(stderr, "create -> %d (msg_len %d) \"%.*s\"\n", (int)cs, msg_len, msg_len > 0 ? msg_len : 0,
+            msg_len > 0 ? msg : "");
+  }
+  if (msg_len > 0) CHECK(memchr(msg, '\0', (size_t)msg_len) != NULL, "create message not NUL-terminated");
+  if (msg_len < (int)sizeof msg) CHECK(msg[msg_len] == 'x', "create wrote past msg_len = %d", msg_len);
+  if (cs != TSR_RT_OK) {
+    CHECK(cs == TSR_RT_INVALID_PARAMS || cs == TSR_RT_OUT_OF_MEMORY, "create returned %d", (int)cs);
+    /* An out-of-range horizon is a parameter error, whatever its size (not OUT_OF_MEMORY). */
+    CHECK(e.p.N >= 1 && e.p.N <= 50 ? 1 : cs == TSR_RT_INVALID_PARAMS, "N = %d gave status %d", e.p.N, (int)cs);
+    CHECK(c == NULL, "create failed but *out != NULL");
+    CHECK(msg_len < 2 || msg[0] != '\0', "create failed without a message");
+    /* Parameters drawn from the valid ranges must be accepted. One known exception: the
+     * terminal Riccati fixed-point iteration can fail to converge (its own message). */
+    CHECK(garbage || (e.p.terminal_riccati && strstr(msg, "Riccati") != NULL) || msg_len < 40,
+          "valid-range parameters rejected: %.95s", msg);
+    return 0;
+  }
+  CHECK(c != NULL, "create OK but *out == NULL");
+  /* What create accepted must be usable: the bounds the output is checked against. */
+  CHECK(isfinite(e.p.dl_max) && e.p.dl_max >= 0.0 && isfinite(e.p.dT) && e.p.dT > 0.0, "accepted dl_max/dT");
+  for (int i = 0; i < 3; ++i)
+    CHECK(isfinite(e.p.tau_min[i]) && isfinite(e.p.tau_max[i]) && e.p.tau_min[i] <= e.p.tau_max[i],
+          "accepted tau bounds");
+
+  /* A work budget keeps each execution short: a step costs ~N^2 (the condensed QP). */
+  const long step_cost = (long)e.p.N * e.p.N + 4L * e.p.N + 8L * e.p.m;
+  long budget = 4000;
+  for (int op = 0; op < MAX_OPS && r.n > 0 && (budget > 0 || op < 3); ++op) {
+    budget -= step_cost;
+    const uint8_t code = rd_u8(&r);
+    tsr_rt_info info;
+    tsr_rt_info* ip = (code & 0x80) ? NULL : &info;
+    double s[3], w[3], u[4];
+    switch (code % 16) {
+      case 0: case 1: case 2: case 3: case 4: case 5: case 6: {  /* step */
+        rd_sigma(&r, &e, s);
+        rd_omega(&r, w);
+        const int st = tsr_rt_step(c, s, w, u, ip);
+        if (g_verbose) log_call("step", s, w, u, st, ip);
+        check_output(&e, st, s, w, u, ip, strict);
+        e.dl_prev = u[0];
+        break;
+      }
+      case 7: case 8: {  /* feedback only (prepare may or may not follow) */
+        rd_sigma(&r, &e, s);
+        rd_omega(&r, w);
+        const int st = tsr_rt_feedback(c, s, w, u, ip);
+        if (g_verbose) log_call("feedback", s, w, u, st, ip);
+        check_output(&e, st, s, w, u, ip, strict);
+        e.dl_prev = u[0];
+        break;
+      }
+      case 9: case 10: {
+        const int st = tsr_rt_prepare(c, ip);
+        if (g_verbose) fprintf(stderr, "prepare -> %d\n", st);
+        CHECK(st >= 0 && st <= 5, "prepare returned %d", st);
+        if (ip) CHECK(ip->prepare_time >= 0.0, "prepare_time %g", ip->prepare_time);
+        break;
+      }
+      case 11: {  /* reset: NULL, finite or not */
+        const uint8_t k = rd_u8(&r) % 3;
+        double up[4];
+        for (int i = 0; i < 4; ++i) up[i] = rd_value(&r, 2.0);
+        const int st = tsr_rt_reset(c, k == 0 ? NULL : up);
+        if (g_verbose) {
+          fprintf(stderr, "reset(%s) -> %d\n", k == 0 ? "NULL" : "u_prev", st);
+          if (k != 0) print_vec("  u_prev", up, 4);
+        }
+        const int fin = isfinite(up[0]) && isfinite(up[1]) && isfinite(up[2]) && isfinite(up[3]);
+        if (k == 0) {
+          CHECK(st == TSR_RT_OK, "reset(NULL u_prev) returned %d", st);
+          e.dl_prev = 0.0;
+        } else if (fin) {
+          CHECK(st == TSR_RT_OK, "reset(finite) returned %d", st);
+          e.dl_prev = clampd(up[0], 0.0, e.p.dl_max);
+        } else {
+          CHECK(st == TSR_RT_INVALID_ARGUMENT, "reset(non-finite) returned %d", st);
+        }
+        break;
+      }
+      case 12: case 13: {  /* set_tension: arbitrary, slack, sign flips */
+        double T[3];
+        const uint8_t k = rd_u8(&r) % 6;
+        if (k == 0) for (int i = 0; i < 3; ++i) T[i] = -e.T[i];
+        else if (k == 1) for (int i = 0; i < 3; ++i) T[i] = e.T[i] * rd_log(&r, 1e-6, 1.0);
+        else if (k == 2) for (int i = 0; i < 3; ++i) T[i] = 0.0;
+        else rd_vec3(&r, T, k == 3 ? 1.0 : 100.0);
+        const int fin = isfinite(T[0]) && isfinite(T[1]) && isfinite(T[2]);
+        const int st = tsr_rt_set_tension(c, T);
+        if (g_verbose) {
+          fprintf(stderr, "set_tension -> %d\n", st);
+          print_vec("  T", T, 3);
+        }
+        CHECK(st == (fin ? TSR_RT_OK : TSR_RT_INVALID_ARGUMENT), "set_tension returned %d (finite %d)", st, fin);
+        if (fin) memcpy(e.T, T, sizeof T);
+        break;
+      }
+      case 14: {  /* NULL pointers mid-sequence: rejected, nothing written */
+        double s0[3] = {0, 0, 0}, w0[3] = {0, 0, 0};
+        for (int i = 0; i < 4; ++i) u[i] = -777.0;
+        const uint8_t k = rd_u8(&r) % 6;
+        int st;
+        switch (k) {
+          case 0: st = tsr_rt_step(c, NULL, w0, u, ip); break;
+          case 1: st = tsr_rt_step(c, s0, NULL, u, ip); break;
+          case 2: st = tsr_rt_step(c, s0, w0, NULL, ip); break;
+          case 3: st = tsr_rt_feedback(c, NULL, w0, u, ip); break;
+          case 4: st = tsr_rt_feedback(c, s0, NULL, u, ip); break;
+          default: st = tsr_rt_set_tension(c, NULL); break;
+        }
+        CHECK(st == TSR_RT_INVALID_ARGUMENT, "NULL argument %d returned %d", k, st);
+        for (int i = 0; i < 4; ++i) CHECK(u[i] == -777.0, "u written on INVALID_ARGUMENT");
+        break;
+      }
+      default: {  /* a burst of steps at one measurement plus small noise */
+        rd_sigma(&r, &e, s);
+        rd_omega(&r, w);
+        const int n = 1 + rd_u8(&r) % 8;
+        for (int k = 0; k < n; ++k) {
+          double sk[3], wk[3];
+          for (int i = 0; i < 3; ++i) {
+            sk[i] = s[i] + 1e-3 * k * (i + 1);
+            wk[i] = w[i] * (1.0 - 0.05 * k);
+          }
+          const int st = tsr_rt_step(c, sk, wk, u, ip);
+          if (g_verbose) log_call("step", sk, wk, u, st, ip);
+          check_output(&e, st, sk, wk, u, ip, strict);
+          e.dl_prev = u[0];
+        }
+        break;
+      }
+    }
+  }
+  tsr_rt_destroy(c);
+  return 0;
+}

@@ -135,9 +135,6 @@ def test_python_ragged_measurement_raises_value_error(paper, arg) -> None:
         ctrl.step(args["sigma"], args["omega"])
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "bug: python/tsr_rt/controller.py _vec accepts timedelta64 arrays (np.issubdtype("
-    "'m8', np.number) is True) and feeds their integer counts to the controller as sigma"))
 def test_python_timedelta_measurement_is_rejected(paper) -> None:
     ctrl = Controller(paper)
     with pytest.raises(ValueError, match=r"^sigma must be real numbers"):
@@ -178,13 +175,13 @@ def test_python_implausible_rate_gives_status_4_safe_control_and_recovers(paper,
     assert info.status == STATUS_OK and info.relinearized and _in_bounds(u, paper)
 
 
-def test_python_rate_limit_is_per_component_and_inclusive(paper) -> None:
-    """The implemented test is max_i |omega_i| > 10 (not the Euclidean norm the header's
-    '|omega| > 10 rad/s' suggests): [8, 8, 0] (norm 11.3) is valid, 10 exactly is valid."""
+def test_python_rate_limit_is_the_norm_and_inclusive(paper) -> None:
+    """|omega| > 10 rad/s (Euclidean norm, as tsr_rt.h says) is invalid; exactly 10 is valid."""
     ctrl = Controller(paper)
-    for w in ([10.0, 0.0, 0.0], [-10.0, 10.0, -10.0], [8.0, 8.0, 0.0]):
+    for w, invalid in (([10.0, 0.0, 0.0], False), ([6.0, 8.0, 0.0], False), ([8.0, 8.0, 0.0], True),
+                       ([-10.0, 10.0, -10.0], True)):
         u, info = ctrl.step(np.zeros(3), w)
-        assert info.status != STATUS_INVALID_MEASUREMENT, (w, info)
+        assert (info.status == STATUS_INVALID_MEASUREMENT) == invalid, (w, info)
         assert _in_bounds(u, paper)
 
 
@@ -271,8 +268,8 @@ INCONSISTENT = {
     "N_fractional": ({"N": 2.5}, r"^Scenario\.N must be an integer, got 2\.5"),
     "N_string": ({"N": "2"}, r"^Scenario\.N must be an integer, got '2'"),
     "N_bool": ({"N": True}, r"^Scenario\.N must be an integer, got True"),
-    "m_zero": ({"m": 0}, r"^Scenario\.m must be >= 1, got 0"),
-    "m_negative": ({"m": -1}, r"^Scenario\.m must be >= 1, got -1"),
+    "m_zero": ({"m": 0}, r"^Scenario\.m must be in 1\.\.1000, got 0"),
+    "m_negative": ({"m": -1}, r"^Scenario\.m must be in 1\.\.1000, got -1"),
     "m_fractional": ({"m": 1.5}, r"^Scenario\.m must be an integer, got 1\.5"),
     "dT_zero": ({"dT": 0.0}, r"^Scenario\.dT must be > 0, got 0\.0"),
     "dT_negative": ({"dT": -0.1}, r"^Scenario\.dT must be > 0, got -0\.1"),
@@ -288,7 +285,7 @@ INCONSISTENT = {
     "C_shape": ({"C": [1.0, 2.0]}, r"^Scenario\.C must have shape \(3,\), got \(2,\)"),
     "T_column": ({"T": np.zeros((3, 1))}, r"^Scenario\.T must have shape \(3,\), got \(3, 1\)"),
     "sigma_eq_shape": ({"sigma_eq": [0.1, 0.2]}, r"^Scenario\.sigma_eq must have shape \(3,\) or be None"),
-    "J_strings": ({"J": [["a"] * 3] * 3}, r"^Scenario\.J must be an array of numbers"),
+    "J_strings": ({"J": [["a"] * 3] * 3}, r"^Scenario\.J must be an array of real numbers"),
     "alpha_string": ({"alpha": "0.1"}, r"^Scenario\.alpha must be a number, got '0\.1'"),
     "dT_bool": ({"dT": True}, r"^Scenario\.dT must be a number, got True"),
     "riccati_int": ({"terminal_riccati": 1}, r"^Scenario\.terminal_riccati must be true or false, got 1"),
@@ -310,20 +307,11 @@ def test_scenario_nearly_zero_lever_arm(paper) -> None:
         dataclasses.replace(paper, C=C)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "bug: python/tsr_rt/scenario.py _as_array uses np.array(value, dtype=float), which drops "
-    "the imaginary part of a complex array with only a ComplexWarning: J = (1+1j)*I is "
-    "accepted as the identity"))
 def test_scenario_complex_field_is_rejected(paper) -> None:
     with pytest.raises(ValueError, match=r"^Scenario\.J must be"):
         dataclasses.replace(paper, J=np.diag([1500.0, 2000.0, 3000.0]) * (1 + 1j))
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "inconsistency: Scenario checks Q/R_tau symmetry with np.allclose (rtol 1e-5, atol 1e-8) "
-    "but the C++ constructor requires |Q - Q'| <= 1e-12 max(1, |Q|): a Q with a 1e-6 "
-    "asymmetry passes Scenario() and fails only in Controller() ('tsr_rt::Controller: Q must "
-    "be symmetric'); the error should come at Scenario construction"))
 def test_scenario_rejects_what_the_controller_rejects(paper) -> None:
     Q = np.array(paper.Q)
     Q[0, 1], Q[1, 0] = 1.0, 1.0 + 1e-6
@@ -339,10 +327,6 @@ def test_controller_rejects_slightly_asymmetric_Q_naming_it(paper) -> None:
         Controller(dataclasses.replace(paper, Q=Q))
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "bug: Scenario accepts m = 10**7 (no upper bound) and Controller() then fails in the "
-    "binding (cpp/bindings/core_module.cpp, ControllerConfig.p setter, m <= 1e6) with the "
-    "wrong message 'm must be an integer >= 1'"))
 def test_huge_m_message_names_the_limit(paper) -> None:
     with pytest.raises(ValueError, match=r"m must be .*(<=|at most|1e6|1000000)"):
         Controller(dataclasses.replace(paper, m=10**7))
@@ -422,27 +406,27 @@ C_BAD_PARAMS = {
     "N_0": ({"N": 0}, r"N must be in 1\.\.50, got 0"),
     "N_51": ({"N": 51}, r"N must be in 1\.\.50, got 51"),
     "N_-1": ({"N": -1}, r"N must be in 1\.\.50, got -1"),
-    "m_0": ({"m": 0}, r"m \(RK4 substeps\) must be >= 1"),
-    "m_-3": ({"m": -3}, r"m \(RK4 substeps\) must be >= 1"),
+    "m_0": ({"m": 0}, r"m \(RK4 substeps\) must be in 1\.\.1000, got 0"),
+    "m_-3": ({"m": -3}, r"m \(RK4 substeps\) must be in 1\.\.1000, got -3"),
     "dT_0": ({"dT": 0.0}, r"dT must be finite and > 0"),
     "dT_-0.1": ({"dT": -0.1}, r"dT must be finite and > 0"),
     "dT_nan": ({"dT": NAN}, r"dT must be finite and > 0"),
     "dT_inf": ({"dT": INF}, r"dT must be finite and > 0"),
     "l0_0": ({"l0": 0.0}, r"l0 must be > 0"),
     "l0_-1": ({"l0": -1.0}, r"l0 must be > 0"),
-    "l0_nan": ({"l0": NAN}, r"model parameters must be finite"),
+    "l0_nan": ({"l0": NAN}, r"l0 must be finite"),
     "J_indefinite": ({"J": [1.0, 0, 0, 0, -1.0, 0, 0, 0, 1.0]}, r"J must be positive definite"),
     "J_singular": ({"J": [1.0, 0, 0, 0, 0.0, 0, 0, 0, 1.0]}, r"J must be positive definite"),
     "J_asymmetric": ({"J": [1500.0, 1.0, 0, 0, 2000.0, 0, 0, 0, 3000.0]}, r"J must be symmetric"),
-    "J_nan": ({"J": [NAN, 0, 0, 0, 1.0, 0, 0, 0, 1.0]}, r"model parameters must be finite"),
-    "J_inf": ({"J": [INF, 0, 0, 0, 1.0, 0, 0, 0, 1.0]}, r"model parameters must be finite"),
-    "C_nan": ({"C": [NAN, 0.0, 0.0]}, r"model parameters must be finite"),
+    "J_nan": ({"J": [NAN, 0, 0, 0, 1.0, 0, 0, 0, 1.0]}, r"J must be finite"),
+    "J_inf": ({"J": [INF, 0, 0, 0, 1.0, 0, 0, 0, 1.0]}, r"J must be finite"),
+    "C_nan": ({"C": [NAN, 0.0, 0.0]}, r"C must be finite"),
     "lever_arm_zero": ({"C": _LEVER0}, r"the lever arm BN0 = C \+ l0 a must be nonzero"),
-    "T_nan": ({"T": [0.0, NAN, 0.0]}, r"model parameters must be finite"),
-    "T_inf": ({"T": [0.0, INF, 0.0]}, r"model parameters must be finite"),
-    "sigma_eq_nan": ({"sigma_eq": [NAN, 0.0, 0.0]}, r"model parameters must be finite"),
-    "alpha_inf": ({"alpha": INF}, r"model parameters must be finite"),
-    "beta_nan": ({"beta": NAN}, r"model parameters must be finite"),
+    "T_nan": ({"T": [0.0, NAN, 0.0]}, r"T must be finite"),
+    "T_inf": ({"T": [0.0, INF, 0.0]}, r"T must be finite"),
+    "sigma_eq_nan": ({"sigma_eq": [NAN, 0.0, 0.0]}, r"sigma_eq must be finite"),
+    "alpha_inf": ({"alpha": INF}, r"alpha and beta must be finite"),
+    "beta_nan": ({"beta": NAN}, r"alpha and beta must be finite"),
     "Q_nan": ({"Q": [NAN] + [0.0] * 35}, r"weights must be finite"),
     "Q_asymmetric": ({"Q": (np.eye(6) + np.eye(6, k=1)).ravel().tolist()}, r"Q must be symmetric"),
     "Q_indefinite": ({"Q": (-np.eye(6)).ravel().tolist()}, r"Q must be positive semidefinite"),
@@ -455,16 +439,16 @@ C_BAD_PARAMS = {
     "S_l_nan": ({"S_l": NAN}, r"S must be finite and symmetric"),
     "S_tau_nan": ({"S_tau": [NAN] + [0.0] * 8}, r"S must be finite and symmetric"),
     "S_tau_indefinite": ({"S_tau": (-np.eye(3)).ravel().tolist()}, r"S must be positive semidefinite"),
-    "dl_max_-1": ({"dl_max": -1.0}, r"u_min must be <= u_max"),
+    "dl_max_-1": ({"dl_max": -1.0}, r"the dl bounds are crossed \(dl_max must be >= 0\)"),
     "dl_max_nan": ({"dl_max": NAN}, r"control bounds must be finite"),
     "dl_max_inf": ({"dl_max": INF}, r"control bounds must be finite"),
-    "tau_crossed": ({"tau_min": [20.0, -15.0, -15.0]}, r"u_min must be <= u_max"),
+    "tau_crossed": ({"tau_min": [20.0, -15.0, -15.0]}, r"tau_min must be <= tau_max"),
     "tau_max_nan": ({"tau_max": [NAN, 15.0, 15.0]}, r"control bounds must be finite"),
     "tau_min_-inf": ({"tau_min": [-INF, -15.0, -15.0]}, r"control bounds must be finite"),
-    "terminal_weight_-1": ({"terminal_weight": -1.0}, r"terminal weights must be >= 0"),
-    "terminal_weight_nan": ({"terminal_weight": NAN}, r"terminal weights must be >= 0"),
-    "terminal_soft_-1": ({"terminal_soft": -1.0}, r"terminal weights must be >= 0"),
-    "terminal_soft_nan": ({"terminal_soft": NAN}, r"terminal weights must be >= 0"),
+    "terminal_weight_-1": ({"terminal_weight": -1.0}, r"terminal_weight and terminal_soft must be finite and >= 0"),
+    "terminal_weight_nan": ({"terminal_weight": NAN}, r"terminal_weight and terminal_soft must be finite and >= 0"),
+    "terminal_soft_-1": ({"terminal_soft": -1.0}, r"terminal_weight and terminal_soft must be finite and >= 0"),
+    "terminal_soft_nan": ({"terminal_soft": NAN}, r"terminal_weight and terminal_soft must be finite and >= 0"),
     "dl_rate_max_0": ({"dl_rate_max": 0.0}, r"dl_rate_max must be > 0 \(infinity = no limit\)"),
     "dl_rate_max_-1": ({"dl_rate_max": -1.0}, r"dl_rate_max must be > 0"),
     "dl_rate_max_nan": ({"dl_rate_max": NAN}, r"dl_rate_max must be > 0"),
@@ -492,29 +476,17 @@ def test_c_api_accepts_its_documented_edge_values() -> None:
         np.testing.assert_array_equal(u, [0.0, 1.0, -2.0, 0.5])
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "bug: cpp/src/controller.cpp Controller::Controller checks only terminal_weight >= 0 "
-    "and terminal_soft >= 0, so +inf passes; P_ = inf*Q has inf*0 = NaN entries and every "
-    "step is then status 3 (QP numerical failure) with u = 0: tsr_rt_create must return "
-    "TSR_RT_INVALID_PARAMS (Python's Scenario rejects it: 'Scenario.terminal_weight must be finite')"))
 @pytest.mark.parametrize("field", ["terminal_weight", "terminal_soft"])
 def test_c_api_create_rejects_infinite_terminal_weights(field) -> None:
     with pytest.raises(ValueError, match=MSG + r"terminal"):
         _core.CApiController({field: INF})
 
 
-def test_c_api_infinite_terminal_weight_today_is_safe_but_useless() -> None:
-    """What the bug above does today: accepted, and every step fails safe (status 3)."""
-    c = _core.CApiController({"terminal_weight": INF})
-    for _ in range(3):
-        u, st = c.step(S_GOOD, W_GOOD)
-        assert st == 3 and _in_bounds(np.array(u), Scenario.paper())
+def test_c_api_rejects_infinite_terminal_weight() -> None:
+    with pytest.raises(ValueError, match="terminal_weight and terminal_soft must be finite"):
+        _core.CApiController({"terminal_weight": INF})
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "inconsistency: tsr_rt_create accepts T = [0, 0, 0] (a slack tether with no direction, "
-    "so no equilibrium) while Scenario rejects it ('Scenario.T must be nonzero'); the "
-    "brief wants the C API create path to reject the same inconsistent scenarios"))
 def test_c_api_create_rejects_zero_tension() -> None:
     with pytest.raises(ValueError, match=MSG):
         _core.CApiController({"T": [0.0, 0.0, 0.0]})

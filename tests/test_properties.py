@@ -7,7 +7,7 @@ Properties checked on EVERY step() call:
   * u is finite and inside the bounds exactly: 0 <= dl <= dl_max, tau_min <= tau <= tau_max
     per component (no tolerance), and |dl - dl_prev| <= dl_rate_max dT when the TM speed
     limit is on;
-  * status 4 (invalid measurement) exactly when some |omega_i| > 10 rad/s, and then u is the
+  * status 4 (invalid measurement) exactly when |omega| > 10 rad/s, and then u is the
     safe control [dl_prev, clip(0)] bit for bit; any other status is one of 0, 1, 2, 3, 5;
   * the C API and the Python binding agree exactly on the same scenario and inputs.
 
@@ -173,7 +173,7 @@ class Contract:
         COUNT[self.api] += 1
         STATUS[(self.api, int(status))] += 1
         u = np.asarray(u)
-        valid = bool(np.max(np.abs(omega)) <= MAX_RATE)
+        valid = bool(np.linalg.norm(omega) <= MAX_RATE)
         ctx = f"{self.api}: sigma={list(sigma)!r} omega={list(omega)!r} u={list(u)!r} status={status}"
         assert u.shape == (4,), ctx
         assert np.all(np.isfinite(u)), "non-finite output: " + ctx
@@ -316,7 +316,7 @@ def test_python_api_long_random_sequences() -> None:
             else:
                 u, info = py.step(S[i], W[i], tension=tensions[i])
             k.check(S[i], W[i], u, info.status)
-            check_info(info, info.status, bool(np.max(np.abs(W[i])) <= MAX_RATE))
+            check_info(info, info.status, bool(np.linalg.norm(W[i]) <= MAX_RATE))
     print(f"\nPython API: {COUNT['python'] - start} step() calls over {n_scen} random scenarios")
 
 
@@ -435,7 +435,7 @@ class ControllerMachine(RuleBasedStateMachine):
     def step_both(self, sigma, omega) -> None:
         u_p, info = self.py.step(sigma, omega)
         self.kp.check(sigma, omega, u_p, info.status)
-        check_info(info, info.status, bool(np.max(np.abs(omega)) <= MAX_RATE))
+        check_info(info, info.status, bool(np.linalg.norm(omega) <= MAX_RATE))
         u_c, st_c = self.c.step(sigma, omega)
         self.kc.check(sigma, omega, u_c, st_c)
         if self.in_sync:
@@ -555,12 +555,6 @@ def test_error_state_is_the_relative_attitude(sigma, sigma_eq) -> None:
 
 # --- bugs found by this suite (strict xfails: remove the marker with the fix) --------------------
 
-@pytest.mark.xfail(strict=True, reason=(
-    "bug: cpp/include/tsr_rt/mrp.hpp relative() (and python/tsr_rt/mrp.py relative) divides by "
-    "1 + |s|^2 |r|^2 + 2 r.s, which is 0 for s = -r with |r| = 1 (the same 180 deg attitude in "
-    "its two coordinates) and loses all digits near it; Controller::error_state "
-    "(cpp/src/controller.cpp) then yields NaN/inf or an error off by up to ~110 deg. "
-    "Fix: when the denominator is small, use the shadow of s (same attitude, -s/|s|^2)."))
 def test_error_state_finite_and_right_next_to_a_180_degree_equilibrium() -> None:
     rng = np.random.default_rng(0)
     worst, bad = 0.0, 0
@@ -577,9 +571,6 @@ def test_error_state_finite_and_right_next_to_a_180_degree_equilibrium() -> None
     assert bad == 0 and worst < 1e-6, f"{bad}/400 non-finite, worst attitude error {worst:.3g} rad"
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "bug (same root cause): a valid measurement equal to -sigma_eq with |sigma_eq| = 1 makes "
-    "step() return status 3 (QP numerical failure) with info.x = NaN, repeatedly"))
 def test_step_at_the_negative_alias_of_a_180_degree_equilibrium() -> None:
     ctrl = Controller(dataclasses.replace(Scenario.paper(), sigma_eq=np.array([0.0, 0.0, 1.0])))
     for _ in range(3):
@@ -595,11 +586,6 @@ def _residual_cos(s: Scenario, sigma_eq, T) -> float:
     return float(arm @ v / np.linalg.norm(arm) / np.linalg.norm(v))
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "bug: cpp/src/controller.cpp Controller::set_tension moves sigma_eq only if "
-    "|T_new/|T_new| x T_old/|T_old|| > 1e-12, which is false for a sign flip T -> -T: the "
-    "controller keeps regulating to the old equilibrium, now on the unstable branch "
-    "(arm antiparallel to the tether, cos = -1)"))
 def test_tension_sign_flip_moves_the_equilibrium() -> None:
     s = Scenario.paper()
     ctrl = Controller(s)
@@ -607,12 +593,6 @@ def test_tension_sign_flip_moves_the_equilibrium() -> None:
     assert _residual_cos(s, ctrl.sigma_eq, -s.T) > 0.999
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "bug: cpp/src/controller.cpp Controller::set_tension compares the new direction with the "
-    "LAST tension set (mp.T), not the one sigma_eq was solved for: after a slack interval in "
-    "direction d (or T = 0, where mp.T.norm() > 0 fails), a taut tension along d never moves "
-    "sigma_eq; the controller then regulates to an attitude that is no equilibrium "
-    "(residual torque ~200 N m in this case)"))
 @pytest.mark.parametrize("slack", [[0.5, 0.0, 0.0], [0.0, 0.0, 0.0], [1e-300, 0.0, 0.0]],
                          ids=["slack_same_direction", "zero", "tiny"])
 def test_tension_after_slack_moves_the_equilibrium(slack) -> None:
@@ -648,13 +628,6 @@ _B4_M2 = ([-0.0038534733798302164, -0.00086023992132586, -0.0007029345891612511]
           [0.012589587568161132, 0.06205168698955589, 0.2252994966053701])
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "bug: cpp/src/controller.cpp Controller::feedback re-linearises only if "
-    "max|sigma_e - predicted| > relinearize_threshold, a comparison that is false for a NaN "
-    "prediction: after a step whose prediction overflowed, the next (benign) measurement is "
-    "solved on the non-finite prepared QP -> status 3 (qp_status 4, invalid input), where "
-    "re-linearising at the measurement gives status 0. Also after a failed step the safe "
-    "recovery needs !(diff <= threshold) or a finiteness check of xbar_[0]/H"))
 def test_feedback_relinearises_after_a_non_finite_prediction() -> None:
     s = dataclasses.replace(Scenario.paper(), **_B4)
     fresh = Controller(s)
@@ -691,13 +664,6 @@ _B6 = dict(
     sigma_eq=[0.801340731740071, 0.45188947151189957, -0.39198078676254483], terminal_riccati=True)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "bug: cpp/src/controller.cpp Controller::riccati_terminal stops when max|P_new - P| <= "
-    "1e-12 max|P|, below the rounding floor of the iteration for ill-conditioned data: here "
-    "the relative change stagnates at 1e-11..1e-10 (the DARE exists, closed-loop spectral "
-    "radius 0.73), so after 10^6 iterations (~0.8 s) a valid scenario is rejected with "
-    "'terminal Riccati iteration did not converge'. Fix: a tolerance above the noise floor "
-    "(or a stagnation test), or a direct DARE solver"))
 def test_terminal_riccati_accepts_a_solvable_dare() -> None:
     Controller(dataclasses.replace(Scenario.paper(), **_B6))
 

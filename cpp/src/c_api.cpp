@@ -176,12 +176,20 @@ tsr_rt_status tsr_rt_set_tension(tsr_rt_controller* c, const double T[3]) {
   return TSR_RT_OK;
 }
 
-const char* tsr_rt_status_string(tsr_rt_status s) {
+const char* tsr_rt_status_string(int s) {
+  // An int, not the enum: a C caller may pass any value, and an out-of-range value held in
+  // the C++ enum type would be undefined.
   switch (s) {
+    case TSR_RT_OK:
+    case TSR_RT_QP_ITERATION_LIMIT:
+    case TSR_RT_QP_INFEASIBLE:
+    case TSR_RT_QP_NUMERICAL_FAILURE:
+    case TSR_RT_INVALID_MEASUREMENT:
+    case TSR_RT_NOT_CONVERGED: return to_string(static_cast<Status>(s));
     case TSR_RT_INVALID_ARGUMENT: return "invalid argument";
     case TSR_RT_INVALID_PARAMS: return "invalid parameters";
     case TSR_RT_OUT_OF_MEMORY: return "out of memory";
-    default: return to_string(static_cast<Status>(s));
+    default: return "unknown status";
   }
 }
 

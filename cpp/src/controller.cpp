@@ -2,6 +2,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include <Eigen/LU>
 
 #include <chrono>
 #include <cmath>
@@ -41,16 +42,28 @@ const char* to_string(Status s) noexcept {
   return "unknown";
 }
 
-Controller::Controller(const ControllerConfig& cfg)
-    : cfg_(cfg), n_(kNu * cfg.N), qp_(kNu * std::max(cfg.N, 1), std::max(cfg.N, 1)) {
-  const ModelParams& mp = cfg.model;
+namespace {
+// Checked before anything is sized by it.
+int checked_horizon(const ControllerConfig& cfg) {
   require(cfg.N >= 1 && cfg.N <= kMaxHorizon,
           "N must be in 1.." + std::to_string(kMaxHorizon) + ", got " + std::to_string(cfg.N));
-  require(mp.m >= 1, "m (RK4 substeps) must be >= 1");
+  return cfg.N;
+}
+}  // namespace
+
+Controller::Controller(const ControllerConfig& cfg)
+    : cfg_(cfg), n_(kNu * checked_horizon(cfg)), qp_(kNu * cfg.N, cfg.N) {
+  const ModelParams& mp = cfg.model;
+  require(mp.m >= 1 && mp.m <= kMaxSubsteps,
+          "m (RK4 substeps) must be in 1.." + std::to_string(kMaxSubsteps) + ", got " + std::to_string(mp.m));
   require(std::isfinite(mp.dT) && mp.dT > 0.0, "dT must be finite and > 0");
-  require(mp.J.allFinite() && mp.C.allFinite() && mp.T.allFinite() && mp.sigma_eq.allFinite() &&
-              std::isfinite(mp.alpha) && std::isfinite(mp.beta) && std::isfinite(mp.l0),
-          "model parameters must be finite");
+  require(mp.J.allFinite(), "J must be finite");
+  require(mp.C.allFinite(), "C must be finite");
+  require(mp.T.allFinite(), "T must be finite");
+  require(mp.T.norm() > 0.0, "T must be nonzero (its direction defines the equilibrium)");
+  require(mp.sigma_eq.allFinite(), "sigma_eq must be finite");
+  require(std::isfinite(mp.alpha) && std::isfinite(mp.beta), "alpha and beta must be finite");
+  require(std::isfinite(mp.l0), "l0 must be finite");
   require((mp.J - mp.J.transpose()).cwiseAbs().maxCoeff() <= 1e-12 * mp.J.cwiseAbs().maxCoeff(),
           "J must be symmetric");
   require(Eigen::LLT<Mat3>(mp.J).info() == Eigen::Success,
@@ -65,8 +78,11 @@ Controller::Controller(const ControllerConfig& cfg)
               -1e-12 * std::max(1.0, cfg.Q.cwiseAbs().maxCoeff()),
           "Q must be positive semidefinite");
   require(cfg.u_min.allFinite() && cfg.u_max.allFinite(), "control bounds must be finite");
-  require((cfg.u_min.array() <= cfg.u_max.array()).all(), "u_min must be <= u_max");
-  require(cfg.terminal_weight >= 0.0 && cfg.terminal_soft >= 0.0, "terminal weights must be >= 0");
+  require(cfg.u_min(0) <= cfg.u_max(0), "the dl bounds are crossed (dl_max must be >= 0)");
+  require((cfg.u_min.tail<3>().array() <= cfg.u_max.tail<3>().array()).all(), "tau_min must be <= tau_max");
+  require(std::isfinite(cfg.terminal_weight) && std::isfinite(cfg.terminal_soft) &&
+              cfg.terminal_weight >= 0.0 && cfg.terminal_soft >= 0.0,
+          "terminal_weight and terminal_soft must be finite and >= 0");
   require(cfg.max_sqp_iter >= 1 && cfg.qp_max_iter >= 1, "iteration caps must be >= 1");
   require(cfg.S.allFinite() && (cfg.S - cfg.S.transpose()).cwiseAbs().maxCoeff() <=
                                    1e-12 * std::max(1.0, cfg.S.cwiseAbs().maxCoeff()),
@@ -80,6 +96,7 @@ Controller::Controller(const ControllerConfig& cfg)
   arm_ = mp.C + mp.l0 * tm_axis(mp.alpha, mp.beta);
   require(arm_.norm() > 1e-9, "the lever arm BN0 = C + l0 a must be nonzero");
   slack_ = mp.T.norm() < cfg.slack_tension;
+  eq_direction_ = mp.T.normalized();
   if (cfg.terminal_riccati) riccati_terminal();
   P_ = cfg.terminal_weight * cfg.Q + cfg.terminal_soft * Mat66::Identity() + P_riccati_;
   PN_ = P_ + (cfg.stage_from_one ? cfg.Q : Mat66::Zero());
@@ -134,28 +151,34 @@ Vec4 Controller::clip_output(const Vec4& u) const noexcept {
 }
 
 // P = Q + A'PA - A'PB (Rd + B'PB)^-1 B'PA for the model linearised at x = 0, u = 0, with
-// Rd = R + S (at a standstill the increment weight acts on the control). Fixed-point
-// iteration at construction; throws if it does not converge.
+// Rd = R + S (at a standstill the increment weight acts on the control). Solved at
+// construction by the structured doubling algorithm (quadratic convergence, where the plain
+// fixed-point iteration crawls for slow modes); throws if it fails or the result does not
+// satisfy the equation.
 void Controller::riccati_terminal() {
   Mat66 A;
   Mat64 B;
   Vec6 xn;
   model_.step_jac(Vec6::Zero(), Vec4::Zero(), xn, A, B);
   const Mat44 Rd = cfg_.R + cfg_.S;
-  Mat66 P = cfg_.Q;
-  for (int it = 0; it < 1000000; ++it) {
-    const Mat44 G = Rd + B.transpose() * P * B;
-    const Eigen::Matrix<double, kNu, kNx> K = G.llt().solve(B.transpose() * P * A);
-    Mat66 Pn = cfg_.Q + A.transpose() * P * (A - B * K);
-    Pn = 0.5 * (Pn + Pn.transpose()).eval();
-    const double change = (Pn - P).cwiseAbs().maxCoeff();
-    P = Pn;
-    if (change <= 1e-12 * P.cwiseAbs().maxCoeff()) {
-      P_riccati_ = P;
-      return;
-    }
+  Mat66 Ak = A, Gk = B * Rd.llt().solve(B.transpose()), Hk = cfg_.Q;
+  bool converged = false;
+  for (int it = 0; it < 100 && !converged; ++it) {
+    const Eigen::PartialPivLU<Mat66> W(Mat66::Identity() + Gk * Hk);
+    const Mat66 WA = W.solve(Ak), WG = W.solve(Gk);
+    const Mat66 Hn = Hk + Ak.transpose() * Hk * WA;
+    Gk = (Gk + Ak * WG * Ak.transpose()).eval();
+    Ak = (Ak * WA).eval();
+    converged = (Hn - Hk).cwiseAbs().maxCoeff() <= 1e-13 * Hn.cwiseAbs().maxCoeff();
+    Hk = 0.5 * (Hn + Hn.transpose());
   }
-  require(false, "terminal Riccati iteration did not converge");
+  const Mat66& P = Hk;
+  const Mat44 G = Rd + B.transpose() * P * B;
+  const Mat66 res = cfg_.Q + A.transpose() * P * A -
+                    A.transpose() * P * B * G.llt().solve(B.transpose() * P * A) - P;
+  require(converged && P.allFinite() && res.cwiseAbs().maxCoeff() <= 1e-8 * std::max(1.0, P.cwiseAbs().maxCoeff()),
+          "terminal Riccati equation has no usable solution (is the linearised model stabilisable?)");
+  P_riccati_ = P;
 }
 
 // Policy on a bad measurement: hold the TM length, no thrust (both clipped into the bounds).
@@ -177,10 +200,14 @@ bool Controller::set_tension(const Vec3& T) noexcept {
   ModelParams& mp = cfg_.model;
   slack_ = T.norm() < cfg_.slack_tension;
   // Only the direction sets the equilibrium; keep it while slack (no direction to follow).
-  if (cfg_.follow_tension && !slack_ && mp.T.norm() > 0.0 &&
-      T.normalized().cross(mp.T.normalized()).norm() > 1e-12) {
+  // Compared with the direction sigma_eq belongs to (not the last tension set: it may have
+  // been slack), and by the difference of unit vectors, so that T -> -T also moves it.
+  if (cfg_.follow_tension && !slack_ && (T.normalized() - eq_direction_).norm() > 1e-12) {
     Vec3 s;
-    if (equilibrium(arm_, T, mp.sigma_eq, 0.0, s)) mp.sigma_eq = s;
+    if (equilibrium(arm_, T, mp.sigma_eq, 0.0, s)) {
+      mp.sigma_eq = s;
+      eq_direction_ = T.normalized();
+    }
   }
   mp.T = T;
   model_.set_params(mp);
@@ -203,6 +230,16 @@ void Controller::linearize(const Vec6& x0) noexcept {
   const int K = x_last_free_ ? cfg_.N - 1 : cfg_.N;
   for (int k = 0; k < K; ++k) {
     model_.step_jac(xbar_[k], ubar_[k], xbar_[k + 1], A_[k], B_[k]);
+    // Keep the prediction in the |sigma| <= 1 set (fast spins would otherwise run off towards
+    // the MRP singularity): the shadow map and its Jacobian compose exactly with the step.
+    const Vec3 s = xbar_[k + 1].head<3>();
+    const double s2 = s.squaredNorm();
+    if (s2 > 1.0) {
+      const Mat3 D = (2.0 * s * s.transpose() - s2 * Mat3::Identity()) / (s2 * s2);
+      A_[k].topRows<3>() = (D * A_[k].topRows<3>()).eval();
+      B_[k].topRows<3>() = (D * B_[k].topRows<3>()).eval();
+      xbar_[k + 1].head<3>() = -s / s2;
+    }
   }
 }
 
@@ -322,7 +359,7 @@ Status Controller::feedback(const Vec3& sigma, const Vec3& omega, Vec4& u, StepI
   info = StepInfo{};
   info.slack = slack_;
   if (!all_finite(sigma.data(), 3) || !all_finite(omega.data(), 3) ||
-      omega.cwiseAbs().maxCoeff() > cfg_.max_measured_rate) {
+      omega.norm() > cfg_.max_measured_rate) {
     u = safe_control();
     info.status = Status::kInvalidMeasurement;
     info.feedback_time = seconds_since(t0);
@@ -335,7 +372,8 @@ Status Controller::feedback(const Vec3& sigma, const Vec3& omega, Vec4& u, StepI
   }
   const Vec6 x0 = error_state(sigma, omega);
   info.x = x0;
-  if (!prepared_ || (x0.head<3>() - xbar_[0].head<3>()).cwiseAbs().maxCoeff() > cfg_.relinearize_threshold) {
+  // Written as !(d <= threshold) so that a non-finite prediction also re-linearises.
+  if (!prepared_ || !((x0.head<3>() - xbar_[0].head<3>()).cwiseAbs().maxCoeff() <= cfg_.relinearize_threshold)) {
     // No usable prediction (first step, shadow-set switch, new tension): linearise here.
     linearize(x0);
     condense();
@@ -358,6 +396,15 @@ Status Controller::feedback(const Vec3& sigma, const Vec3& omega, Vec4& u, StepI
     info.qp_status = qs;
     info.cost = std::numeric_limits<double>::quiet_NaN();  // no prediction unless optimal
     info.qp_iterations += qp_.iterations();
+    if (qs == QpStatus::kInvalidInput && !info.relinearized) {
+      // The prepared data went non-finite (a prediction that overflowed): linearise at the
+      // measurement instead, once.
+      linearize(x0);
+      condense();
+      info.relinearized = true;
+      --it;
+      continue;
+    }
     info.sqp_iterations = it + 1;
     if (qs != QpStatus::kOptimal) {
       status = qs == QpStatus::kIterationLimit ? Status::kQpIterationLimit

@@ -46,7 +46,7 @@ def _vec(name: str, v: ArrayLike, n: int) -> Arr:
     a = np.asarray(v)
     if a.shape != (n,):
         raise ValueError(f"{name} must have shape ({n},), got {a.shape}")
-    if not np.issubdtype(a.dtype, np.number) or np.iscomplexobj(a):
+    if a.dtype.kind not in "fiu":  # float, signed or unsigned int; not bool, complex, timedelta
         raise ValueError(f"{name} must be real numbers, got dtype {a.dtype}")
     a = a.astype(float)
     if not np.all(np.isfinite(a)):

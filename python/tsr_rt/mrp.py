@@ -76,7 +76,13 @@ def relative(sigma: ArrayLike, sigma_ref: ArrayLike) -> Vec:
     s = np.asarray(sigma, dtype=float)
     r = np.asarray(sigma_ref, dtype=float)
     a, b = r @ r, s @ s
-    return ((1.0 - a) * s + (b - 1.0) * r - 2.0 * np.cross(r, s)) / (1.0 + a * b + 2.0 * (r @ s))
+    den = 1.0 + a * b + 2.0 * (r @ s)
+    if den < 1e-6 and b > 0.0:
+        # Same attitude in opposite MRP sets (|s| = |r| = 1, s = -r): the shadow of s is regular.
+        s = -s / b
+        b = s @ s
+        den = 1.0 + a * b + 2.0 * (r @ s)
+    return ((1.0 - a) * s + (b - 1.0) * r - 2.0 * np.cross(r, s)) / den
 
 
 def kinematics(sigma: ArrayLike) -> Vec:

@@ -26,6 +26,7 @@ _FLOATS = ("alpha", "beta", "l0", "dl_max", "dT", "R_l", "S_l", "terminal_weight
 _BOOLS = ("terminal_riccati", "stage_from_one")
 _INTS = ("m", "N")
 MAX_HORIZON = 50  # compiled limit of the C++ controller (kMaxHorizon)
+MAX_SUBSTEPS = 1000  # C++ kMaxSubsteps
 
 
 def _is_pd(M: Arr) -> bool:
@@ -68,6 +69,8 @@ class Scenario:
     terminal_riccati: bool = False  # adds the discrete Riccati solution at the equilibrium on x(N)
     stage_from_one: bool = False  # stage cost on x(1..N) instead of Eq. 9's x(0..N-1)
     dl_rate_max: float = float("inf")  # TM speed limit |dl(n) - dl(n-1)| <= dl_rate_max * dT [m/s]
+    # Simulator only: T(t) as segments (dicts) starting from T; see tsr_rt.tension. () = constant T.
+    tension_profile: tuple = ()
 
     def __post_init__(self) -> None:
         for name, shape in _ARRAYS.items():
@@ -100,6 +103,9 @@ class Scenario:
                 raise ValueError(f"Scenario.{name} must be an integer, got {v!r}")
             object.__setattr__(self, name, int(v))
         self._validate()
+        from .tension import normalize  # validates; the canonical form is what is stored
+
+        object.__setattr__(self, "tension_profile", normalize(self.tension_profile, self.T))
 
     def _validate(self) -> None:
         for name in (*_ARRAYS, *_FLOATS):
@@ -110,7 +116,7 @@ class Scenario:
         if self.sigma_eq is not None and not np.all(np.isfinite(self.sigma_eq)):
             raise ValueError("Scenario.sigma_eq must be finite")
         J = self.J
-        if not np.allclose(J, J.T, rtol=0.0, atol=1e-12 * np.abs(J).max()):
+        if not _symmetric(J):
             raise ValueError("Scenario.J must be symmetric")
         if not _is_pd(J):
             raise ValueError(f"Scenario.J must be positive definite (eigenvalues {np.linalg.eigvalsh(J)})")
@@ -126,22 +132,22 @@ class Scenario:
             raise ValueError(f"Scenario: tau_min {self.tau_min} must be below tau_max {self.tau_max}")
         if not self.dT > 0.0:
             raise ValueError(f"Scenario.dT must be > 0, got {self.dT}")
-        if self.m < 1:
-            raise ValueError(f"Scenario.m must be >= 1, got {self.m}")
+        if not 1 <= self.m <= MAX_SUBSTEPS:
+            raise ValueError(f"Scenario.m must be in 1..{MAX_SUBSTEPS}, got {self.m}")
         if not 1 <= self.N <= MAX_HORIZON:
             raise ValueError(f"Scenario.N must be in 1..{MAX_HORIZON}, got {self.N}")
         Q = self.Q
-        if not np.allclose(Q, Q.T) or np.linalg.eigvalsh(0.5 * (Q + Q.T)).min() < 0.0:
+        if not _symmetric(Q) or np.linalg.eigvalsh(0.5 * (Q + Q.T)).min() < -1e-12 * max(1.0, np.abs(Q).max()):
             raise ValueError("Scenario.Q must be symmetric positive semidefinite")
         if not self.R_l > 0.0:
             raise ValueError(f"Scenario.R_l must be > 0, got {self.R_l}")
-        if not np.allclose(self.R_tau, self.R_tau.T) or not _is_pd(self.R_tau):
+        if not _symmetric(self.R_tau) or not _is_pd(self.R_tau):
             raise ValueError("Scenario.R_tau must be symmetric positive definite")
         if self.terminal_weight < 0.0 or self.terminal_soft < 0.0:
             raise ValueError("Scenario.terminal_weight and terminal_soft must be >= 0")
         if not self.S_l >= 0.0:
             raise ValueError(f"Scenario.S_l must be >= 0, got {self.S_l}")
-        if not np.allclose(self.S_tau, self.S_tau.T) or np.linalg.eigvalsh(self.S_tau).min() < -1e-12:
+        if not _symmetric(self.S_tau) or np.linalg.eigvalsh(self.S_tau).min() < -1e-12 * max(1.0, np.abs(self.S_tau).max()):
             raise ValueError("Scenario.S_tau must be symmetric positive semidefinite")
         if not (self.dl_rate_max > 0.0):  # also rejects nan
             raise ValueError(f"Scenario.dl_rate_max must be > 0 (inf = no limit), got {self.dl_rate_max}")
@@ -236,14 +242,22 @@ class Scenario:
             v = getattr(self, f.name)
             if v is None:
                 v = "computed"
+            if f.name == "tension_profile":
+                v = [dict(seg) for seg in v]
             out[f.name] = v.tolist() if isinstance(v, np.ndarray) else v
         return out
 
     def to_toml(self, path: str | Path) -> None:
         """Write every field to a TOML file (angles in radians)."""
         lines = ["# tsr_rt scenario: SI units, angles in radians"]
+        tables = []
         for k, v in self.to_dict().items():
+            if k == "tension_profile" and v:  # arrays of tables go after every plain key
+                for seg in v:
+                    tables += ["", f"[[{k}]]"] + [f"{a} = {_toml_value(b)}" for a, b in seg.items()]
+                continue
             lines.append(f"{k} = {_toml_value(v)}")
+        lines += tables
         Path(path).write_text("\n".join(lines) + "\n")
 
     @classmethod
@@ -279,9 +293,17 @@ class Scenario:
 
 def _as_array(name: str, value: Any) -> Arr:
     try:
-        return np.array(value, dtype=float)
+        raw = np.asarray(value)
     except (TypeError, ValueError) as e:
-        raise ValueError(f"Scenario.{name} must be an array of numbers: {e}") from None
+        raise ValueError(f"Scenario.{name} must be an array of real numbers: {e}") from None
+    if raw.dtype.kind not in "fiu":
+        raise ValueError(f"Scenario.{name} must be an array of real numbers, got dtype {raw.dtype}")
+    return raw.astype(float)
+
+
+def _symmetric(M: Arr) -> bool:
+    """Symmetric to the tolerance the C++ controller applies (1e-12 of the largest entry)."""
+    return bool(np.abs(M - M.T).max() <= 1e-12 * max(1.0, float(np.abs(M).max())))
 
 
 def _toml_value(v: Any) -> str:

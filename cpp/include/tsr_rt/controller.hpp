@@ -47,7 +47,7 @@ struct ControllerConfig {
   // tension direction moves sigma_eq to the nearest equilibrium of the new direction.
   double slack_tension = 1.0;
   bool follow_tension = true;
-  // A measured |omega| above this [rad/s] is treated as invalid (no debris tumbles that fast).
+  // A measured |omega| (norm) above this [rad/s] is invalid (no debris tumbles that fast).
   double max_measured_rate = 10.0;
 };
 
@@ -146,6 +146,7 @@ class Controller {
   bool have_last_ = false;
   bool slack_ = false;
   Vec3 arm_ = Vec3::Zero();  // BN0, for re-solving the equilibrium
+  Vec3 eq_direction_ = Vec3::Zero();  // unit tension direction sigma_eq was solved for
   bool prepared_ = false;
 };
 

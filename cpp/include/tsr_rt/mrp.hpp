@@ -52,13 +52,20 @@ inline Vec3 from_dcm(const Mat3& C) noexcept {
 }
 
 // Eq. 5: sigma (x) sigma_ref^-1, the attitude of sigma relative to sigma_ref.
-// The denominator vanishes only for a relative rotation of exactly 360 deg; callers keep
-// both arguments in the |s| <= 1 set so that cannot happen for finite inputs.
-inline Vec3 relative(const Vec3& s, const Vec3& sref) noexcept {
-  const double a = sref.squaredNorm();
-  const double b = s.squaredNorm();
+inline Vec3 relative(const Vec3& s_in, const Vec3& sref) noexcept {
+  Vec3 s = s_in;
+  double a = sref.squaredNorm();
+  double b = s.squaredNorm();
+  double den = 1.0 + a * b + 2.0 * sref.dot(s);
+  // The denominator vanishes when s and sref are the same attitude in opposite MRP sets
+  // (|s| = |sref| = 1, s = -sref): use the shadow of s, for which it is 4.
+  if (den < 1e-6 && b > 0.0) {
+    s = -s / b;
+    b = s.squaredNorm();
+    den = 1.0 + a * b + 2.0 * sref.dot(s);
+  }
   const Vec3 num = (1.0 - a) * s + (b - 1.0) * sref - 2.0 * sref.cross(s);
-  return num / (1.0 + a * b + 2.0 * sref.dot(s));
+  return num / den;
 }
 
 // a (+) b: the MRP with dcm(compose(a, b)) = dcm(a) dcm(b).

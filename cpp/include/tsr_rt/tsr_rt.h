@@ -93,7 +93,8 @@ tsr_rt_status tsr_rt_reset(tsr_rt_controller* c, const double u_prev[4]);
  * equilibrium to the nearest one of the new direction; below 1 N the tether counts as slack. */
 tsr_rt_status tsr_rt_set_tension(tsr_rt_controller* c, const double T[3]);
 
-const char* tsr_rt_status_string(tsr_rt_status s);
+/* Text of a status; takes int so that any value a caller passes is defined ("unknown status"). */
+const char* tsr_rt_status_string(int status);
 /* Bytes allocated by tsr_rt_create for this instance (the controller object and its buffers). */
 unsigned long tsr_rt_footprint(const tsr_rt_controller* c);
 const char* tsr_rt_version(void);

@@ -59,6 +59,12 @@ def _cmd_scenario(a: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_montecarlo(a: argparse.Namespace) -> int:
+    from .montecarlo import run_montecarlo_cli
+
+    return run_montecarlo_cli(a)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``tsr-rt`` command."""
     p = argparse.ArgumentParser(prog="tsr-rt", description=__doc__)
@@ -71,6 +77,11 @@ def main(argv: list[str] | None = None) -> int:
     pc = sub.add_parser("scenario", help="print a scenario and its equilibria")
     pc.add_argument("--scenario", default="paper", help="'paper' or a TOML file")
     pc.set_defaults(func=_cmd_scenario)
+    from .montecarlo import build_parser as _montecarlo_parser
+
+    pm = sub.add_parser("montecarlo", help="robustness campaign: K randomised closed-loop cases; table, JSON, plots")
+    _montecarlo_parser(pm)
+    pm.set_defaults(func=_cmd_montecarlo)
     a = p.parse_args(argv)
     try:
         return a.func(a)

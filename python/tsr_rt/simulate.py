@@ -4,14 +4,18 @@ from __future__ import annotations
 
 from dataclasses import dataclass, fields
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import mrp
 from .controller import Controller
+from .equilibria import equilibrium_from
+from .geometry import lever_arm
 from .plant import Plant
 from .scenario import Scenario
+from .tension import SLACK_TENSION, TensionProfile
 
 Arr = NDArray[np.float64]
 SETTLE_TOL = 1e-2  # |x| below which the debris counts as settled
@@ -24,7 +28,7 @@ class SimResult:
     t: Arr              # (K,) [s]
     sigma: Arr          # (K, 3) MRP LVLH -> body
     omega: Arr          # (K, 3) [rad/s]
-    sigma_e: Arr        # (K, 3) error MRP (Eq. 4), |sigma_e| <= 1
+    sigma_e: Arr        # (K, 3) error MRP (Eq. 4) w.r.t. sigma_eq_t, |sigma_e| <= 1
     euler_deg: Arr      # (K, 3) Euler 1-2-3 [deg]
     u: Arr              # (K, 4) [dl, tau_x, tau_y, tau_z]
     tension_torque: Arr  # (K, 3) Eq. 1 at the sample, with the applied dl [N m]
@@ -33,9 +37,12 @@ class SimResult:
     status: Arr         # (K,) int
     qp_iterations: Arr  # (K,) int
     cost: Arr           # (K,)
-    sigma_eq: Arr       # (3,)
+    sigma_eq: Arr       # (3,) the scenario's equilibrium (where the run starts regulating to)
     dT: float
     shadow_switches: int
+    tension: Arr        # (K, 3) true tension at the sample, LVLH [N] (what the plant feels)
+    slack: Arr          # (K,) bool: the controller reported a slack tether (info.slack)
+    sigma_eq_t: Arr     # (K, 3) the equilibrium the controller regulated to at each step
 
     @property
     def x_norm(self) -> Arr:
@@ -65,6 +72,7 @@ class SimResult:
             "median_step_time_us": float(np.median(step_time) * 1e6),
             "nonzero_status_steps": int(np.count_nonzero(self.status)),
             "shadow_switches": int(self.shadow_switches),
+            "slack_steps": int(np.count_nonzero(self.slack)),
         }
 
     def save(self, path: str | Path) -> None:
@@ -74,53 +82,141 @@ class SimResult:
     @classmethod
     def load(cls, path: str | Path) -> "SimResult":
         with np.load(path) as d:
-            kw = {f.name: d[f.name] for f in fields(cls)}
+            kw = {f.name: d[f.name] for f in fields(cls) if f.name in d}
         kw["dT"] = float(kw["dT"])
         kw["shadow_switches"] = int(kw["shadow_switches"])
+        K = kw["t"].shape[0]  # files written before the tension fields: constant-tension runs
+        kw.setdefault("tension", np.full((K, 3), np.nan))
+        kw.setdefault("slack", np.zeros(K, dtype=bool))
+        kw.setdefault("sigma_eq_t", np.tile(kw["sigma_eq"], (K, 1)))
         return cls(**kw)
+
+
+def relative_rows(S: Arr, R: Arr) -> Arr:
+    """mrp.shortest(mrp.relative(S[k], R[k])) for each row k (Eq. 5), vectorised."""
+    a = (R * R).sum(1, keepdims=True)
+    b = (S * S).sum(1, keepdims=True)
+    d = 1.0 + a * b + 2.0 * (R * S).sum(1, keepdims=True)
+    e = ((1.0 - a) * S + (b - 1.0) * R - 2.0 * np.cross(R, S)) / d
+    n2 = (e * e).sum(1, keepdims=True)
+    return np.where(n2 > 1.0, -e / np.where(n2 > 1.0, n2, 1.0), e)
+
+
+def rotate_rows(S: Arr, V: Arr) -> Arr:
+    """mrp.dcm(S[k]) @ V[k] for each row k: V - a (s x V) + b s x (s x V)."""
+    ss = (S * S).sum(1, keepdims=True)
+    d = (1.0 + ss) ** 2
+    c = np.cross(S, V)
+    return V - 4.0 * (1.0 - ss) / d * c + 8.0 / d * np.cross(S, c)
+
+
+# measurement(k, t, sigma, omega, T) -> (sigma, omega, T) as the controller sees them.
+Measurement = Callable[[int, float, Arr, Arr, Arr], tuple[ArrayLike, ArrayLike, ArrayLike]]
+
+
+class _EquilibriumTracker:
+    """sigma_eq_t for a controller that does not expose ``sigma_eq``: the rule of the C++
+    controller (a new tension direction moves the equilibrium to the nearest point of the
+    new circle; held while slack), on the controller's scenario."""
+
+    def __init__(self, s: Scenario) -> None:
+        self.arm = lever_arm(s.C, s.alpha, s.beta, s.l0)
+        self.T = np.array(s.T, dtype=float)
+        self.sigma_eq = mrp.shortest(s.equilibrium_mrp())
+
+    def update(self, T: Arr) -> Arr:
+        n, n0 = np.linalg.norm(T), np.linalg.norm(self.T)
+        if n >= SLACK_TENSION and n0 > 0.0 and np.linalg.norm(np.cross(T / n, self.T / n0)) > 1e-12:
+            self.sigma_eq = mrp.shortest(equilibrium_from(self.arm, T, reference=self.sigma_eq))
+        self.T = np.array(T, dtype=float)
+        return self.sigma_eq
 
 
 def simulate(scenario: Scenario, duration: float = 200.0, sigma0: ArrayLike | None = None,
              omega0: ArrayLike | None = None, *, controller: Controller | None = None,
-             plant_substeps: int = 20) -> SimResult:
+             plant_substeps: int = 20, plant_scenario: Scenario | None = None,
+             measurement: Measurement | None = None) -> SimResult:
     """Run the closed loop for ``duration`` seconds from sigma0 (default 0: LVLH-aligned) and
     omega0 (default 0), previous control 0. ``controller`` may be any object with
-    ``step(sigma, omega) -> (u, info)`` (e.g. a baseline); default: tsr_rt.Controller."""
+    ``step(sigma, omega[, tension=T]) -> (u, info)`` (e.g. a baseline); default:
+    tsr_rt.Controller on ``scenario``.
+
+    The plant integrates ``plant_scenario`` (default: ``scenario``; give a perturbed one for
+    model error: the controller keeps the nominal ``scenario``). Its tension follows
+    ``plant_scenario.tension_profile`` (tsr_rt.tension): T(t) is sampled at the start of each
+    plant substep (``plant_substeps`` per sample) and held over that substep.
+
+    Each step the controller gets the measurement: the true sigma, omega and T(t_k), passed
+    through ``measurement(k, t_k, sigma, omega, T) -> (sigma, omega, T)`` when given (e.g.
+    navigation noise; the plant keeps the truth). The tension is passed as
+    ``step(..., tension=T)`` whenever the tension is not the scenario's constant T (a
+    profile, a plant scenario or a measurement hook is given); otherwise ``step(sigma, omega)``.
+    """
     s = scenario
+    ps = s if plant_scenario is None else plant_scenario
     if not (np.isfinite(duration) and duration > 0):
         raise ValueError(f"duration must be > 0, got {duration}")
     ctrl = controller if controller is not None else Controller(s)
-    plant = Plant(s, plant_substeps)
+    plant = Plant(ps, plant_substeps)
+    profile = TensionProfile.of(ps)
+    feed_tension = not profile.constant or plant_scenario is not None or measurement is not None
     sig = np.zeros(3) if sigma0 is None else np.asarray(sigma0, dtype=float).copy()
     w = np.zeros(3) if omega0 is None else np.asarray(omega0, dtype=float).copy()
     if sig.shape != (3,) or w.shape != (3,) or not (np.all(np.isfinite(sig)) and np.all(np.isfinite(w))):
         raise ValueError("sigma0 and omega0 must be finite arrays of shape (3,)")
     sig = mrp.shortest(sig)
     seq = s.equilibrium_mrp()
+    tracker = None if hasattr(ctrl, "sigma_eq") else _EquilibriumTracker(s)
     K = int(round(duration / s.dT))
-    rec = {k: [] for k in ("sigma", "omega", "sigma_e", "u", "tt", "tp", "tf", "st", "it", "cost")}
-    for _ in range(K):
-        u, info = ctrl.step(sig, w)
+    n = plant.n
+    h = s.dT / n
+    T_const = np.array(ps.T, dtype=float)
+    rec = {k: [] for k in ("sigma", "omega", "u", "tp", "tf", "st", "it", "cost", "T", "slack", "seq")}
+    for k in range(K):
+        tk = k * s.dT
+        if profile.constant:
+            T_sub = T_const
+            Tk = T_const
+        else:
+            T_sub = profile.sample(tk + h * np.arange(n))
+            Tk = T_sub[0]
+        if measurement is not None:
+            sm, wm, Tm = measurement(k, tk, sig.copy(), w.copy(), Tk.copy())
+        else:
+            sm, wm, Tm = sig, w, Tk
+        if feed_tension:
+            u, info = ctrl.step(sm, wm, tension=Tm)
+        else:
+            u, info = ctrl.step(sm, wm)
+        eq_k = np.array(ctrl.sigma_eq) if tracker is None else tracker.update(np.asarray(Tm, float))
         rec["sigma"].append(sig)
         rec["omega"].append(w)
-        rec["sigma_e"].append(mrp.shortest(mrp.relative(sig, seq)))
-        rec["u"].append(u)
-        rec["tt"].append(plant.tension_torque(sig, u[0]))
+        rec["seq"].append(eq_k)
+        rec["u"].append(np.array(u, dtype=float))  # a copy: never alias a buffer of the controller
+        rec["T"].append(np.array(Tk))
+        rec["slack"].append(bool(getattr(info, "slack", False)))
         rec["tp"].append(info.prepare_time)
         rec["tf"].append(info.feedback_time)
         rec["st"].append(info.status)
         rec["it"].append(info.qp_iterations)
         rec["cost"].append(info.cost)
-        sig, w = plant.advance(sig, w, u)
-    sigma = np.array(rec["sigma"])
+        sig, w = plant.advance(sig, w, u, T_sub)
+    sigma = np.array(rec["sigma"]).reshape(-1, 3)
+    U = np.array(rec["u"]).reshape(-1, 4)
+    Tr = np.array(rec["T"]).reshape(-1, 3)
+    seq_t = np.array(rec["seq"]).reshape(-1, 3)
+    # Per-sample derived quantities, vectorised over the run (np.cross per step is slow).
+    sigma_e = relative_rows(sigma, seq_t)
+    arm = plant.arm0[None, :] + U[:, :1] * plant.axis[None, :]
+    tension_torque = np.cross(arm, rotate_rows(sigma, Tr))
     return SimResult(
         t=np.arange(K) * s.dT,
         sigma=sigma,
-        omega=np.array(rec["omega"]),
-        sigma_e=np.array(rec["sigma_e"]),
-        euler_deg=np.degrees(np.array([mrp.to_euler123(x) for x in sigma])),
-        u=np.array(rec["u"]),
-        tension_torque=np.array(rec["tt"]),
+        omega=np.array(rec["omega"]).reshape(-1, 3),
+        sigma_e=sigma_e,
+        euler_deg=np.degrees(np.array([mrp.to_euler123(x) for x in sigma])).reshape(-1, 3),
+        u=U,
+        tension_torque=tension_torque,
         prepare_time=np.array(rec["tp"]),
         feedback_time=np.array(rec["tf"]),
         status=np.array(rec["st"], dtype=int),
@@ -129,4 +225,7 @@ def simulate(scenario: Scenario, duration: float = 200.0, sigma0: ArrayLike | No
         sigma_eq=np.asarray(seq),
         dT=float(s.dT),
         shadow_switches=plant.switches,
+        tension=Tr,
+        slack=np.array(rec["slack"], dtype=bool),
+        sigma_eq_t=seq_t,
     )

@@ -240,8 +240,9 @@ static double clampd(double x, double lo, double hi) { return x < lo ? lo : (x >
 
 static int valid_measurement(const double s[3], const double w[3]) {
   for (int i = 0; i < 3; ++i)
-    if (!isfinite(s[i]) || !isfinite(w[i]) || fabs(w[i]) > MAX_RATE) return 0;
-  return 1;
+    if (!isfinite(s[i]) || !isfinite(w[i])) return 0;
+  /* Same expression, same order as the controller: |omega| > 10 rad/s is invalid. */
+  return !(sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]) > MAX_RATE);
 }
 
 static void check_output(const expect* e, int status, const double s[3], const double w[3],

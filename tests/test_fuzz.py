@@ -40,18 +40,7 @@ SECONDS = int(os.environ.get("TSR_RT_FUZZ_SECONDS", "60"))
 # regression inputs open-b5-* pin it. Remove (set to 0) with the fix.
 CAMPAIGN_MAX_N = os.environ.get("TSR_RT_FUZZ_MAX_N", "200")
 
-OPEN_REASONS = {
-    "open-b5-huge-N-allocates-before-validation.bin": (
-        "bug B5: cpp/src/controller.cpp Controller::Controller sizes DenseQp qp_(kNu*N, N) in its "
-        "member initialisers, before require(N in 1..50): a huge N allocates (ASan: out of "
-        "memory) or throws bad_alloc -> TSR_RT_OUT_OF_MEMORY instead of TSR_RT_INVALID_PARAMS"),
-    "open-b5-N-times-4-int-overflow-ubsan.bin": (
-        "bug B5: n_(kNu * cfg.N) overflows int (UBSan: signed integer overflow, "
-        "cpp/src/controller.cpp:45) for N > INT_MAX/4, before N is validated"),
-    "strict-open-b1-sigma-is-minus-unit-sigma-eq.bin": (
-        "bug B1: error state NaN for sigma = -sigma_eq with |sigma_eq| = 1 "
-        "(cpp/include/tsr_rt/mrp.hpp relative(): 0/0)"),
-}
+OPEN_REASONS: dict[str, str] = {}  # file name -> why it is still expected to crash
 
 
 def _run(cmd, timeout: float, env: dict | None = None, cwd: Path | None = None) -> subprocess.CompletedProcess:
@@ -109,10 +98,6 @@ def test_c_api_contract_checks_at_startup(fuzzer: Path, tmp_path: Path) -> None:
     assert r.returncode == 0, _tail(r.stdout)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "finding: tsr_rt_status_string((tsr_rt_status)-1 or 1000), which a C caller can pass, loads "
-    "a value outside the C++ enum's range in cpp/src/c_api.cpp (switch (s)): UBSan 'load of "
-    "value 4294967295, which is not a valid value for type tsr_rt_status'"))
 def test_status_string_of_any_int(fuzzer: Path, tmp_path: Path) -> None:
     seed = tmp_path / "empty"
     seed.write_bytes(b"")

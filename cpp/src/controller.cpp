@@ -359,7 +359,7 @@ Status Controller::feedback(const Vec3& sigma, const Vec3& omega, Vec4& u, StepI
   info = StepInfo{};
   info.slack = slack_;
   if (!all_finite(sigma.data(), 3) || !all_finite(omega.data(), 3) ||
-      omega.norm() > cfg_.max_measured_rate) {
+      std::sqrt(omega(0) * omega(0) + omega(1) * omega(1) + omega(2) * omega(2)) > cfg_.max_measured_rate) {
     u = safe_control();
     info.status = Status::kInvalidMeasurement;
     info.feedback_time = seconds_since(t0);

@@ -1,6 +1,7 @@
 """Configure, build and run the C++ (doctest) suites under tests/cpp through ctest: once as
 the Release build with warnings as errors, once under AddressSanitizer and
-UndefinedBehaviorSanitizer, and the controller suite once under valgrind memcheck.
+UndefinedBehaviorSanitizer, and the QP suite plus the short controller cases under valgrind
+memcheck.
 
 Build trees live in build/cpp-tests* (git-ignored; reused between runs, so only changed files
 are rebuilt). Eigen is found through CMAKE_PREFIX_PATH = python's site-packages (the
@@ -47,8 +48,13 @@ def test_cpp_controller_under_valgrind() -> None:
         pytest.fail("valgrind not found: apt-get install valgrind", pytrace=False)
     build = REPO / "build" / "cpp-tests"
     configure_and_build(REPO, build, *COMMON, "-DCMAKE_PREFIX_PATH=" + prefix_path())
-    exe = build / "tests" / "cpp" / "test_controller"
-    res = run([valgrind, "--error-exitcode=99", "--leak-check=full", "--errors-for-leak-kinds=definite",
-               exe], timeout=2400)
-    assert res.returncode == 0, tail(res.stdout, 200)
-    print(tail(res.stdout, 12))
+    # The QP suite whole, and the controller cases that are not long closed loops (valgrind
+    # runs ~50x slower; the closed loops are covered by the sanitizer build).
+    cases = ("--test-case=a bad measurement*,a bad first*,constructor*,"
+             "status strings,error_state*")
+    for exe, args in ((build / "tests" / "cpp" / "test_qp", []),
+                      (build / "tests" / "cpp" / "test_controller", [cases])):
+        res = run([valgrind, "--error-exitcode=99", "--leak-check=full",
+                   "--errors-for-leak-kinds=definite", exe, *args], timeout=2400)
+        assert res.returncode == 0, tail(res.stdout, 200)
+        print(tail(res.stdout, 6))

@@ -191,6 +191,7 @@ Vec4 Controller::safe_control() const noexcept {
 void Controller::reset(const Vec4& u_prev) noexcept {
   u_prev_ = u_prev.allFinite() ? clip(u_prev) : clip(Vec4::Zero());
   for (auto& u : ubar_) u = u_prev_;
+  qp_.clear_warm_start();  // a reset instance must behave exactly like a fresh one
   have_last_ = false;
   prepared_ = false;
 }
@@ -366,6 +367,7 @@ Status Controller::feedback(const Vec3& sigma, const Vec3& omega, Vec4& u, StepI
     // The plan was built for a state we no longer trust: start afresh at the next good one.
     u_prev_ = u;
     for (auto& ub : ubar_) ub = u;
+    qp_.clear_warm_start();
     have_last_ = false;
     prepared_ = false;
     return info.status;

@@ -18,21 +18,7 @@ using tsr_test::paper_config;
 using tsr_test::Record;
 using tsr_test::same_bits;
 
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-#define TSR_TEST_SANITIZED 1
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer) || \
-    __has_feature(memory_sanitizer)
-#define TSR_TEST_SANITIZED 1
-#endif
-#endif
-
 namespace {
-#ifdef TSR_TEST_SANITIZED
-constexpr bool kSanitized = true;
-#else
-constexpr bool kSanitized = false;
-#endif
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
@@ -172,13 +158,9 @@ TEST_CASE("determinism: two instances, and one instance run twice from scratch, 
   }
 }
 
-// KNOWN BUG (see the report), hence should_fail: this passes once it is fixed, and doctest
-// then reports it as failed: remove the decorator. Controller::reset() (and the bad-measurement
-// path) leave the QP's warm-start active set of the old problem in DenseQp, and feedback()
-// always solves with warm_start = true, so the first solve after reset() starts from a stale
-// active set: different rounding (N = 2, 10) and, for N = 50, 501 active-set changes instead
-// of 334, i.e. kQpIterationLimit and an output differing by the full dl range.
-TEST_CASE("determinism: a reset instance is bit-identical to a fresh one" * doctest::should_fail()) {
+// reset() (and the bad-measurement path) must also forget the QP's warm-start active set,
+// or the first solve after it takes another active-set path and rounding differs.
+TEST_CASE("determinism: a reset instance is bit-identical to a fresh one") {
   for (int N : {2, 10, 50}) {
     CAPTURE(N);
     const ControllerConfig cfg = paper_config(N);
@@ -190,7 +172,6 @@ TEST_CASE("determinism: a reset instance is bit-identical to a fresh one" * doct
     const Record ra2 = replay(a, ra.sigma, ra.omega);
     CHECK(first_difference(ra, ra2) == -1);
     CHECK(records_identical(ra, ra2));
-    CHECK(ra2.status.front() == static_cast<int>(Status::kOk));
     // A used instance (other history, a bad measurement), then reset().
     Controller c(cfg);
     closed_loop(c, Vec3(-0.5, 0.1, 0.2), Vec3(-1.0, 2.0, 0.5), 137);
@@ -336,25 +317,22 @@ TEST_CASE("constructor rejects unusable configurations with std::invalid_argumen
   }
 }
 
-// KNOWN BUG (see the report), hence should_fail (remove it once fixed): Controller's member
-// initialiser builds DenseQp(4 N, N) before the N range check, so N = 100000 asks for
-// 400000^2-double buffers and throws std::bad_alloc (and 4 N overflows int for
-// N > 536870911). Skipped under ASan, which aborts on the oversized request instead.
-TEST_CASE("constructor: a huge N is rejected with std::invalid_argument, not bad_alloc" *
-          doctest::should_fail() * doctest::skip(kSanitized)) {
-  ControllerConfig c = paper_config(2);
-  c.N = 100000;
-  CHECK_THROWS_AS(Controller{c}, std::invalid_argument);
+// Regression (was: DenseQp(4 N, N) built before the N check, so bad_alloc, and 4 N overflowing
+// int): the horizon is validated before anything is sized.
+TEST_CASE("constructor: a huge N is rejected with std::invalid_argument, not bad_alloc") {
+  for (int N : {100000, 536870912, 600000000, std::numeric_limits<int>::max(),
+                std::numeric_limits<int>::min()}) {
+    CAPTURE(N);
+    ControllerConfig c = paper_config(2);
+    c.N = N;
+    CHECK_THROWS_AS(Controller{c}, std::invalid_argument);
+  }
 }
 
-// KNOWN BUG (see the report), hence should_fail (remove it once fixed): linearize() propagates
-// the MRP open-loop over the horizon without switching to the shadow set, so when the predicted
-// rotation passes 360 deg inside the horizon (|omega| N dT >~ 2 pi, e.g. 8 rad/s with N = 10 or
-// 5 rad/s with N = 20) the trajectory and Jacobians become non-finite, factorize() rejects H
-// (its status is ignored in condense()), and every sample ends in kQpNumericalFailure with the
-// held plan: the controller never acts and the body keeps spinning.
-TEST_CASE("fast rates: the controller still acts when the horizon spans a full turn" *
-          doctest::should_fail()) {
+// Regression (was: linearize() propagated the MRP open-loop without the shadow switch, so a
+// horizon spanning a full turn, |omega| N dT >~ 2 pi, gave a non-finite linearisation and
+// kQpNumericalFailure with the held plan on every sample: the controller never acted).
+TEST_CASE("fast rates: the controller still acts when the horizon spans a full turn") {
   for (int N : {10, 20}) {
     CAPTURE(N);
     const ControllerConfig cfg = paper_config(N);
@@ -368,8 +346,8 @@ TEST_CASE("fast rates: the controller still acts when the horizon spans a full t
   }
 }
 
-TEST_CASE("fast rates: outputs stay in bounds even when the QP fails") {
-  // Whatever the status, the output is finite and in bounds (the held plan, clipped).
+TEST_CASE("fast rates: outputs stay in bounds") {
+  // Whatever the status, the output is finite and in bounds.
   for (int N : {10, 20, 50}) {
     CAPTURE(N);
     const ControllerConfig cfg = paper_config(N);

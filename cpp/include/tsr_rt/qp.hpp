@@ -69,6 +69,8 @@ class DenseQp {
   // moved var_shift places and the rows row_shift places toward the front; entries moved
   // out are dropped and those of the last block are repeated.
   void shift_warm_start(int var_shift, int row_shift) noexcept;
+  // Forget the stored active set: the next warm-started solve behaves like a cold one.
+  void clear_warm_start() noexcept { warm_q_ = 0; }
 
   // factorize() then solve().
   QpStatus solve(int n, int m, const double* H, const double* g, const double* lb,

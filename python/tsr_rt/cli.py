@@ -14,7 +14,11 @@ from .scenario import Scenario
 
 
 def _scenario(arg: str) -> Scenario:
-    return Scenario.paper() if arg == "paper" else Scenario.from_toml(arg)
+    if arg == "paper":
+        return Scenario.paper()
+    if arg == "recommended":
+        return Scenario.recommended()
+    return Scenario.from_toml(arg)
 
 
 def _cmd_simulate(a: argparse.Namespace) -> int:
@@ -59,6 +63,12 @@ def _cmd_scenario(a: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_compare(a: argparse.Namespace) -> int:
+    from .compare import run_compare_cli
+
+    return run_compare_cli(a)
+
+
 def _cmd_montecarlo(a: argparse.Namespace) -> int:
     from .montecarlo import run_montecarlo_cli
 
@@ -70,18 +80,23 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="tsr-rt", description=__doc__)
     sub = p.add_subparsers(dest="cmd", required=True)
     ps = sub.add_parser("simulate", help="closed loop on a scenario; figures, data, summary")
-    ps.add_argument("--scenario", default="paper", help="'paper' or a TOML file")
+    ps.add_argument("--scenario", default="paper", help="'paper', 'recommended' or a TOML file")
     ps.add_argument("--duration", type=float, default=200.0, help="seconds (default 200)")
     ps.add_argument("--out", default="out", help="output folder (default ./out)")
     ps.set_defaults(func=_cmd_simulate)
     pc = sub.add_parser("scenario", help="print a scenario and its equilibria")
-    pc.add_argument("--scenario", default="paper", help="'paper' or a TOML file")
+    pc.add_argument("--scenario", default="paper", help="'paper', 'recommended' or a TOML file")
     pc.set_defaults(func=_cmd_scenario)
     from .montecarlo import build_parser as _montecarlo_parser
 
     pm = sub.add_parser("montecarlo", help="robustness campaign: K randomised closed-loop cases; table, JSON, plots")
     _montecarlo_parser(pm)
     pm.set_defaults(func=_cmd_montecarlo)
+    from .compare import build_parser as _compare_parser
+
+    pk = sub.add_parser("compare", help="paper, recommended and variants on the same initial conditions; table, JSON, figure")
+    _compare_parser(pk)
+    pk.set_defaults(func=_cmd_compare)
     a = p.parse_args(argv)
     try:
         return a.func(a)

@@ -176,6 +176,17 @@ class Scenario:
             sigma_eq=mrp.from_euler123(np.radians([-13.48, -5.78, 49.11])),
         )
 
+    @classmethod
+    def recommended(cls) -> "Scenario":
+        """The paper's plant, bounds, dT, m and weights Q, R_l, R_tau with the formulation
+        chosen by measurement (bench/tune_recommended.py; method in its docstring): a weight
+        on dl itself (S_l = 1000) and on the thrust itself (S_tau = 0.1 I), the DARE terminal
+        weight at the equilibrium, N = 10, a TM speed limit of 0.1 m/s (the 1 m stroke in
+        10 s) and the computed equilibrium (zero residual torque)."""
+        return dataclasses.replace(
+            cls.paper(), S_l=1000.0, S_tau=0.1 * np.eye(3), terminal_riccati=True, N=10,
+            dl_rate_max=0.1, sigma_eq=None)
+
     # --- derived --------------------------------------------------------------------
     def equilibrium_mrp(self) -> Arr:
         """sigma_eq, or the smallest-rotation equilibrium when sigma_eq is None."""

@@ -41,6 +41,9 @@ target_include_directories(tsr_rt PUBLIC
 target_link_libraries(tsr_rt INTERFACE $<$<LINK_LANGUAGE:C>:stdc++> $<$<LINK_LANGUAGE:C>:m>)
 target_link_libraries(tsr_rt PUBLIC Eigen3::Eigen)
 target_compile_definitions(tsr_rt PRIVATE TSR_RT_VERSION_STRING="${PROJECT_VERSION}")
+# The project's own code builds clean with this subset (TSR_RT_WERROR=ON makes it an error in
+# the tests). -Wconversion/-Wsign-conversion are not in it: they flag the int/size_t index
+# arithmetic of the dense QP and the std::vector buffers, which is range-checked at construction.
 target_compile_options(tsr_rt PRIVATE -Wall -Wextra -Wpedantic -Wshadow)
 if(TSR_RT_WERROR)
   target_compile_options(tsr_rt PRIVATE -Werror)

@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any, Iterable, Sequence
 
 import numpy as np
+from tsr_rt.jsonable import jsonable as _jsonable
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -128,23 +129,6 @@ def latency_rows(named: Sequence[tuple[str, dict[str, float]]], scale: float = 1
     """Rows [name, median, p99, p99.9, max] of stats dicts in seconds, shown in us."""
     return [[name, st["median"] * scale, st["p99"] * scale, st["p99.9"] * scale, st["max"] * scale]
             for name, st in named]
-
-
-def _jsonable(o: Any) -> Any:
-    if isinstance(o, dict):
-        return {str(k): _jsonable(v) for k, v in o.items()}
-    if isinstance(o, (list, tuple)):
-        return [_jsonable(v) for v in o]
-    if isinstance(o, np.ndarray):
-        return _jsonable(o.tolist())
-    if isinstance(o, (np.floating, float)):
-        f = float(o)
-        return f if np.isfinite(f) else None
-    if isinstance(o, (np.integer,)):
-        return int(o)
-    if isinstance(o, Path):
-        return str(o)
-    return o
 
 
 def write_json(path: Path, data: Any) -> None:

@@ -52,6 +52,7 @@ from numpy.typing import ArrayLike, NDArray
 from . import mrp
 from .scenario import Scenario
 from .simulate import SETTLE_TOL, SimResult, simulate
+from .jsonable import jsonable as _jsonable
 
 Arr = NDArray[np.float64]
 InitialCondition = tuple[Arr, Arr]  # (sigma0 MRP LVLH -> body, omega0 [rad/s])
@@ -384,23 +385,6 @@ def save_overlay_figure(results: dict[str, SimResult], path: str | Path, title: 
     fig.savefig(p, dpi=110)
     plt.close(fig)
     return p
-
-
-def _jsonable(o: Any) -> Any:
-    if isinstance(o, dict):
-        return {str(k): _jsonable(v) for k, v in o.items()}
-    if isinstance(o, (list, tuple)):
-        return [_jsonable(v) for v in o]
-    if isinstance(o, np.ndarray):
-        return _jsonable(o.tolist())
-    if isinstance(o, (bool, np.bool_)):
-        return bool(o)
-    if isinstance(o, (np.integer,)):
-        return int(o)
-    if isinstance(o, (float, np.floating)):
-        f = float(o)
-        return f if math.isfinite(f) else None
-    return o
 
 
 def scenario_options(s: Scenario) -> dict[str, Any]:

@@ -52,6 +52,7 @@ from . import mrp
 from .equilibria import equilibrium_from
 from .geometry import lever_arm
 from .scenario import Scenario
+from .jsonable import jsonable as _jsonable
 
 DEFAULT_DURATION = 400.0
 DEFAULT_SUBSTEPS = 20
@@ -386,23 +387,6 @@ class CampaignResult:
         fig.savefig(paths[-1], dpi=120)
         plt.close(fig)
         return paths
-
-
-def _jsonable(o: Any) -> Any:
-    if isinstance(o, dict):
-        return {str(k): _jsonable(v) for k, v in o.items()}
-    if isinstance(o, (list, tuple)):
-        return [_jsonable(v) for v in o]
-    if isinstance(o, np.ndarray):
-        return _jsonable(o.tolist())
-    if isinstance(o, (bool, np.bool_)):
-        return bool(o)
-    if isinstance(o, np.integer):
-        return int(o)
-    if isinstance(o, (float, np.floating)):
-        f = float(o)
-        return f if math.isfinite(f) else None
-    return o
 
 
 class _Progress:

@@ -8,48 +8,17 @@
 #include "tsr_rt/controller.hpp"
 #include "tsr_rt/model.hpp"
 #include "tsr_rt/mrp.hpp"
+#include "tsr_rt/paper.hpp"
 #include "tsr_rt/types.hpp"
 
 namespace tsr_test {
 
 using namespace tsr_rt;
 
-inline constexpr double kPi = 3.14159265358979323846;
-inline double deg(double d) { return d * kPi / 180.0; }
-
-inline ModelParams paper_model() {
-  ModelParams mp;
-  mp.J = Vec3(1500.0, 2000.0, 3000.0).asDiagonal();
-  mp.C = Vec3(2.0, 0.0, 0.577);
-  mp.alpha = deg(2.0);
-  mp.beta = deg(2.0);
-  mp.l0 = 1.7;
-  mp.T = Vec3(0.0, 75.0, 0.0);
-  mp.sigma_eq = Vec3(-0.06707575, 0.00166796, 0.21980244);
-  mp.dT = 0.1;
-  mp.m = 5;
-  return mp;
-}
-
-inline ControllerConfig paper_config(int N) {
-  ControllerConfig c;
-  c.model = paper_model();
-  c.N = N;
-  Vec6 q;
-  q << 1.2e4, 1.5e4, 1e4, 2500.0, 2500.0, 2500.0;
-  c.Q = q.asDiagonal();
-  c.R = Vec4(5.0, 1e-3, 1e-3, 1e-3).asDiagonal();
-  c.u_min = Vec4(0.0, -15.0, -15.0, -15.0);
-  c.u_max = Vec4(1.0, 15.0, 15.0, 15.0);
-  return c;
-}
-
-// dcm(compose(a, b)) == dcm(a) * dcm(b): rotation b, then a. Inverse of mrp::relative:
-// relative(compose(e, ref), ref) == e.
-inline Vec3 compose(const Vec3& a, const Vec3& b) {
-  const double a2 = a.squaredNorm(), b2 = b.squaredNorm();
-  return ((1.0 - b2) * a + (1.0 - a2) * b - 2.0 * a.cross(b)) / (1.0 + a2 * b2 - 2.0 * a.dot(b));
-}
+// The paper scenario is the library's own tsr_rt::paper_config (cpp/src/paper.cpp).
+using tsr_rt::paper_config;
+inline ModelParams paper_model() { return paper_config().model; }
+using mrp::compose;
 
 // Plant: the error model itself, integrated with Model::step on the applied control.
 // The measurement is the body attitude sigma (LVLH -> body) and the body rate.

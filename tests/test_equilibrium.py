@@ -16,6 +16,7 @@ import tsr_rt
 from tsr_rt import mrp
 from tsr_rt.equilibria import equilibrium, equilibrium_from, residual_torque
 from tsr_rt.scenario import Scenario
+from rotations import R1, R2, R3, unit  # noqa: E402
 
 RES_TOL = 1e-10  # N m
 
@@ -53,27 +54,6 @@ def rot_angle(Ra, Rb):
 def euler123_deg(R):
     """NOTES.md inverse formulas for R = R3(psi) R2(theta) R1(phi)."""
     return np.degrees([np.arctan2(-R[2, 1], R[2, 2]), np.arcsin(R[2, 0]), np.arctan2(-R[1, 0], R[0, 0])])
-
-
-# elementary frame rotations of NOTES.md
-def R1(a):
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[1, 0, 0], [0, c, s], [0, -s, c]], float)
-
-
-def R2(a):
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[c, 0, -s], [0, 1, 0], [s, 0, c]], float)
-
-
-def R3(a):
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[c, s, 0], [-s, c, 0], [0, 0, 1]], float)
-
-
-def unit(rng):
-    v = rng.normal(size=3)
-    return v / np.linalg.norm(v)
 
 
 def random_scenario(rng) -> Scenario:

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from tsr_rt import mrp
+from rotations import R1, R2, R3, unit  # noqa: E402
 
 RNG_SEED = 1234
 N = 400
@@ -30,26 +31,6 @@ def dcm_axis_angle(e, phi):
 def mrp_axis_angle(e, phi):
     """sigma = e tan(phi / 4)."""
     return np.asarray(e, float) * np.tan(phi / 4.0)
-
-
-def R1(a):
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[1, 0, 0], [0, c, s], [0, -s, c]], float)
-
-
-def R2(a):
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[c, 0, -s], [0, 1, 0], [s, 0, c]], float)
-
-
-def R3(a):
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[c, s, 0], [-s, c, 0], [0, 0, 1]], float)
-
-
-def unit(rng):
-    v = rng.normal(size=3)
-    return v / np.linalg.norm(v)
 
 
 def random_axis_angles(rng, n):

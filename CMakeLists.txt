@@ -12,13 +12,11 @@ endif()
 option(TSR_RT_BUILD_TESTS "Build the C++ tests (needs doctest)" OFF)
 option(TSR_RT_WERROR "Treat warnings on the project's own code as errors" OFF)
 
-# Eigen from the cmeel-eigen wheel lives under <prefix>/cmeel.prefix; system Eigen also works.
-set(_tsr_cmeel "")
-foreach(_p IN LISTS CMAKE_PREFIX_PATH)
-  list(APPEND _tsr_cmeel "${_p}/cmeel.prefix")
-endforeach()
-list(APPEND CMAKE_PREFIX_PATH ${_tsr_cmeel})
-find_package(Eigen3 3.3 CONFIG REQUIRED)
+include(${CMAKE_CURRENT_SOURCE_DIR}/cmake/tsr_rt_find_eigen.cmake)
+tsr_rt_find_eigen()
+if(NOT Eigen3_FOUND)
+  message(FATAL_ERROR "tsr_rt needs Eigen 3.3 or newer (headers only). ${TSR_RT_EIGEN_INSTALL_HINT}")
+endif()
 
 add_library(tsr_model_c OBJECT cpp/generated/tsr_model.c)
 target_include_directories(tsr_model_c PUBLIC cpp/generated)
@@ -39,7 +37,10 @@ target_include_directories(tsr_rt PUBLIC
   $<INSTALL_INTERFACE:include>)
 # A C program linking this static C++ library needs the C++ runtime on its link line.
 target_link_libraries(tsr_rt INTERFACE $<$<LINK_LANGUAGE:C>:stdc++> $<$<LINK_LANGUAGE:C>:m>)
-target_link_libraries(tsr_rt PUBLIC Eigen3::Eigen)
+# Eigen is header-only and appears only in the C++ headers: the installed package carries it
+# when its consumer finds Eigen (tsr_rtConfig.cmake), so a C consumer of tsr_rt.h needs none.
+target_link_libraries(tsr_rt PUBLIC $<BUILD_INTERFACE:Eigen3::Eigen>
+                                    $<INSTALL_INTERFACE:$<TARGET_NAME_IF_EXISTS:Eigen3::Eigen>>)
 target_compile_definitions(tsr_rt PRIVATE TSR_RT_VERSION_STRING="${PROJECT_VERSION}")
 # The project's own code builds clean with this subset (TSR_RT_WERROR=ON makes it an error in
 # the tests). -Wconversion/-Wsign-conversion are not in it: they flag the int/size_t index
@@ -64,6 +65,7 @@ if(NOT SKBUILD)
   write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/tsr_rtConfigVersion.cmake
     COMPATIBILITY SameMinorVersion)
   install(FILES ${CMAKE_CURRENT_BINARY_DIR}/tsr_rtConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/tsr_rtConfigVersion.cmake
+                cmake/tsr_rt_find_eigen.cmake
           DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tsr_rt)
 endif()
 

@@ -1,27 +1,36 @@
-"""CMake helpers shared by the tests that build C/C++ (the ctest suites, the install tree and
-the flight-loop consumer). A missing tool is a failure with the install hint, never a skip."""
+"""CMake helpers shared by the tests that build C/C++ (the ctest suites, the install tree, the
+consumers, the fuzz harness). A missing tool is a failure with the install hint, never a skip.
+
+cmake comes from the `test` extra (PyPI's cmake, next to this Python) or PATH; Eigen from the
+`test` extra (cmeel-eigen, in this Python's site-packages, always on CMAKE_PREFIX_PATH here) or
+the system; doctest from Debian's doctest-dev (the README's test command installs it)."""
 
 from __future__ import annotations
 
 import os
 import shutil
 import subprocess
+import sys
 import sysconfig
 from pathlib import Path
 
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
+CPP_BUILD = REPO / "build" / "cpp-tests"
+CPP_FLAGS = ["-DCMAKE_BUILD_TYPE=Release", "-DTSR_RT_BUILD_TESTS=ON", "-DTSR_RT_WERROR=ON"]
 INSTALL_HINT = (
-    "install the C++ test dependencies: `apt-get install cmake doctest-dev` "
-    "(doctest-dev provides doctestConfig.cmake; the README's test command installs it)"
+    "install the C++ test dependencies: `apt-get install -y doctest-dev` and "
+    "`pip install \".[test]\"` (cmake and cmeel-eigen); the README's test command does both"
 )
 
 
-def run(cmd: list[str], timeout: float, cwd: Path | None = None) -> subprocess.CompletedProcess:
+def run(cmd: list, timeout: float, cwd: Path | None = None, env: dict | None = None,
+        stdin: str | None = None) -> subprocess.CompletedProcess:
     """Run a command, stdout and stderr together, never raising on a non-zero exit."""
     return subprocess.run([str(c) for c in cmd], cwd=cwd, stdout=subprocess.PIPE,
-                          stderr=subprocess.STDOUT, text=True, timeout=timeout, check=False)
+                          stderr=subprocess.STDOUT, text=True, timeout=timeout, check=False,
+                          env=env, input=stdin)
 
 
 def tail(text: str, n: int = 200) -> str:
@@ -29,6 +38,10 @@ def tail(text: str, n: int = 200) -> str:
 
 
 def cmake() -> str:
+    """The cmake installed next to this Python (the `test` extra) first, then PATH."""
+    sibling = Path(sys.executable).with_name("cmake")
+    if sibling.is_file() and os.access(sibling, os.X_OK):
+        return str(sibling)
     exe = shutil.which("cmake")
     if exe is None:
         pytest.fail(f"cmake not found on PATH: {INSTALL_HINT}", pytrace=False)
@@ -58,9 +71,14 @@ def jobs() -> str:
     return str(max(1, min(os.cpu_count() or 1, 8)))
 
 
-def configure_and_build(src: Path, build: Path, *defs: str, timeout: float = 1800) -> None:
-    """cmake configure (retrying once on a stale cache) and build; fail with the log."""
-    cmd = [cmake(), "-S", src, "-B", build, *defs]
+def configure_and_build(src: Path, build: Path, *defs: str, prefixes: tuple = (),
+                        only_prefixes: bool = False, target: str | None = None,
+                        timeout: float = 1800) -> None:
+    """cmake configure (retrying once on a stale cache) and build; fail with the log.
+    CMAKE_PREFIX_PATH is `prefixes`, then prefix_path()'s defaults unless only_prefixes (a
+    consumer that is given nothing but the install prefix)."""
+    path = ";".join(str(p) for p in prefixes) if only_prefixes else prefix_path(*prefixes)
+    cmd = [cmake(), "-S", src, "-B", build, *defs, "-DCMAKE_PREFIX_PATH=" + path]
     res = run(cmd, timeout=300)
     if res.returncode != 0 and (build / "CMakeCache.txt").exists():
         shutil.rmtree(build)
@@ -68,6 +86,9 @@ def configure_and_build(src: Path, build: Path, *defs: str, timeout: float = 180
     if res.returncode != 0:
         hint = f"{INSTALL_HINT}\n\n" if "doctest" in res.stdout else ""
         pytest.fail(f"CMake configure of {src} failed: {hint}{tail(res.stdout)}", pytrace=False)
-    res = run([cmake(), "--build", build, "--parallel", jobs()], timeout=timeout)
+    build_cmd = [cmake(), "--build", build, "--parallel", jobs()]
+    if target:
+        build_cmd += ["--target", target]
+    res = run(build_cmd, timeout=timeout)
     if res.returncode != 0:
         pytest.fail(f"build of {src} failed:\n{tail(res.stdout)}", pytrace=False)

@@ -34,11 +34,6 @@ W_GOOD = np.array([0.01, -0.02, 0.015])  # a quiet tumble [rad/s]
 S_GOOD = np.array([0.05, -0.02, 0.1])
 
 
-@pytest.fixture()
-def paper() -> Scenario:
-    return Scenario.paper()
-
-
 def _in_bounds(u: np.ndarray, s: Scenario) -> bool:
     return (u.shape == (4,) and bool(np.all(np.isfinite(u))) and 0.0 <= u[0] <= s.dl_max
             and bool(np.all(s.tau_min <= u[1:])) and bool(np.all(u[1:] <= s.tau_max)))
@@ -109,11 +104,10 @@ MALFORMED = {
 }
 
 
-@pytest.mark.parametrize("arg", ["sigma", "omega", "tension"])
-@pytest.mark.parametrize("kind", list(MALFORMED))
+# tension=None is not malformed: it means "no new tension measurement".
+@pytest.mark.parametrize("arg, kind", [(a, k) for k in MALFORMED for a in ("sigma", "omega", "tension")
+                                       if not (a == "tension" and k == "none")])
 def test_python_malformed_measurement_raises_naming_the_argument(paper, arg, kind) -> None:
-    if arg == "tension" and kind == "none":
-        pytest.skip("tension=None means 'no new tension measurement'")
     value, message = MALFORMED[kind]
     ctrl = Controller(paper)
     args = {"sigma": S_GOOD, "omega": W_GOOD, "tension": None}

@@ -33,25 +33,15 @@ PLANT_FIELDS = ("J", "C", "alpha", "beta", "l0", "T", "dl_max", "tau_min", "tau_
                 "R_l", "R_tau")
 
 
-def _recommended() -> Scenario:
-    """Scenario.recommended(), or (until the package defines it) the tuned values of
-    bench/tune_recommended.CHOSEN; test_recommended_is_defined fails in that case."""
-    if hasattr(Scenario, "recommended"):
-        return Scenario.recommended()
-    from bench.tune_recommended import chosen_scenario
-
-    return chosen_scenario()
+@pytest.fixture(scope="module")
+def rec(recommended: Scenario) -> Scenario:
+    return recommended
 
 
 @pytest.fixture(scope="module")
-def rec() -> Scenario:
-    return _recommended()
-
-
-@pytest.fixture(scope="module")
-def runs(rec) -> C.CompareRun:
+def runs(paper: Scenario, rec: Scenario) -> C.CompareRun:
     ics = C.standard_initial_conditions(CASES)
-    cr = C.run({"paper": Scenario.paper(), "recommended": rec}, ics, DURATION, processes=PROCESSES,
+    cr = C.run({"paper": paper, "recommended": rec}, ics, DURATION, processes=PROCESSES,
                keep_case=None)
     print()
     print(C.format_table(cr.rows, "plain", "median"))
@@ -64,8 +54,6 @@ def test_recommended_is_defined():
     """Scenario.recommended() exists and holds the values the tuning chose."""
     from bench.tune_recommended import chosen_scenario
 
-    assert hasattr(Scenario, "recommended"), (
-        "Scenario.recommended() is missing: add it with the values of bench/tune_recommended.CHOSEN")
     assert Scenario.recommended() == chosen_scenario()
 
 

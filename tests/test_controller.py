@@ -36,11 +36,6 @@ def baselines():
     return pytest.importorskip("tsr_rt.baselines")
 
 
-@pytest.fixture(scope="module")
-def paper() -> Scenario:
-    return Scenario.paper()
-
-
 def _variants() -> dict[str, Scenario]:
     s = Scenario.paper()
     return {

@@ -10,11 +10,13 @@ and run a bounded fuzz campaign; any finding fails the test (issue 6, item 2).
   with "open-" (or "strict-open-") is a finding not fixed yet: expected to crash (strict
   xfail; rename the file without "open-" when the fix lands). "strict-" inputs are replayed
   with TSR_RT_FUZZ_STRICT=1 (stricter checks, see the harness header).
-* The campaign runs TSR_RT_FUZZ_SECONDS (default 60) seconds from deterministic seeds.
+* The campaign runs 90 x TSR_RT_CAMPAIGN_SIZE seconds (TSR_RT_FUZZ_SECONDS overrides) from
+  deterministic seeds.
   A crash writes build/fuzz/artifacts/crash-*; the failure message says how to replay it and
   where to commit it.
 
 clang is required; without it the test fails with the Debian packages to install.
+Campaign tier: the whole module runs under `python -m pytest -m campaign`.
 """
 
 from __future__ import annotations
@@ -23,18 +25,23 @@ import os
 import random
 import shutil
 import subprocess
-import sysconfig
 import time
 from pathlib import Path
 
 import pytest
 
+from cmake_tools import cmake as find_cmake
+from cmake_tools import prefix_path
+from tiers import sized
+
+pytestmark = pytest.mark.campaign
+
 REPO = Path(__file__).resolve().parents[1]
 FUZZ = REPO / "fuzz"
 REGRESSIONS = FUZZ / "regressions"
-APT = "apt-get install -y clang libclang-rt-14-dev cmake"
+APT = "apt-get install -y clang libclang-rt-14-dev"
 BUILD = Path(os.environ.get("TSR_RT_FUZZ_BUILD_DIR", REPO / "build" / "fuzz"))
-SECONDS = int(os.environ.get("TSR_RT_FUZZ_SECONDS", "60"))
+SECONDS = int(os.environ.get("TSR_RT_FUZZ_SECONDS", "0")) or sized(90)
 # Until the B5 finding (out-of-range N allocated before it is validated) is fixed, the
 # campaign keeps garbage N below this, or it re-finds that one bug in seconds every run; the
 # regression inputs open-b5-* pin it. Remove (set to 0) with the fix.
@@ -54,16 +61,13 @@ def _tail(text: str, n: int = 80) -> str:
 
 @pytest.fixture(scope="module")
 def fuzzer() -> Path:
-    clang, clangxx, cmake = shutil.which("clang"), shutil.which("clang++"), shutil.which("cmake")
+    clang, clangxx = shutil.which("clang"), shutil.which("clang++")
     if clang is None or clangxx is None:
         pytest.fail(f"clang not found: the fuzz harness needs clang with libFuzzer: `{APT}`", pytrace=False)
-    if cmake is None:
-        pytest.fail(f"cmake not found: `{APT}`", pytrace=False)
-    prefix = [sysconfig.get_paths()["purelib"]]
-    prefix += [p for p in os.environ.get("CMAKE_PREFIX_PATH", "").split(os.pathsep) if p]
+    cmake = find_cmake()
     t0 = time.perf_counter()
     r = _run([cmake, "-S", str(FUZZ), "-B", str(BUILD), f"-DCMAKE_C_COMPILER={clang}",
-              f"-DCMAKE_CXX_COMPILER={clangxx}", "-DCMAKE_PREFIX_PATH=" + ";".join(prefix)], 600)
+              f"-DCMAKE_CXX_COMPILER={clangxx}", "-DCMAKE_PREFIX_PATH=" + prefix_path()], 600)
     if r.returncode != 0:
         pytest.fail(f"configuring fuzz/ failed (is libclang-rt-14-dev installed? `{APT}`):\n"
                     + _tail(r.stdout), pytrace=False)

@@ -35,11 +35,6 @@ def strip(cases):
 
 
 @pytest.fixture(scope="module")
-def paper() -> Scenario:
-    return Scenario.paper()
-
-
-@pytest.fixture(scope="module")
 def local(paper):
     return run_campaign(paper, K, SEED, duration=DURATION, plant_substeps=SUBSTEPS, max_workers=2,
                         progress=False)

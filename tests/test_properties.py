@@ -22,7 +22,8 @@ Two engines: long closed-loop / random-walk / jump sequences driven by numpy (mo
 count, because the controller has state), and hypothesis rule-based state machines (shrinkable
 sequences, hypothesis-drawn floats). Hypothesis runs derandomised, without a database, so the
 suite is deterministic. The number of step() calls is printed at the end of the module and
-asserted >= 100,000.
+checked by each test (default tier: 85,000 over the two long-sequence tests; the campaign tier
+runs ten times as many, times TSR_RT_CAMPAIGN_SIZE, and ten times the hypothesis examples).
 
 Tests marked xfail(strict=True) pin bugs found by this suite (see each reason); fixing the bug
 turns them into XPASS failures, so their markers go with the fix.
@@ -39,17 +40,18 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, given, note, settings
 from hypothesis import strategies as st
-from hypothesis.stateful import RuleBasedStateMachine, initialize, invariant, precondition, rule
+from hypothesis.stateful import (RuleBasedStateMachine, initialize, invariant, precondition, rule,
+                                 run_state_machine_as_test)
 
 from tsr_rt import Controller, Scenario, _core, mrp
 from tsr_rt.geometry import lever_arm
 
+from tiers import tiers
+
 MAX_RATE = 10.0          # ControllerConfig::max_measured_rate [rad/s]
-TOTAL_MIN = 100_000      # issue 6: >= 100,000 random inputs over step()
-COUNT: Counter = Counter()   # step()/feedback() calls per API
+COUNT: Counter = Counter()   # step()/feedback() calls per API, for the report only
 STATUS: Counter = Counter()  # (api, status)
 ODD: Counter = Counter()     # valid measurements whose info.x was not finite (Python API)
-T_START = time.perf_counter()
 
 PROFILE = dict(derandomize=True, database=None, deadline=None, print_blob=True,
                suppress_health_check=list(HealthCheck))
@@ -289,12 +291,12 @@ def _steps_for(N: int) -> int:
     return int(np.clip(6000 // (N * N + 20), 6, 260))
 
 
-def test_python_api_long_random_sequences() -> None:
+@pytest.mark.parametrize("quota", tiers(45_000, 450_000))
+def test_python_api_long_random_sequences(quota: int) -> None:
     """Python API: random scenarios x long stateful sequences with tension changes."""
-    rng = np.random.default_rng(20240601)
-    start = COUNT["python"]
-    n_scen = 0
-    while COUNT["python"] - start < 45_000:
+    rng = np.random.default_rng(20240601 + quota)
+    steps = n_scen = 0
+    while steps < quota:
         s = random_scenario(rng)
         pair = make_pair(s)
         if pair is None:
@@ -303,6 +305,7 @@ def test_python_api_long_random_sequences() -> None:
         n_scen += 1
         k = Contract(s, "python")
         n = _steps_for(s.N)
+        steps += n
         S, W = sequence(rng, s, py.sigma_eq, n)
         tensions = tension_stream(rng, s, n)
         for i in range(n):
@@ -317,16 +320,16 @@ def test_python_api_long_random_sequences() -> None:
                 u, info = py.step(S[i], W[i], tension=tensions[i])
             k.check(S[i], W[i], u, info.status)
             check_info(info, info.status, bool(np.linalg.norm(W[i]) <= MAX_RATE))
-    print(f"\nPython API: {COUNT['python'] - start} step() calls over {n_scen} random scenarios")
+    print(f"\nPython API: {steps} step() calls over {n_scen} random scenarios")
 
 
-def test_c_api_long_random_sequences_match_python() -> None:
+@pytest.mark.parametrize("quota", tiers(40_000, 400_000))
+def test_c_api_long_random_sequences_match_python(quota: int) -> None:
     """C API: the same kind of sequences (no tension: CApiController has step only), with the
     Python binding on the same inputs as a twin that must agree exactly."""
-    rng = np.random.default_rng(777)
-    start = COUNT["c_api"]
-    n_scen = mismatches = 0
-    while COUNT["c_api"] - start < 40_000:
+    rng = np.random.default_rng(777 + quota)
+    steps = n_scen = 0
+    while steps < quota:
         s = random_scenario(rng)
         pair = make_pair(s)
         if pair is None:
@@ -335,6 +338,7 @@ def test_c_api_long_random_sequences_match_python() -> None:
         n_scen += 1
         kc, kp = Contract(s, "c_api"), Contract(s, "python")
         n = _steps_for(s.N)
+        steps += n
         S, W = sequence(rng, s, py.sigma_eq, n)
         for i in range(n):
             u_c, st_c = c.step(S[i], W[i])
@@ -342,11 +346,10 @@ def test_c_api_long_random_sequences_match_python() -> None:
             u_p, info = py.step(S[i], W[i])
             kp.check(S[i], W[i], u_p, info.status)
             if not (np.array_equal(u_c, u_p) and st_c == info.status):
-                mismatches += 1
                 raise AssertionError(f"C API and Python binding differ at step {i}: {u_c} ({st_c}) vs "
                                      f"{u_p} ({info.status}); scenario {s.to_dict()}")
-    print(f"\nC API: {COUNT['c_api'] - start} step() calls over {n_scen} random scenarios "
-          f"(+ as many Python twin steps), {mismatches} mismatches")
+    print(f"\nC API: {steps} step() calls over {n_scen} random scenarios "
+          f"(+ as many Python twin steps), no mismatch")
 
 
 def test_paper_scenario_closed_loop_with_disturbances() -> None:
@@ -501,34 +504,39 @@ class ControllerMachine(RuleBasedStateMachine):
             assert np.all(self.kp.lo <= P) and np.all(P <= self.kp.hi)
 
 
-ControllerMachine.TestCase.settings = settings(max_examples=150, stateful_step_count=50, **PROFILE)
-test_hypothesis_state_machine = ControllerMachine.TestCase
+@pytest.mark.parametrize("examples", tiers(150, 1500))
+def test_hypothesis_state_machine(examples: int) -> None:
+    run_state_machine_as_test(
+        ControllerMachine, settings=settings(max_examples=examples, stateful_step_count=50, **PROFILE))
 
 
-@settings(max_examples=1500, **PROFILE)
-@given(sigma=SIGMA, omega=OMEGA, tension=TENSION, seed=st.integers(0, 15))
-def test_hypothesis_single_steps_on_long_lived_controllers(sigma, omega, tension, seed) -> None:
-    """Hypothesis-drawn inputs on 16 long-lived controllers (state carries over between
-    examples, so these are interleaved sequences too)."""
-    py, c, kp, kc = _LONG_LIVED(seed)
-    u, info = py.step(sigma, omega, tension=tension)
-    kp.check(sigma, omega, u, info.status)
-    u_c, st_c = c.step(sigma, omega)
-    kc.check(sigma, omega, u_c, st_c)
-
-
-_CACHE: dict = {}
-
-
-def _LONG_LIVED(seed: int):
-    if seed not in _CACHE:
+def _long_lived(cache: dict, seed: int):
+    if seed not in cache:
         s = Scenario.paper() if seed == 0 else random_scenario(np.random.default_rng(1000 + seed), n_max=10)
         pair = make_pair(s)
         while pair is None:
             s = dataclasses.replace(s, terminal_riccati=False)
             pair = make_pair(s)
-        _CACHE[seed] = (*pair, Contract(s, "python"), Contract(s, "c_api"))
-    return _CACHE[seed]
+        cache[seed] = (*pair, Contract(s, "python"), Contract(s, "c_api"))
+    return cache[seed]
+
+
+@pytest.mark.parametrize("examples", tiers(1500, 15000))
+def test_hypothesis_single_steps_on_long_lived_controllers(examples: int) -> None:
+    """Hypothesis-drawn inputs on 16 long-lived controllers (state carries over between
+    examples, so these are interleaved sequences too)."""
+    controllers: dict = {}  # this test's own: seed -> (python, C API, their contracts)
+
+    @settings(max_examples=examples, **PROFILE)
+    @given(sigma=SIGMA, omega=OMEGA, tension=TENSION, seed=st.integers(0, 15))
+    def one_step(sigma, omega, tension, seed) -> None:
+        py, c, kp, kc = _long_lived(controllers, seed)
+        u, info = py.step(sigma, omega, tension=tension)
+        kp.check(sigma, omega, u, info.status)
+        u_c, st_c = c.step(sigma, omega)
+        kc.check(sigma, omega, u_c, st_c)
+
+    one_step()
 
 
 # --- the error state (the measurement path) ----------------------------------------------------
@@ -539,18 +547,23 @@ def _attitude_error(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.arccos(np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)))
 
 
-@settings(max_examples=1000, **PROFILE)
-@given(sigma=st.one_of(_vec(st.floats(-1e6, 1e6)), unit_ish(), _vec(SMALL)),
-       sigma_eq=_vec(st.floats(-0.9, 0.9)).filter(lambda v: v @ v <= 0.81))
-def test_error_state_is_the_relative_attitude(sigma, sigma_eq) -> None:
+@pytest.mark.parametrize("examples", tiers(1000, 10000))
+def test_error_state_is_the_relative_attitude(examples: int) -> None:
     """error_state's sigma_e is the attitude of sigma relative to sigma_eq, |sigma_e| <= 1,
-    for equilibria away from the 180 deg boundary (the boundary is the xfail below)."""
-    ctrl = Controller(dataclasses.replace(Scenario.paper(), sigma_eq=sigma_eq))
-    x = ctrl.error_state(sigma, np.zeros(3))
-    assert np.all(np.isfinite(x))
-    se = x[:3]
-    assert se @ se <= 1.0 + 1e-12
-    assert _attitude_error(mrp.compose(se, sigma_eq), mrp.shortest(sigma)) <= 1e-7
+    for equilibria away from the 180 deg boundary (the boundary is the test below)."""
+
+    @settings(max_examples=examples, **PROFILE)
+    @given(sigma=st.one_of(_vec(st.floats(-1e6, 1e6)), unit_ish(), _vec(SMALL)),
+           sigma_eq=_vec(st.floats(-0.9, 0.9)).filter(lambda v: v @ v <= 0.81))
+    def one(sigma, sigma_eq) -> None:
+        ctrl = Controller(dataclasses.replace(Scenario.paper(), sigma_eq=sigma_eq))
+        x = ctrl.error_state(sigma, np.zeros(3))
+        assert np.all(np.isfinite(x))
+        se = x[:3]
+        assert se @ se <= 1.0 + 1e-12
+        assert _attitude_error(mrp.compose(se, sigma_eq), mrp.shortest(sigma)) <= 1e-7
+
+    one()
 
 
 # --- bugs found by this suite (strict xfails: remove the marker with the fix) --------------------
@@ -668,14 +681,16 @@ def test_terminal_riccati_accepts_a_solvable_dare() -> None:
     Controller(dataclasses.replace(Scenario.paper(), **_B6))
 
 
-# --- the count ------------------------------------------------------------------------------------
+# --- the report ----------------------------------------------------------------------------------
 
 @pytest.fixture(scope="module", autouse=True)
 def _report(request):
+    """Prints how many step() calls the module made and their statuses (no assertion)."""
+    t0 = time.perf_counter()
     yield
     total = COUNT["python"] + COUNT["c_api"]
     lines = [
-        f"test_properties: {total} step()/feedback() calls in {time.perf_counter() - T_START:.1f} s "
+        f"test_properties: {total} step()/feedback() calls in {time.perf_counter() - t0:.1f} s "
         f"(Python API {COUNT['python']}, C API {COUNT['c_api']})",
         "  statuses: " + ", ".join(f"{api} {st}: {n}" for (api, st), n in sorted(STATUS.items())),
     ]
@@ -687,11 +702,3 @@ def _report(request):
     tr = request.config.pluginmanager.get_plugin("terminalreporter")
     for line in lines:
         (tr.write_line if tr else print)(line)
-
-
-def test_zz_total_step_count() -> None:
-    """Runs last in this module: the whole module made >= 100,000 step() calls."""
-    total = COUNT["python"] + COUNT["c_api"]
-    if total < TOTAL_MIN and COUNT["python"] < 45_000:
-        pytest.skip(f"only part of the module ran ({total} calls)")
-    assert total >= TOTAL_MIN, total

@@ -19,11 +19,6 @@ ARRAY_FIELDS = ("J", "C", "T", "tau_min", "tau_max", "Q", "R_tau")
 FLOAT_FIELDS = ("alpha", "beta", "l0", "dl_max", "dT", "R_l", "terminal_weight", "terminal_soft")
 
 
-@pytest.fixture
-def paper() -> Scenario:
-    return Scenario.paper()
-
-
 def replace(s, **kw):
     return dataclasses.replace(s, **kw)
 

@@ -25,11 +25,6 @@ from tsr_rt.tension import SLACK_TENSION, TensionProfile, TensionProfileError
 DURATION = 400.0
 
 
-@pytest.fixture(scope="module")
-def paper() -> Scenario:
-    return Scenario.paper()
-
-
 def with_profile(s: Scenario, *segments: dict) -> Scenario:
     return dataclasses.replace(s, tension_profile=list(segments))
 

@@ -49,11 +49,6 @@ ATTITUDES = _attitudes()
 DURATION = 450.0
 
 
-@pytest.fixture(scope="module")
-def paper() -> Scenario:
-    return Scenario.paper()
-
-
 def assert_clean(r: SimResult, s: Scenario) -> None:
     for name in ("sigma", "omega", "u", "sigma_e", "cost"):
         assert np.all(np.isfinite(getattr(r, name))), name

@@ -1,8 +1,11 @@
 // Shared test fixtures: the paper scenario, MRP composition and a simple closed loop.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
+#include <initializer_list>
 #include <vector>
 
 #include "tsr_rt/controller.hpp"
@@ -14,6 +17,27 @@
 namespace tsr_test {
 
 using namespace tsr_rt;
+
+// Test tiers. The campaign tier (`python -m pytest -m campaign`, tests/test_cpp.py) runs these
+// binaries with TSR_RT_CAMPAIGN_SIZE > 0: the long cases run, N = 50 closed loops included,
+// with their step counts multiplied by it. Unset or 0: the default tier's short runs.
+inline double campaign_size() {
+  const char* s = std::getenv("TSR_RT_CAMPAIGN_SIZE");
+  const double v = s ? std::atof(s) : 0.0;
+  return std::isfinite(v) && v > 0.0 ? v : 0.0;
+}
+inline bool campaign() { return campaign_size() > 0.0; }
+// Steps of a long case: `base` in the default tier, base * size in the campaign (at least 1).
+inline int sized(int base) {
+  return campaign() ? std::max(1, static_cast<int>(std::lround(base * campaign_size()))) : base;
+}
+// Horizons of a sweep: `always`, plus `campaign_only` in the campaign tier.
+inline std::vector<int> horizons(std::initializer_list<int> always,
+                                 std::initializer_list<int> campaign_only) {
+  std::vector<int> out(always);
+  if (campaign()) out.insert(out.end(), campaign_only);
+  return out;
+}
 
 // The paper scenario is the library's own tsr_rt::paper_config (cpp/src/paper.cpp).
 using tsr_rt::paper_config;

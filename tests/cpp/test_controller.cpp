@@ -13,10 +13,12 @@
 
 using namespace tsr_rt;
 using tsr_test::closed_loop;
+using tsr_test::horizons;
 using tsr_test::in_bounds;
 using tsr_test::paper_config;
 using tsr_test::Record;
 using tsr_test::same_bits;
+using tsr_test::sized;
 
 namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -79,7 +81,8 @@ TEST_CASE("outputs stay within bounds over closed loops") {
     std::string name;
     ControllerConfig c;
   };
-  std::vector<Cfg> cfgs = {{"N=2", paper_config(2)}, {"N=50", paper_config(50)}};
+  std::vector<Cfg> cfgs = {{"N=2", paper_config(2)}};
+  if (tsr_test::campaign()) cfgs.push_back({"N=50", paper_config(50)});
   {
     ControllerConfig c = paper_config(10);
     c.qp_max_iter = 1;  // iteration-limit path: clipped iterate
@@ -108,7 +111,7 @@ TEST_CASE("outputs stay within bounds over closed loops") {
       CAPTURE(cf.name);
       CAPTURE(ic.name);
       Controller ctrl(cf.c);
-      const Record r = closed_loop(ctrl, ic.sigma_e, ic.omega, cf.c.N >= 50 ? 200 : 400);
+      const Record r = closed_loop(ctrl, ic.sigma_e, ic.omega, sized(cf.c.N >= 50 ? 200 : 400));
       int out = 0, invalid = 0, first_out = -1, rate = 0;
       const double dl_step = cf.c.dl_rate_max * cf.c.model.dT * (1.0 + 1e-12);
       for (size_t k = 0; k < r.u.size(); ++k) {
@@ -140,10 +143,10 @@ TEST_CASE("the paper scenario detumbles from a moderate initial condition") {
 }
 
 TEST_CASE("determinism: two instances, and one instance run twice from scratch, are bit-identical") {
-  for (int N : {2, 10, 50}) {
+  for (int N : horizons({2, 10}, {50})) {
     CAPTURE(N);
     const ControllerConfig cfg = paper_config(N);
-    const int steps = N == 50 ? 250 : 500;
+    const int steps = sized(N == 50 ? 250 : 500);
     Controller a(cfg);
     const Record ra = closed_loop(a, Vec3(0.3, -0.2, 0.4), Vec3(0.6, -0.5, 0.4), steps);
     // The same measurements, replayed open-loop, to a fresh instance.
@@ -161,10 +164,10 @@ TEST_CASE("determinism: two instances, and one instance run twice from scratch, 
 // reset() (and the bad-measurement path) must also forget the QP's warm-start active set,
 // or the first solve after it takes another active-set path and rounding differs.
 TEST_CASE("determinism: a reset instance is bit-identical to a fresh one") {
-  for (int N : {2, 10, 50}) {
+  for (int N : horizons({2, 10}, {50})) {
     CAPTURE(N);
     const ControllerConfig cfg = paper_config(N);
-    const int steps = N == 50 ? 250 : 500;
+    const int steps = sized(N == 50 ? 250 : 500);
     Controller a(cfg);
     const Record ra = closed_loop(a, Vec3(0.3, -0.2, 0.4), Vec3(0.6, -0.5, 0.4), steps);
     // The same instance again after reset().
@@ -348,11 +351,11 @@ TEST_CASE("fast rates: the controller still acts when the horizon spans a full t
 
 TEST_CASE("fast rates: outputs stay in bounds") {
   // Whatever the status, the output is finite and in bounds.
-  for (int N : {10, 20, 50}) {
+  for (int N : horizons({10, 20}, {50})) {
     CAPTURE(N);
     const ControllerConfig cfg = paper_config(N);
     Controller ctrl(cfg);
-    const Record r = closed_loop(ctrl, Vec3::Zero(), Vec3(0.0, 0.0, 8.0), 100);
+    const Record r = closed_loop(ctrl, Vec3::Zero(), Vec3(0.0, 0.0, 8.0), sized(100));
     int out = 0;
     for (const Vec4& u : r.u) out += !in_bounds(u, cfg);
     CHECK(out == 0);
@@ -383,10 +386,10 @@ TEST_CASE("error_state inverts the test's MRP composition") {
 }
 
 TEST_CASE("independent instances in two threads match a single-threaded run bit for bit") {
-  for (int N : {2, 50}) {
+  for (int N : horizons({2}, {50})) {
     CAPTURE(N);
     const ControllerConfig cfg = paper_config(N);
-    const int steps = N == 50 ? 200 : 600;
+    const int steps = sized(N == 50 ? 200 : 600);
     const Vec3 s0(0.2, 0.3, -0.4), w0(1.0, -2.0, 3.0);
     Controller single(cfg);
     const Record ref = closed_loop(single, s0, w0, steps);

@@ -30,6 +30,7 @@ add_library(tsr_rt STATIC
   cpp/src/c_api.cpp
   cpp/src/paper.cpp
   cpp/src/equilibrium.cpp
+  cpp/src/tension_tracker.cpp
   $<TARGET_OBJECTS:tsr_model_c>)
 target_include_directories(tsr_rt PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>

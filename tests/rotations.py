@@ -23,3 +23,38 @@ def R3(a):
 def unit(rng):
     v = rng.normal(size=3)
     return v / np.linalg.norm(v)
+
+
+def skew(v):
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+def mrp_dcm(s):
+    """R(sigma), LVLH -> body, from NOTES.md's MRP formula."""
+    s = np.asarray(s, dtype=float)
+    ss = float(s @ s)
+    S = skew(s)
+    return np.eye(3) + (8.0 * S @ S - 4.0 * (1.0 - ss) * S) / (1.0 + ss) ** 2
+
+
+def lever_arm(C, alpha, beta, l0):
+    """BN0 = C + l0 a, a = [cos b sin a, cos b cos a, sin b] (the paper's TM axis)."""
+    a = np.array([np.cos(beta) * np.sin(alpha), np.cos(beta) * np.cos(alpha), np.sin(beta)])
+    return np.asarray(C, dtype=float) + l0 * a
+
+
+def tension_for(C, alpha, beta, l0, sigma_eq, magnitude):
+    """The LVLH tension of the given magnitude for which sigma_eq is an equilibrium of Eq. 3
+    on its stable branch: R(sigma_eq) T along +BN0."""
+    arm = lever_arm(C, alpha, beta, l0)
+    return magnitude * mrp_dcm(sigma_eq).T @ (arm / np.linalg.norm(arm))
+
+
+def with_equilibrium(s, sigma_eq, **changes):
+    """dataclasses.replace(s, sigma_eq=..., **changes) with T turned (same magnitude) so that
+    sigma_eq is an equilibrium: a scenario may only hold an explicit sigma_eq that is one."""
+    import dataclasses
+
+    s = dataclasses.replace(s, sigma_eq=None, **changes)
+    T = tension_for(s.C, s.alpha, s.beta, s.l0, sigma_eq, float(np.linalg.norm(s.T)))
+    return dataclasses.replace(s, T=T, sigma_eq=np.asarray(sigma_eq, dtype=float))

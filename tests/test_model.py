@@ -28,6 +28,8 @@ from codegen import model as cgm  # noqa: E402
 from tsr_rt import reference  # noqa: E402
 from tsr_rt.scenario import Scenario  # noqa: E402
 
+from rotations import tension_for  # noqa: E402
+
 N_POINTS = 1200
 M_MAX = 8
 TOL_EXACT = 1e-12
@@ -69,6 +71,8 @@ def _draw_point(rng: np.random.Generator, i: int) -> dict:
     l0 = rng.uniform(0.2, 3.0)
     T = rng.uniform(1.0, 200.0) * _unit(rng)
     seq = rng.uniform(0.0, 1.0) * _unit(rng)
+    # A Scenario holds only a sigma_eq that is an equilibrium: turn T (same magnitude) to it.
+    T = tension_for(C, alpha, beta, l0, seq, float(np.linalg.norm(T)))
     dT = rng.uniform(0.02, 0.3)
     m = int(rng.integers(1, M_MAX + 1))
     # |sigma_e|: a third uniform on [0, 1], the rest in [0.95, 1], a few exactly 1.

@@ -44,8 +44,10 @@ from hypothesis.stateful import (RuleBasedStateMachine, initialize, invariant, p
                                  run_state_machine_as_test)
 
 from tsr_rt import Controller, Scenario, _core, mrp
+from tsr_rt.controller import make_config
 from tsr_rt.geometry import lever_arm
 
+from rotations import tension_for, with_equilibrium
 from tiers import tiers
 
 MAX_RATE = 10.0          # ControllerConfig::max_measured_rate [rad/s]
@@ -114,6 +116,8 @@ def random_scenario(rng: np.random.Generator, n_max: int = 50) -> Scenario:
              else int(rng.integers(16, 51)))
         N = min(N, n_max)
         Q = np.diag([_logu(rng, 1e-2, 1e5) if rng.random() > 0.1 else 0.0 for _ in range(6)])
+        if sigma_eq is not None:  # an explicit sigma_eq must be an equilibrium: turn T to it
+            T = tension_for(C, alpha, beta, l0, sigma_eq, float(np.linalg.norm(T)))
         kw = dict(
             J=J, C=C, alpha=float(alpha), beta=float(beta), l0=l0, T=T, sigma_eq=sigma_eq,
             dl_max=_logu(rng, 1e-3, 10.0), tau_min=tau_min, tau_max=tau_max,
@@ -556,7 +560,7 @@ def test_error_state_is_the_relative_attitude(examples: int) -> None:
     @given(sigma=st.one_of(_vec(st.floats(-1e6, 1e6)), unit_ish(), _vec(SMALL)),
            sigma_eq=_vec(st.floats(-0.9, 0.9)).filter(lambda v: v @ v <= 0.81))
     def one(sigma, sigma_eq) -> None:
-        ctrl = Controller(dataclasses.replace(Scenario.paper(), sigma_eq=sigma_eq))
+        ctrl = Controller(with_equilibrium(Scenario.paper(), sigma_eq))
         x = ctrl.error_state(sigma, np.zeros(3))
         assert np.all(np.isfinite(x))
         se = x[:3]
@@ -574,7 +578,7 @@ def test_error_state_finite_and_right_next_to_a_180_degree_equilibrium() -> None
     for i in range(400):
         v = _unit(rng)
         seq = v * (1.0 if i % 2 else 1.0 - 10 ** rng.uniform(-16, -6))
-        ctrl = Controller(dataclasses.replace(Scenario.paper(), sigma_eq=seq))
+        ctrl = Controller(with_equilibrium(Scenario.paper(), seq))
         sig = -seq * (1.0 - 10 ** rng.uniform(-16, -6)) + rng.normal(size=3) * 10 ** rng.uniform(-17, -8)
         x = ctrl.error_state(sig, np.zeros(3))
         if not np.all(np.isfinite(x)):
@@ -585,7 +589,7 @@ def test_error_state_finite_and_right_next_to_a_180_degree_equilibrium() -> None
 
 
 def test_step_at_the_negative_alias_of_a_180_degree_equilibrium() -> None:
-    ctrl = Controller(dataclasses.replace(Scenario.paper(), sigma_eq=np.array([0.0, 0.0, 1.0])))
+    ctrl = Controller(with_equilibrium(Scenario.paper(), np.array([0.0, 0.0, 1.0])))
     for _ in range(3):
         u, info = ctrl.step(np.array([0.0, 0.0, -1.0]), np.zeros(3))
         assert info.status == 0 and np.all(np.isfinite(info.x)), info
@@ -678,7 +682,12 @@ _B6 = dict(
 
 
 def test_terminal_riccati_accepts_a_solvable_dare() -> None:
-    Controller(dataclasses.replace(Scenario.paper(), **_B6))
+    """This sigma_eq is not an equilibrium of this T (it was drawn before a Scenario had to
+    hold one); the C++ controller takes any sigma_eq, so the case is built on its config."""
+    s = dataclasses.replace(Scenario.paper(), **{**_B6, "sigma_eq": None})
+    cfg = make_config(s)
+    cfg.p = s.param_vector(sigma_eq=np.array(_B6["sigma_eq"]))
+    _core.Controller(cfg)
 
 
 # --- the report ----------------------------------------------------------------------------------

@@ -15,6 +15,10 @@ from tsr_rt import mrp
 from tsr_rt.equilibria import equilibrium
 from tsr_rt.scenario import Scenario
 
+import tsr_rt
+
+from rotations import lever_arm, mrp_dcm, tension_for
+
 ARRAY_FIELDS = ("J", "C", "T", "tau_min", "tau_max", "Q", "R_tau")
 FLOAT_FIELDS = ("alpha", "beta", "l0", "dl_max", "dT", "R_l", "terminal_weight", "terminal_soft")
 
@@ -26,6 +30,8 @@ def replace(s, **kw):
 def assert_identical(a: Scenario, b: Scenario) -> None:
     """Field by field, bit for bit (and same None-ness)."""
     for f in dataclasses.fields(Scenario):
+        if f.name.startswith("_"):
+            continue  # internal bookkeeping, not data
         x, y = getattr(a, f.name), getattr(b, f.name)
         assert (x is None) == (y is None), f.name
         if x is None:
@@ -93,13 +99,15 @@ def _random_scenario(rng) -> Scenario:
     J = 0.5 * (J + J.T)
     Qm = rng.normal(size=(6, 6))
     lo = -rng.uniform(1, 20, 3)
+    C, alpha, beta, l0 = np.array([rng.normal(), -0.0, 1e-300 + rng.normal()]), rng.normal(), rng.normal(), rng.uniform(0.1, 3)
+    T_mag = float(np.linalg.norm(rng.normal(size=3) * 1e3))
+    sigma_eq = rng.normal(size=3) * 0.3
     return dataclasses.replace(
         Scenario.paper(),
-        J=J, C=np.array([rng.normal(), -0.0, 1e-300 + rng.normal()]), alpha=rng.normal(), beta=rng.normal(),
-        l0=rng.uniform(0.1, 3), T=rng.normal(size=3) * 1e3, dl_max=rng.uniform(0.1, 2), tau_min=lo,
+        J=J, C=C, alpha=alpha, beta=beta, l0=l0, T=tension_for(C, alpha, beta, l0, sigma_eq, T_mag), dl_max=rng.uniform(0.1, 2), tau_min=lo,
         tau_max=lo + rng.uniform(1e-9, 30, 3), dT=rng.uniform(0.01, 1), m=int(rng.integers(1, 20)),
         N=int(rng.integers(1, 51)), Q=Qm @ Qm.T, R_l=rng.uniform(1e-6, 1e6), R_tau=np.diag(rng.uniform(1e-5, 1, 3)),
-        sigma_eq=rng.normal(size=3) * 0.3, terminal_weight=rng.uniform(0, 10), terminal_soft=1e-17,
+        sigma_eq=sigma_eq, terminal_weight=rng.uniform(0, 10), terminal_soft=1e-17,
     )
 
 
@@ -108,7 +116,7 @@ def test_toml_round_trip_paper(tmp_path, paper):
     paper.to_toml(p)
     assert_identical(Scenario.from_toml(p), paper)
     data = tomllib.loads(p.read_text())
-    assert set(data) == {f.name for f in dataclasses.fields(Scenario)}
+    assert set(data) == {f.name for f in dataclasses.fields(Scenario) if not f.name.startswith("_")}
 
 
 def test_toml_round_trip_random_exact(tmp_path):
@@ -140,7 +148,56 @@ def test_from_toml_partial(tmp_path, paper):
     assert s.l0 == 2.0 and isinstance(s.l0, float)
     assert s.N == 7
     np.testing.assert_array_equal(s.T, [10.0, -5.0, 0.5])
-    assert_identical(replace(s, l0=paper.l0, N=paper.N, T=paper.T), paper)
+    # The file changes the geometry and gives no sigma_eq: the paper's is not carried over.
+    assert s.sigma_eq is None
+    assert_identical(replace(s, l0=paper.l0, N=paper.N, T=paper.T, sigma_eq=paper.sigma_eq), paper)
+
+
+CUSTOM_GEOMETRY = "C = [1.5, 0.2, 0.8]\nT = [10.0, 75.0, 0.0]\n"
+
+
+def _residual(s: Scenario, seq) -> float:
+    return float(np.linalg.norm(np.cross(lever_arm(s.C, s.alpha, s.beta, s.l0), mrp_dcm(seq) @ s.T)))
+
+
+def test_sigma_eq_is_computed_when_the_geometry_changes(tmp_path, paper):
+    """A file (or replace) that changes the geometry without a sigma_eq of its own gets the
+    computed equilibrium, which settles; the paper's would leave ~65 N m of tension torque."""
+    p = tmp_path / "custom.toml"
+    p.write_text(CUSTOM_GEOMETRY)
+    s = Scenario.from_toml(p)
+    assert s.sigma_eq is None
+    assert _residual(s, s.equilibrium_mrp()) < 1e-9
+    assert _residual(s, paper.sigma_eq) > 10.0
+    r = tsr_rt.simulate(s, 150.0)
+    assert np.isfinite(r.settling_time()), "the custom geometry does not settle"
+    # dataclasses.replace: the same rule
+    assert replace(paper, C=[1.5, 0.2, 0.8], T=[10.0, 75.0, 0.0]).sigma_eq is None
+    assert replace(paper, T=[0.0, 80.0, 0.0]).sigma_eq is not None  # same direction: still valid
+    assert replace(paper, N=5).sigma_eq is not None
+
+
+def test_explicit_sigma_eq_that_is_not_an_equilibrium_is_refused_naming_the_residual(tmp_path, paper):
+    p = tmp_path / "stale.toml"
+    p.write_text(CUSTOM_GEOMETRY + f"sigma_eq = {paper.sigma_eq.tolist()}\n")
+    with pytest.raises(ValueError, match=r"residual tension torque .* = 6\d\.\d+ N m"):
+        Scenario.from_toml(p)
+    with pytest.raises(ValueError, match="not an equilibrium"):
+        replace(paper, C=[1.5, 0.2, 0.8], sigma_eq=[0.1, 0.2, 0.3])
+    with pytest.raises(ValueError, match=r"must be an MRP \(3 numbers\) or \"computed\", got 'computd'"):
+        Scenario.from_dict({"sigma_eq": "computd"})
+    # The paper's reported value is kept: its residual (3.25e-3 N m) is within the tolerance.
+    assert abs(_residual(paper, paper.sigma_eq) - 3.25e-3) < 5e-5
+
+
+def test_cli_refuses_a_stale_sigma_eq_in_one_line(tmp_path, paper, capsys):
+    from tsr_rt.cli import main
+
+    p = tmp_path / "stale.toml"
+    p.write_text(CUSTOM_GEOMETRY + f"sigma_eq = {paper.sigma_eq.tolist()}\n")
+    rc = main(["scenario", "--scenario", str(p)])
+    err = capsys.readouterr().err.strip()
+    assert rc != 0 and len(err.splitlines()) == 1 and "residual tension torque" in err, err
 
 
 def test_from_toml_sigma_eq_computed(tmp_path, paper):
@@ -153,9 +210,11 @@ def test_from_toml_sigma_eq_computed(tmp_path, paper):
     # the computed equilibrium satisfies Eq. 3 for this geometry (torque recomputed here)
     a = np.array([np.cos(s.beta) * np.sin(s.alpha), np.cos(s.beta) * np.cos(s.alpha), np.sin(s.beta)])
     assert np.linalg.norm(np.cross(s.C + s.l0 * a, mrp.dcm(s.equilibrium_mrp()) @ s.T)) < 1e-10
-    # an explicit vector is kept
-    p.write_text("sigma_eq = [0.1, 0.2, -0.3]\n")
-    np.testing.assert_array_equal(Scenario.from_toml(p).sigma_eq, [0.1, 0.2, -0.3])
+    # an explicit vector that is an equilibrium of the file's geometry is kept
+    seq = [0.1, 0.2, -0.3]
+    T = tension_for(paper.C, paper.alpha, paper.beta, paper.l0, seq, 75.0)
+    p.write_text(f"sigma_eq = {seq}\nT = {T.tolist()}\n")
+    np.testing.assert_array_equal(Scenario.from_toml(p).sigma_eq, seq)
 
 
 def test_from_toml_unknown_key(tmp_path):
@@ -294,7 +353,8 @@ def test_inputs_are_copied(paper):
     J = np.diag([1.0, 2.0, 3.0])
     C = np.array([1.0, 2.0, 3.0])
     seq = np.array([0.1, 0.0, 0.0])
-    s = replace(paper, J=J, C=C, sigma_eq=seq)
+    s = replace(paper, J=J, C=C, sigma_eq=None)
+    s = replace(s, T=tension_for(s.C, s.alpha, s.beta, s.l0, seq, 75.0), sigma_eq=seq)
     J[0, 0] = 100.0
     C[0] = -5.0
     seq[0] = 0.9

@@ -298,3 +298,51 @@ def test_measurement_hook_sees_truth_and_controller_gets_its_output(paper):
     np.testing.assert_allclose(seen[1][2], 2 * paper.T)
     np.testing.assert_allclose(seen[3][2], [0, 20, 0])
     np.testing.assert_allclose(r.tension[3], [0, 10, 0])  # the record keeps the truth
+
+
+def test_one_tension_rule_in_controller_simulator_record_and_baseline(paper):
+    """T -> -T, a slack spell whose tension points a new way, then a taut tether in that new
+    direction: the C++ controller, the simulator's record for a controller that has no
+    sigma_eq, and the IPOPT baseline follow the same equilibrium. The expected sequence is the
+    rule written out here, each point checked against Eq. 3 on its stable branch."""
+    baselines = pytest.importorskip("tsr_rt.baselines")
+    paper = dataclasses.replace(paper, sigma_eq=None)  # the exact equilibrium to start from
+    d_new = np.array([0.3, 1.0, 0.2]) / np.linalg.norm([0.3, 1.0, 0.2])
+    T0 = np.array(paper.T)
+    seq_T = [T0, -T0, -T0, 0.5 * d_new, 75.0 * d_new, 75.0 * d_new, T0]
+    moves = [False, True, False, False, True, False, True]  # the rule, by hand
+    # Expected: a taut tether whose direction differs from the one sigma_eq belongs to moves
+    # it to the nearest equilibrium of the new direction; slack holds it.
+    expected, cur = [], mrp.shortest(paper.equilibrium_mrp())
+    for T, mv in zip(seq_T, moves):
+        if mv:
+            cur = equilibrium_from(arm(paper), T, reference=cur)
+        expected.append(cur)
+    for T, mv, e in zip(seq_T, moves, expected):
+        if np.linalg.norm(T) >= SLACK_TENSION:
+            RT = mrp.dcm(e) @ T
+            assert np.linalg.norm(np.cross(arm(paper), RT)) < 1e-9 * np.linalg.norm(T)
+            assert arm(paper) @ RT > 0  # stable branch: BN0 along +R(sigma_eq) T
+    assert np.linalg.norm(mrp.relative(expected[1], expected[0])) > 0.1  # T -> -T moved it
+    assert np.linalg.norm(mrp.relative(expected[4], expected[3])) > 0.01  # taut again: moved
+
+    rng = np.random.default_rng(3)
+    meas = [(rng.uniform(-0.2, 0.2, 3), rng.uniform(-0.05, 0.05, 3)) for _ in seq_T]
+    ctrl = Controller(paper)
+    ipopt = baselines.IpoptController(paper)
+    for k, T in enumerate(seq_T):
+        ctrl.step(*meas[k], tension=T)
+        ipopt.step(*meas[k], tension=T)
+        np.testing.assert_allclose(ctrl.sigma_eq, expected[k], rtol=0, atol=1e-12, err_msg=f"controller, step {k}")
+        np.testing.assert_allclose(ipopt.sigma_eq, expected[k], rtol=0, atol=1e-12, err_msg=f"baseline, step {k}")
+
+    class NoSigmaEq:  # a controller that does not report its equilibrium
+        def __init__(self) -> None:
+            self._c = Controller(paper)
+
+        def step(self, sigma, omega, tension=None):
+            return self._c.step(sigma, omega, tension=tension)
+
+    r = simulate(paper, len(seq_T) * paper.dT, controller=NoSigmaEq(),
+                 measurement=lambda k, t, s, w, T: (s, w, seq_T[k]))
+    np.testing.assert_allclose(r.sigma_eq_t, np.array(expected), rtol=0, atol=1e-12)

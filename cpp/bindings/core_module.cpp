@@ -14,6 +14,7 @@
 #include "tsr_rt/model.hpp"
 #include "tsr_rt/mrp.hpp"
 #include "tsr_rt/qp.hpp"
+#include "tsr_rt/tension_tracker.hpp"
 #include "tsr_rt/tsr_rt.h"
 
 namespace py = pybind11;
@@ -50,6 +51,7 @@ PYBIND11_MODULE(_core, mod) {
   mod.attr("NU") = kNu;
   mod.attr("NP") = kNp;
   mod.attr("MAX_HORIZON") = kMaxHorizon;
+  mod.attr("SLACK_TENSION") = kSlackTension;
   mod.attr("PARAM_LAYOUT") = TSR_P_NAMES;
 
   // --- model -------------------------------------------------------------------------
@@ -72,6 +74,29 @@ PYBIND11_MODULE(_core, mod) {
     return s;
   }, py::arg("arm"), py::arg("T"), py::arg("reference"), py::arg("twist"),
      "Smallest-rotation equilibrium of Eq. 3 from `reference`, turned by `twist` (C++).");
+
+  mod.def("error_state", [](const Vec3& sigma, const Vec3& omega, const Vec3& sigma_eq) {
+    return error_state(sigma, omega, sigma_eq);
+  }, py::arg("sigma"), py::arg("omega"), py::arg("sigma_eq"),
+     "Eq. 4's error state [sigma_e (|sigma_e| <= 1), omega] (C++, as the controller computes it).");
+
+  py::class_<TensionTracker>(mod, "TensionTracker",
+                             "The controller's tension rule (C++ TensionTracker): equilibrium and slack.")
+      .def(py::init([](const Vec3& arm, const Vec3& T, const Vec3& sigma_eq, double slack_tension,
+                       bool follow) {
+             auto t = std::make_unique<TensionTracker>();
+             t->reset(arm, T, sigma_eq, slack_tension, follow);
+             return t;
+           }),
+           py::arg("arm"), py::arg("T"), py::arg("sigma_eq"), py::arg("slack_tension") = kSlackTension,
+           py::arg("follow") = true)
+      .def("update", [](TensionTracker& t, const Vec3& T) {
+             if (!t.update(T)) throw py::value_error("tension must be finite");
+             return t.sigma_eq();
+           }, py::arg("T"), "New tension measurement (LVLH, N); returns sigma_eq.")
+      .def_property_readonly("sigma_eq", [](const TensionTracker& t) { return Vec3(t.sigma_eq()); })
+      .def_property_readonly("tension", [](const TensionTracker& t) { return Vec3(t.tension()); })
+      .def_property_readonly("slack", &TensionTracker::slack);
 
   // --- QP ----------------------------------------------------------------------------
   py::class_<DenseQp>(mod, "DenseQp")

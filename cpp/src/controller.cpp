@@ -10,7 +10,6 @@
 #include <stdexcept>
 #include <string>
 
-#include "tsr_rt/equilibrium.hpp"
 #include "tsr_rt/mrp.hpp"
 
 namespace tsr_rt {
@@ -93,10 +92,9 @@ Controller::Controller(const ControllerConfig& cfg)
   require(cfg.dl_rate_max > 0.0, "dl_rate_max must be > 0 (infinity = no limit)");
   require(cfg.slack_tension >= 0.0 && cfg.max_measured_rate > 0.0, "slack_tension >= 0 and max_measured_rate > 0");
   model_.set_params(mp);
-  arm_ = mp.C + mp.l0 * tm_axis(mp.alpha, mp.beta);
-  require(arm_.norm() > 1e-9, "the lever arm BN0 = C + l0 a must be nonzero");
-  slack_ = mp.T.norm() < cfg.slack_tension;
-  eq_direction_ = mp.T.normalized();
+  const Vec3 arm = mp.C + mp.l0 * tm_axis(mp.alpha, mp.beta);
+  require(arm.norm() > 1e-9, "the lever arm BN0 = C + l0 a must be nonzero");
+  tension_.reset(arm, mp.T, mp.sigma_eq, cfg.slack_tension, cfg.follow_tension);
   if (cfg.terminal_riccati) riccati_terminal();
   P_ = cfg.terminal_weight * cfg.Q + cfg.terminal_soft * Mat66::Identity() + P_riccati_;
   PN_ = P_ + (cfg.stage_from_one ? cfg.Q : Mat66::Zero());
@@ -199,29 +197,24 @@ void Controller::reset(const Vec4& u_prev) noexcept {
 bool Controller::set_tension(const Vec3& T) noexcept {
   if (!T.allFinite()) return false;
   ModelParams& mp = cfg_.model;
-  slack_ = T.norm() < cfg_.slack_tension;
-  // Only the direction sets the equilibrium; keep it while slack (no direction to follow).
-  // Compared with the direction sigma_eq belongs to (not the last tension set: it may have
-  // been slack), and by the difference of unit vectors, so that T -> -T also moves it.
-  if (cfg_.follow_tension && !slack_ && (T.normalized() - eq_direction_).norm() > 1e-12) {
-    Vec3 s;
-    if (equilibrium(arm_, T, mp.sigma_eq, 0.0, s)) {
-      mp.sigma_eq = s;
-      eq_direction_ = T.normalized();
-    }
-  }
+  tension_.update(T);
+  mp.sigma_eq = tension_.sigma_eq();
   mp.T = T;
   model_.set_params(mp);
   prepared_ = false;
   return true;
 }
 
-Vec6 Controller::error_state(const Vec3& sigma, const Vec3& omega) const noexcept {
+Vec6 error_state(const Vec3& sigma, const Vec3& omega, const Vec3& sigma_eq) noexcept {
   Vec6 x;
   // Both attitudes in the |s| <= 1 set keep Eq. 5's denominator away from zero.
-  x.head<3>() = mrp::shortest(mrp::relative(mrp::shortest(sigma), mrp::shortest(cfg_.model.sigma_eq)));
+  x.head<3>() = mrp::shortest(mrp::relative(mrp::shortest(sigma), mrp::shortest(sigma_eq)));
   x.tail<3>() = omega;  // omega_d = 0 (paper), so omega_e = omega
   return x;
+}
+
+Vec6 Controller::error_state(const Vec3& sigma, const Vec3& omega) const noexcept {
+  return tsr_rt::error_state(sigma, omega, cfg_.model.sigma_eq);
 }
 
 void Controller::linearize(const Vec6& x0) noexcept {
@@ -358,7 +351,7 @@ double Controller::predicted_cost(const Vec6& x0) noexcept {
 Status Controller::feedback(const Vec3& sigma, const Vec3& omega, Vec4& u, StepInfo& info) noexcept {
   const auto t0 = Clock::now();
   info = StepInfo{};
-  info.slack = slack_;
+  info.slack = tension_.slack();
   if (!all_finite(sigma.data(), 3) || !all_finite(omega.data(), 3) ||
       std::sqrt(omega(0) * omega(0) + omega(1) * omega(1) + omega(2) * omega(2)) > cfg_.max_measured_rate) {
     u = safe_control();

@@ -27,8 +27,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import mrp
-from .equilibria import equilibrium_from
-from .geometry import lever_arm
+from . import _core
+from .equilibria import tension_tracker
 from .controller import _vec
 from .scenario import Scenario
 
@@ -115,8 +115,8 @@ class IpoptController:
         self._N, self._nx, self._nu = N, nx, nu
         self._u_min = np.asarray(s.u_min, dtype=float)
         self._u_max = np.asarray(s.u_max, dtype=float)
-        self._sigma_eq = mrp.shortest(s.equilibrium_mrp())
         self._tension = np.array(s.T, dtype=float)
+        self._tracker = tension_tracker(s)  # the C++ controller's tension rule
         self._p = np.asarray(s.param_vector(), dtype=float)
         if self._p.size != _model.NP:
             raise ValueError(f"param_vector has {self._p.size} entries, codegen.model expects {_model.NP}")
@@ -200,9 +200,13 @@ class IpoptController:
 
     def error_state(self, sigma: ArrayLike, omega: ArrayLike) -> Arr:
         """Eq. 4's error state [sigma_e, omega_e] with |sigma_e| <= 1 (as the C++ one)."""
-        s, w = _vec("sigma", sigma, 3), _vec("omega", omega, 3)
-        se = mrp.shortest(mrp.relative(mrp.shortest(s), self._sigma_eq))
-        return np.concatenate([se, w])
+        return np.array(_core.error_state(_vec("sigma", sigma, 3), _vec("omega", omega, 3),
+                                          self._tracker.sigma_eq))
+
+    @property
+    def sigma_eq(self) -> Arr:
+        """The equilibrium MRP regulated to now (moves with the tension direction)."""
+        return np.array(self._tracker.sigma_eq)
 
     def plan(self) -> Arr:
         """The control plan of the last solve, shifted (the next warm start), shape (N, 4)."""
@@ -213,15 +217,10 @@ class IpoptController:
             return
         T = _vec("tension", tension, 3)
         if not np.array_equal(T, self._tension):
-            # Same rule as the C++ controller (ControllerConfig::follow_tension, slack_tension
-            # = 1 N): a new direction moves sigma_eq to the nearest equilibrium of it.
-            old = self._tension / np.linalg.norm(self._tension)
-            if np.linalg.norm(T) >= 1.0 and np.linalg.norm(np.cross(T / np.linalg.norm(T), old)) > 1e-12:
-                s = self.scenario
-                arm = lever_arm(s.C, s.alpha, s.beta, s.l0)
-                self._sigma_eq = mrp.shortest(equilibrium_from(arm, T, reference=self._sigma_eq))
+            self._tracker.update(T)
             self._tension = T
-            self._p = np.asarray(self.scenario.param_vector(T=T, sigma_eq=self._sigma_eq), dtype=float)
+            self._p = np.asarray(self.scenario.param_vector(T=T, sigma_eq=self._tracker.sigma_eq),
+                                 dtype=float)
 
     def _rollout(self, x0: Arr, U: Arr) -> Arr:
         X = np.empty((self._N, self._nx))

@@ -51,3 +51,12 @@ def residual_torque(scenario: "Scenario", sigma_eq: ArrayLike) -> NDArray[np.flo
     """Tension torque BN0 x R(sigma_eq) T at Delta-l = 0 (zero at an equilibrium)."""
     s = scenario
     return np.cross(lever_arm(s.C, s.alpha, s.beta, s.l0), mrp.dcm(sigma_eq) @ np.asarray(s.T, float))
+
+
+def tension_tracker(scenario: "Scenario") -> "_core.TensionTracker":
+    """The controller's tension rule (C++ TensionTracker) started on the scenario's T and
+    equilibrium: ``update(T)`` returns the equilibrium a controller regulates to after that
+    tension measurement (a new taut direction moves it, a slack tether holds it)."""
+    s = scenario
+    return _core.TensionTracker(lever_arm(s.C, s.alpha, s.beta, s.l0), np.asarray(s.T, dtype=float),
+                                mrp.shortest(s.equilibrium_mrp()), _core.SLACK_TENSION, True)

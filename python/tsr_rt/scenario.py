@@ -26,6 +26,10 @@ _FLOATS = ("alpha", "beta", "l0", "dl_max", "dT", "R_l", "S_l", "terminal_weight
 _BOOLS = ("terminal_riccati", "stage_from_one")
 _INTS = ("m", "N")
 MAX_HORIZON = 50  # compiled limit of the C++ controller (kMaxHorizon)
+# An explicit sigma_eq must be an equilibrium of Eq. 3 for the scenario's geometry: its residual
+# tension torque |BN0 x R(sigma_eq) T| at dl = 0 at most this fraction of |BN0| |T| (about
+# 0.06 deg off the tether line). The paper's reported value is at 1.6e-5 (3.25e-3 N m).
+SIGMA_EQ_RESIDUAL_TOL = 1e-3
 MAX_SUBSTEPS = 1000  # C++ kMaxSubsteps
 
 
@@ -43,6 +47,12 @@ class Scenario:
 
     Arrays are stored as read-only float64 copies. Use ``dataclasses.replace`` to vary a field;
     the result is validated again. ``sigma_eq=None`` means "use :func:`tsr_rt.equilibrium`".
+
+    ``sigma_eq`` is never stale: an explicit value must be an equilibrium of this geometry
+    (residual torque within SIGMA_EQ_RESIDUAL_TOL of |BN0||T|, else ValueError naming it), and
+    a value carried over unchanged from a scenario with another geometry or tension direction
+    (``dataclasses.replace(s, C=...)``, a TOML file that does not set ``sigma_eq``) is dropped
+    for the computed one.
     """
 
     J: Arr                      # inertia, symmetric positive definite (3, 3) [kg m^2]
@@ -71,6 +81,9 @@ class Scenario:
     dl_rate_max: float = float("inf")  # TM speed limit |dl(n) - dl(n-1)| <= dl_rate_max * dT [m/s]
     # Simulator only: T(t) as segments (dicts) starting from T; see tsr_rt.tension. () = constant T.
     tension_profile: tuple = ()
+    # Internal: the geometry and value sigma_eq was checked for (not data: not in TOML, dicts
+    # or equality). Carried by dataclasses.replace, so a stale sigma_eq can be recognised.
+    _sigma_eq_for: tuple | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         for name, shape in _ARRAYS.items():
@@ -103,6 +116,7 @@ class Scenario:
                 raise ValueError(f"Scenario.{name} must be an integer, got {v!r}")
             object.__setattr__(self, name, int(v))
         self._validate()
+        self._settle_sigma_eq()
         from .tension import normalize  # validates; the canonical form is what is stored
 
         object.__setattr__(self, "tension_profile", normalize(self.tension_profile, self.T))
@@ -151,6 +165,34 @@ class Scenario:
             raise ValueError("Scenario.S_tau must be symmetric positive semidefinite")
         if not (self.dl_rate_max > 0.0):  # also rejects nan
             raise ValueError(f"Scenario.dl_rate_max must be > 0 (inf = no limit), got {self.dl_rate_max}")
+
+    def _geometry_bytes(self) -> bytes:
+        """What the equilibrium depends on: C, alpha, beta, l0 and the direction of T."""
+        T = np.asarray(self.T, dtype=float)
+        return np.concatenate([self.C, [self.alpha, self.beta, self.l0], T / np.linalg.norm(T)]).tobytes()
+
+    def _settle_sigma_eq(self) -> None:
+        if self.sigma_eq is None:
+            object.__setattr__(self, "_sigma_eq_for", None)
+            return
+        geometry, value = self._geometry_bytes(), np.asarray(self.sigma_eq).tobytes()
+        given = self._sigma_eq_for
+        if given is not None and given[1] == value and given[0] != geometry:
+            # Carried over from another geometry: it is not this scenario's equilibrium.
+            object.__setattr__(self, "sigma_eq", None)
+            object.__setattr__(self, "_sigma_eq_for", None)
+            return
+        if given is None or given[1] != value:  # given for this geometry: it must be an equilibrium
+            arm = lever_arm(self.C, self.alpha, self.beta, self.l0)
+            residual = float(np.linalg.norm(np.cross(arm, mrp.dcm(self.sigma_eq) @ self.T)))
+            limit = SIGMA_EQ_RESIDUAL_TOL * float(np.linalg.norm(arm) * np.linalg.norm(self.T))
+            if not residual <= limit:
+                raise ValueError(
+                    f"Scenario.sigma_eq {self.sigma_eq.tolist()} is not an equilibrium of this geometry: "
+                    f"residual tension torque |BN0 x R(sigma_eq) T| = {residual:.4g} N m, above "
+                    f"{limit:.3g} N m ({SIGMA_EQ_RESIDUAL_TOL:g} |BN0||T|); "
+                    "use sigma_eq = \"computed\" for the computed equilibrium")
+        object.__setattr__(self, "_sigma_eq_for", (geometry, value))
 
     # --- presets --------------------------------------------------------------------
     @classmethod
@@ -249,7 +291,7 @@ class Scenario:
         """Plain-Python values (lists and numbers), as written to TOML; a computed
         equilibrium (sigma_eq None) is written as the string "computed"."""
         out: dict[str, Any] = {}
-        for f in dataclasses.fields(self):
+        for f in _data_fields():
             v = getattr(self, f.name)
             if v is None:
                 v = "computed"
@@ -281,25 +323,35 @@ class Scenario:
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> "Scenario":
         """Build from a mapping of field values over the paper defaults (see from_toml)."""
-        names = {f.name for f in dataclasses.fields(cls)}
+        names = {f.name for f in _data_fields()}
         unknown = set(data) - names
         if unknown:
             raise ValueError(f"Scenario: unknown field(s) {sorted(unknown)}")
         data = dict(data)
-        if data.get("sigma_eq") == "computed":
+        if isinstance(data.get("sigma_eq"), str):
+            if data["sigma_eq"] != "computed":
+                raise ValueError(f"Scenario.sigma_eq must be an MRP (3 numbers) or \"computed\", "
+                                 f"got {data['sigma_eq']!r}")
             data["sigma_eq"] = None
+        if "sigma_eq" in data:
+            data["_sigma_eq_for"] = None  # given here, for this geometry: checked as given
         return dataclasses.replace(cls.paper(), **data)
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Scenario):
             return NotImplemented
-        for f in dataclasses.fields(self):
+        for f in _data_fields():
             a, b = getattr(self, f.name), getattr(other, f.name)
             if (a is None) != (b is None) or (a is not None and not np.array_equal(a, b)):
                 return False
         return True
 
     __hash__ = None  # type: ignore[assignment]
+
+
+def _data_fields() -> tuple:
+    """The scenario's data fields (the internal _sigma_eq_for is not one)."""
+    return tuple(f for f in dataclasses.fields(Scenario) if not f.name.startswith("_"))
 
 
 def _as_array(name: str, value: Any) -> Arr:

@@ -11,11 +11,10 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import mrp
 from .controller import Controller
-from .equilibria import equilibrium_from
-from .geometry import lever_arm
+from .equilibria import tension_tracker
 from .plant import Plant
 from .scenario import Scenario
-from .tension import SLACK_TENSION, TensionProfile
+from .tension import TensionProfile
 
 Arr = NDArray[np.float64]
 SETTLE_TOL = 1e-2  # |x| below which the debris counts as settled
@@ -114,24 +113,6 @@ def rotate_rows(S: Arr, V: Arr) -> Arr:
 Measurement = Callable[[int, float, Arr, Arr, Arr], tuple[ArrayLike, ArrayLike, ArrayLike]]
 
 
-class _EquilibriumTracker:
-    """sigma_eq_t for a controller that does not expose ``sigma_eq``: the rule of the C++
-    controller (a new tension direction moves the equilibrium to the nearest point of the
-    new circle; held while slack), on the controller's scenario."""
-
-    def __init__(self, s: Scenario) -> None:
-        self.arm = lever_arm(s.C, s.alpha, s.beta, s.l0)
-        self.T = np.array(s.T, dtype=float)
-        self.sigma_eq = mrp.shortest(s.equilibrium_mrp())
-
-    def update(self, T: Arr) -> Arr:
-        n, n0 = np.linalg.norm(T), np.linalg.norm(self.T)
-        if n >= SLACK_TENSION and n0 > 0.0 and np.linalg.norm(np.cross(T / n, self.T / n0)) > 1e-12:
-            self.sigma_eq = mrp.shortest(equilibrium_from(self.arm, T, reference=self.sigma_eq))
-        self.T = np.array(T, dtype=float)
-        return self.sigma_eq
-
-
 def simulate(scenario: Scenario, duration: float = 200.0, sigma0: ArrayLike | None = None,
              omega0: ArrayLike | None = None, *, controller: Controller | None = None,
              plant_substeps: int = 20, plant_scenario: Scenario | None = None,
@@ -166,7 +147,8 @@ def simulate(scenario: Scenario, duration: float = 200.0, sigma0: ArrayLike | No
         raise ValueError("sigma0 and omega0 must be finite arrays of shape (3,)")
     sig = mrp.shortest(sig)
     seq = s.equilibrium_mrp()
-    tracker = None if hasattr(ctrl, "sigma_eq") else _EquilibriumTracker(s)
+    # A controller without ``sigma_eq`` is recorded with the C++ controller's tension rule.
+    tracker = None if hasattr(ctrl, "sigma_eq") else tension_tracker(s)
     K = int(round(duration / s.dT))
     n = plant.n
     h = s.dT / n
@@ -188,7 +170,7 @@ def simulate(scenario: Scenario, duration: float = 200.0, sigma0: ArrayLike | No
             u, info = ctrl.step(sm, wm, tension=Tm)
         else:
             u, info = ctrl.step(sm, wm)
-        eq_k = np.array(ctrl.sigma_eq) if tracker is None else tracker.update(np.asarray(Tm, float))
+        eq_k = np.array(ctrl.sigma_eq) if tracker is None else np.array(tracker.update(np.asarray(Tm, float)))
         rec["sigma"].append(sig)
         rec["omega"].append(w)
         rec["seq"].append(eq_k)

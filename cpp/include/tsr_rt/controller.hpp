@@ -10,6 +10,7 @@
 
 #include "tsr_rt/model.hpp"
 #include "tsr_rt/qp.hpp"
+#include "tsr_rt/tension_tracker.hpp"
 #include "tsr_rt/types.hpp"
 
 namespace tsr_rt {
@@ -45,7 +46,7 @@ struct ControllerConfig {
   // Tension handling (set_tension): below slack_tension [N] the tether counts as slack, the
   // equilibrium is held and only the thrusters have authority. With follow_tension, a new
   // tension direction moves sigma_eq to the nearest equilibrium of the new direction.
-  double slack_tension = 1.0;
+  double slack_tension = kSlackTension;
   bool follow_tension = true;
   // A measured |omega| (norm) above this [rad/s] is invalid (no debris tumbles that fast).
   double max_measured_rate = 10.0;
@@ -64,6 +65,12 @@ struct StepInfo {
   bool slack = false;          // the last set tension is below slack_tension
   Vec6 x = Vec6::Zero();       // error state used (sigma_e in the |sigma_e| <= 1 set)
 };
+
+// Error state of Eq. 4, the one definition every path uses. sigma (in): MRP of the body
+// relative to LVLH; omega (in): body rate [rad/s]; sigma_eq (in): the equilibrium MRP.
+// Returns [sigma_e, omega_e] with sigma_e the attitude relative to sigma_eq in the
+// |sigma_e| <= 1 set, and omega_e = omega (the paper's omega_d = 0).
+Vec6 error_state(const Vec3& sigma, const Vec3& omega, const Vec3& sigma_eq) noexcept;
 
 class Controller {
  public:
@@ -88,7 +95,7 @@ class Controller {
   // ControllerConfig::follow_tension and slack_tension. Non-finite T is ignored (returns false).
   bool set_tension(const Vec3& T) noexcept;
   const Vec3& sigma_eq() const noexcept { return cfg_.model.sigma_eq; }
-  bool slack() const noexcept { return slack_; }
+  bool slack() const noexcept { return tension_.slack(); }
 
   // Error state of Eq. 4 in the |sigma_e| <= 1 set.
   Vec6 error_state(const Vec3& sigma, const Vec3& omega) const noexcept;
@@ -144,9 +151,7 @@ class Controller {
   Vec4 u_prev_ = Vec4::Zero();
   Vec6 x_last_ = Vec6::Zero();
   bool have_last_ = false;
-  bool slack_ = false;
-  Vec3 arm_ = Vec3::Zero();  // BN0, for re-solving the equilibrium
-  Vec3 eq_direction_ = Vec3::Zero();  // unit tension direction sigma_eq was solved for
+  TensionTracker tension_;   // the equilibrium and slack state as the tension changes
   bool prepared_ = false;
 };
 

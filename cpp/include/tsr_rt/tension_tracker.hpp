@@ -1,0 +1,44 @@
+// The tension rule, written once: which equilibrium the controller regulates to as the
+// measured tension changes, and when the tether counts as slack. Controller::set_tension uses
+// it; the Python binding exposes it to the simulator's record and to the IPOPT baseline, so
+// every path follows the same equilibrium.
+#pragma once
+
+#include "tsr_rt/types.hpp"
+
+namespace tsr_rt {
+
+// Default slack threshold [N]: below it the tether has no direction to follow.
+inline constexpr double kSlackTension = 1.0;
+
+class TensionTracker {
+ public:
+  // arm (in): lever arm BN0 = C + l0 a, body frame [m].
+  // T (in): the tension sigma_eq belongs to, LVLH [N] (its direction is what matters).
+  // sigma_eq (in): the equilibrium MRP regulated to for T.
+  // slack_tension (in): threshold [N]; |T| below it is slack (sigma_eq is held).
+  // follow (in): whether a new tension direction moves sigma_eq (false: sigma_eq is fixed).
+  void reset(const Vec3& arm, const Vec3& T, const Vec3& sigma_eq, double slack_tension,
+             bool follow) noexcept;
+
+  // T (in): a new tension measurement, LVLH [N]. A taut tether whose direction differs from
+  // the one sigma_eq belongs to (by the difference of unit vectors, so T -> -T counts) moves
+  // sigma_eq to the nearest equilibrium of the new direction (smallest rotation from the
+  // current one); a slack tether holds it. Returns false, changing nothing, if T is not finite.
+  bool update(const Vec3& T) noexcept;
+
+  const Vec3& sigma_eq() const noexcept { return sigma_eq_; }
+  const Vec3& tension() const noexcept { return T_; }  // the last accepted measurement [N]
+  bool slack() const noexcept { return slack_; }
+
+ private:
+  Vec3 arm_ = Vec3::Zero();
+  Vec3 T_ = Vec3::Zero();
+  Vec3 sigma_eq_ = Vec3::Zero();
+  Vec3 direction_ = Vec3::Zero();  // unit tension direction sigma_eq belongs to
+  double slack_tension_ = kSlackTension;
+  bool follow_ = true;
+  bool slack_ = false;
+};
+
+}  // namespace tsr_rt

@@ -43,7 +43,17 @@ def _variants() -> dict[str, Scenario]:
         "terminal_weight": dataclasses.replace(s, terminal_weight=10.0),
         "N5": dataclasses.replace(s, N=5),
         "N5_terminal": dataclasses.replace(s, N=5, terminal_weight=10.0, terminal_soft=1e3),
+        # Every other OCP option the baseline implements (terminal_riccati it refuses):
+        "S": dataclasses.replace(s, N=5, S_l=1000.0, S_tau=0.1 * np.eye(3)),
+        "stage_from_one": dataclasses.replace(s, N=5, stage_from_one=True, terminal_weight=2.0),
+        "dl_rate": dataclasses.replace(s, N=5, dl_rate_max=0.05),  # active: dl(0) = 0.005 m
+        "recommended_no_riccati": dataclasses.replace(Scenario.recommended(), terminal_riccati=False),
     }
+
+
+def test_ipopt_refuses_terminal_riccati(baselines):
+    with pytest.raises(ValueError, match="does not implement terminal_riccati"):
+        baselines.IpoptController(Scenario.recommended())
 
 
 VARIANTS = _variants()

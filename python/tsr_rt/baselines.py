@@ -3,13 +3,17 @@
 :class:`IpoptController` solves the same optimal control problem as :class:`tsr_rt.Controller`
 (``cpp/src/controller.cpp``) to full convergence with CasADi + IPOPT at every sample:
 
-    min   x_0' Q x_0 + sum_{k=1}^{N-1} x_k' Q x_k + x_N' P x_N
-          + sum_{k=0}^{N-1} (u_k - u_{k-1})' R (u_k - u_{k-1}),     u_{-1} = previous control
+    min   [x_0' Q x_0] + sum_{k=1}^{N-1} x_k' Q x_k + x_N' P x_N
+          + sum_{k=0}^{N-1} (u_k - u_{k-1})' R (u_k - u_{k-1}) + u_k' S u_k,   u_{-1} = previous control
     s.t.  x_{k+1} = F(x_k, u_k, p)   (m RK4 substeps of dT/m, ``codegen.model.rk4_substep``)
           u_min <= u_k <= u_max,     x_0 = error state of the measurement (Eq. 4),
+          |dl_k - dl_{k-1}| <= dl_rate_max dT   (when dl_rate_max is finite),
 
-with P = terminal_weight * Q + terminal_soft * I and R = blockdiag(R_l, R_tau). The x_0 term
-is a constant; it is kept so that ``info.cost`` is the same quantity the C++ controller reports.
+with P = terminal_weight * Q + terminal_soft * I (+ Q with stage_from_one, which also drops the
+x_0 term), R = blockdiag(R_l, R_tau) and S = blockdiag(S_l, S_tau). The x_0 term is a constant;
+it is kept so that ``info.cost`` is the same quantity the C++ controller reports. Every option
+of the scenario's OCP is implemented except ``terminal_riccati``, which is refused (ValueError):
+its weight would have to come from the controller under test.
 
 It is slow (milliseconds per step) and allocates; it exists only as a converged reference.
 casadi is an optional dependency (the ``test`` extra: ``pip install -e .[test]``).
@@ -108,6 +112,10 @@ class IpoptController:
         """Build the NLP of ``scenario``. ``print_level`` is IPOPT's (0 silent .. 12)."""
         if not (np.isfinite(tol) and tol > 0.0):
             raise ValueError(f"tol must be > 0, got {tol}")
+        if scenario.terminal_riccati:
+            raise ValueError("IpoptController does not implement terminal_riccati (the DARE weight "
+                             "would come from the controller under test); use terminal_weight or "
+                             "terminal_soft for a terminal cost")
         self.scenario = s = scenario
         self.tol = float(tol)
         N, m = s.N, s.m
@@ -130,7 +138,9 @@ class IpoptController:
 
         Q = ca.DM(np.asarray(s.Q, dtype=float))
         R = ca.DM(np.asarray(s.R, dtype=float))
-        P = ca.DM(s.terminal_weight * np.asarray(s.Q, dtype=float) + s.terminal_soft * np.eye(nx))
+        S = ca.DM(np.asarray(s.S, dtype=float))
+        Qn = np.asarray(s.Q, dtype=float)
+        P = ca.DM(s.terminal_weight * Qn + s.terminal_soft * np.eye(nx) + (Qn if s.stage_from_one else 0.0))
 
         U = ca.SX.sym("U", nu, N)
         X = ca.SX.sym("X", nx, N)          # x_1 .. x_N
@@ -138,15 +148,19 @@ class IpoptController:
         up = ca.SX.sym("u_prev", nu)
         p = ca.SX.sym("p", _model.NP)
 
-        J = ca.bilin(Q, x0, x0)
-        g = []
+        J = 0 if s.stage_from_one else ca.bilin(Q, x0, x0)
+        g, g_rate = [], []
         x_k, u_km1 = x0, up
         for k in range(N):
             du = U[:, k] - u_km1
-            J += ca.bilin(R, du, du)
+            J += ca.bilin(R, du, du) + ca.bilin(S, U[:, k], U[:, k])
             g.append(X[:, k] - self._F(x_k, U[:, k], p))
+            g_rate.append(du[0])
             x_k, u_km1 = X[:, k], U[:, k]
             J += ca.bilin(P if k == N - 1 else Q, x_k, x_k)
+        rate_limited = bool(np.isfinite(s.dl_rate_max))
+        if rate_limited:  # the TM speed limit as general constraints, as the controller's QP rows
+            g += g_rate
         # Variables interleaved per stage [u_k, x_{k+1}] keep the KKT matrix banded.
         w = ca.vertcat(*[ca.vertcat(U[:, k], X[:, k]) for k in range(N)])
         nlp = {"x": w, "p": ca.vertcat(x0, up, p), "f": J, "g": ca.vertcat(*g)}
@@ -185,7 +199,9 @@ class IpoptController:
         lb = np.tile(np.concatenate([self._u_min, np.full(nx, -np.inf)]), N)
         ub = np.tile(np.concatenate([self._u_max, np.full(nx, np.inf)]), N)
         self._lbw, self._ubw = lb, ub
-        self._g0 = np.zeros(nx * N)
+        step = s.dl_rate_max * s.dT if rate_limited else 0.0
+        self._lbg = np.concatenate([np.zeros(nx * N), np.full(N if rate_limited else 0, -step)])
+        self._ubg = np.concatenate([np.zeros(nx * N), np.full(N if rate_limited else 0, step)])
         self.reset()
 
     # ------------------------------------------------------------------------------------
@@ -196,7 +212,7 @@ class IpoptController:
         self._u_prev = np.clip(up, self._u_min, self._u_max)
         self._U = np.tile(self._u_prev, (self._N, 1))  # (N, nu) guess for the next solve
         self._lam_x = np.zeros(self._nw)                 # bound multipliers, per stage [u, x]
-        self._lam_g = np.zeros(self._nx * self._N)       # dynamics multipliers
+        self._lam_g = np.zeros(self._lbg.size)           # dynamics, then TM rate multipliers
 
     def error_state(self, sigma: ArrayLike, omega: ArrayLike) -> Arr:
         """Eq. 4's error state [sigma_e, omega_e] with |sigma_e| <= 1 (as the C++ one)."""
@@ -242,7 +258,7 @@ class IpoptController:
         t0 = time.perf_counter()
         sol = self._solver(
             x0=w0, p=np.concatenate([x0, self._u_prev, self._p]),
-            lbx=self._lbw, ubx=self._ubw, lbg=self._g0, ubg=self._g0,
+            lbx=self._lbw, ubx=self._ubw, lbg=self._lbg, ubg=self._ubg,
             lam_x0=self._lam_x, lam_g0=self._lam_g,
         )
         elapsed = time.perf_counter() - t0
@@ -270,13 +286,16 @@ class IpoptController:
         # Shift for the next warm start; the last stage is repeated.
         self._U = np.vstack([Usol[1:], Usol[-1:]])
         lam_x = np.asarray(sol["lam_x"]).ravel().reshape(self._N, -1)
-        lam_g = np.asarray(sol["lam_g"]).ravel().reshape(self._N, -1)
+        lam_g = np.asarray(sol["lam_g"]).ravel()
+        n_dyn = self._nx * self._N
+        lam_dyn, lam_rate = lam_g[:n_dyn].reshape(self._N, -1), lam_g[n_dyn:]  # rate rows: one per stage
         if status == 0:
             self._lam_x = np.vstack([lam_x[1:], lam_x[-1:]]).ravel()
-            self._lam_g = np.vstack([lam_g[1:], lam_g[-1:]]).ravel()
+            self._lam_g = np.concatenate([np.vstack([lam_dyn[1:], lam_dyn[-1:]]).ravel(),
+                                          np.concatenate([lam_rate[1:], lam_rate[-1:]])])
         else:
             self._lam_x = np.zeros(self._nw)
-            self._lam_g = np.zeros(self._nx * self._N)
+            self._lam_g = np.zeros(self._lbg.size)
         self._u_prev = u
         return u, info
 

@@ -49,8 +49,7 @@ from typing import Any, Iterator, Sequence, TextIO
 import numpy as np
 
 from . import mrp
-from .equilibria import equilibrium_from
-from .geometry import lever_arm
+from .equilibria import tension_tracker
 from .scenario import Scenario
 from .jsonable import jsonable as _jsonable
 
@@ -210,8 +209,7 @@ def run_case(base: dict[str, Any], seed: int, index: int, pert: dict[str, Any],
     # Settling is judged on the truth against the equilibrium the controller regulates to with
     # a noise-free tension measurement (nominal lever arm, true T, nearest to the nominal
     # sigma_eq): fixed, unlike res.sigma_eq_t, which jitters with the tension noise.
-    target = mrp.shortest(equilibrium_from(lever_arm(scen.C, scen.alpha, scen.beta, scen.l0), c["T"],
-                                           reference=scen.equilibrium_mrp()))
+    target = np.array(tension_tracker(scen).update(np.asarray(c["T"], dtype=float)))
     se = relative_rows(res.sigma, np.broadcast_to(target, res.sigma.shape))
     x_norm = np.sqrt((se ** 2).sum(1) + (res.omega ** 2).sum(1))
     st = _settling_time(res.t, x_norm)

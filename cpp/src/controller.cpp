@@ -195,9 +195,8 @@ void Controller::reset(const Vec4& u_prev) noexcept {
 }
 
 bool Controller::set_tension(const Vec3& T) noexcept {
-  if (!T.allFinite()) return false;
+  if (!tension_.update(T)) return false;  // non-finite: nothing changes
   ModelParams& mp = cfg_.model;
-  tension_.update(T);
   mp.sigma_eq = tension_.sigma_eq();
   mp.T = T;
   model_.set_params(mp);

@@ -30,7 +30,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import mrp
 from . import _core
 from .equilibria import tension_tracker
 from .controller import _vec
@@ -123,7 +122,6 @@ class IpoptController:
         self._N, self._nx, self._nu = N, nx, nu
         self._u_min = np.asarray(s.u_min, dtype=float)
         self._u_max = np.asarray(s.u_max, dtype=float)
-        self._tension = np.array(s.T, dtype=float)
         self._tracker = tension_tracker(s)  # the C++ controller's tension rule
         self._p = np.asarray(s.param_vector(), dtype=float)
         if self._p.size != _model.NP:
@@ -136,11 +134,10 @@ class IpoptController:
             xn = _model.rk4_substep(xn, us, ps)
         self._F = ca.Function("F", [xs, us, ps], [xn], ["x", "u", "p"], ["xn"])
 
-        Q = ca.DM(np.asarray(s.Q, dtype=float))
-        R = ca.DM(np.asarray(s.R, dtype=float))
-        S = ca.DM(np.asarray(s.S, dtype=float))
-        Qn = np.asarray(s.Q, dtype=float)
-        P = ca.DM(s.terminal_weight * Qn + s.terminal_soft * np.eye(nx) + (Qn if s.stage_from_one else 0.0))
+        Q = ca.DM(s.Q)
+        R = ca.DM(s.R)
+        S = ca.DM(s.S)
+        P = ca.DM(s.terminal_weight * s.Q + s.terminal_soft * np.eye(nx) + (s.Q if s.stage_from_one else 0.0))
 
         U = ca.SX.sym("U", nu, N)
         X = ca.SX.sym("X", nx, N)          # x_1 .. x_N
@@ -232,9 +229,8 @@ class IpoptController:
         if tension is None:
             return
         T = _vec("tension", tension, 3)
-        if not np.array_equal(T, self._tension):
+        if not np.array_equal(T, self._tracker.tension):
             self._tracker.update(T)
-            self._tension = T
             self._p = np.asarray(self.scenario.param_vector(T=T, sigma_eq=self._tracker.sigma_eq),
                                  dtype=float)
 

@@ -183,8 +183,10 @@ class Scenario:
             object.__setattr__(self, "_sigma_eq_for", None)
             return
         if given is None or given[1] != value:  # given for this geometry: it must be an equilibrium
+            from .equilibria import residual_torque
+
+            residual = float(np.linalg.norm(residual_torque(self, self.sigma_eq)))
             arm = lever_arm(self.C, self.alpha, self.beta, self.l0)
-            residual = float(np.linalg.norm(np.cross(arm, mrp.dcm(self.sigma_eq) @ self.T)))
             limit = SIGMA_EQ_RESIDUAL_TOL * float(np.linalg.norm(arm) * np.linalg.norm(self.T))
             if not residual <= limit:
                 raise ValueError(

@@ -28,7 +28,7 @@ add_library(tsr_rt STATIC
   cpp/src/qp.cpp
   cpp/src/controller.cpp
   cpp/src/c_api.cpp
-  cpp/src/paper.cpp
+  cpp/src/validate.cpp
   cpp/src/equilibrium.cpp
   cpp/src/tension_tracker.cpp
   $<TARGET_OBJECTS:tsr_model_c>)

@@ -131,13 +131,14 @@ class AcadosRti:
         import casadi as ca
 
         from tsr_rt import mrp
+        from tsr_rt.core_params import param_vector
 
         M = _model_module()
         s = scenario
         self.s = s
         self.N = N = s.N
         self.qp_solver = qp_solver
-        p = np.asarray(s.param_vector(), dtype=float)
+        p = param_vector(s)
         Q = np.asarray(s.Q, dtype=float)
         R = np.asarray(s.R, dtype=float)
         P = s.terminal_weight * Q + s.terminal_soft * np.eye(6)

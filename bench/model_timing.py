@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from tsr_rt import _core
+from tsr_rt.core_params import param_vector
 from tsr_rt.scenario import Scenario
 
 from .report import cpu_model
@@ -55,7 +56,7 @@ def main(argv: list[str] | None = None) -> None:
     args = ap.parse_args(argv)
 
     s = Scenario.paper()
-    p = s.param_vector()
+    p = param_vector(s)
     # A state away from equilibrium and a control inside the bounds (cost does not depend on it).
     x = np.array([0.2, -0.1, 0.3, 0.05, -0.02, 0.04])
     u = np.array([0.3, 5.0, -2.0, 1.0])

@@ -1,13 +1,17 @@
-"""Regenerate the committed C model: ``python -m codegen [OUTDIR]`` (default cpp/generated)."""
+"""Regenerate the committed generated files: ``python -m codegen [CPP_OUTDIR [DOCS_OUTDIR]]``
+(default cpp/generated and docs): the CasADi model's C, and the faces of the parameter table."""
 
 from __future__ import annotations
 
 import sys
 from pathlib import Path
 
+from . import params
 from .export import generate
 
 if __name__ == "__main__":
-    out = Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).resolve().parent.parent / "cpp" / "generated"
-    for path in generate(out):
+    root = Path(__file__).resolve().parent.parent
+    cpp = Path(sys.argv[1]) if len(sys.argv) > 1 else root / "cpp" / "generated"
+    docs = Path(sys.argv[2]) if len(sys.argv) > 2 else root / "docs"
+    for path in [*generate(cpp), *params.generate(cpp, docs)]:
         print(path)

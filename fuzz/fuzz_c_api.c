@@ -30,8 +30,6 @@
 
 #include "tsr_rt/tsr_rt.h"
 
-#define MAX_RATE 10.0   /* ControllerConfig::max_measured_rate (header: |omega| > 10 is invalid) */
-#define SLACK 1.0       /* ControllerConfig::slack_tension (header: below 1 N is slack) */
 #define MAX_OPS 64      /* calls per input (and a work budget below): executions stay short */
 
 static int g_strict = 0;
@@ -104,7 +102,7 @@ static double rd_value(reader* r, double scale) {
 
 /* ---- parameters ------------------------------------------------------------------- */
 static int draw_params(reader* r, tsr_rt_params* p) {
-  tsr_rt_params_paper(p);
+  tsr_rt_params_init(p);
   const uint8_t mode = rd_u8(r);
   const int keep_paper = mode < 24;  /* ~10%: the paper scenario as it is */
   if (!keep_paper) {
@@ -238,17 +236,17 @@ typedef struct {
 
 static double clampd(double x, double lo, double hi) { return x < lo ? lo : (x > hi ? hi : x); }
 
-static int valid_measurement(const double s[3], const double w[3]) {
+static int valid_measurement(const tsr_rt_params* p, const double s[3], const double w[3]) {
   for (int i = 0; i < 3; ++i)
     if (!isfinite(s[i]) || !isfinite(w[i])) return 0;
-  /* Same expression, same order as the controller: |omega| > 10 rad/s is invalid. */
-  return !(sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]) > MAX_RATE);
+  /* Same expression, same order as the controller: |omega| > max_measured_rate is invalid. */
+  return !(sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]) > p->max_measured_rate);
 }
 
 static void check_output(const expect* e, int status, const double s[3], const double w[3],
                          const double u[4], const tsr_rt_info* info, int strict) {
   const tsr_rt_params* p = &e->p;
-  const int valid = valid_measurement(s, w);
+  const int valid = valid_measurement(p, s, w);
   if (status < 0 || status > 5 || (valid && status == 4) || (!valid && status != 4) ||
       !isfinite(u[0]) || !isfinite(u[1]) || !isfinite(u[2]) || !isfinite(u[3])) {
     print_vec("sigma", s, 3);
@@ -284,8 +282,8 @@ static void check_output(const expect* e, int status, const double s[3], const d
     CHECK(info->qp_iterations >= 0 && info->sqp_iterations >= 0, "iterations %d %d", info->qp_iterations,
           info->sqp_iterations);
     const double tn = sqrt(e->T[0] * e->T[0] + e->T[1] * e->T[1] + e->T[2] * e->T[2]);
-    if (isfinite(tn) && fabs(tn - SLACK) > 1e-9)
-      CHECK(info->slack == (tn < SLACK), "slack flag %d with |T| = %.17g", info->slack, tn);
+    if (isfinite(tn) && fabs(tn - p->slack_tension) > 1e-9)
+      CHECK(info->slack == (tn < p->slack_tension), "slack flag %d with |T| = %.17g", info->slack, tn);
     if (strict && valid) {
       for (int i = 0; i < 6; ++i) {
         if (!isfinite(info->x[i])) {
@@ -339,8 +337,8 @@ static void rd_omega(reader* r, double w[3]) {
 /* ---- fixed API checks, once per process -------------------------------------------- */
 static void contract_checks(void) {
   tsr_rt_params p;
-  tsr_rt_params_paper(&p);
-  tsr_rt_params_paper(NULL);
+  tsr_rt_params_init(&p);
+  tsr_rt_params_init(NULL);
   tsr_rt_controller* c = (tsr_rt_controller*)0x1;
   char msg[128];
   CHECK(tsr_rt_create(NULL, &c, msg, sizeof msg) == TSR_RT_INVALID_ARGUMENT && c == NULL, "create(NULL params)");

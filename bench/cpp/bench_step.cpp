@@ -6,7 +6,7 @@
 #include <cstdlib>
 #include <vector>
 
-#include "tsr_rt/paper.hpp"
+#include "tsr_rt/controller.hpp"
 #include "tsr_rt/mrp.hpp"
 
 using namespace tsr_rt;
@@ -22,10 +22,11 @@ int main(int argc, char** argv) {
   const int N = argc > 1 ? std::atoi(argv[1]) : 2;
   const int steps = argc > 2 ? std::atoi(argv[2]) : 2000;
   const int cases = argc > 3 ? std::atoi(argv[3]) : 5;
-  ControllerConfig cfg = paper_config(N);
+  Params cfg;  // the paper scenario
+  cfg.N = N;
   Controller ctrl(cfg);
   Model plant;  // the controller's own discrete model as plant: this bench times, it does not validate
-  plant.set_params(cfg.model);
+  plant.set_params(model_params(cfg));
   std::vector<double> tp, tf, ts;
   std::vector<int> it;
   tp.reserve(static_cast<size_t>(steps * cases));
@@ -35,10 +36,10 @@ int main(int argc, char** argv) {
   for (int c = 0; c < cases; ++c) {
     // Initial conditions: rest at LVLH (sigma = 0) and tumbles of a few deg/s.
     Vec6 x = Vec6::Zero();
-    x.head<3>() = mrp::relative(Vec3::Zero(), cfg.model.sigma_eq);
+    x.head<3>() = mrp::relative(Vec3::Zero(), cfg.sigma_eq);
     x.tail<3>() = Vec3(0.03 * (c % 3), -0.02 * (c % 2), 0.05 * (c > 2)) ;
     ctrl.reset();
-    const Vec3 seq = cfg.model.sigma_eq;
+    const Vec3 seq = cfg.sigma_eq;
     for (int k = 0; k < steps; ++k) {
         const Vec3 sigma = mrp::compose(x.head<3>(), seq);
       Vec4 u;

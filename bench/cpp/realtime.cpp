@@ -13,7 +13,7 @@
 #include <thread>
 #include <vector>
 
-#include "tsr_rt/paper.hpp"
+#include "tsr_rt/controller.hpp"
 #include "tsr_rt/mrp.hpp"
 
 using namespace tsr_rt;
@@ -56,12 +56,13 @@ int main(int argc, char** argv) {
   const int cpu = argc > 3 ? std::atoi(argv[3]) : 0;
   const int N = argc > 4 ? std::atoi(argv[4]) : 2;
   const int ncpu = static_cast<int>(std::thread::hardware_concurrency());
-  ControllerConfig cfg = paper_config(N);
+  Params cfg;  // the paper scenario
+  cfg.N = N;
   Controller ctrl(cfg);
   Model plant;
-  plant.set_params(cfg.model);
-  const long long period = static_cast<long long>(cfg.model.dT * 1e9);
-  const int steps = static_cast<int>(duration / cfg.model.dT);
+  plant.set_params(model_params(cfg));
+  const long long period = static_cast<long long>(cfg.dT * 1e9);
+  const int steps = static_cast<int>(duration / cfg.dT);
   std::vector<double> jitter, lat_fb, lat_step;
   jitter.reserve(static_cast<size_t>(steps));
   lat_fb.reserve(static_cast<size_t>(steps));
@@ -82,7 +83,7 @@ int main(int argc, char** argv) {
   }
 
   Vec6 x = Vec6::Zero();
-  x.head<3>() = mrp::relative(Vec3::Zero(), cfg.model.sigma_eq);  // at rest, LVLH-aligned
+  x.head<3>() = mrp::relative(Vec3::Zero(), cfg.sigma_eq);  // at rest, LVLH-aligned
   int misses = 0;
   long long next = now_ns() + period;
   for (int k = 0; k < steps; ++k) {
@@ -91,7 +92,7 @@ int main(int argc, char** argv) {
     const long long wake = now_ns();
     Vec4 u;
     StepInfo info;
-    ctrl.feedback(mrp::compose(x.head<3>(), cfg.model.sigma_eq), x.tail<3>(), u, info);
+    ctrl.feedback(mrp::compose(x.head<3>(), cfg.sigma_eq), x.tail<3>(), u, info);
     const long long t_fb = now_ns();
     ctrl.prepare(&info);
     const long long t_done = now_ns();
@@ -108,7 +109,7 @@ int main(int argc, char** argv) {
   g_stop = true;
   for (auto& t : hogs) t.join();
   std::printf("realtime: %d steps at %.0f Hz, N=%d, cpu %d (pinned %s, SCHED_FIFO %s, mlockall %s), %d load thread(s) on other cores\n",
-              steps, 1.0 / cfg.model.dT, N, cpu, pinned ? "yes" : "no", fifo ? "yes" : "no",
+              steps, 1.0 / cfg.dT, N, cpu, pinned ? "yes" : "no", fifo ? "yes" : "no",
               locked ? "yes" : "no", load);
   std::printf("deadline misses: %d\n", misses);
   std::printf("wake-up jitter [us]: median %.1f p99 %.1f max %.1f\n", pct(jitter, 50), pct(jitter, 99), pct(jitter, 100));

@@ -1,4 +1,4 @@
-// pybind11 bindings: tsr_rt._core. The Python package validates inputs before calling here.
+// pybind11 bindings: tsr_rt._core. Parameters are validated here, by tsr_rt::validate.
 #include <pybind11/eigen.h>
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
@@ -9,6 +9,7 @@
 #include <vector>
 #include <stdexcept>
 
+#include "tsr_rt/c_params.hpp"
 #include "tsr_rt/controller.hpp"
 #include "tsr_rt/equilibrium.hpp"
 #include "tsr_rt/model.hpp"
@@ -16,6 +17,7 @@
 #include "tsr_rt/qp.hpp"
 #include "tsr_rt/tension_tracker.hpp"
 #include "tsr_rt/tsr_rt.h"
+#include "tsr_rt/validate.hpp"
 
 namespace py = pybind11;
 using namespace tsr_rt;
@@ -51,7 +53,8 @@ PYBIND11_MODULE(_core, mod) {
   mod.attr("NU") = kNu;
   mod.attr("NP") = kNp;
   mod.attr("MAX_HORIZON") = kMaxHorizon;
-  mod.attr("SLACK_TENSION") = kSlackTension;
+  mod.attr("MAX_SUBSTEPS") = kMaxSubsteps;
+  mod.attr("SIGMA_EQ_RESIDUAL_TOL") = kSigmaEqResidualTol;
   mod.attr("PARAM_LAYOUT") = TSR_P_NAMES;
 
   // --- model -------------------------------------------------------------------------
@@ -88,7 +91,7 @@ PYBIND11_MODULE(_core, mod) {
              t->reset(arm, T, sigma_eq, slack_tension, follow);
              return t;
            }),
-           py::arg("arm"), py::arg("T"), py::arg("sigma_eq"), py::arg("slack_tension") = kSlackTension,
+           py::arg("arm"), py::arg("T"), py::arg("sigma_eq"), py::arg("slack_tension") = Params{}.slack_tension,
            py::arg("follow") = true)
       .def("update", [](TensionTracker& t, const Vec3& T) {
              if (!t.update(T)) throw py::value_error("tension must be finite");
@@ -123,47 +126,33 @@ PYBIND11_MODULE(_core, mod) {
   mod.def("qp_status_text", [](int s) { return to_string(static_cast<QpStatus>(s)); });
 
   // --- controller --------------------------------------------------------------------
-  py::class_<ControllerConfig>(mod, "ControllerConfig")
-      .def(py::init<>())
-      .def_property("p", [](const ControllerConfig& c) { return Eigen::VectorXd(pack_params(c.model)); },
-                    [](ControllerConfig& c, const Eigen::VectorXd& p) {
-                      const ParamVec v = to_params(p);
-                      ModelParams& mp = c.model;
-                      mp.J << v(TSR_P_J), v(TSR_P_J + 3), v(TSR_P_J + 4), v(TSR_P_J + 3), v(TSR_P_J + 1),
-                          v(TSR_P_J + 5), v(TSR_P_J + 4), v(TSR_P_J + 5), v(TSR_P_J + 2);
-                      mp.C = v.segment<3>(TSR_P_C);
-                      mp.alpha = v(TSR_P_ALPHA);
-                      mp.beta = v(TSR_P_BETA);
-                      mp.l0 = v(TSR_P_L0);
-                      mp.T = v.segment<3>(TSR_P_T);
-                      mp.sigma_eq = v.segment<3>(TSR_P_SIGMA_EQ);
-                      mp.dT = v(TSR_P_DT);
-                      const double m = v(TSR_P_M);
-                      if (!(m >= 1.0 && m <= 1e6 && m == static_cast<double>(static_cast<int>(m))))
-                        throw std::invalid_argument("m must be an integer >= 1");
-                      mp.m = static_cast<int>(m);
-                    }, "Model parameter vector (layout PARAM_LAYOUT).")
-      .def_readwrite("N", &ControllerConfig::N)
-      .def_readwrite("Q", &ControllerConfig::Q)
-      .def_readwrite("R", &ControllerConfig::R)
-      .def_readwrite("u_min", &ControllerConfig::u_min)
-      .def_readwrite("u_max", &ControllerConfig::u_max)
-      .def_readwrite("terminal_weight", &ControllerConfig::terminal_weight)
-      .def_readwrite("terminal_soft", &ControllerConfig::terminal_soft)
-      .def_readwrite("S", &ControllerConfig::S)
-      .def_readwrite("terminal_riccati", &ControllerConfig::terminal_riccati)
-      .def_readwrite("stage_from_one", &ControllerConfig::stage_from_one)
-      .def_readwrite("dl_rate_max", &ControllerConfig::dl_rate_max)
-      .def_readwrite("max_sqp_iter", &ControllerConfig::max_sqp_iter)
-      .def_readwrite("sqp_tol", &ControllerConfig::sqp_tol)
-      .def_readwrite("qp_max_iter", &ControllerConfig::qp_max_iter)
-      .def_readwrite("relinearize_threshold", &ControllerConfig::relinearize_threshold)
-      .def_readwrite("slack_tension", &ControllerConfig::slack_tension)
-      .def_readwrite("follow_tension", &ControllerConfig::follow_tension)
-      .def_readwrite("max_measured_rate", &ControllerConfig::max_measured_rate);
+  // One class per parameter set, its fields bound by name from the schema's field list.
+  py::class_<Params> params(mod, "Params", "tsr_rt::Params: every parameter (docs/parameters.md); "
+                                          "default-constructed it is the paper's scenario.");
+  params.def(py::init<>());
+#define TSR_RT_BIND_FIELD(name, index) params.def_readwrite(#name, &Params::name);
+  TSR_RT_PARAMS_FIELDS(TSR_RT_BIND_FIELD)
+#undef TSR_RT_BIND_FIELD
+  py::list names;
+#define TSR_RT_FIELD_NAME(name, index) names.append(#name);
+  TSR_RT_PARAMS_FIELDS(TSR_RT_FIELD_NAME)
+#undef TSR_RT_FIELD_NAME
+  mod.attr("PARAM_FIELDS") = py::tuple(names);
+  mod.attr("PARAMS_LAYOUT") = TSR_RT_PARAMS_LAYOUT;
+
+  mod.def("validate", [](const Params& p, bool check_equilibrium) {
+    char msg[512];
+    return validate(p, msg, sizeof msg, check_equilibrium) ? std::string() : std::string(msg);
+  }, py::arg("params"), py::arg("check_equilibrium") = true,
+     "tsr_rt::validate: '' if a controller can be built from params, else the reason.");
+  mod.def("sigma_eq_residual", [](const Params& p) {
+    return py::make_tuple(sigma_eq_residual(p), sigma_eq_residual_limit(p));
+  }, py::arg("params"), "(|BN0 x R(sigma_eq) T| [N m], the largest validate() accepts).");
+  mod.def("pack_params", [](const Params& p) { return Eigen::VectorXd(pack_params(model_params(p))); },
+          py::arg("params"), "The generated model's parameter vector (layout PARAM_LAYOUT) of params.");
 
   py::class_<Controller>(mod, "Controller")
-      .def(py::init<const ControllerConfig&>(), py::arg("config"))
+      .def(py::init<const Params&>(), py::arg("params"))
       .def("step", [](Controller& c, const Vec3& s, const Vec3& w) {
         require_finite("sigma", s);
         require_finite("omega", w);
@@ -182,8 +171,8 @@ PYBIND11_MODULE(_core, mod) {
       .def_property_readonly("sigma_eq", [](const Controller& c) { return Vec3(c.sigma_eq()); })
       .def("error_state", &Controller::error_state)
       .def("plan", [](const Controller& c) {
-        Eigen::MatrixXd P(c.config().N, kNu);
-        for (int k = 0; k < c.config().N; ++k) P.row(k) = c.plan(k).transpose();
+        Eigen::MatrixXd P(c.params().N, kNu);
+        for (int k = 0; k < c.params().N; ++k) P.row(k) = c.plan(k).transpose();
         return P;
       })
       .def("last_qp", [](const Controller& c) {
@@ -203,33 +192,16 @@ PYBIND11_MODULE(_core, mod) {
     ~CApi() { tsr_rt_destroy(c); }
   };
   py::class_<CApi>(mod, "CApiController")
-      .def(py::init([](const py::dict& fields) {
+      .def(py::init([](const Params& params) {
              tsr_rt_params p;
-             tsr_rt_params_paper(&p);
-             auto arr = [&](const char* k, double* dst, int n) {
-               if (!fields.contains(k)) return;
-               const auto v = fields[k].cast<std::vector<double>>();
-               if (static_cast<int>(v.size()) != n) throw std::invalid_argument(std::string(k) + ": wrong size");
-               std::copy(v.begin(), v.end(), dst);
-             };
-             auto num = [&](const char* k, double& dst) { if (fields.contains(k)) dst = fields[k].cast<double>(); };
-             auto integer = [&](const char* k, int& dst) { if (fields.contains(k)) dst = fields[k].cast<int>(); };
-             arr("J", p.J, 9); arr("C", p.C, 3); num("alpha", p.alpha); num("beta", p.beta); num("l0", p.l0);
-             arr("T", p.T, 3); arr("sigma_eq", p.sigma_eq, 3); num("dT", p.dT); integer("m", p.m);
-             integer("N", p.N); arr("Q", p.Q, 36); num("R_l", p.R_l); arr("R_tau", p.R_tau, 9);
-             num("dl_max", p.dl_max); arr("tau_min", p.tau_min, 3); arr("tau_max", p.tau_max, 3);
-             num("terminal_weight", p.terminal_weight); num("terminal_soft", p.terminal_soft);
-             num("S_l", p.S_l); arr("S_tau", p.S_tau, 9); integer("terminal_riccati", p.terminal_riccati);
-             integer("stage_from_one", p.stage_from_one); num("dl_rate_max", p.dl_rate_max);
-             integer("max_sqp_iter", p.max_sqp_iter); integer("qp_max_iter", p.qp_max_iter);
+             to_c_params(params, &p);
              auto h = std::make_unique<CApi>();
-             char msg[256];
+             char msg[512];
              const tsr_rt_status st = tsr_rt_create(&p, &h->c, msg, static_cast<int>(sizeof msg));
              if (st != TSR_RT_OK) throw std::invalid_argument(std::string(tsr_rt_status_string(st)) + ": " + msg);
              return h;
-           }), py::arg("fields") = py::dict(),
-           "A controller made through the C API from tsr_rt_params fields (row-major matrices); "
-           "missing fields take tsr_rt_params_paper() values.")
+           }), py::arg("params") = Params{},
+           "A controller made through the C API (tsr_rt_params from params, field by field).")
       .def("step", [](CApi& h, const Vec3& s, const Vec3& w) {
         double u[4];
         tsr_rt_info info;

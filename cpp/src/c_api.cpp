@@ -2,15 +2,17 @@
 #include "tsr_rt/tsr_rt.h"
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <exception>
 #include <new>
 
 #include "tsr_rt/controller.hpp"
-#include "tsr_rt/paper.hpp"
+#include "tsr_rt/c_params.hpp"
+#include "tsr_rt/validate.hpp"
 
 struct tsr_rt_controller {
-  explicit tsr_rt_controller(const tsr_rt::ControllerConfig& cfg) : ctrl(cfg) {}
+  explicit tsr_rt_controller(const tsr_rt::Params& p) : ctrl(p) {}
   tsr_rt::Controller ctrl;
 };
 
@@ -30,36 +32,49 @@ void write_msg(char* msg, int len, const char* text) {
   msg[len - 1] = '\0';
 }
 
-ControllerConfig to_config(const tsr_rt_params& p) {
-  ControllerConfig c;
-  c.model.J = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(p.J);
-  c.model.C = Eigen::Map<const Vec3>(p.C);
-  c.model.alpha = p.alpha;
-  c.model.beta = p.beta;
-  c.model.l0 = p.l0;
-  c.model.T = Eigen::Map<const Vec3>(p.T);
-  c.model.sigma_eq = Eigen::Map<const Vec3>(p.sigma_eq);
-  c.model.dT = p.dT;
-  c.model.m = p.m;
-  c.N = p.N;
-  c.Q = Eigen::Map<const Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(p.Q);
-  c.R.setZero();
-  c.R(0, 0) = p.R_l;
-  c.R.bottomRightCorner<3, 3>() = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(p.R_tau);
-  c.u_min << 0.0, p.tau_min[0], p.tau_min[1], p.tau_min[2];
-  c.u_max << p.dl_max, p.tau_max[0], p.tau_max[1], p.tau_max[2];
-  c.terminal_weight = p.terminal_weight;
-  c.terminal_soft = p.terminal_soft;
-  c.S.setZero();
-  c.S(0, 0) = p.S_l;
-  c.S.bottomRightCorner<3, 3>() = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(p.S_tau);
-  c.terminal_riccati = p.terminal_riccati != 0;
-  c.stage_from_one = p.stage_from_one != 0;
-  c.dl_rate_max = p.dl_rate_max;
-  c.max_sqp_iter = p.max_sqp_iter;
-  c.qp_max_iter = p.qp_max_iter;
-  return c;
+// C fields to C++ and back, one overload per kind; matrices are row-major in C.
+template <int R, int C>
+void from_c(const double* a, Eigen::Matrix<double, R, C>& m) noexcept {
+  for (int i = 0; i < R; ++i)
+    for (int j = 0; j < C; ++j) m(i, j) = a[i * C + j];
 }
+void from_c(double a, double& v) noexcept { v = a; }
+void from_c(int a, int& v) noexcept { v = a; }
+void from_c(int a, bool& v) noexcept { v = a != 0; }
+
+template <int R, int C>
+void to_c(const Eigen::Matrix<double, R, C>& m, double* a) noexcept {
+  for (int i = 0; i < R; ++i)
+    for (int j = 0; j < C; ++j) a[i * C + j] = m(i, j);
+}
+void to_c(double v, double& a) noexcept { a = v; }
+void to_c(int v, int& a) noexcept { a = v; }
+void to_c(bool v, int& a) noexcept { a = v ? 1 : 0; }
+
+}  // namespace
+
+namespace tsr_rt {
+
+Params from_c_params(const tsr_rt_params& c) noexcept {
+  Params p;
+#define TSR_RT_FROM_C(name, index) from_c(c.name, p.name);
+  TSR_RT_PARAMS_FIELDS(TSR_RT_FROM_C)
+#undef TSR_RT_FROM_C
+  return p;
+}
+
+void to_c_params(const Params& p, tsr_rt_params* c) noexcept {
+  std::memset(c, 0, sizeof(*c));
+  c->struct_size = static_cast<unsigned int>(sizeof(tsr_rt_params));
+  c->layout = TSR_RT_PARAMS_LAYOUT;
+#define TSR_RT_TO_C(name, index) to_c(p.name, c->name);
+  TSR_RT_PARAMS_FIELDS(TSR_RT_TO_C)
+#undef TSR_RT_TO_C
+}
+
+}  // namespace tsr_rt
+
+namespace {
 
 void to_info(const StepInfo& s, tsr_rt_info* out) {
   if (out == nullptr) return;
@@ -80,43 +95,27 @@ void to_info(const StepInfo& s, tsr_rt_info* out) {
 
 extern "C" {
 
-void tsr_rt_params_paper(tsr_rt_params* p) {
-  if (p == nullptr) return;
-  std::memset(p, 0, sizeof(*p));
-  const ControllerConfig c = paper_config(2);
-  Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(p->J) = c.model.J;
-  Eigen::Map<Vec3>(p->C) = c.model.C;
-  p->alpha = c.model.alpha;
-  p->beta = c.model.beta;
-  p->l0 = c.model.l0;
-  Eigen::Map<Vec3>(p->T) = c.model.T;
-  Eigen::Map<Vec3>(p->sigma_eq) = c.model.sigma_eq;
-  p->dT = c.model.dT;
-  p->m = c.model.m;
-  p->N = c.N;
-  Eigen::Map<Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(p->Q) = c.Q;
-  p->R_l = c.R(0, 0);
-  Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(p->R_tau) = c.R.bottomRightCorner<3, 3>();
-  p->dl_max = c.u_max(0);
-  Eigen::Map<Vec3>(p->tau_min) = c.u_min.tail<3>();
-  Eigen::Map<Vec3>(p->tau_max) = c.u_max.tail<3>();
-  p->terminal_weight = c.terminal_weight;
-  p->terminal_soft = c.terminal_soft;
-  p->S_l = c.S(0, 0);
-  Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(p->S_tau) = c.S.bottomRightCorner<3, 3>();
-  p->terminal_riccati = c.terminal_riccati ? 1 : 0;
-  p->stage_from_one = c.stage_from_one ? 1 : 0;
-  p->dl_rate_max = c.dl_rate_max;
-  p->max_sqp_iter = c.max_sqp_iter;
-  p->qp_max_iter = c.qp_max_iter;
+void tsr_rt_params_init(tsr_rt_params* p) {
+  if (p != nullptr) to_c_params(Params{}, p);
 }
 
 tsr_rt_status tsr_rt_create(const tsr_rt_params* p, tsr_rt_controller** out, char* msg, int msg_len) {
   if (out == nullptr) return TSR_RT_INVALID_ARGUMENT;
   *out = nullptr;
   if (p == nullptr) return TSR_RT_INVALID_ARGUMENT;
+  if (p->struct_size != sizeof(tsr_rt_params) || p->layout != TSR_RT_PARAMS_LAYOUT) {
+    if (msg != nullptr && msg_len > 0)
+      std::snprintf(msg, static_cast<size_t>(msg_len),
+                    "tsr_rt_params was not made by this library's tsr_rt_params_init (struct_size %u, "
+                    "layout 0x%08x; this library has %u, 0x%08x): rebuild against its tsr_rt_params.h",
+                    p->struct_size, p->layout, static_cast<unsigned>(sizeof(tsr_rt_params)),
+                    TSR_RT_PARAMS_LAYOUT);
+    return TSR_RT_INVALID_PARAMS;
+  }
+  const Params params = from_c_params(*p);
+  if (!validate(params, msg, msg_len > 0 ? static_cast<size_t>(msg_len) : 0)) return TSR_RT_INVALID_PARAMS;
   try {
-    *out = new tsr_rt_controller(to_config(*p));
+    *out = new tsr_rt_controller(params);
   } catch (const std::bad_alloc&) {
     write_msg(msg, msg_len, "out of memory");
     return TSR_RT_OUT_OF_MEMORY;

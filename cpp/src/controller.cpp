@@ -11,6 +11,7 @@
 #include <string>
 
 #include "tsr_rt/mrp.hpp"
+#include "tsr_rt/validate.hpp"
 
 namespace tsr_rt {
 
@@ -42,64 +43,35 @@ const char* to_string(Status s) noexcept {
 }
 
 namespace {
-// Checked before anything is sized by it.
-int checked_horizon(const ControllerConfig& cfg) {
-  require(cfg.N >= 1 && cfg.N <= kMaxHorizon,
-          "N must be in 1.." + std::to_string(kMaxHorizon) + ", got " + std::to_string(cfg.N));
-  return cfg.N;
+// Validated before anything is sized by it; the C++ constructor's one throw.
+const Params& checked(const Params& p) {
+  char msg[512];
+  if (!validate(p, msg, sizeof msg)) throw std::invalid_argument(std::string("tsr_rt::Controller: ") + msg);
+  return p;
+}
+Mat44 blockdiag(double a, const Mat3& B) noexcept {
+  Mat44 M = Mat44::Zero();
+  M(0, 0) = a;
+  M.bottomRightCorner<3, 3>() = B;
+  return M;
 }
 }  // namespace
 
-Controller::Controller(const ControllerConfig& cfg)
-    : cfg_(cfg), n_(kNu * checked_horizon(cfg)), qp_(kNu * cfg.N, cfg.N) {
-  const ModelParams& mp = cfg.model;
-  require(mp.m >= 1 && mp.m <= kMaxSubsteps,
-          "m (RK4 substeps) must be in 1.." + std::to_string(kMaxSubsteps) + ", got " + std::to_string(mp.m));
-  require(std::isfinite(mp.dT) && mp.dT > 0.0, "dT must be finite and > 0");
-  require(mp.J.allFinite(), "J must be finite");
-  require(mp.C.allFinite(), "C must be finite");
-  require(mp.T.allFinite(), "T must be finite");
-  require(mp.T.norm() > 0.0, "T must be nonzero (its direction defines the equilibrium)");
-  require(mp.sigma_eq.allFinite(), "sigma_eq must be finite");
-  require(std::isfinite(mp.alpha) && std::isfinite(mp.beta), "alpha and beta must be finite");
-  require(std::isfinite(mp.l0), "l0 must be finite");
-  require((mp.J - mp.J.transpose()).cwiseAbs().maxCoeff() <= 1e-12 * mp.J.cwiseAbs().maxCoeff(),
-          "J must be symmetric");
-  require(Eigen::LLT<Mat3>(mp.J).info() == Eigen::Success,
-          "J must be positive definite");
-  require(mp.l0 > 0.0, "l0 must be > 0");
-  require(cfg.Q.allFinite() && cfg.R.allFinite(), "weights must be finite");
-  require((cfg.Q - cfg.Q.transpose()).cwiseAbs().maxCoeff() <= 1e-12 * std::max(1.0, cfg.Q.cwiseAbs().maxCoeff()),
-          "Q must be symmetric");
-  require((cfg.R - cfg.R.transpose()).cwiseAbs().maxCoeff() <= 1e-12 * std::max(1.0, cfg.R.cwiseAbs().maxCoeff()),
-          "R must be symmetric");
-  require(Eigen::SelfAdjointEigenSolver<Mat66>(cfg.Q, Eigen::EigenvaluesOnly).eigenvalues().minCoeff() >=
-              -1e-12 * std::max(1.0, cfg.Q.cwiseAbs().maxCoeff()),
-          "Q must be positive semidefinite");
-  require(cfg.u_min.allFinite() && cfg.u_max.allFinite(), "control bounds must be finite");
-  require(cfg.u_min(0) <= cfg.u_max(0), "the dl bounds are crossed (dl_max must be >= 0)");
-  require((cfg.u_min.tail<3>().array() <= cfg.u_max.tail<3>().array()).all(), "tau_min must be <= tau_max");
-  require(std::isfinite(cfg.terminal_weight) && std::isfinite(cfg.terminal_soft) &&
-              cfg.terminal_weight >= 0.0 && cfg.terminal_soft >= 0.0,
-          "terminal_weight and terminal_soft must be finite and >= 0");
-  require(cfg.max_sqp_iter >= 1 && cfg.qp_max_iter >= 1, "iteration caps must be >= 1");
-  require(cfg.S.allFinite() && (cfg.S - cfg.S.transpose()).cwiseAbs().maxCoeff() <=
-                                   1e-12 * std::max(1.0, cfg.S.cwiseAbs().maxCoeff()),
-          "S must be finite and symmetric");
-  require(Eigen::SelfAdjointEigenSolver<Mat44>(cfg.S, Eigen::EigenvaluesOnly).eigenvalues().minCoeff() >=
-              -1e-12 * std::max(1.0, cfg.S.cwiseAbs().maxCoeff()),
-          "S must be positive semidefinite");
-  require(cfg.dl_rate_max > 0.0, "dl_rate_max must be > 0 (infinity = no limit)");
-  require(cfg.slack_tension >= 0.0 && cfg.max_measured_rate > 0.0, "slack_tension >= 0 and max_measured_rate > 0");
+Controller::Controller(const Params& p)
+    : p_(checked(p)), n_(kNu * p.N), qp_(kNu * p.N, p.N) {
+  R_ = blockdiag(p.R_l, p.R_tau);
+  S_ = blockdiag(p.S_l, p.S_tau);
+  u_min_ << 0.0, p.tau_min;
+  u_max_ << p.dl_max, p.tau_max;
+  const ModelParams mp = model_params(p);
   model_.set_params(mp);
   const Vec3 arm = mp.C + mp.l0 * tm_axis(mp.alpha, mp.beta);
-  require(arm.norm() > 1e-9, "the lever arm BN0 = C + l0 a must be nonzero");
-  tension_.reset(arm, mp.T, mp.sigma_eq, cfg.slack_tension, cfg.follow_tension);
-  if (cfg.terminal_riccati) riccati_terminal();
-  P_ = cfg.terminal_weight * cfg.Q + cfg.terminal_soft * Mat66::Identity() + P_riccati_;
-  PN_ = P_ + (cfg.stage_from_one ? cfg.Q : Mat66::Zero());
+  tension_.reset(arm, mp.T, mp.sigma_eq, p.slack_tension, p.follow_tension);
+  if (p.terminal_riccati) riccati_terminal();
+  P_ = p.terminal_weight * p.Q + p.terminal_soft * Mat66::Identity() + P_riccati_;
+  PN_ = P_ + (p.stage_from_one ? p.Q : Mat66::Zero());
   x_last_free_ = PN_.isZero(0.0);
-  const size_t N = static_cast<size_t>(cfg.N);
+  const size_t N = static_cast<size_t>(p.N);
   xbar_.assign(N + 1, Vec6::Zero());
   ubar_.assign(N, Vec4::Zero());
   A_.assign(N, Mat66::Zero());
@@ -116,34 +88,31 @@ Controller::Controller(const ControllerConfig& cfg)
   lb_.assign(n, 0.0);
   ub_.assign(n, 0.0);
   dz_.assign(n, 0.0);
-  if (std::isfinite(cfg.dl_rate_max)) {
+  if (std::isfinite(p.dl_rate_max)) {
     // Row k: dl(k) - dl(k-1) (row 0 against the applied u_prev, which sits in the bounds).
-    rows_ = cfg.N;
+    rows_ = p.N;
     Arows_.assign(static_cast<size_t>(rows_) * n, 0.0);
-    for (int k = 0; k < cfg.N; ++k) {
+    for (int k = 0; k < p.N; ++k) {
       Arows_[static_cast<size_t>(k) + static_cast<size_t>(kNu * k) * rows_] = 1.0;
       if (k > 0) Arows_[static_cast<size_t>(k) + static_cast<size_t>(kNu * (k - 1)) * rows_] = -1.0;
     }
     lbA_.assign(static_cast<size_t>(rows_), 0.0);
     ubA_.assign(static_cast<size_t>(rows_), 0.0);
   }
-  qp_.settings().max_iter = cfg.qp_max_iter;
-  // The condensed Hessian must be positive definite: R must be, on the increments.
-  require(Eigen::LLT<Mat44>(cfg.R).info() == Eigen::Success,
-          "R (blockdiag(R_l, R_tau)) must be positive definite");
+  qp_.settings().max_iter = p.qp_max_iter;
   reset();
 }
 
 Vec4 Controller::clip(const Vec4& u) const noexcept {
-  return u.cwiseMax(cfg_.u_min).cwiseMin(cfg_.u_max);
+  return u.cwiseMax(u_min_).cwiseMin(u_max_);
 }
 
 Vec4 Controller::clip_output(const Vec4& u) const noexcept {
   Vec4 c = clip(u);
   if (rows_ > 0) {
-    const double step = cfg_.dl_rate_max * cfg_.model.dT;
+    const double step = p_.dl_rate_max * p_.dT;
     c(0) = std::min(std::max(c(0), u_prev_(0) - step), u_prev_(0) + step);
-    c(0) = std::min(std::max(c(0), cfg_.u_min(0)), cfg_.u_max(0));  // u_prev is in bounds
+    c(0) = std::min(std::max(c(0), u_min_(0)), u_max_(0));  // u_prev is in bounds
   }
   return c;
 }
@@ -158,8 +127,8 @@ void Controller::riccati_terminal() {
   Mat64 B;
   Vec6 xn;
   model_.step_jac(Vec6::Zero(), Vec4::Zero(), xn, A, B);
-  const Mat44 Rd = cfg_.R + cfg_.S;
-  Mat66 Ak = A, Gk = B * Rd.llt().solve(B.transpose()), Hk = cfg_.Q;
+  const Mat44 Rd = R_ + S_;
+  Mat66 Ak = A, Gk = B * Rd.llt().solve(B.transpose()), Hk = p_.Q;
   bool converged = false;
   for (int it = 0; it < 100 && !converged; ++it) {
     const Eigen::PartialPivLU<Mat66> W(Mat66::Identity() + Gk * Hk);
@@ -172,7 +141,7 @@ void Controller::riccati_terminal() {
   }
   const Mat66& P = Hk;
   const Mat44 G = Rd + B.transpose() * P * B;
-  const Mat66 res = cfg_.Q + A.transpose() * P * A -
+  const Mat66 res = p_.Q + A.transpose() * P * A -
                     A.transpose() * P * B * G.llt().solve(B.transpose() * P * A) - P;
   require(converged && P.allFinite() && res.cwiseAbs().maxCoeff() <= 1e-8 * std::max(1.0, P.cwiseAbs().maxCoeff()),
           "terminal Riccati equation has no usable solution (is the linearised model stabilisable?)");
@@ -196,10 +165,9 @@ void Controller::reset(const Vec4& u_prev) noexcept {
 
 bool Controller::set_tension(const Vec3& T) noexcept {
   if (!tension_.update(T)) return false;  // non-finite: nothing changes
-  ModelParams& mp = cfg_.model;
-  mp.sigma_eq = tension_.sigma_eq();
-  mp.T = T;
-  model_.set_params(mp);
+  p_.sigma_eq = tension_.sigma_eq();
+  p_.T = T;
+  model_.set_params(model_params(p_));
   prepared_ = false;
   return true;
 }
@@ -213,14 +181,14 @@ Vec6 error_state(const Vec3& sigma, const Vec3& omega, const Vec3& sigma_eq) noe
 }
 
 Vec6 Controller::error_state(const Vec3& sigma, const Vec3& omega) const noexcept {
-  return tsr_rt::error_state(sigma, omega, cfg_.model.sigma_eq);
+  return tsr_rt::error_state(sigma, omega, p_.sigma_eq);
 }
 
 void Controller::linearize(const Vec6& x0) noexcept {
   xbar_[0] = x0;
   // Without a terminal weight x(N) is in neither cost nor constraints (Eq. 9 stops at
   // x(N-1)), so the last stage's Jacobians would only be multiplied by zero: skip them.
-  const int K = x_last_free_ ? cfg_.N - 1 : cfg_.N;
+  const int K = x_last_free_ ? p_.N - 1 : p_.N;
   for (int k = 0; k < K; ++k) {
     model_.step_jac(xbar_[k], ubar_[k], xbar_[k + 1], A_[k], B_[k]);
     // Keep the prediction in the |sigma| <= 1 set (fast spins would otherwise run off towards
@@ -239,12 +207,12 @@ void Controller::linearize(const Vec6& x0) noexcept {
 // Condensing (single shooting): dx_k = Phi_k dx_0 + sum_j Gam_kj du_j. The QP in du is
 // 1/2 du' H du + (g0 + M dx_0)' du, half of Eq. 9's second-order model (same minimiser).
 void Controller::condense() noexcept {
-  const int N = cfg_.N;
+  const int N = p_.N;
   const int n = n_;
-  const Mat66& Q = cfg_.Q;
-  const Mat44& R = cfg_.R;
+  const Mat66& Q = p_.Q;
+  const Mat44& R = R_;
   auto W = [&](int k) -> const Mat66& { return k == N ? PN_ : Q; };
-  const Mat44& S = cfg_.S;
+  const Mat44& S = S_;
   // Phi forward; adjoints of the state gradient and of its dx_0 sensitivity backward.
   Phi_[0].setIdentity();
   for (int k = 0; k < N; ++k) Phi_[k + 1].noalias() = A_[k] * Phi_[k];
@@ -293,7 +261,7 @@ void Controller::condense() noexcept {
     H.block<kNu, kNu>(kNu * k, kNu * k) += S;
     gk += S * ubar_[k];
     if (rows_ > 0) {
-      const double step = cfg_.dl_rate_max * cfg_.model.dT;
+      const double step = p_.dl_rate_max * p_.dT;
       const double prev = k == 0 ? u_prev_(0) : ubar_[k - 1](0);
       lbA_[static_cast<size_t>(k)] = -step - (ubar_[k](0) - prev);
       ubA_[static_cast<size_t>(k)] = step - (ubar_[k](0) - prev);
@@ -305,8 +273,8 @@ void Controller::condense() noexcept {
   }
   for (int k = 0; k < N; ++k) {
     for (int r = 0; r < kNu; ++r) {
-      lb_[static_cast<size_t>(kNu * k + r)] = cfg_.u_min(r) - ubar_[k](r);
-      ub_[static_cast<size_t>(kNu * k + r)] = cfg_.u_max(r) - ubar_[k](r);
+      lb_[static_cast<size_t>(kNu * k + r)] = u_min_(r) - ubar_[k](r);
+      ub_[static_cast<size_t>(kNu * k + r)] = u_max_(r) - ubar_[k](r);
     }
   }
   qp_.factorize(n, H_.data());
@@ -330,18 +298,18 @@ Status Controller::prepare(StepInfo* info) noexcept {
 // Eq. 9 (+ terminal terms) along the QP's linear prediction: cheap, and it is the
 // quantity the QP minimised. Call right after a QP solve, before the plan is updated.
 double Controller::predicted_cost(const Vec6& x0) noexcept {
-  const int N = cfg_.N;
-  double J = cfg_.stage_from_one ? 0.0 : x0.dot(cfg_.Q * x0);
+  const int N = p_.N;
+  double J = p_.stage_from_one ? 0.0 : x0.dot(p_.Q * x0);
   Vec6 dx = x0 - xbar_[0];
   Vec4 up = u_prev_;
   for (int k = 0; k < N; ++k) {
     const Eigen::Map<const Vec4> du(dz_.data() + kNu * k);
     const Vec4 uk = ubar_[k] + du;
     const Vec4 inc = uk - up;
-    J += inc.dot(cfg_.R * inc) + uk.dot(cfg_.S * uk);
+    J += inc.dot(R_ * inc) + uk.dot(S_ * uk);
     dx = (A_[k] * dx + B_[k] * du).eval();
     const Vec6 x = xbar_[k + 1] + dx;
-    J += x.dot((k + 1 == N ? PN_ : cfg_.Q) * x);
+    J += x.dot((k + 1 == N ? PN_ : p_.Q) * x);
     up = uk;
   }
   return J;
@@ -352,7 +320,7 @@ Status Controller::feedback(const Vec3& sigma, const Vec3& omega, Vec4& u, StepI
   info = StepInfo{};
   info.slack = tension_.slack();
   if (!all_finite(sigma.data(), 3) || !all_finite(omega.data(), 3) ||
-      std::sqrt(omega(0) * omega(0) + omega(1) * omega(1) + omega(2) * omega(2)) > cfg_.max_measured_rate) {
+      std::sqrt(omega(0) * omega(0) + omega(1) * omega(1) + omega(2) * omega(2)) > p_.max_measured_rate) {
     u = safe_control();
     info.status = Status::kInvalidMeasurement;
     info.feedback_time = seconds_since(t0);
@@ -367,7 +335,7 @@ Status Controller::feedback(const Vec3& sigma, const Vec3& omega, Vec4& u, StepI
   const Vec6 x0 = error_state(sigma, omega);
   info.x = x0;
   // Written as !(d <= threshold) so that a non-finite prediction also re-linearises.
-  if (!prepared_ || !((x0.head<3>() - xbar_[0].head<3>()).cwiseAbs().maxCoeff() <= cfg_.relinearize_threshold)) {
+  if (!prepared_ || !((x0.head<3>() - xbar_[0].head<3>()).cwiseAbs().maxCoeff() <= p_.relinearize_threshold)) {
     // No usable prediction (first step, shadow-set switch, new tension): linearise here.
     linearize(x0);
     condense();
@@ -377,7 +345,7 @@ Status Controller::feedback(const Vec3& sigma, const Vec3& omega, Vec4& u, StepI
   Status status = Status::kOk;
   // The plan moved one stage since the last solve: so does its active set.
   if (have_last_) qp_.shift_warm_start(kNu, rows_ > 0 ? 1 : 0);
-  for (int it = 0; it < cfg_.max_sqp_iter; ++it) {
+  for (int it = 0; it < p_.max_sqp_iter; ++it) {
     const Vec6 dx0 = x0 - xbar_[0];
     Eigen::Map<const Eigen::MatrixXd> M(M_.data(), n, kNx);
     Eigen::Map<Eigen::VectorXd> g(g_.data(), n);
@@ -405,7 +373,7 @@ Status Controller::feedback(const Vec3& sigma, const Vec3& omega, Vec4& u, StepI
                : qs == QpStatus::kInfeasible   ? Status::kQpInfeasible
                                                : Status::kQpNumericalFailure;
       if (qs == QpStatus::kIterationLimit && all_finite(dz_.data(), n)) {
-        for (int k = 0; k < cfg_.N; ++k) {
+        for (int k = 0; k < p_.N; ++k) {
           const Vec4 cand = ubar_[k] + Eigen::Map<const Vec4>(dz_.data() + kNu * k);
           const Vec4 c = clip(cand);
           info.clipped = info.clipped || (c - cand).cwiseAbs().maxCoeff() > 0.0;
@@ -416,14 +384,14 @@ Status Controller::feedback(const Vec3& sigma, const Vec3& omega, Vec4& u, StepI
     }
     info.cost = predicted_cost(x0);
     double step_max = 0.0;
-    for (int k = 0; k < cfg_.N; ++k) {
+    for (int k = 0; k < p_.N; ++k) {
       const Eigen::Map<const Vec4> d(dz_.data() + kNu * k);
       ubar_[k] = clip(ubar_[k] + d);  // exact in-bounds value; clip only removes rounding
       step_max = std::max(step_max, d.cwiseAbs().maxCoeff());
     }
-    if (cfg_.max_sqp_iter == 1) break;
-    if (step_max < cfg_.sqp_tol) break;
-    if (it + 1 == cfg_.max_sqp_iter) {
+    if (p_.max_sqp_iter == 1) break;
+    if (step_max < p_.sqp_tol) break;
+    if (it + 1 == p_.max_sqp_iter) {
       status = Status::kNotConverged;
       break;
     }
@@ -443,7 +411,7 @@ Status Controller::feedback(const Vec3& sigma, const Vec3& omega, Vec4& u, StepI
   info.status = status;
   info.feedback_time = seconds_since(t0);
   // Shift the plan for the next sample; the last move is repeated.
-  for (int k = 0; k + 1 < cfg_.N; ++k) ubar_[k] = ubar_[k + 1];
+  for (int k = 0; k + 1 < p_.N; ++k) ubar_[k] = ubar_[k + 1];
   u_prev_ = u;
   x_last_ = x0;
   have_last_ = true;

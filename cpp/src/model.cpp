@@ -11,6 +11,20 @@ Vec3 tm_axis(double alpha, double beta) noexcept {
   return Vec3(std::cos(beta) * std::sin(alpha), std::cos(beta) * std::cos(alpha), std::sin(beta));
 }
 
+ModelParams model_params(const Params& p) noexcept {
+  ModelParams mp;
+  mp.J = p.J;
+  mp.C = p.C;
+  mp.alpha = p.alpha;
+  mp.beta = p.beta;
+  mp.l0 = p.l0;
+  mp.T = p.T;
+  mp.sigma_eq = p.sigma_eq;
+  mp.dT = p.dT;
+  mp.m = p.m;
+  return mp;
+}
+
 ParamVec pack_params(const ModelParams& mp) noexcept {
   ParamVec p;
   p(TSR_P_J + 0) = mp.J(0, 0);

@@ -6,11 +6,10 @@
 #include <exception>
 
 #include <tsr_rt/controller.hpp>
-#include <tsr_rt/paper.hpp>
 
 int main() {
   try {
-    tsr_rt::Controller ctrl(tsr_rt::paper_config());
+    tsr_rt::Controller ctrl(tsr_rt::Params{});
     tsr_rt::Vec3 sigma, omega;
     while (std::scanf("%lf %lf %lf %lf %lf %lf", &sigma(0), &sigma(1), &sigma(2), &omega(0),
                       &omega(1), &omega(2)) == 6) {

@@ -33,6 +33,7 @@ from numpy.typing import ArrayLike, NDArray
 from . import _core
 from .equilibria import tension_tracker
 from .controller import _vec
+from .core_params import param_vector
 from .scenario import Scenario
 
 Arr = NDArray[np.float64]
@@ -123,7 +124,7 @@ class IpoptController:
         self._u_min = np.asarray(s.u_min, dtype=float)
         self._u_max = np.asarray(s.u_max, dtype=float)
         self._tracker = tension_tracker(s)  # the C++ controller's tension rule
-        self._p = np.asarray(s.param_vector(), dtype=float)
+        self._p = param_vector(s)
         if self._p.size != _model.NP:
             raise ValueError(f"param_vector has {self._p.size} entries, codegen.model expects {_model.NP}")
 
@@ -231,8 +232,7 @@ class IpoptController:
         T = _vec("tension", tension, 3)
         if not np.array_equal(T, self._tracker.tension):
             self._tracker.update(T)
-            self._p = np.asarray(self.scenario.param_vector(T=T, sigma_eq=self._tracker.sigma_eq),
-                                 dtype=float)
+            self._p = param_vector(self.scenario, T=T, sigma_eq=self._tracker.sigma_eq)
 
     def _rollout(self, x0: Arr, U: Arr) -> Arr:
         X = np.empty((self._N, self._nx))

@@ -388,11 +388,9 @@ def save_overlay_figure(results: dict[str, SimResult], path: str | Path, title: 
 
 
 def scenario_options(s: Scenario) -> dict[str, Any]:
-    """The formulation fields of a scenario (what differs between the presets)."""
-    d = s.to_dict()
-    keys = ("N", "S_l", "S_tau", "terminal_weight", "terminal_soft", "terminal_riccati", "stage_from_one",
-            "dl_rate_max", "sigma_eq", "R_l", "R_tau", "Q")
-    return {k: d[k] for k in keys}
+    """The fields where a scenario differs from the paper's, and its horizon N."""
+    d, paper = s.to_dict(), Scenario.paper().to_dict()
+    return {k: v for k, v in d.items() if k == "N" or v != paper[k]}
 
 
 # ---------------------------------------------------------------------------------------------

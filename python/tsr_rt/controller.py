@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
+from .core_params import to_params
 from .scenario import Scenario
 
 Arr = NDArray[np.float64]
@@ -54,43 +57,21 @@ def _vec(name: str, v: ArrayLike, n: int) -> Arr:
     return a
 
 
-def make_config(scenario: Scenario, *, max_sqp_iter: int = 1, sqp_tol: float = 1e-10,
-                qp_max_iter: int = 500) -> "_core.ControllerConfig":
-    """The C++ configuration equivalent to a Scenario."""
-    s = scenario
-    cfg = _core.ControllerConfig()
-    cfg.p = s.param_vector()
-    cfg.N = s.N
-    cfg.Q = s.Q
-    cfg.R = s.R
-    cfg.u_min = s.u_min
-    cfg.u_max = s.u_max
-    cfg.terminal_weight = s.terminal_weight
-    cfg.terminal_soft = s.terminal_soft
-    cfg.S = s.S
-    cfg.terminal_riccati = s.terminal_riccati
-    cfg.stage_from_one = s.stage_from_one
-    cfg.dl_rate_max = s.dl_rate_max
-    cfg.max_sqp_iter = int(max_sqp_iter)
-    cfg.sqp_tol = float(sqp_tol)
-    cfg.qp_max_iter = int(qp_max_iter)
-    return cfg
-
-
 class Controller:
     """SQP real-time-iteration NMPC of the paper (Section 3) on a Scenario.
 
     ``step`` takes the navigation solution: sigma, the MRP of the debris body relative to
     LVLH, and omega, the body rate [rad/s]. The error state of Eq. 4 and the MRP shadow set
-    are handled inside. ``max_sqp_iter > 1`` iterates each step to convergence (for checks).
+    are handled inside. ``overrides`` replace scenario fields by name (docs/parameters.md),
+    for example ``max_sqp_iter=20`` to iterate each step to convergence (for checks).
     """
 
-    def __init__(self, scenario: Scenario, *, max_sqp_iter: int = 1, sqp_tol: float = 1e-10,
-                 qp_max_iter: int = 500) -> None:
+    def __init__(self, scenario: Scenario, **overrides: Any) -> None:
+        if overrides:
+            scenario = dataclasses.replace(scenario, **overrides)
         self.scenario = scenario
-        cfg = make_config(scenario, max_sqp_iter=max_sqp_iter, sqp_tol=sqp_tol, qp_max_iter=qp_max_iter)
         try:
-            self._c = _core.Controller(cfg)
+            self._c = _core.Controller(to_params(scenario))
         except (ValueError, RuntimeError) as e:  # std::invalid_argument arrives as ValueError
             raise ValueError(str(e)) from None
         self._tension = np.array(scenario.T, dtype=float)

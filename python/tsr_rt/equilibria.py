@@ -59,4 +59,4 @@ def tension_tracker(scenario: "Scenario") -> "_core.TensionTracker":
     tension measurement (a new taut direction moves it, a slack tether holds it)."""
     s = scenario
     return _core.TensionTracker(lever_arm(s.C, s.alpha, s.beta, s.l0), np.asarray(s.T, dtype=float),
-                                mrp.shortest(s.equilibrium_mrp()))
+                                mrp.shortest(s.equilibrium_mrp()), s.slack_tension, s.follow_tension)

@@ -1,10 +1,16 @@
-"""The scenario: every parameter of the plant and of the OCP, validated on construction."""
+"""The scenario: every parameter of the plant and of the OCP, as data.
+
+The fields, their defaults (the paper's values), shapes, units and TOML keys are the rows of
+:mod:`tsr_rt.schema`; docs/parameters.md lists them. This module turns Python and TOML values
+into arrays and numbers of the right shape; the rules on the values are checked by the C++
+validator (``tsr_rt::validate``), the same one the C API and the C++ controller use.
+"""
 
 from __future__ import annotations
 
 import dataclasses
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import field
 from pathlib import Path
 from typing import Any
 
@@ -13,163 +19,44 @@ from numpy.typing import NDArray
 
 from . import mrp
 from .geometry import lever_arm
+from .schema import BY_NAME, PARAMS, Param
 
 Arr = NDArray[np.float64]
 
-# (name, shape) of the array fields; shape () is a float. Order is the TOML order.
-_ARRAYS: dict[str, tuple[int, ...]] = {
-    "J": (3, 3), "C": (3,), "T": (3,), "tau_min": (3,), "tau_max": (3,), "Q": (6, 6), "R_tau": (3, 3),
-    "S_tau": (3, 3),
-}
-_FLOATS = ("alpha", "beta", "l0", "dl_max", "dT", "R_l", "S_l", "terminal_weight", "terminal_soft",
-           "dl_rate_max")
-_BOOLS = ("terminal_riccati", "stage_from_one")
-_INTS = ("m", "N")
-MAX_HORIZON = 50  # compiled limit of the C++ controller (kMaxHorizon)
-# An explicit sigma_eq must be an equilibrium of Eq. 3 for the scenario's geometry: its residual
-# tension torque |BN0 x R(sigma_eq) T| at dl = 0 at most this fraction of |BN0| |T| (about
-# 0.06 deg off the tether line). The paper's reported value is at 1.6e-5 (3.25e-3 N m).
-SIGMA_EQ_RESIDUAL_TOL = 1e-3
-MAX_SUBSTEPS = 1000  # C++ kMaxSubsteps
 
-
-def _is_pd(M: Arr) -> bool:
-    try:
-        np.linalg.cholesky(M)
-        return True
-    except np.linalg.LinAlgError:
-        return False
-
-
-@dataclass(frozen=True, eq=False)
-class Scenario:
-    """Plant, bounds, discretisation and cost of the detumbling problem. SI units, radians.
-
-    Arrays are stored as read-only float64 copies. Use ``dataclasses.replace`` to vary a field;
-    the result is validated again. ``sigma_eq=None`` means "use :func:`tsr_rt.equilibrium`".
-
-    ``sigma_eq`` is never stale: an explicit value must be an equilibrium of this geometry
-    (residual torque within SIGMA_EQ_RESIDUAL_TOL of |BN0||T|, else ValueError naming it), and
-    a value carried over unchanged from a scenario with another geometry or tension direction
-    (``dataclasses.replace(s, C=...)``, a TOML file that does not set ``sigma_eq``) is dropped
-    for the computed one.
-    """
-
-    J: Arr                      # inertia, symmetric positive definite (3, 3) [kg m^2]
-    C: Arr                      # capture point, body frame (3,) [m]
-    alpha: float                # TM axis angle [rad]
-    beta: float                 # TM axis angle [rad]
-    l0: float                   # initial TM length |CN0| [m]
-    T: Arr                      # tension vector, LVLH (3,) [N]
-    dl_max: float               # 0 <= dl <= dl_max [m]
-    tau_min: Arr                # thruster torque lower bounds (3,) [N m]
-    tau_max: Arr                # thruster torque upper bounds (3,) [N m]
-    dT: float                   # MPC sample time [s]
-    m: int                      # RK4 substeps per sample
-    N: int                      # horizon (samples)
-    Q: Arr                      # state weight (6, 6) on [sigma_e, omega_e]
-    R_l: float                  # weight on Delta-l increments
-    R_tau: Arr                  # weight on thrust increments (3, 3)
-    sigma_eq: Arr | None = None  # equilibrium MRP (3,), or None for the computed one
-    # Formulation options beyond the paper (all off in Scenario.paper()):
-    S_l: float = 0.0              # weight on dl itself: its deviation from the equilibrium value 0
-    S_tau: Arr = field(default_factory=lambda: np.zeros((3, 3)))  # weight on tau_F itself (3, 3)
-    terminal_weight: float = 0.0  # adds terminal_weight * Q on x(N)
-    terminal_soft: float = 0.0    # soft terminal condition x(N) = 0: adds terminal_soft * I
-    terminal_riccati: bool = False  # adds the discrete Riccati solution at the equilibrium on x(N)
-    stage_from_one: bool = False  # stage cost on x(1..N) instead of Eq. 9's x(0..N-1)
-    dl_rate_max: float = float("inf")  # TM speed limit |dl(n) - dl(n-1)| <= dl_rate_max * dT [m/s]
-    # Simulator only: T(t) as segments (dicts) starting from T; see tsr_rt.tension. () = constant T.
-    tension_profile: tuple = ()
-    # Internal: the geometry and value sigma_eq was checked for (not data: not in TOML, dicts
-    # or equality). Carried by dataclasses.replace, so a stale sigma_eq can be recognised.
-    _sigma_eq_for: tuple | None = field(default=None, repr=False)
+class _ScenarioMethods:
+    """The behaviour of :class:`Scenario` (its fields come from the schema, below)."""
 
     def __post_init__(self) -> None:
-        for name, shape in _ARRAYS.items():
-            v = _as_array(name, getattr(self, name))
-            if v.shape != shape:
-                raise ValueError(f"Scenario.{name} must have shape {shape}, got {v.shape}")
-            v.setflags(write=False)
-            object.__setattr__(self, name, v)
-        if self.sigma_eq is not None:
-            v = _as_array("sigma_eq", self.sigma_eq)
-            if v.shape != (3,):
-                raise ValueError(f"Scenario.sigma_eq must have shape (3,) or be None, got {v.shape}")
-            v.setflags(write=False)
-            object.__setattr__(self, "sigma_eq", v)
-        for name in _FLOATS:
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)):
-                raise ValueError(f"Scenario.{name} must be a number, got {v!r}")
-            object.__setattr__(self, name, float(v))
-        for name in _BOOLS:
-            v = getattr(self, name)
-            if not isinstance(v, (bool, np.bool_)):
-                raise ValueError(f"Scenario.{name} must be true or false, got {v!r}")
-            object.__setattr__(self, name, bool(v))
-        for name in _INTS:
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) and not (
-                isinstance(v, float) and v.is_integer()
-            ):
-                raise ValueError(f"Scenario.{name} must be an integer, got {v!r}")
-            object.__setattr__(self, name, int(v))
-        self._validate()
+        for p in PARAMS:
+            value = getattr(self, p.name)
+            if p.name == "sigma_eq" and value is None:
+                continue
+            object.__setattr__(self, p.name, _coerce(p, value))
         self._settle_sigma_eq()
+        self._validate()
         from .tension import normalize  # validates; the canonical form is what is stored
 
-        object.__setattr__(self, "tension_profile", normalize(self.tension_profile, self.T))
+        object.__setattr__(self, "tension_profile",
+                           normalize(self.tension_profile, self.T, self.slack_tension))
 
     def _validate(self) -> None:
-        for name in (*_ARRAYS, *_FLOATS):
-            if name == "dl_rate_max":
-                continue  # +inf means no limit; checked below
-            if not np.all(np.isfinite(getattr(self, name))):
-                raise ValueError(f"Scenario.{name} must be finite")
-        if self.sigma_eq is not None and not np.all(np.isfinite(self.sigma_eq)):
-            raise ValueError("Scenario.sigma_eq must be finite")
-        J = self.J
-        if not _symmetric(J):
-            raise ValueError("Scenario.J must be symmetric")
-        if not _is_pd(J):
-            raise ValueError(f"Scenario.J must be positive definite (eigenvalues {np.linalg.eigvalsh(J)})")
-        if not self.l0 > 0.0:
-            raise ValueError(f"Scenario.l0 must be > 0, got {self.l0}")
-        if np.linalg.norm(self.T) == 0.0:
-            raise ValueError("Scenario.T must be nonzero")
-        if np.linalg.norm(lever_arm(self.C, self.alpha, self.beta, self.l0)) < 1e-9:
-            raise ValueError("Scenario: the lever arm BN0 = C + l0 a is zero")
-        if not self.dl_max > 0.0:
-            raise ValueError(f"Scenario.dl_max must be > 0, got {self.dl_max}")
-        if not np.all(self.tau_min < self.tau_max):
-            raise ValueError(f"Scenario: tau_min {self.tau_min} must be below tau_max {self.tau_max}")
-        if not self.dT > 0.0:
-            raise ValueError(f"Scenario.dT must be > 0, got {self.dT}")
-        if not 1 <= self.m <= MAX_SUBSTEPS:
-            raise ValueError(f"Scenario.m must be in 1..{MAX_SUBSTEPS}, got {self.m}")
-        if not 1 <= self.N <= MAX_HORIZON:
-            raise ValueError(f"Scenario.N must be in 1..{MAX_HORIZON}, got {self.N}")
-        Q = self.Q
-        if not _symmetric(Q) or np.linalg.eigvalsh(0.5 * (Q + Q.T)).min() < -1e-12 * max(1.0, np.abs(Q).max()):
-            raise ValueError("Scenario.Q must be symmetric positive semidefinite")
-        if not self.R_l > 0.0:
-            raise ValueError(f"Scenario.R_l must be > 0, got {self.R_l}")
-        if not _symmetric(self.R_tau) or not _is_pd(self.R_tau):
-            raise ValueError("Scenario.R_tau must be symmetric positive definite")
-        if self.terminal_weight < 0.0 or self.terminal_soft < 0.0:
-            raise ValueError("Scenario.terminal_weight and terminal_soft must be >= 0")
-        if not self.S_l >= 0.0:
-            raise ValueError(f"Scenario.S_l must be >= 0, got {self.S_l}")
-        if not _symmetric(self.S_tau) or np.linalg.eigvalsh(self.S_tau).min() < -1e-12 * max(1.0, np.abs(self.S_tau).max()):
-            raise ValueError("Scenario.S_tau must be symmetric positive semidefinite")
-        if not (self.dl_rate_max > 0.0):  # also rejects nan
-            raise ValueError(f"Scenario.dl_rate_max must be > 0 (inf = no limit), got {self.dl_rate_max}")
+        """The C++ validator on these values; ValueError naming the field and the value."""
+        from .core_params import validate
+
+        message = validate(self)
+        if message:
+            if message.startswith("sigma_eq") and "not an equilibrium" in message:
+                message += '; use sigma_eq = "computed" for the computed equilibrium'
+            first = message.split(" ")[0].split("[")[0]
+            raise ValueError(f"Scenario.{message}" if first in BY_NAME else f"Scenario: {message}")
 
     def _geometry_bytes(self) -> bytes:
         """What the equilibrium depends on: C, alpha, beta, l0 and the direction of T."""
         T = np.asarray(self.T, dtype=float)
-        return np.concatenate([self.C, [self.alpha, self.beta, self.l0], T / np.linalg.norm(T)]).tobytes()
+        norm = np.linalg.norm(T)
+        direction = T / norm if norm > 0.0 else T  # a zero T is refused by the validator
+        return np.concatenate([self.C, [self.alpha, self.beta, self.l0], direction]).tobytes()
 
     def _settle_sigma_eq(self) -> None:
         if self.sigma_eq is None:
@@ -182,54 +69,24 @@ class Scenario:
             object.__setattr__(self, "sigma_eq", None)
             object.__setattr__(self, "_sigma_eq_for", None)
             return
-        if given is None or given[1] != value:  # given for this geometry: it must be an equilibrium
-            from .equilibria import residual_torque
-
-            residual = float(np.linalg.norm(residual_torque(self, self.sigma_eq)))
-            arm = lever_arm(self.C, self.alpha, self.beta, self.l0)
-            limit = SIGMA_EQ_RESIDUAL_TOL * float(np.linalg.norm(arm) * np.linalg.norm(self.T))
-            if not residual <= limit:
-                raise ValueError(
-                    f"Scenario.sigma_eq {self.sigma_eq.tolist()} is not an equilibrium of this geometry: "
-                    f"residual tension torque |BN0 x R(sigma_eq) T| = {residual:.4g} N m, above "
-                    f"{limit:.3g} N m ({SIGMA_EQ_RESIDUAL_TOL:g} |BN0||T|); "
-                    "use sigma_eq = \"computed\" for the computed equilibrium")
+        # Otherwise it was given for this geometry: _validate checks it is an equilibrium.
         object.__setattr__(self, "_sigma_eq_for", (geometry, value))
 
     # --- presets --------------------------------------------------------------------
     @classmethod
     def paper(cls) -> "Scenario":
-        """Section 4 of the paper, with the values reconstructed in NOTES.md."""
-        return cls(
-            J=np.diag([1500.0, 2000.0, 3000.0]),
-            C=np.array([2.0, 0.0, 0.577]),
-            alpha=np.radians(2.0),
-            beta=np.radians(2.0),
-            l0=1.7,
-            T=np.array([0.0, 75.0, 0.0]),
-            dl_max=1.0,
-            tau_min=np.full(3, -15.0),
-            tau_max=np.full(3, 15.0),
-            dT=0.1,
-            m=5,
-            N=2,
-            Q=np.diag([1.2e4, 1.5e4, 1e4, 2500.0, 2500.0, 2500.0]),
-            R_l=5.0,
-            R_tau=np.diag([1e-3, 1e-3, 1e-3]),
-            # The paper's reported equilibrium, so its figures can be compared (NOTES.md).
-            sigma_eq=mrp.from_euler123(np.radians([-13.48, -5.78, 49.11])),
-        )
+        """Section 4 of the paper, with the values reconstructed in NOTES.md: every field at
+        its schema default, including the paper's reported sigma_eq (residual 3.25e-3 N m)."""
+        return cls(sigma_eq=_default(BY_SIGMA_EQ))
 
     @classmethod
     def recommended(cls) -> "Scenario":
         """The paper's plant, bounds, dT, m and weights Q, R_l, R_tau with the formulation
-        chosen by measurement (bench/tune_recommended.py; method in its docstring): a weight
-        on dl itself (S_l = 1000) and on the thrust itself (S_tau = 0.1 I), the DARE terminal
-        weight at the equilibrium, N = 10, a TM speed limit of 0.1 m/s (the 1 m stroke in
-        10 s) and the computed equilibrium (zero residual torque)."""
-        return dataclasses.replace(
-            cls.paper(), S_l=1000.0, S_tau=0.1 * np.eye(3), terminal_riccati=True, N=10,
-            dl_rate_max=0.1, sigma_eq=None)
+        chosen by measurement (bench/tune_recommended.py; method in its docstring): the
+        schema's "recommended" column (docs/parameters.md), the computed equilibrium among it."""
+        changes = {p.name: (None if p.recommended == "computed" else _value(p, p.recommended))
+                   for p in PARAMS if p.recommended is not None}
+        return dataclasses.replace(cls.paper(), **changes)
 
     # --- derived --------------------------------------------------------------------
     def equilibrium_mrp(self) -> Arr:
@@ -265,28 +122,6 @@ class Scenario:
         R[0, 0] = self.R_l
         R[1:, 1:] = self.R_tau
         return R
-
-    def param_vector(self, T: Arr | None = None, sigma_eq: Arr | None = None) -> Arr:
-        """The generated model's parameter vector p (layout from the compiled core);
-        T and sigma_eq override the scenario's."""
-        from ._core import PARAM_LAYOUT
-
-        J = self.J
-        values: dict[str, Any] = {
-            "J": [J[0, 0], J[1, 1], J[2, 2], J[0, 1], J[0, 2], J[1, 2]],
-            "C": self.C, "alpha": self.alpha, "beta": self.beta, "l0": self.l0,
-            "T": self.T if T is None else T,
-            "sigma_eq": self.equilibrium_mrp() if sigma_eq is None else sigma_eq,
-            "dT": self.dT, "m": float(self.m),
-        }
-        parts = []
-        for item in PARAM_LAYOUT.split(","):
-            name, size = item.split(":")
-            v = np.atleast_1d(np.asarray(values[name], dtype=float))
-            if v.size != int(size):
-                raise AssertionError(f"layout mismatch for {name}")
-            parts.append(v)
-        return np.concatenate(parts)
 
     # --- TOML -----------------------------------------------------------------------
     def to_dict(self) -> dict[str, Any]:
@@ -337,10 +172,10 @@ class Scenario:
             data["sigma_eq"] = None
         if "sigma_eq" in data:
             data["_sigma_eq_for"] = None  # given here, for this geometry: checked as given
-        return dataclasses.replace(cls.paper(), **data)
+        return dataclasses.replace(cls.paper(), **data)  # type: ignore[arg-type]
 
     def __eq__(self, other: object) -> bool:
-        if not isinstance(other, Scenario):
+        if not isinstance(other, _ScenarioMethods):
             return NotImplemented
         for f in _data_fields():
             a, b = getattr(self, f.name), getattr(other, f.name)
@@ -348,7 +183,94 @@ class Scenario:
                 return False
         return True
 
-    __hash__ = None  # type: ignore[assignment]
+
+
+def _python_type(p: Param) -> Any:
+    if p.name == "sigma_eq":
+        return "Arr | None"
+    return {"real": "Arr" if p.shape else "float", "int": "int", "bool": "bool"}[p.kind]
+
+
+def _value(p: Param, v: Any) -> Any:
+    """A value written in the schema (a number, or a flat row-major list) as a field value."""
+    if p.kind == "bool":
+        return bool(v)
+    if p.kind == "int":
+        return int(v)
+    if not p.shape:
+        return float(v)
+    return np.array(v, dtype=float).reshape(p.shape)
+
+
+def _default(p: Param) -> Any:
+    """The schema's default as a field value (a fresh array for array fields)."""
+    return _value(p, p.default)
+
+
+def _field(p: Param) -> Any:
+    if p.name == "sigma_eq":
+        return field(default=None)  # None: the computed equilibrium
+    if p.shape:
+        return field(default_factory=lambda p=p: _default(p))
+    return field(default=_default(p))
+
+
+def _coerce(p: Param, v: Any) -> Any:
+    """A field's value in its Python type and shape (the rules are the validator's)."""
+    if p.kind == "bool":
+        if not isinstance(v, (bool, np.bool_)):
+            raise ValueError(f"Scenario.{p.name} must be true or false, got {v!r}")
+        return bool(v)
+    if p.kind == "int":
+        if isinstance(v, (bool, np.bool_)) or not (isinstance(v, (int, np.integer)) or (
+                isinstance(v, float) and v.is_integer())):
+            raise ValueError(f"Scenario.{p.name} must be an integer, got {v!r}")
+        return int(v)
+    if not p.shape:
+        if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.floating, np.integer)):
+            raise ValueError(f"Scenario.{p.name} must be a number, got {v!r}")
+        return float(v)
+    a = _as_array(p.name, v)
+    if a.shape != p.shape:
+        extra = " or be None" if p.name == "sigma_eq" else ""
+        raise ValueError(f"Scenario.{p.name} must have shape {p.shape}{extra}, got {a.shape}")
+    a.setflags(write=False)
+    return a
+
+
+BY_SIGMA_EQ = BY_NAME["sigma_eq"]
+
+_DOC = """Plant, bounds, discretisation, cost and solver settings of the detumbling problem.
+SI units, radians. Every field has the paper's value by default (docs/parameters.md has the
+table); ``sigma_eq=None`` (the default) means the computed equilibrium,
+:func:`tsr_rt.equilibrium`, and ``Scenario.paper()`` has the paper's reported one.
+
+Arrays are stored as read-only float64 copies. Use ``dataclasses.replace`` to vary a field;
+the result is validated again, by the C++ validator.
+
+``sigma_eq`` is never stale: an explicit value must be an equilibrium of this geometry
+(residual torque within schema.SIGMA_EQ_RESIDUAL_TOL of |BN0||T|, else ValueError naming it), and a
+value carried over unchanged from a scenario with another geometry or tension direction
+(``dataclasses.replace(s, C=...)``, a TOML file that does not set ``sigma_eq``) is dropped
+for the computed one.
+
+Fields:
+""" + "\n".join(f"    {p.name}: {p.doc}" + (f" [{p.unit}]" if p.unit else "") for p in PARAMS) + """
+    tension_profile: simulator only, T(t) as segments starting from T (tsr_rt.tension)
+"""
+
+Scenario = dataclasses.make_dataclass(
+    "Scenario",
+    [(p.name, _python_type(p), _field(p)) for p in PARAMS] + [
+        # Simulator only: T(t) as segments (dicts) starting from T; see tsr_rt.tension.
+        ("tension_profile", tuple, field(default=())),
+        # Internal: the geometry and value sigma_eq was checked for (not data: not in TOML,
+        # dicts or equality). Carried by dataclasses.replace, so a stale sigma_eq is recognised.
+        ("_sigma_eq_for", "tuple | None", field(default=None, repr=False)),
+    ],
+    bases=(_ScenarioMethods,), frozen=True, eq=False, namespace={"__module__": __name__})
+Scenario.__doc__ = _DOC
+Scenario.__hash__ = None  # type: ignore[assignment]
 
 
 def _data_fields() -> tuple:
@@ -364,11 +286,6 @@ def _as_array(name: str, value: Any) -> Arr:
     if raw.dtype.kind not in "fiu":
         raise ValueError(f"Scenario.{name} must be an array of real numbers, got dtype {raw.dtype}")
     return raw.astype(float)
-
-
-def _symmetric(M: Arr) -> bool:
-    """Symmetric to the tolerance the C++ controller applies (1e-12 of the largest entry)."""
-    return bool(np.abs(M - M.T).max() <= 1e-12 * max(1.0, float(np.abs(M).max())))
 
 
 def _toml_value(v: Any) -> str:

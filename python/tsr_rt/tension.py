@@ -40,7 +40,9 @@ from numpy.typing import ArrayLike, NDArray
 
 Arr = NDArray[np.float64]
 
-from ._core import SLACK_TENSION  # N: the controller's slack threshold (C++ kSlackTension)
+from .schema import BY_NAME
+
+SLACK_TENSION = BY_NAME["slack_tension"].default  # N: the default slack threshold (the schema's)
 
 # type -> (required keys, optional keys with their defaults). "target" = exactly one of T, magnitude.
 _KEYS: dict[str, tuple[tuple[str, ...], dict[str, Any]]] = {
@@ -85,7 +87,8 @@ def _vec(i: int, seg: Mapping[str, Any], key: str) -> list[float]:
     return [float(x) for x in a]
 
 
-def normalize(segments: Iterable[Mapping[str, Any]] | None, base_T: ArrayLike) -> tuple[dict[str, Any], ...]:
+def normalize(segments: Iterable[Mapping[str, Any]] | None, base_T: ArrayLike,
+              slack_tension: float = SLACK_TENSION) -> tuple[dict[str, Any], ...]:
     """Validate segments against the starting tension ``base_T``; return the canonical tuple."""
     if segments is None:
         return ()
@@ -161,8 +164,8 @@ def normalize(segments: Iterable[Mapping[str, Any]] | None, base_T: ArrayLike) -
                 raise _err(i, seg, f"'end' ({d['end']}) must be after 'start' ({d['start']})")
             if "magnitude" in seg:
                 d["magnitude"] = _num(i, seg, "magnitude")
-            if not 0.0 <= d["magnitude"] < SLACK_TENSION:
-                raise _err(i, seg, f"'magnitude' must be in [0, {SLACK_TENSION:g}) N (the slack threshold), "
+            if not 0.0 <= d["magnitude"] < slack_tension:
+                raise _err(i, seg, f"'magnitude' must be in [0, {slack_tension:g}) N (the slack threshold), "
                                    f"got {d['magnitude']}; use a step for a low but taut tension")
             if d["magnitude"] > 0.0 and lvl_norm == 0.0:
                 raise _err(i, seg, "a nonzero slack 'magnitude' needs a direction, but the tension before it is zero")
@@ -205,9 +208,10 @@ def _slerp(a: Arr, b: Arr, f: float) -> Arr:
 class TensionProfile:
     """T(t) from a scenario's tension and its (normalised) segments; call it with t [s]."""
 
-    def __init__(self, segments: Iterable[Mapping[str, Any]] | None, base_T: ArrayLike) -> None:
+    def __init__(self, segments: Iterable[Mapping[str, Any]] | None, base_T: ArrayLike,
+                 slack_tension: float = SLACK_TENSION) -> None:
         self.base = np.array(base_T, dtype=float)
-        self.segments = normalize(segments, self.base)
+        self.segments = normalize(segments, self.base, slack_tension)
         # The level before each segment (and after the last): precomputed once.
         self._before: list[Arr] = []
         level = self.base.copy()
@@ -218,7 +222,7 @@ class TensionProfile:
 
     @classmethod
     def of(cls, scenario: Any) -> "TensionProfile":
-        return cls(scenario.tension_profile, scenario.T)
+        return cls(scenario.tension_profile, scenario.T, scenario.slack_tension)
 
     @staticmethod
     def _target(d: Mapping[str, Any], level: Arr) -> Arr:

@@ -11,7 +11,7 @@
 #include "tsr_rt/controller.hpp"
 #include "tsr_rt/model.hpp"
 #include "tsr_rt/mrp.hpp"
-#include "tsr_rt/paper.hpp"
+#include "tsr_rt/controller.hpp"
 #include "tsr_rt/types.hpp"
 
 namespace tsr_test {
@@ -39,9 +39,15 @@ inline std::vector<int> horizons(std::initializer_list<int> always,
   return out;
 }
 
-// The paper scenario is the library's own tsr_rt::paper_config (cpp/src/paper.cpp).
-using tsr_rt::paper_config;
-inline ModelParams paper_model() { return paper_config().model; }
+// The paper scenario is the library's default parameters, tsr_rt::Params{} (from the schema).
+inline Params paper_config(int N = 2) {
+  Params p;
+  p.N = N;
+  return p;
+}
+inline ModelParams paper_model() { return model_params(Params{}); }
+inline Vec4 lower_bounds(const Params& p) { return Vec4(0.0, p.tau_min(0), p.tau_min(1), p.tau_min(2)); }
+inline Vec4 upper_bounds(const Params& p) { return Vec4(p.dl_max, p.tau_max(0), p.tau_max(1), p.tau_max(2)); }
 using mrp::compose;
 
 // Plant: the error model itself, integrated with Model::step on the applied control.
@@ -88,15 +94,15 @@ bool same_bits(const Eigen::Matrix<double, R, 1>& a, const Eigen::Matrix<double,
   return true;
 }
 
-inline bool in_bounds(const Vec4& u, const ControllerConfig& c) {
+inline bool in_bounds(const Vec4& u, const Params& c) {
   for (int i = 0; i < kNu; ++i)
-    if (!(u(i) >= c.u_min(i) && u(i) <= c.u_max(i))) return false;  // false for NaN too
+    if (!(u(i) >= lower_bounds(c)(i) && u(i) <= upper_bounds(c)(i))) return false;  // false for NaN too
   return true;
 }
 
 // Closed loop of `steps` samples from (sigma_e0, omega0). Deterministic for a given input.
 inline Record closed_loop(Controller& ctrl, const Vec3& sigma_e0, const Vec3& omega0, int steps) {
-  Plant plant(ctrl.config().model, sigma_e0, omega0);
+  Plant plant(model_params(ctrl.params()), sigma_e0, omega0);
   Record r;
   r.u.reserve(static_cast<size_t>(steps));
   for (int k = 0; k < steps; ++k) {

@@ -248,9 +248,9 @@ struct LoopStats {
   bool all_in_bounds = true;
 };
 
-Counts run_counted_loop(const ControllerConfig& cfg, LoopStats& st) {
+Counts run_counted_loop(const Params& cfg, LoopStats& st) {
   Controller ctrl(cfg);
-  tsr_test::Plant plant(cfg.model, Vec3(0.4, -0.3, 0.5), Vec3(0.2, -0.3, 0.25));
+  tsr_test::Plant plant(model_params(cfg), Vec3(0.4, -0.3, 0.5), Vec3(0.2, -0.3, 0.25));
   const Vec3 nan3 = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
   const Vec3 inf3(0.0, std::numeric_limits<double>::infinity(), 0.0);
   Vec4 u = Vec4::Zero();
@@ -280,7 +280,7 @@ Counts run_counted_loop(const ControllerConfig& cfg, LoopStats& st) {
         status = ctrl.step(s, w, u, info);
       }
       if (k == 200) ctrl.set_tension(Vec3(0.0, 40.0, 5.0));
-      if (k == 260) ctrl.set_tension(cfg.model.T);
+      if (k == 260) ctrl.set_tension(cfg.T);
       if (k == 300) ctrl.reset(Vec4(0.2, 1.0, -1.0, 0.0));
       if (k == 310) ctrl.reset();
       // Book-keeping on plain variables only (no allocation).
@@ -292,8 +292,8 @@ Counts run_counted_loop(const ControllerConfig& cfg, LoopStats& st) {
       if (!tsr_test::in_bounds(u, cfg)) st.all_in_bounds = false;
       unsigned at_bound = 0;
       for (int i = 0; i < kNu; ++i) {
-        if (u(i) == cfg.u_min(i)) at_bound |= 1u << (2 * i);
-        if (u(i) == cfg.u_max(i)) at_bound |= 2u << (2 * i);
+        if (u(i) == tsr_test::lower_bounds(cfg)(i)) at_bound |= 1u << (2 * i);
+        if (u(i) == tsr_test::upper_bounds(cfg)(i)) at_bound |= 2u << (2 * i);
       }
       if (at_bound & ~3u) ++st.torque_saturated;
       if (k > 0 && at_bound != last_at_bound) ++st.active_set_changes;
@@ -311,31 +311,32 @@ Counts run_counted_loop(const ControllerConfig& cfg, LoopStats& st) {
 TEST_CASE("Controller real-time path allocates nothing (paper scenario)") {
   struct Case {
     std::string name;
-    ControllerConfig cfg;
+    Params cfg;
   };
   std::vector<Case> cases;
   cases.push_back({"N=2", paper_config(2)});
   cases.push_back({"N=50", paper_config(50)});
   {
-    ControllerConfig c = paper_config(10);
+    Params c = paper_config(10);
     c.max_sqp_iter = 4;  // SQP iterations re-linearise and re-condense inside feedback
     cases.push_back({"N=10, max_sqp_iter=4", c});
   }
   {
-    ControllerConfig c = paper_config(20);
+    Params c = paper_config(20);
     c.qp_max_iter = 1;  // iteration-limit path (clipped iterate)
     cases.push_back({"N=20, qp_max_iter=1", c});
   }
   {
-    ControllerConfig c = paper_config(5);
+    Params c = paper_config(5);
     c.terminal_weight = 3.0;
     c.terminal_soft = 100.0;
     cases.push_back({"N=5, terminal terms", c});
   }
   {
-    ControllerConfig c = paper_config(10);
+    Params c = paper_config(10);
     c.dl_rate_max = 0.05;  // general rows in the QP
-    c.S = Vec4(1.0, 1e-3, 1e-3, 1e-3).asDiagonal();
+    c.S_l = 1.0;
+    c.S_tau = Vec3(1e-3, 1e-3, 1e-3).asDiagonal();
     c.terminal_riccati = true;
     c.stage_from_one = true;
     cases.push_back({"N=10, dl rate rows, S, Riccati terminal, stage_from_one", c});

@@ -79,30 +79,32 @@ Record replay(Controller& ctrl, const std::vector<Vec3>& sigma, const std::vecto
 TEST_CASE("outputs stay within bounds over closed loops") {
   struct Cfg {
     std::string name;
-    ControllerConfig c;
+    Params c;
   };
   std::vector<Cfg> cfgs = {{"N=2", paper_config(2)}};
   if (tsr_test::campaign()) cfgs.push_back({"N=50", paper_config(50)});
   {
-    ControllerConfig c = paper_config(10);
+    Params c = paper_config(10);
     c.qp_max_iter = 1;  // iteration-limit path: clipped iterate
     cfgs.push_back({"N=10, qp_max_iter=1", c});
   }
   {
-    ControllerConfig c = paper_config(8);
+    Params c = paper_config(8);
     c.max_sqp_iter = 3;
     cfgs.push_back({"N=8, max_sqp_iter=3", c});
   }
   {
-    ControllerConfig c = paper_config(4);
-    c.u_min = Vec4(0.2, -1.0, 0.5, -3.0);  // bounds that exclude zero thrust on one axis
-    c.u_max = Vec4(0.2, 2.0, 4.0, -1.0);   // and a fixed dl (u_min == u_max)
+    Params c = paper_config(4);
+    c.tau_min = Vec3(-1.0, 0.5, -3.0);  // bounds that exclude zero thrust on two axes
+    c.tau_max = Vec3(2.0, 4.0, -1.0);
+    c.dl_max = 0.0;                     // and a fixed dl (0 <= dl <= 0)
     cfgs.push_back({"N=4, odd bounds", c});
   }
   {
-    ControllerConfig c = paper_config(10);
+    Params c = paper_config(10);
     c.dl_rate_max = 0.05;
-    c.S = Vec4(1.0, 1e-3, 1e-3, 1e-3).asDiagonal();
+    c.S_l = 1.0;
+    c.S_tau = Vec3(1e-3, 1e-3, 1e-3).asDiagonal();
     c.terminal_riccati = true;
     cfgs.push_back({"N=10, dl rate limit, S, Riccati terminal", c});
   }
@@ -113,7 +115,7 @@ TEST_CASE("outputs stay within bounds over closed loops") {
       Controller ctrl(cf.c);
       const Record r = closed_loop(ctrl, ic.sigma_e, ic.omega, sized(cf.c.N >= 50 ? 200 : 400));
       int out = 0, invalid = 0, first_out = -1, rate = 0;
-      const double dl_step = cf.c.dl_rate_max * cf.c.model.dT * (1.0 + 1e-12);
+      const double dl_step = cf.c.dl_rate_max * cf.c.dT * (1.0 + 1e-12);
       for (size_t k = 0; k < r.u.size(); ++k) {
         const double dl_prev = k == 0 ? 0.0 : r.u[k - 1](0);  // reset() default u_prev = 0
         if (std::fabs(r.u[k](0) - dl_prev) > dl_step) ++rate;
@@ -145,7 +147,7 @@ TEST_CASE("the paper scenario detumbles from a moderate initial condition") {
 TEST_CASE("determinism: two instances, and one instance run twice from scratch, are bit-identical") {
   for (int N : horizons({2, 10}, {50})) {
     CAPTURE(N);
-    const ControllerConfig cfg = paper_config(N);
+    const Params cfg = paper_config(N);
     const int steps = sized(N == 50 ? 250 : 500);
     Controller a(cfg);
     const Record ra = closed_loop(a, Vec3(0.3, -0.2, 0.4), Vec3(0.6, -0.5, 0.4), steps);
@@ -166,7 +168,7 @@ TEST_CASE("determinism: two instances, and one instance run twice from scratch, 
 TEST_CASE("determinism: a reset instance is bit-identical to a fresh one") {
   for (int N : horizons({2, 10}, {50})) {
     CAPTURE(N);
-    const ControllerConfig cfg = paper_config(N);
+    const Params cfg = paper_config(N);
     const int steps = sized(N == 50 ? 250 : 500);
     Controller a(cfg);
     const Record ra = closed_loop(a, Vec3(0.3, -0.2, 0.4), Vec3(0.6, -0.5, 0.4), steps);
@@ -192,9 +194,9 @@ TEST_CASE("determinism: a reset instance is bit-identical to a fresh one") {
 }
 
 TEST_CASE("a bad measurement gives the safe control and the controller recovers") {
-  const ControllerConfig cfg = paper_config(10);
+  const Params cfg = paper_config(10);
   Controller ctrl(cfg);
-  tsr_test::Plant plant(cfg.model, Vec3(0.3, -0.2, 0.4), Vec3(0.5, -0.4, 0.3));
+  tsr_test::Plant plant(model_params(cfg), Vec3(0.3, -0.2, 0.4), Vec3(0.5, -0.4, 0.3));
   Vec4 u;
   StepInfo info;
   for (int k = 0; k < 30; ++k) {
@@ -238,7 +240,7 @@ TEST_CASE("a bad measurement gives the safe control and the controller recovers"
 }
 
 TEST_CASE("a bad first measurement, and a safe control when zero thrust is out of bounds") {
-  ControllerConfig cfg = paper_config(3);
+  Params cfg = paper_config(3);
   {
     Controller ctrl(cfg);
     Vec4 u = Vec4::Constant(123.0);
@@ -256,8 +258,9 @@ TEST_CASE("a bad first measurement, and a safe control when zero thrust is out o
           Status::kInvalidMeasurement);
     CHECK(u == Vec4(0.7, 0.0, 0.0, 0.0));
   }
-  cfg.u_min = Vec4(0.1, 1.0, -2.0, -4.0);
-  cfg.u_max = Vec4(0.9, 3.0, 2.0, -1.0);
+  cfg.dl_max = 0.9;
+  cfg.tau_min = Vec3(1.0, -2.0, -4.0);
+  cfg.tau_max = Vec3(3.0, 2.0, -1.0);
   {
     Controller ctrl(cfg);
     ctrl.reset(Vec4(2.0, 0.0, 0.0, 0.0));  // clipped to dl = 0.9
@@ -271,41 +274,42 @@ TEST_CASE("a bad first measurement, and a safe control when zero thrust is out o
 }
 
 TEST_CASE("constructor rejects unusable configurations with std::invalid_argument") {
-  const ControllerConfig good = paper_config(2);
+  const Params good = paper_config(2);
   CHECK_NOTHROW(Controller{good});
   CHECK_NOTHROW(Controller{paper_config(1)});
   CHECK_NOTHROW(Controller{paper_config(kMaxHorizon)});
   auto bad = [&](auto&& mutate) {
-    ControllerConfig c = good;
+    Params c = good;
     mutate(c);
     return c;
   };
   struct Case {
     std::string name;
-    ControllerConfig c;
+    Params c;
   };
   const std::vector<Case> cases = {
-      {"N = 0", bad([](ControllerConfig& c) { c.N = 0; })},
-      {"N = -3", bad([](ControllerConfig& c) { c.N = -3; })},
-      {"N = 51", bad([](ControllerConfig& c) { c.N = kMaxHorizon + 1; })},
-      {"J not PD", bad([](ControllerConfig& c) { c.model.J = Vec3(1500.0, -2000.0, 3000.0).asDiagonal(); })},
-      {"J singular", bad([](ControllerConfig& c) { c.model.J(2, 2) = 0.0; })},
-      {"J not symmetric", bad([](ControllerConfig& c) { c.model.J(0, 1) = 10.0; })},
-      {"J NaN", bad([](ControllerConfig& c) { c.model.J(1, 1) = kNaN; })},
-      {"u_min > u_max", bad([](ControllerConfig& c) { c.u_min(2) = 16.0; })},
-      {"u_min > u_max (dl)", bad([](ControllerConfig& c) { c.u_min(0) = 1.5; })},
-      {"u bound NaN", bad([](ControllerConfig& c) { c.u_max(1) = kNaN; })},
-      {"u bound inf", bad([](ControllerConfig& c) { c.u_max(1) = kInf; })},
-      {"l0 = 0", bad([](ControllerConfig& c) { c.model.l0 = 0.0; })},
-      {"l0 < 0", bad([](ControllerConfig& c) { c.model.l0 = -1.7; })},
-      {"dT = 0", bad([](ControllerConfig& c) { c.model.dT = 0.0; })},
-      {"m = 0", bad([](ControllerConfig& c) { c.model.m = 0; })},
-      {"T NaN", bad([](ControllerConfig& c) { c.model.T(0) = kNaN; })},
-      {"R not PD", bad([](ControllerConfig& c) { c.R(1, 1) = 0.0; })},
-      {"Q NaN", bad([](ControllerConfig& c) { c.Q(0, 0) = kNaN; })},
-      {"terminal_weight < 0", bad([](ControllerConfig& c) { c.terminal_weight = -1.0; })},
-      {"max_sqp_iter = 0", bad([](ControllerConfig& c) { c.max_sqp_iter = 0; })},
-      {"qp_max_iter = 0", bad([](ControllerConfig& c) { c.qp_max_iter = 0; })},
+      {"N = 0", bad([](Params& c) { c.N = 0; })},
+      {"N = -3", bad([](Params& c) { c.N = -3; })},
+      {"N = 51", bad([](Params& c) { c.N = kMaxHorizon + 1; })},
+      {"J not PD", bad([](Params& c) { c.J = Vec3(1500.0, -2000.0, 3000.0).asDiagonal(); })},
+      {"J singular", bad([](Params& c) { c.J(2, 2) = 0.0; })},
+      {"J not symmetric", bad([](Params& c) { c.J(0, 1) = 10.0; })},
+      {"J NaN", bad([](Params& c) { c.J(1, 1) = kNaN; })},
+      {"tau_min > tau_max", bad([](Params& c) { c.tau_min(1) = 16.0; })},
+      {"dl_max < 0", bad([](Params& c) { c.dl_max = -1.5; })},
+      {"tau bound NaN", bad([](Params& c) { c.tau_max(0) = kNaN; })},
+      {"tau bound inf", bad([](Params& c) { c.tau_max(0) = kInf; })},
+      {"l0 = 0", bad([](Params& c) { c.l0 = 0.0; })},
+      {"l0 < 0", bad([](Params& c) { c.l0 = -1.7; })},
+      {"dT = 0", bad([](Params& c) { c.dT = 0.0; })},
+      {"m = 0", bad([](Params& c) { c.m = 0; })},
+      {"T NaN", bad([](Params& c) { c.T(0) = kNaN; })},
+      {"R_tau not PD", bad([](Params& c) { c.R_tau(0, 0) = 0.0; })},
+      {"R_l = 0", bad([](Params& c) { c.R_l = 0.0; })},
+      {"Q NaN", bad([](Params& c) { c.Q(0, 0) = kNaN; })},
+      {"terminal_weight < 0", bad([](Params& c) { c.terminal_weight = -1.0; })},
+      {"max_sqp_iter = 0", bad([](Params& c) { c.max_sqp_iter = 0; })},
+      {"qp_max_iter = 0", bad([](Params& c) { c.qp_max_iter = 0; })},
   };
   for (const Case& cs : cases) {
     CAPTURE(cs.name);
@@ -316,7 +320,7 @@ TEST_CASE("constructor rejects unusable configurations with std::invalid_argumen
     Controller{cases[2].c};
     FAIL("no throw");
   } catch (const std::invalid_argument& e) {
-    CHECK(std::string(e.what()).find("N must be in 1..50") != std::string::npos);
+    CHECK(std::string(e.what()).find("N must be <= 50, got 51") != std::string::npos);
   }
 }
 
@@ -326,7 +330,7 @@ TEST_CASE("constructor: a huge N is rejected with std::invalid_argument, not bad
   for (int N : {100000, 536870912, 600000000, std::numeric_limits<int>::max(),
                 std::numeric_limits<int>::min()}) {
     CAPTURE(N);
-    ControllerConfig c = paper_config(2);
+    Params c = paper_config(2);
     c.N = N;
     CHECK_THROWS_AS(Controller{c}, std::invalid_argument);
   }
@@ -338,7 +342,7 @@ TEST_CASE("constructor: a huge N is rejected with std::invalid_argument, not bad
 TEST_CASE("fast rates: the controller still acts when the horizon spans a full turn") {
   for (int N : {10, 20}) {
     CAPTURE(N);
-    const ControllerConfig cfg = paper_config(N);
+    const Params cfg = paper_config(N);
     Controller ctrl(cfg);
     const Record r = closed_loop(ctrl, Vec3::Zero(), Vec3(0.0, 0.0, 8.0), 300);
     int not_ok = 0;
@@ -353,7 +357,7 @@ TEST_CASE("fast rates: outputs stay in bounds") {
   // Whatever the status, the output is finite and in bounds.
   for (int N : horizons({10, 20}, {50})) {
     CAPTURE(N);
-    const ControllerConfig cfg = paper_config(N);
+    const Params cfg = paper_config(N);
     Controller ctrl(cfg);
     const Record r = closed_loop(ctrl, Vec3::Zero(), Vec3(0.0, 0.0, 8.0), sized(100));
     int out = 0;
@@ -374,7 +378,7 @@ TEST_CASE("status strings") {
 
 TEST_CASE("error_state inverts the test's MRP composition") {
   Controller ctrl(paper_config(2));
-  const Vec3 seq = ctrl.config().model.sigma_eq;
+  const Vec3 seq = model_params(ctrl.params()).sigma_eq;
   for (const Initial& ic : initial_conditions()) {
     CAPTURE(ic.name);
     const Vec3 e = mrp::shortest(ic.sigma_e);
@@ -388,7 +392,7 @@ TEST_CASE("error_state inverts the test's MRP composition") {
 TEST_CASE("independent instances in two threads match a single-threaded run bit for bit") {
   for (int N : horizons({2}, {50})) {
     CAPTURE(N);
-    const ControllerConfig cfg = paper_config(N);
+    const Params cfg = paper_config(N);
     const int steps = sized(N == 50 ? 200 : 600);
     const Vec3 s0(0.2, 0.3, -0.4), w0(1.0, -2.0, 3.0);
     Controller single(cfg);

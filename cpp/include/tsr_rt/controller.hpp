@@ -5,7 +5,6 @@
 // for the next sample. step() does both. Nothing on this path allocates or throws.
 #pragma once
 
-#include <limits>
 #include <vector>
 
 #include "tsr_rt/model.hpp"
@@ -25,32 +24,6 @@ enum class Status : int {
 };
 
 const char* to_string(Status s) noexcept;
-
-struct ControllerConfig {
-  ModelParams model;
-  int N = 2;                         // horizon, 1..kMaxHorizon
-  Mat66 Q = Mat66::Identity();       // stage weight on x(0)..x(N-1) (Eq. 9)
-  Mat44 R = Mat44::Identity();       // weight on control increments, blockdiag(R_l, R_tau)
-  Vec4 u_min = Vec4::Constant(-1.0); // [0, tau_min]
-  Vec4 u_max = Vec4::Constant(1.0);  // [dl_max, tau_max]
-  Mat44 S = Mat44::Zero();           // weight on u itself: deviation from the equilibrium control 0
-  double terminal_weight = 0.0;      // adds terminal_weight * Q on x(N)
-  double terminal_soft = 0.0;        // soft x(N) = 0: adds terminal_soft * I on x(N)
-  bool terminal_riccati = false;     // adds the DARE solution at the equilibrium on x(N)
-  bool stage_from_one = false;       // stage cost on x(1)..x(N) instead of Eq. 9's x(0)..x(N-1)
-  double dl_rate_max = std::numeric_limits<double>::infinity();  // |dl(n)-dl(n-1)| <= this * dT
-  int max_sqp_iter = 1;              // 1 = real-time iteration; more iterates to convergence
-  double sqp_tol = 1e-10;            // stop iterating when max |du| is below this
-  int qp_max_iter = 500;
-  double relinearize_threshold = 0.25;  // max |sigma_e - predicted| before re-linearising
-  // Tension handling (set_tension): below slack_tension [N] the tether counts as slack, the
-  // equilibrium is held and only the thrusters have authority. With follow_tension, a new
-  // tension direction moves sigma_eq to the nearest equilibrium of the new direction.
-  double slack_tension = kSlackTension;
-  bool follow_tension = true;
-  // A measured |omega| (norm) above this [rad/s] is invalid (no debris tumbles that fast).
-  double max_measured_rate = 10.0;
-};
 
 struct StepInfo {
   Status status = Status::kOk;
@@ -74,10 +47,13 @@ Vec6 error_state(const Vec3& sigma, const Vec3& omega, const Vec3& sigma_eq) noe
 
 class Controller {
  public:
-  // Throws std::invalid_argument for an unusable configuration (this is the only throw).
-  explicit Controller(const ControllerConfig& cfg);
+  // p (in): every parameter (tsr_rt_params.hpp, made from the schema; Params{} is the paper's
+  // scenario). Throws std::invalid_argument with validate()'s message when p is unusable:
+  // the only throw.
+  explicit Controller(const Params& p);
 
-  const ControllerConfig& config() const noexcept { return cfg_; }
+  // The parameters in use: as given, with T and sigma_eq as the last set_tension left them.
+  const Params& params() const noexcept { return p_; }
 
   // Forget the plan; u_prev is the control applied before the first step (clipped to bounds).
   void reset(const Vec4& u_prev = Vec4::Zero()) noexcept;
@@ -92,9 +68,9 @@ class Controller {
   Status step(const Vec3& sigma, const Vec3& omega, Vec4& u, StepInfo& info) noexcept;
 
   // New tension measurement (LVLH). The next feedback re-linearises with it; see
-  // ControllerConfig::follow_tension and slack_tension. Non-finite T is ignored (returns false).
+  // Params::follow_tension and slack_tension. Non-finite T is ignored (returns false).
   bool set_tension(const Vec3& T) noexcept;
-  const Vec3& sigma_eq() const noexcept { return cfg_.model.sigma_eq; }
+  const Vec3& sigma_eq() const noexcept { return p_.sigma_eq; }
   bool slack() const noexcept { return tension_.slack(); }
 
   // Error state of Eq. 4 in the |sigma_e| <= 1 set.
@@ -130,7 +106,9 @@ class Controller {
   Vec4 safe_control() const noexcept;
   double predicted_cost(const Vec6& x0) noexcept;
 
-  ControllerConfig cfg_;
+  Params p_;
+  Mat44 R_, S_;         // blockdiag(R_l, R_tau) and blockdiag(S_l, S_tau)
+  Vec4 u_min_, u_max_;  // [0, tau_min] and [dl_max, tau_max]
   Model model_;
   int n_;  // QP size 4N
   Mat66 P_;   // terminal weight on x(N) (terminal options)

@@ -24,6 +24,9 @@ struct ModelParams {
   int m = 5;                      // RK4 substeps per sample
 };
 
+// The model's share of the parameters.
+ModelParams model_params(const Params& p) noexcept;
+
 // Pack into the generated code's runtime parameter vector (layout in codegen/layout.py).
 ParamVec pack_params(const ModelParams& mp) noexcept;
 

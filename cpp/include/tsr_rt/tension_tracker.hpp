@@ -8,9 +8,6 @@
 
 namespace tsr_rt {
 
-// Default slack threshold [N]: below it the tether has no direction to follow.
-inline constexpr double kSlackTension = 1.0;
-
 class TensionTracker {
  public:
   // arm (in): lever arm BN0 = C + l0 a, body frame [m].
@@ -36,7 +33,7 @@ class TensionTracker {
   Vec3 T_ = Vec3::Zero();
   Vec3 sigma_eq_ = Vec3::Zero();
   Vec3 direction_ = Vec3::Zero();  // unit tension direction sigma_eq belongs to
-  double slack_tension_ = kSlackTension;
+  double slack_tension_ = 0.0;
   bool follow_ = true;
   bool slack_ = false;
 };

@@ -2,7 +2,7 @@
  *
  * Plain C types, no exceptions cross this boundary, every function returns a status.
  * Call sequence of a 10 Hz task:
- *     tsr_rt_params_paper(&p);  (edit p)  tsr_rt_create(&p, &c);
+ *     tsr_rt_params_init(&p);  (edit p)  tsr_rt_create(&p, &c, msg, sizeof msg);
  *     each period: tsr_rt_feedback(c, sigma, omega, u, &info);  send u;  tsr_rt_prepare(c, &info);
  *     tsr_rt_destroy(c);
  * Memory: tsr_rt_create allocates once; no other call allocates. One instance must not be
@@ -10,6 +10,8 @@
  */
 #ifndef TSR_RT_H
 #define TSR_RT_H
+
+#include "tsr_rt_params.h" /* tsr_rt_params and the limits, generated from the parameter schema */
 
 #ifdef __cplusplus
 extern "C" {
@@ -28,34 +30,6 @@ typedef enum tsr_rt_status {
   TSR_RT_OUT_OF_MEMORY = 102        /* tsr_rt_create: allocation failed */
 } tsr_rt_status;
 
-/* Every parameter of the problem, SI units and radians. Matrices are row-major. */
-typedef struct tsr_rt_params {
-  double J[9];          /* inertia, symmetric positive definite [kg m^2] */
-  double C[3];          /* capture point, body frame [m] */
-  double alpha, beta;   /* TM axis angles [rad] */
-  double l0;            /* initial TM length [m], > 0 */
-  double T[3];          /* tension, LVLH [N] */
-  double sigma_eq[3];   /* equilibrium attitude (MRP, LVLH -> body) */
-  double dT;            /* sample time [s] */
-  int m;                /* RK4 substeps per sample, >= 1 */
-  int N;                /* horizon, 1..50 */
-  double Q[36];         /* state weight on [sigma_e, omega_e] */
-  double R_l;           /* weight on dl increments, > 0 */
-  double R_tau[9];      /* weight on thrust increments, positive definite */
-  double dl_max;        /* 0 <= dl <= dl_max [m] */
-  double tau_min[3];    /* thrust bounds [N m] */
-  double tau_max[3];
-  double terminal_weight;  /* adds terminal_weight * Q on x(N) (0 = off, as in the paper) */
-  double terminal_soft;    /* soft x(N) = 0: adds terminal_soft * I on x(N) (0 = off) */
-  double S_l;              /* weight on dl itself (deviation from 0); 0 = off */
-  double S_tau[9];         /* weight on tau_F itself, positive semidefinite; 0 = off */
-  int terminal_riccati;    /* 1: add the DARE solution at the equilibrium on x(N) */
-  int stage_from_one;      /* 1: stage cost on x(1..N) instead of Eq. 9's x(0..N-1) */
-  double dl_rate_max;      /* TM speed limit [m/s] as hard QP rows; INFINITY = off */
-  int max_sqp_iter;        /* 1 = real-time iteration */
-  int qp_max_iter;         /* cap on QP active-set changes per solve */
-} tsr_rt_params;
-
 typedef struct tsr_rt_info {
   int status;            /* tsr_rt_status of this call */
   int qp_status;         /* 0 optimal, 1 iteration limit, 2 infeasible, 3 numerical, 4 invalid input */
@@ -72,11 +46,14 @@ typedef struct tsr_rt_info {
 
 typedef struct tsr_rt_controller tsr_rt_controller;
 
-/* The paper's scenario (NOTES.md), with its reported equilibrium. */
-void tsr_rt_params_paper(tsr_rt_params* p);
+/* p (out): every field set to the paper's scenario (NOTES.md) with its reported equilibrium,
+ * plus struct_size and layout, which tsr_rt_create checks. Start every tsr_rt_params here. */
+void tsr_rt_params_init(tsr_rt_params* p);
 
 /* Validate p and allocate a controller into *out. On TSR_RT_INVALID_PARAMS, if msg is not
- * NULL, a description is written into msg (at most msg_len bytes, NUL-terminated). */
+ * NULL, a description is written into msg (at most msg_len bytes, NUL-terminated): a field
+ * outside its rule (docs/parameters.md), or a p not made by this library's tsr_rt_params_init
+ * (another struct_size or layout). */
 tsr_rt_status tsr_rt_create(const tsr_rt_params* p, tsr_rt_controller** out, char* msg, int msg_len);
 void tsr_rt_destroy(tsr_rt_controller* c);
 

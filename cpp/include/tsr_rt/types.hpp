@@ -3,12 +3,12 @@
 
 #include <Eigen/Core>
 
+#include "tsr_rt_params.hpp"  // Params and the compiled limits (kMaxHorizon, ...)
+
 namespace tsr_rt {
 
 inline constexpr int kNx = 6;  // x = [sigma_e (3), omega_e (3)]
 inline constexpr int kNu = 4;  // u = [dl, tau_x, tau_y, tau_z]
-inline constexpr int kMaxHorizon = 50;
-inline constexpr int kMaxSubsteps = 1000;  // RK4 substeps per sample
 
 using Vec3 = Eigen::Matrix<double, 3, 1>;
 using Vec4 = Eigen::Matrix<double, kNu, 1>;

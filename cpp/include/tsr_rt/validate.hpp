@@ -1,0 +1,27 @@
+// The one validator of a parameter set, used by the C++ Controller, the C API and Python.
+#pragma once
+
+#include <cstddef>
+
+#include "tsr_rt/types.hpp"
+
+namespace tsr_rt {
+
+// p (in): the parameters to check.
+// msg (out, may be null): on failure a one-line reason naming the field and the value,
+//   NUL-terminated and truncated to len bytes; on success an empty string.
+// len (in): size of msg in bytes.
+// check_equilibrium (in): false skips the sigma_eq rule, for a caller that has yet to compute
+//   sigma_eq from p's geometry (the other rules say whether it can).
+// Returns true if a controller can be built from p. Checks, in order: every field's element
+// rules from the schema (finite, bounds, integer ranges, matrix definiteness), then the rules
+// across fields (nonzero tension and lever arm, tau_min <= tau_max, and sigma_eq an equilibrium
+// of the geometry within kSigmaEqResidualTol). Does not allocate, does not throw.
+bool validate(const Params& p, char* msg, std::size_t len, bool check_equilibrium = true) noexcept;
+
+// Residual tension torque |BN0 x R(sigma_eq) T| [N m] at dl = 0 of p's geometry (zero at an
+// equilibrium of Eq. 3), and the largest one validate() accepts, kSigmaEqResidualTol |BN0||T|.
+double sigma_eq_residual(const Params& p) noexcept;
+double sigma_eq_residual_limit(const Params& p) noexcept;
+
+}  // namespace tsr_rt

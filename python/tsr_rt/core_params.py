@@ -1,0 +1,51 @@
+"""A Scenario as the C++ parameters (``tsr_rt._core.Params``), field by field from the schema,
+and the checks and packings the C++ core does on them."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from . import _core
+from .schema import PARAMS
+
+if TYPE_CHECKING:
+    from .scenario import Scenario
+
+Arr = NDArray[np.float64]
+
+
+def to_params(scenario: "Scenario", *, T: ArrayLike | None = None, sigma_eq: ArrayLike | None = None,
+              **overrides: Any) -> "_core.Params":
+    """The C++ parameters of a scenario; the computed equilibrium stands in for sigma_eq None.
+    ``T``, ``sigma_eq`` and any other field name in ``overrides`` replace the scenario's."""
+    values = {"T": T, "sigma_eq": sigma_eq, **overrides}
+    unknown = set(overrides) - {p.name for p in PARAMS}
+    if unknown:
+        raise ValueError(f"unknown parameter(s) {sorted(unknown)}")
+    out = _core.Params()
+    for p in PARAMS:
+        v = values.get(p.name)
+        if v is None:
+            v = scenario.equilibrium_mrp() if p.name == "sigma_eq" else getattr(scenario, p.name)
+        setattr(out, p.name, v)
+    return out
+
+
+def validate(scenario: "Scenario") -> str:
+    """tsr_rt::validate on a scenario: '' when a controller can be built, else the reason.
+    A computed equilibrium (sigma_eq None) is not computed for this: its rule is skipped."""
+    params = _core.Params()
+    for p in PARAMS:
+        v = getattr(scenario, p.name)
+        if v is not None:
+            setattr(params, p.name, v)
+    return _core.validate(params, check_equilibrium=scenario.sigma_eq is not None)
+
+
+def param_vector(scenario: "Scenario", T: ArrayLike | None = None, sigma_eq: ArrayLike | None = None) -> Arr:
+    """The generated model's parameter vector p (packed by the C++ core); ``T`` and
+    ``sigma_eq`` replace the scenario's."""
+    return np.array(_core.pack_params(to_params(scenario, T=T, sigma_eq=sigma_eq)))

@@ -60,6 +60,9 @@ if(NOT SKBUILD)
   install(DIRECTORY cpp/include/tsr_rt DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
   install(FILES cpp/generated/tsr_model.h cpp/generated/tsr_model_layout.h
           DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  # The parameter schema's C and C++ faces, beside the headers that include them.
+  install(FILES cpp/generated/tsr_rt_params.h cpp/generated/tsr_rt_params.hpp
+          DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/tsr_rt)
   install(EXPORT tsr_rtTargets NAMESPACE tsr_rt:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tsr_rt)
   configure_package_config_file(cmake/tsr_rtConfig.cmake.in
     ${CMAKE_CURRENT_BINARY_DIR}/tsr_rtConfig.cmake INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tsr_rt)

@@ -224,13 +224,13 @@ def _with(s: Scenario, name: str, bad: float):
 @pytest.mark.parametrize("bad", BAD_VALUES, ids=["nan", "inf", "-inf"])
 def test_scenario_nonfinite_field_raises_naming_it(paper, name, bad) -> None:
     value = _with(paper, name, bad) if name != "sigma_eq" else np.array([bad, 0.0, 0.0])
-    with pytest.raises(ValueError, match=rf"^Scenario\.{name} must be finite$"):
+    with pytest.raises(ValueError, match=rf"^Scenario\.{name}(\[0\])? must be finite, got -?(nan|inf)$"):
         dataclasses.replace(paper, **{name: value})
 
 
 @pytest.mark.parametrize("bad", [NAN, -INF, 0.0, -1.0], ids=["nan", "-inf", "zero", "negative"])
 def test_scenario_bad_dl_rate_max(paper, bad) -> None:
-    with pytest.raises(ValueError, match=r"^Scenario\.dl_rate_max must be > 0 \(inf = no limit\)"):
+    with pytest.raises(ValueError, match=r"^Scenario\.dl_rate_max must be (> 0|finite or \+inf), got "):
         dataclasses.replace(paper, dl_rate_max=bad)
     dataclasses.replace(paper, dl_rate_max=INF)  # +inf is "no limit"
 
@@ -241,40 +241,40 @@ def _zero_lever_C(s: Scenario) -> np.ndarray:
 
 INCONSISTENT = {
     # name: (field values, regex of the message)
-    "tau_crossed": ({"tau_min": [20.0, -15.0, -15.0]}, r"^Scenario: tau_min .* must be below tau_max"),
-    "tau_equal": ({"tau_max": [15.0, 15.0, -15.0]}, r"^Scenario: tau_min .* must be below tau_max"),
-    "dl_max_zero": ({"dl_max": 0.0}, r"^Scenario\.dl_max must be > 0, got 0\.0"),
-    "dl_max_negative": ({"dl_max": -1.0}, r"^Scenario\.dl_max must be > 0, got -1\.0"),
-    "J_indefinite": ({"J": np.diag([1500.0, -2000.0, 3000.0])}, r"^Scenario\.J must be positive definite"),
-    "J_singular": ({"J": np.diag([1500.0, 0.0, 3000.0])}, r"^Scenario\.J must be positive definite"),
-    "J_zero": ({"J": np.zeros((3, 3))}, r"^Scenario\.J must be positive definite"),
+    "tau_crossed": ({"tau_min": [20.0, -15.0, -15.0]}, r"^Scenario\.tau_min\[0\] = 20 must be <= tau_max\[0\] = 15$"),
+    "tau_crossed_z": ({"tau_max": [15.0, 15.0, -16.0]}, r"^Scenario\.tau_min\[2\] = -15 must be <= tau_max\[2\] = -16$"),
+    "dl_max_negative": ({"dl_max": -1.0}, r"^Scenario\.dl_max must be >= 0, got -1$"),
+    "J_indefinite": ({"J": np.diag([1500.0, -2000.0, 3000.0])}, r"^Scenario\.J must be symmetric positive definite: smallest eigenvalue -2000$"),
+    "J_singular": ({"J": np.diag([1500.0, 0.0, 3000.0])}, r"^Scenario\.J must be symmetric positive definite: smallest eigenvalue 0$"),
+    "J_zero": ({"J": np.zeros((3, 3))}, r"^Scenario\.J must be symmetric positive definite"),
     "J_asymmetric": ({"J": np.array([[1500.0, 10.0, 0], [0, 2000.0, 0], [0, 0, 3000.0]])},
-                     r"^Scenario\.J must be symmetric"),
+                     r"^Scenario\.J must be symmetric positive definite: max \|J - J'\| = 10$"),
     "J_triangle_npd": ({"J": np.array([[1.0, 2.0, 0], [2.0, 1.0, 0], [0, 0, 1.0]])},
-                       r"^Scenario\.J must be positive definite"),
+                       r"^Scenario\.J must be symmetric positive definite: smallest eigenvalue -(1|0\.99+\d*)$"),
     "lever_arm_zero": ({"C": None}, r"^Scenario: the lever arm BN0 = C \+ l0 a is zero"),
     "T_zero": ({"T": [0.0, 0.0, 0.0]}, r"^Scenario\.T must be nonzero"),
     "l0_zero": ({"l0": 0.0}, r"^Scenario\.l0 must be > 0"),
     "l0_negative": ({"l0": -1.7}, r"^Scenario\.l0 must be > 0"),
-    "N_zero": ({"N": 0}, r"^Scenario\.N must be in 1\.\.50, got 0"),
-    "N_51": ({"N": 51}, r"^Scenario\.N must be in 1\.\.50, got 51"),
-    "N_negative": ({"N": -3}, r"^Scenario\.N must be in 1\.\.50, got -3"),
+    "N_zero": ({"N": 0}, r"^Scenario\.N must be >= 1, got 0$"),
+    "N_51": ({"N": 51}, r"^Scenario\.N must be <= 50, got 51$"),
+    "N_negative": ({"N": -3}, r"^Scenario\.N must be >= 1, got -3$"),
     "N_fractional": ({"N": 2.5}, r"^Scenario\.N must be an integer, got 2\.5"),
     "N_string": ({"N": "2"}, r"^Scenario\.N must be an integer, got '2'"),
     "N_bool": ({"N": True}, r"^Scenario\.N must be an integer, got True"),
-    "m_zero": ({"m": 0}, r"^Scenario\.m must be in 1\.\.1000, got 0"),
-    "m_negative": ({"m": -1}, r"^Scenario\.m must be in 1\.\.1000, got -1"),
+    "m_zero": ({"m": 0}, r"^Scenario\.m must be >= 1, got 0$"),
+    "m_negative": ({"m": -1}, r"^Scenario\.m must be >= 1, got -1$"),
+    "m_huge": ({"m": 1001}, r"^Scenario\.m must be <= 1000, got 1001$"),
     "m_fractional": ({"m": 1.5}, r"^Scenario\.m must be an integer, got 1\.5"),
-    "dT_zero": ({"dT": 0.0}, r"^Scenario\.dT must be > 0, got 0\.0"),
-    "dT_negative": ({"dT": -0.1}, r"^Scenario\.dT must be > 0, got -0\.1"),
-    "Q_indefinite": ({"Q": -np.eye(6)}, r"^Scenario\.Q must be symmetric positive semidefinite"),
+    "dT_zero": ({"dT": 0.0}, r"^Scenario\.dT must be > 0, got 0$"),
+    "dT_negative": ({"dT": -0.1}, r"^Scenario\.dT must be > 0, got -0\.1$"),
+    "Q_indefinite": ({"Q": -np.eye(6)}, r"^Scenario\.Q must be symmetric positive semidefinite: smallest eigenvalue -1$"),
     "Q_asymmetric": ({"Q": np.eye(6) + np.eye(6, k=1)}, r"^Scenario\.Q must be symmetric positive semidefinite"),
     "R_l_zero": ({"R_l": 0.0}, r"^Scenario\.R_l must be > 0"),
     "R_tau_singular": ({"R_tau": np.zeros((3, 3))}, r"^Scenario\.R_tau must be symmetric positive definite"),
     "S_l_negative": ({"S_l": -1.0}, r"^Scenario\.S_l must be >= 0"),
     "S_tau_indefinite": ({"S_tau": -np.eye(3)}, r"^Scenario\.S_tau must be symmetric positive semidefinite"),
-    "terminal_weight_negative": ({"terminal_weight": -1.0}, r"^Scenario\.terminal_weight and terminal_soft"),
-    "terminal_soft_negative": ({"terminal_soft": -1.0}, r"^Scenario\.terminal_weight and terminal_soft"),
+    "terminal_weight_negative": ({"terminal_weight": -1.0}, r"^Scenario\.terminal_weight must be >= 0, got -1$"),
+    "terminal_soft_negative": ({"terminal_soft": -1.0}, r"^Scenario\.terminal_soft must be >= 0, got -1$"),
     "J_shape": ({"J": np.eye(2)}, r"^Scenario\.J must have shape \(3, 3\), got \(2, 2\)"),
     "C_shape": ({"C": [1.0, 2.0]}, r"^Scenario\.C must have shape \(3,\), got \(2,\)"),
     "T_column": ({"T": np.zeros((3, 1))}, r"^Scenario\.T must have shape \(3,\), got \(3, 1\)"),
@@ -395,60 +395,67 @@ def test_c_api_huge_finite_sigma_is_valid(sigma) -> None:
 _PAPER = Scenario.paper()
 _LEVER0 = (-_PAPER.l0 * tm_axis(_PAPER.alpha, _PAPER.beta)).tolist()
 _E6 = np.eye(6).ravel().tolist()
-MSG = r"^invalid parameters: tsr_rt::Controller: "
+MSG = r"^invalid parameters: "
 C_BAD_PARAMS = {
-    "N_0": ({"N": 0}, r"N must be in 1\.\.50, got 0"),
-    "N_51": ({"N": 51}, r"N must be in 1\.\.50, got 51"),
-    "N_-1": ({"N": -1}, r"N must be in 1\.\.50, got -1"),
-    "m_0": ({"m": 0}, r"m \(RK4 substeps\) must be in 1\.\.1000, got 0"),
-    "m_-3": ({"m": -3}, r"m \(RK4 substeps\) must be in 1\.\.1000, got -3"),
-    "dT_0": ({"dT": 0.0}, r"dT must be finite and > 0"),
-    "dT_-0.1": ({"dT": -0.1}, r"dT must be finite and > 0"),
-    "dT_nan": ({"dT": NAN}, r"dT must be finite and > 0"),
-    "dT_inf": ({"dT": INF}, r"dT must be finite and > 0"),
-    "l0_0": ({"l0": 0.0}, r"l0 must be > 0"),
-    "l0_-1": ({"l0": -1.0}, r"l0 must be > 0"),
-    "l0_nan": ({"l0": NAN}, r"l0 must be finite"),
-    "J_indefinite": ({"J": [1.0, 0, 0, 0, -1.0, 0, 0, 0, 1.0]}, r"J must be positive definite"),
-    "J_singular": ({"J": [1.0, 0, 0, 0, 0.0, 0, 0, 0, 1.0]}, r"J must be positive definite"),
-    "J_asymmetric": ({"J": [1500.0, 1.0, 0, 0, 2000.0, 0, 0, 0, 3000.0]}, r"J must be symmetric"),
-    "J_nan": ({"J": [NAN, 0, 0, 0, 1.0, 0, 0, 0, 1.0]}, r"J must be finite"),
-    "J_inf": ({"J": [INF, 0, 0, 0, 1.0, 0, 0, 0, 1.0]}, r"J must be finite"),
-    "C_nan": ({"C": [NAN, 0.0, 0.0]}, r"C must be finite"),
-    "lever_arm_zero": ({"C": _LEVER0}, r"the lever arm BN0 = C \+ l0 a must be nonzero"),
-    "T_nan": ({"T": [0.0, NAN, 0.0]}, r"T must be finite"),
-    "T_inf": ({"T": [0.0, INF, 0.0]}, r"T must be finite"),
-    "sigma_eq_nan": ({"sigma_eq": [NAN, 0.0, 0.0]}, r"sigma_eq must be finite"),
-    "alpha_inf": ({"alpha": INF}, r"alpha and beta must be finite"),
-    "beta_nan": ({"beta": NAN}, r"alpha and beta must be finite"),
-    "Q_nan": ({"Q": [NAN] + [0.0] * 35}, r"weights must be finite"),
-    "Q_asymmetric": ({"Q": (np.eye(6) + np.eye(6, k=1)).ravel().tolist()}, r"Q must be symmetric"),
-    "Q_indefinite": ({"Q": (-np.eye(6)).ravel().tolist()}, r"Q must be positive semidefinite"),
-    "R_l_0": ({"R_l": 0.0}, r"R \(blockdiag\(R_l, R_tau\)\) must be positive definite"),
-    "R_l_-1": ({"R_l": -1.0}, r"R \(blockdiag\(R_l, R_tau\)\) must be positive definite"),
-    "R_l_nan": ({"R_l": NAN}, r"weights must be finite"),
-    "R_tau_singular": ({"R_tau": [0.0] * 9}, r"R \(blockdiag\(R_l, R_tau\)\) must be positive definite"),
-    "R_tau_nan": ({"R_tau": [NAN] + [0.0] * 8}, r"weights must be finite"),
-    "S_l_-1": ({"S_l": -1.0}, r"S must be positive semidefinite"),
-    "S_l_nan": ({"S_l": NAN}, r"S must be finite and symmetric"),
-    "S_tau_nan": ({"S_tau": [NAN] + [0.0] * 8}, r"S must be finite and symmetric"),
-    "S_tau_indefinite": ({"S_tau": (-np.eye(3)).ravel().tolist()}, r"S must be positive semidefinite"),
-    "dl_max_-1": ({"dl_max": -1.0}, r"the dl bounds are crossed \(dl_max must be >= 0\)"),
-    "dl_max_nan": ({"dl_max": NAN}, r"control bounds must be finite"),
-    "dl_max_inf": ({"dl_max": INF}, r"control bounds must be finite"),
-    "tau_crossed": ({"tau_min": [20.0, -15.0, -15.0]}, r"tau_min must be <= tau_max"),
-    "tau_max_nan": ({"tau_max": [NAN, 15.0, 15.0]}, r"control bounds must be finite"),
-    "tau_min_-inf": ({"tau_min": [-INF, -15.0, -15.0]}, r"control bounds must be finite"),
-    "terminal_weight_-1": ({"terminal_weight": -1.0}, r"terminal_weight and terminal_soft must be finite and >= 0"),
-    "terminal_weight_nan": ({"terminal_weight": NAN}, r"terminal_weight and terminal_soft must be finite and >= 0"),
-    "terminal_soft_-1": ({"terminal_soft": -1.0}, r"terminal_weight and terminal_soft must be finite and >= 0"),
-    "terminal_soft_nan": ({"terminal_soft": NAN}, r"terminal_weight and terminal_soft must be finite and >= 0"),
-    "dl_rate_max_0": ({"dl_rate_max": 0.0}, r"dl_rate_max must be > 0 \(infinity = no limit\)"),
-    "dl_rate_max_-1": ({"dl_rate_max": -1.0}, r"dl_rate_max must be > 0"),
-    "dl_rate_max_nan": ({"dl_rate_max": NAN}, r"dl_rate_max must be > 0"),
-    "dl_rate_max_-inf": ({"dl_rate_max": -INF}, r"dl_rate_max must be > 0"),
-    "max_sqp_iter_0": ({"max_sqp_iter": 0}, r"iteration caps must be >= 1"),
-    "qp_max_iter_0": ({"qp_max_iter": 0}, r"iteration caps must be >= 1"),
+    "N_0": ({"N": 0}, r"N must be >= 1, got 0$"),
+    "N_51": ({"N": 51}, r"N must be <= 50, got 51$"),
+    "N_-1": ({"N": -1}, r"N must be >= 1, got -1$"),
+    "m_0": ({"m": 0}, r"m must be >= 1, got 0$"),
+    "m_-3": ({"m": -3}, r"m must be >= 1, got -3$"),
+    "m_1001": ({"m": 1001}, r"m must be <= 1000, got 1001$"),
+    "dT_0": ({"dT": 0.0}, r"dT must be > 0, got 0$"),
+    "dT_-0.1": ({"dT": -0.1}, r"dT must be > 0, got -0\.1$"),
+    "dT_nan": ({"dT": NAN}, r"dT must be finite, got nan$"),
+    "dT_inf": ({"dT": INF}, r"dT must be finite, got inf$"),
+    "l0_0": ({"l0": 0.0}, r"l0 must be > 0, got 0$"),
+    "l0_-1": ({"l0": -1.0}, r"l0 must be > 0, got -1$"),
+    "l0_nan": ({"l0": NAN}, r"l0 must be finite, got nan$"),
+    "J_indefinite": ({"J": [1.0, 0, 0, 0, -1.0, 0, 0, 0, 1.0]}, r"J must be symmetric positive definite: smallest eigenvalue -1$"),
+    "J_singular": ({"J": [1.0, 0, 0, 0, 0.0, 0, 0, 0, 1.0]}, r"J must be symmetric positive definite: smallest eigenvalue 0$"),
+    "J_asymmetric": ({"J": [1500.0, 1.0, 0, 0, 2000.0, 0, 0, 0, 3000.0]}, r"J must be symmetric positive definite: max \|J - J'\| = 1$"),
+    "J_nan": ({"J": [NAN, 0, 0, 0, 1.0, 0, 0, 0, 1.0]}, r"J\[0\] must be finite, got nan$"),
+    "J_inf": ({"J": [1.0, 0, 0, 0, 1.0, INF, 0, 0, 1.0]}, r"J\[5\] must be finite, got inf$"),
+    "C_nan": ({"C": [NAN, 0.0, 0.0]}, r"C\[0\] must be finite, got nan$"),
+    "lever_arm_zero": ({"C": _LEVER0}, r"the lever arm BN0 = C \+ l0 a is zero$"),
+    "T_nan": ({"T": [0.0, NAN, 0.0]}, r"T\[1\] must be finite, got nan$"),
+    "T_inf": ({"T": [0.0, INF, 0.0]}, r"T\[1\] must be finite, got inf$"),
+    "sigma_eq_nan": ({"sigma_eq": [NAN, 0.0, 0.0]}, r"sigma_eq\[0\] must be finite, got nan$"),
+    "sigma_eq_huge": ({"sigma_eq": [1e154, 0.0, 0.0]}, r"sigma_eq \[1e\+154, 0, 0\] is not an equilibrium"),
+    "sigma_eq_off": ({"sigma_eq": [0.0, 0.0, 0.0]}, r"sigma_eq \[0, 0, 0\] is not an equilibrium of this geometry: "
+                     r"residual tension torque \|BN0 x R\(sigma_eq\) T\| = \d+(\.\d+)? N m, above "),
+    "alpha_inf": ({"alpha": INF}, r"alpha must be finite, got inf$"),
+    "beta_nan": ({"beta": NAN}, r"beta must be finite, got nan$"),
+    "Q_nan": ({"Q": [NAN] + [0.0] * 35}, r"Q\[0\] must be finite, got nan$"),
+    "Q_asymmetric": ({"Q": (np.eye(6) + np.eye(6, k=1)).ravel().tolist()}, r"Q must be symmetric positive semidefinite: max"),
+    "Q_indefinite": ({"Q": (-np.eye(6)).ravel().tolist()}, r"Q must be symmetric positive semidefinite: smallest eigenvalue -1$"),
+    "R_l_0": ({"R_l": 0.0}, r"R_l must be > 0, got 0$"),
+    "R_l_-1": ({"R_l": -1.0}, r"R_l must be > 0, got -1$"),
+    "R_l_nan": ({"R_l": NAN}, r"R_l must be finite, got nan$"),
+    "R_tau_singular": ({"R_tau": [0.0] * 9}, r"R_tau must be symmetric positive definite: smallest eigenvalue 0$"),
+    "R_tau_nan": ({"R_tau": [NAN] + [0.0] * 8}, r"R_tau\[0\] must be finite, got nan$"),
+    "S_l_-1": ({"S_l": -1.0}, r"S_l must be >= 0, got -1$"),
+    "S_l_nan": ({"S_l": NAN}, r"S_l must be finite, got nan$"),
+    "S_tau_nan": ({"S_tau": [NAN] + [0.0] * 8}, r"S_tau\[0\] must be finite, got nan$"),
+    "S_tau_indefinite": ({"S_tau": (-np.eye(3)).ravel().tolist()}, r"S_tau must be symmetric positive semidefinite: smallest eigenvalue -1$"),
+    "dl_max_-1": ({"dl_max": -1.0}, r"dl_max must be >= 0, got -1$"),
+    "dl_max_nan": ({"dl_max": NAN}, r"dl_max must be finite, got nan$"),
+    "dl_max_inf": ({"dl_max": INF}, r"dl_max must be finite, got inf$"),
+    "tau_crossed": ({"tau_min": [20.0, -15.0, -15.0]}, r"tau_min\[0\] = 20 must be <= tau_max\[0\] = 15$"),
+    "tau_max_nan": ({"tau_max": [NAN, 15.0, 15.0]}, r"tau_max\[0\] must be finite, got nan$"),
+    "tau_min_-inf": ({"tau_min": [-INF, -15.0, -15.0]}, r"tau_min\[0\] must be finite, got -inf$"),
+    "terminal_weight_-1": ({"terminal_weight": -1.0}, r"terminal_weight must be >= 0, got -1$"),
+    "terminal_weight_nan": ({"terminal_weight": NAN}, r"terminal_weight must be finite, got nan$"),
+    "terminal_soft_-1": ({"terminal_soft": -1.0}, r"terminal_soft must be >= 0, got -1$"),
+    "terminal_soft_nan": ({"terminal_soft": NAN}, r"terminal_soft must be finite, got nan$"),
+    "dl_rate_max_0": ({"dl_rate_max": 0.0}, r"dl_rate_max must be > 0, got 0$"),
+    "dl_rate_max_-1": ({"dl_rate_max": -1.0}, r"dl_rate_max must be > 0, got -1$"),
+    "dl_rate_max_nan": ({"dl_rate_max": NAN}, r"dl_rate_max must be finite or \+inf, got nan$"),
+    "dl_rate_max_-inf": ({"dl_rate_max": -INF}, r"dl_rate_max must be finite or \+inf, got -inf$"),
+    "max_sqp_iter_0": ({"max_sqp_iter": 0}, r"max_sqp_iter must be >= 1, got 0$"),
+    "qp_max_iter_0": ({"qp_max_iter": 0}, r"qp_max_iter must be >= 1, got 0$"),
+    "sqp_tol_-1": ({"sqp_tol": -1.0}, r"sqp_tol must be >= 0, got -1$"),
+    "slack_tension_nan": ({"slack_tension": NAN}, r"slack_tension must be finite, got nan$"),
+    "max_measured_rate_0": ({"max_measured_rate": 0.0}, r"max_measured_rate must be > 0, got 0$"),
 }
 
 
@@ -477,7 +484,7 @@ def test_c_api_create_rejects_infinite_terminal_weights(field) -> None:
 
 
 def test_c_api_rejects_infinite_terminal_weight() -> None:
-    with pytest.raises(ValueError, match="terminal_weight and terminal_soft must be finite"):
+    with pytest.raises(ValueError, match=r"terminal_weight must be finite, got inf$"):
         _core.CApiController({"terminal_weight": INF})
 
 
@@ -491,4 +498,4 @@ def test_c_api_create_message_is_the_status_text_and_the_reason() -> None:
         _core.CApiController({"N": 0})
     head, _, reason = str(e.value).partition(": ")
     assert head == "invalid parameters"  # tsr_rt_status_string(TSR_RT_INVALID_PARAMS)
-    assert reason == "tsr_rt::Controller: N must be in 1..50, got 0"  # what tsr_rt_create wrote
+    assert reason == "N must be >= 1, got 0"  # what tsr_rt_create wrote

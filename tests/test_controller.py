@@ -269,7 +269,7 @@ BAD_FIELDS = [
     {"R_l": 0.0}, {"R_tau": np.diag([1e-3, 0.0, 1e-3])}, {"R_tau": np.ones((3, 3))},
     {"Q": -np.eye(6)}, {"Q": np.eye(5)}, {"J": np.array([[1.0, 2.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])},
     {"J": np.diag([1.0, -1.0, 1.0])}, {"J": np.diag([1.0, np.inf, 1.0])},
-    {"tau_min": np.full(3, 15.0)}, {"tau_max": np.array([15.0, -20.0, 15.0])}, {"dl_max": 0.0},
+    {"tau_min": np.full(3, 16.0)}, {"tau_max": np.array([15.0, -20.0, 15.0])}, {"dl_max": -0.1},
     {"l0": 0.0}, {"T": np.zeros(3)}, {"C": np.zeros(2)}, {"terminal_weight": -1.0},
     {"terminal_soft": -1.0}, {"alpha": np.nan}, {"sigma_eq": np.array([0.0, np.nan, 0.0])},
     {"sigma_eq": np.zeros(4)},

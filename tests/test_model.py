@@ -5,7 +5,7 @@ References, never the code under test:
     m-substep RK4 with symbolic Jacobians), and the CasADi ``ode``;
   * the plain-numpy model ``tsr_rt.reference`` (error_ode, rk4_step);
   * central finite differences of ``_core.step`` for the Jacobians.
-The parameter vector p is packed here from ``codegen.layout`` (not by Scenario.param_vector,
+The parameter vector p is packed here from ``codegen.layout`` (not by tsr_rt.core_params.param_vector,
 which is checked separately against this packing).
 
 All draws use fixed seeds. Error measure: |a - b|_inf <= tol * max(1, |b|_inf).
@@ -26,6 +26,7 @@ core = pytest.importorskip("tsr_rt._core")
 from codegen import layout  # noqa: E402
 from codegen import model as cgm  # noqa: E402
 from tsr_rt import reference  # noqa: E402
+from tsr_rt.core_params import param_vector  # noqa: E402
 from tsr_rt.scenario import Scenario  # noqa: E402
 
 from rotations import tension_for  # noqa: E402
@@ -94,7 +95,7 @@ def _draw_point(rng: np.random.Generator, i: int) -> dict:
 
 
 def pack(pt: dict) -> np.ndarray:
-    """Parameter vector from codegen.layout (independent of Scenario.param_vector)."""
+    """Parameter vector from codegen.layout (independent of core_params.param_vector)."""
     J = pt["J"]
     vals = {
         "J": [J[0, 0], J[1, 1], J[2, 2], J[0, 1], J[0, 2], J[1, 2]],
@@ -195,12 +196,12 @@ def test_layout_matches_core():
     assert core.PARAM_LAYOUT == ",".join(f"{n}:{s}" for n, s in layout.PARAMS)
 
 
-def test_scenario_param_vector_matches_layout(data):
+def test_param_vector_matches_layout(data):
     for pt in data["pts"][:50]:
         s = scenario_of(pt)
-        np.testing.assert_array_equal(s.param_vector(), pack(pt))
+        np.testing.assert_array_equal(param_vector(s), pack(pt))
         T2 = np.array([1.0, -2.0, 3.0])
-        np.testing.assert_array_equal(s.param_vector(T=T2), pack({**pt, "T": T2}))
+        np.testing.assert_array_equal(param_vector(s, T=T2), pack({**pt, "T": T2}))
 
 
 # --------------------------------------------------------------------------------------

@@ -44,7 +44,7 @@ from hypothesis.stateful import (RuleBasedStateMachine, initialize, invariant, p
                                  run_state_machine_as_test)
 
 from tsr_rt import Controller, Scenario, _core, mrp
-from tsr_rt.controller import make_config
+from tsr_rt.core_params import param_vector, to_params
 from tsr_rt.geometry import lever_arm
 
 from rotations import tension_for, with_equilibrium
@@ -381,7 +381,7 @@ def test_paper_scenario_closed_loop_with_disturbances() -> None:
             seq = mrp.shortest(py.sigma_eq)
             x = np.concatenate([mrp.shortest(mrp.relative(mrp.shortest(sig_true), seq)), w_true])
             Tp = T if np.linalg.norm(T) > 0 else np.array(s.T) * 1e-12
-            x = np.array(_core.step(x, u, s.param_vector(T=np.asarray(Tp, dtype=float), sigma_eq=seq)))
+            x = np.array(_core.step(x, u, param_vector(s, T=np.asarray(Tp, dtype=float), sigma_eq=seq)))
             assert np.all(np.isfinite(x))
             sig_true, w_true = mrp.shortest(mrp.compose(mrp.shortest(x[:3]), seq)), x[3:]
 
@@ -682,12 +682,13 @@ _B6 = dict(
 
 
 def test_terminal_riccati_accepts_a_solvable_dare() -> None:
-    """This sigma_eq is not an equilibrium of this T (it was drawn before a Scenario had to
-    hold one); the C++ controller takes any sigma_eq, so the case is built on its config."""
+    """The case's DARE is solved at its equilibrium. Its drawn sigma_eq is not an equilibrium
+    of this T (it was drawn before parameters had to hold one): the validator, in C++, now
+    refuses it by its residual torque, through the C++ controller as through Scenario."""
     s = dataclasses.replace(Scenario.paper(), **{**_B6, "sigma_eq": None})
-    cfg = make_config(s)
-    cfg.p = s.param_vector(sigma_eq=np.array(_B6["sigma_eq"]))
-    _core.Controller(cfg)
+    _core.Controller(to_params(s))
+    with pytest.raises(ValueError, match=r"sigma_eq .* is not an equilibrium .* residual tension torque"):
+        _core.Controller(to_params(s, sigma_eq=np.array(_B6["sigma_eq"])))
 
 
 # --- the report ----------------------------------------------------------------------------------

@@ -239,7 +239,7 @@ def test_from_toml_invalid_value(tmp_path):
 @pytest.mark.parametrize("kw, field", [
     (dict(tau_min=[-15.0, 20.0, -15.0]), "tau_min"),             # crossed on one axis
     (dict(tau_max=[15.0, 15.0, -16.0]), "tau_max"),
-    (dict(tau_min=[15.0, -15.0, -15.0]), "tau_min"),              # equal: empty interval
+    (dict(tau_min=[15.5, -15.0, -15.0]), "tau_min"),              # crossed
     (dict(J=np.diag([1500.0, -1.0, 3000.0])), "J"),               # not PD
     (dict(J=np.array([[1.0, 2.0, 0], [2.0, 1.0, 0], [0, 0, 1.0]])), "J"),  # symmetric, indefinite
     (dict(J=np.zeros((3, 3))), "J"),
@@ -255,7 +255,7 @@ def test_from_toml_invalid_value(tmp_path):
     (dict(m=2.5), "m"),
     (dict(N=1.5), "N"),
     (dict(m=True), "m"),
-    (dict(dl_max=0.0), "dl_max"),
+    (dict(dl_max=-0.5), "dl_max"),
     (dict(dT=0.0), "dT"),
     (dict(dT=-0.1), "dT"),
     (dict(R_l=0.0), "R_l"),

@@ -39,6 +39,16 @@ py::tuple info_tuple(const StepInfo& i) {
                         i.relinearized, i.clipped, i.slack, Vec6(i.x));
 }
 
+// One tsr_rt_params field from a Python value: a number, or a flat (row-major) list.
+void assign_c(const char*, const py::handle& v, double& dst) { dst = v.cast<double>(); }
+void assign_c(const char*, const py::handle& v, int& dst) { dst = v.cast<int>(); }
+template <std::size_t n>
+void assign_c(const char* name, const py::handle& v, double (&dst)[n]) {
+  const auto values = v.cast<std::vector<double>>();
+  if (values.size() != n) throw std::invalid_argument(std::string(name) + ": wrong size");
+  std::copy(values.begin(), values.end(), dst);
+}
+
 // The Python API raises on non-finite measurements rather than taking the C++ safe path.
 void require_finite(const char* name, const Vec3& v) {
   if (!v.allFinite()) throw py::value_error(std::string(name) + " must be finite");
@@ -192,16 +202,28 @@ PYBIND11_MODULE(_core, mod) {
     ~CApi() { tsr_rt_destroy(c); }
   };
   py::class_<CApi>(mod, "CApiController")
-      .def(py::init([](const Params& params) {
+      .def(py::init([](const py::dict& fields) {
+             // Straight into the C struct by field name (row-major lists), not through Params,
+             // so a slip in either conversion shows against the Python binding.
              tsr_rt_params p;
-             to_c_params(params, &p);
+             tsr_rt_params_init(&p);
+             std::size_t used = 0;
+#define TSR_RT_C_FIELD(name, index) \
+  if (fields.contains(#name)) {     \
+    assign_c(#name, fields[#name], p.name); \
+    ++used;                         \
+  }
+             TSR_RT_PARAMS_FIELDS(TSR_RT_C_FIELD)
+#undef TSR_RT_C_FIELD
+             if (used != fields.size()) throw std::invalid_argument("unknown tsr_rt_params field(s)");
              auto h = std::make_unique<CApi>();
              char msg[512];
              const tsr_rt_status st = tsr_rt_create(&p, &h->c, msg, static_cast<int>(sizeof msg));
              if (st != TSR_RT_OK) throw std::invalid_argument(std::string(tsr_rt_status_string(st)) + ": " + msg);
              return h;
-           }), py::arg("params") = Params{},
-           "A controller made through the C API (tsr_rt_params from params, field by field).")
+           }), py::arg("fields") = py::dict(),
+           "A controller made through the C API from tsr_rt_params fields (row-major lists); "
+           "missing fields keep their tsr_rt_params_init values.")
       .def("step", [](CApi& h, const Vec3& s, const Vec3& w) {
         double u[4];
         tsr_rt_info info;

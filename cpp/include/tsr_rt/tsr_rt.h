@@ -22,7 +22,7 @@ typedef enum tsr_rt_status {
   TSR_RT_QP_ITERATION_LIMIT = 1,    /* QP stopped at its cap; u is the in-bounds clipped iterate */
   TSR_RT_QP_INFEASIBLE = 2,         /* QP infeasible (not expected with box bounds); u = held plan */
   TSR_RT_QP_NUMERICAL_FAILURE = 3,  /* QP failed numerically; u = held plan, in bounds */
-  TSR_RT_INVALID_MEASUREMENT = 4,   /* non-finite sigma/omega or |omega| > 10 rad/s; u = hold dl,
+  TSR_RT_INVALID_MEASUREMENT = 4,   /* non-finite sigma/omega or |omega| > p.max_measured_rate; u = hold dl,
                                        zero thrust (in bounds); the next good one recovers */
   TSR_RT_NOT_CONVERGED = 5,         /* max_sqp_iter > 1 and the SQP did not converge; u in bounds */
   TSR_RT_INVALID_ARGUMENT = 100,    /* null pointer or non-finite argument; nothing changed */
@@ -67,7 +67,8 @@ tsr_rt_status tsr_rt_prepare(tsr_rt_controller* c, tsr_rt_info* info);
 /* Forget the plan; u_prev (may be NULL for zero) is the control applied before the next step. */
 tsr_rt_status tsr_rt_reset(tsr_rt_controller* c, const double u_prev[4]);
 /* New tension measurement (LVLH); the next feedback re-linearises. Its direction moves the
- * equilibrium to the nearest one of the new direction; below 1 N the tether counts as slack. */
+ * equilibrium to the nearest one of the new direction (p.follow_tension); below p.slack_tension
+ * the tether counts as slack. */
 tsr_rt_status tsr_rt_set_tension(tsr_rt_controller* c, const double T[3]);
 
 /* Text of a status; takes int so that any value a caller passes is defined ("unknown status"). */

@@ -370,3 +370,22 @@ def test_feedback_prepare_equals_step(paper):
             assert np.array_equal(a.x, b.x)
         # Only the first step has no prediction to use.
         assert i1[0].relinearized and not any(i.relinearized for i in i1[1:])
+
+
+def test_cold_qp_gives_the_warm_controls_with_more_iterations(paper) -> None:
+    """qp_warm_start = false solves every QP from an empty active set: the controls are those
+    of the warm-started solver (same optimum), and the warm start saves active-set changes."""
+    s = dataclasses.replace(Scenario.recommended(), N=10)
+    warm, cold = Controller(s), Controller(s, qp_warm_start=False)
+    plant = Plant(s)
+    sig, w = np.array([0.2, -0.1, 0.15]), np.array([0.05, -0.04, 0.03])
+    it_warm = it_cold = 0
+    for _ in range(150):
+        u, info = warm.step(sig, w)
+        u_cold, info_cold = cold.step(sig, w)
+        assert info.status == info_cold.status == 0
+        np.testing.assert_allclose(u_cold, u, rtol=0, atol=1e-9)
+        it_warm, it_cold = it_warm + info.qp_iterations, it_cold + info_cold.qp_iterations
+        sig, w = plant.advance(sig, w, u)
+    print(f"QP active-set changes over 150 steps: warm {it_warm}, cold {it_cold}")
+    assert it_cold > it_warm

@@ -9,7 +9,7 @@
 #define TSR_RT_SYMMETRY_TOL 1e-12
 /* Fingerprint of the field list below: tsr_rt_params_init writes it into `layout`, and
  * tsr_rt_create refuses parameters whose layout or struct_size differ from the library's. */
-#define TSR_RT_PARAMS_LAYOUT 0x6f338522u
+#define TSR_RT_PARAMS_LAYOUT 0xbc8a58beu
 
 /* Every parameter of the problem, SI units and radians; matrices are row-major.
  * Fill it with tsr_rt_params_init (the paper's scenario), then change what differs. */
@@ -47,6 +47,7 @@ typedef struct tsr_rt_params {
   int max_sqp_iter;      /* SQP iterations per step; 1 = real-time iteration; >= 1 */
   double sqp_tol;        /* with max_sqp_iter > 1: stop when max |du| is below this; >= 0 */
   int qp_max_iter;       /* cap on QP active-set changes per solve; >= 1 */
+  int qp_warm_start;     /* start each QP from the last active set, shifted one stage; false solves every QP cold */
   double relinearize_threshold; /* max |sigma_e - predicted| before feedback re-linearises at the measurement; >= 0 */
   /* measurements */
   double slack_tension;  /* [N] below this |T| the tether counts as slack: the equilibrium is held, thrusters only; >= 0 */

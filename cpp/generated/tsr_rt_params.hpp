@@ -70,6 +70,8 @@ struct Params {
   double sqp_tol = 1e-10;
   // cap on QP active-set changes per solve
   int qp_max_iter = 500;
+  // start each QP from the last active set, shifted one stage; false solves every QP cold
+  bool qp_warm_start = true;
   // max |sigma_e - predicted| before feedback re-linearises at the measurement
   double relinearize_threshold = 0.25;
   // [N] below this |T| the tether counts as slack: the equilibrium is held, thrusters only
@@ -123,12 +125,13 @@ inline constexpr ParamSpec kParamSpecs[] = {
     {"max_sqp_iter", "", ParamKind::kInt, 1, 1, 1.0, false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
     {"sqp_tol", "", ParamKind::kReal, 1, 1, 0.0, false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
     {"qp_max_iter", "", ParamKind::kInt, 1, 1, 1.0, false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
+    {"qp_warm_start", "", ParamKind::kBool, 1, 1, -std::numeric_limits<double>::infinity(), false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
     {"relinearize_threshold", "", ParamKind::kReal, 1, 1, 0.0, false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
     {"slack_tension", "N", ParamKind::kReal, 1, 1, 0.0, false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
     {"follow_tension", "", ParamKind::kBool, 1, 1, -std::numeric_limits<double>::infinity(), false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
     {"max_measured_rate", "rad/s", ParamKind::kReal, 1, 1, 0.0, true, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
 };
-inline constexpr int kNumParams = 30;
+inline constexpr int kNumParams = 31;
 
 }  // namespace tsr_rt
 
@@ -160,7 +163,8 @@ inline constexpr int kNumParams = 30;
   X(max_sqp_iter, 23) \
   X(sqp_tol, 24) \
   X(qp_max_iter, 25) \
-  X(relinearize_threshold, 26) \
-  X(slack_tension, 27) \
-  X(follow_tension, 28) \
-  X(max_measured_rate, 29)
+  X(qp_warm_start, 26) \
+  X(relinearize_threshold, 27) \
+  X(slack_tension, 28) \
+  X(follow_tension, 29) \
+  X(max_measured_rate, 30)

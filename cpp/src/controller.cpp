@@ -344,7 +344,8 @@ Status Controller::feedback(const Vec3& sigma, const Vec3& omega, Vec4& u, StepI
   const int n = n_;
   Status status = Status::kOk;
   // The plan moved one stage since the last solve: so does its active set.
-  if (have_last_) qp_.shift_warm_start(kNu, rows_ > 0 ? 1 : 0);
+  const bool warm = p_.qp_warm_start;
+  if (have_last_ && warm) qp_.shift_warm_start(kNu, rows_ > 0 ? 1 : 0);
   for (int it = 0; it < p_.max_sqp_iter; ++it) {
     const Vec6 dx0 = x0 - xbar_[0];
     Eigen::Map<const Eigen::MatrixXd> M(M_.data(), n, kNx);
@@ -353,8 +354,8 @@ Status Controller::feedback(const Vec3& sigma, const Vec3& omega, Vec4& u, StepI
     g.noalias() += M * dx0;
     const QpStatus qs =
         rows_ > 0 ? qp_.solve(rows_, g_.data(), lb_.data(), ub_.data(), Arows_.data(), lbA_.data(),
-                              ubA_.data(), dz_.data(), true)
-                  : qp_.solve(0, g_.data(), lb_.data(), ub_.data(), nullptr, nullptr, nullptr, dz_.data(), true);
+                              ubA_.data(), dz_.data(), warm)
+                  : qp_.solve(0, g_.data(), lb_.data(), ub_.data(), nullptr, nullptr, nullptr, dz_.data(), warm);
     info.qp_status = qs;
     info.cost = std::numeric_limits<double>::quiet_NaN();  // no prediction unless optimal
     info.qp_iterations += qp_.iterations();

@@ -130,7 +130,7 @@ class AcadosRti:
         env = setup()
         import casadi as ca
 
-        from tsr_rt import mrp
+        from tsr_rt import rotations
 
         M = _model_module()
         s = scenario
@@ -220,7 +220,7 @@ class AcadosRti:
         self.cached = cached
         log(f"  acados {name}: {'loaded from cache' if cached else 'generated and compiled'} in {self.build_s:.1f} s")
         self._sigma_eq = mrp.shortest(s.equilibrium_mrp())
-        self._mrp = mrp
+        self._rot = rotations
         self._umin = np.asarray(s.u_min, dtype=float)
         self._umax = np.asarray(s.u_max, dtype=float)
         self.qp_solver_cond_N = getattr(o, "qp_solver_cond_N", N)
@@ -231,7 +231,7 @@ class AcadosRti:
         self._cold = True
 
     def error_state(self, sigma, omega) -> np.ndarray:
-        m = self._mrp
+        m = self._rot
         se = m.shortest(m.relative(m.shortest(np.asarray(sigma, float)), self._sigma_eq))
         return np.concatenate([se, np.asarray(omega, float)])
 

@@ -39,9 +39,9 @@ def _scen(N: int):
 
 
 def _err_state(s, sig, w):
-    from tsr_rt import mrp
-    seq = mrp.shortest(s.equilibrium_mrp())
-    return np.concatenate([mrp.shortest(mrp.relative(mrp.shortest(sig), seq)), w])
+    from tsr_rt import rotations as rot
+    seq = rot.shortest(s.equilibrium_mrp())
+    return np.concatenate([rot.shortest(rot.relative(rot.shortest(sig), seq)), w])
 
 
 def _ratio_stats(r: np.ndarray) -> dict[str, float]:
@@ -54,7 +54,7 @@ def tsr_own_run(N: int, sig0, w0, steps: int, qp_reps: int = 0) -> dict[str, Any
     DenseQp and daqp (b)."""
     import tsr_rt
     from tsr_rt import _core
-    from tsr_rt.plant import Plant
+    from tsr_rt.sim.plant import Plant
 
     s = _scen(N)
     ctrl = tsr_rt.Controller(s)
@@ -106,7 +106,7 @@ def shadow_run(peer, N: int, sig0, w0, steps: int, peer_times) -> dict[str, Any]
     """``peer`` drives the plant; a tsr_rt Controller of horizon N is stepped on every state.
     ``peer_times(info, wall) -> dict`` extracts the peer's times [s] of one step."""
     import tsr_rt
-    from tsr_rt.plant import Plant
+    from tsr_rt.sim.plant import Plant
 
     s = _scen(N)
     shadow = tsr_rt.Controller(s)

@@ -31,9 +31,9 @@ How a candidate is measured and scored
 Every candidate and the paper-exact preset run the closed loop (``tsr_rt.simulate``, the C++
 SQP-RTI controller on the independent Python plant) for ``--duration`` s (300) from the same
 initial conditions: the paper's (at rest, LVLH-aligned, NOTES.md) plus ``--cases`` (20) random
-ones (``tsr_rt.compare.random_initial_conditions``: uniform random attitudes, rates of random
+ones (``tsr_rt.studies.compare.random_initial_conditions``: uniform random attitudes, rates of random
 direction and magnitude uniform up to 5 deg/s, fixed seed). The metrics are those of
-``tsr_rt.compare``; a run that has not settled (|x| < 1e-2 and stays) by the end counts as
+``tsr_rt.studies.compare``; a run that has not settled (|x| < 1e-2 and stays) by the end counts as
 settling time = duration, i.e. no better than the slowest possible settled run. (With 300 s the
 paper-exact formulation settles from all 21 initial conditions of the default seed; its
 slowest takes 293 s.)
@@ -71,7 +71,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from tsr_rt import Scenario
-from tsr_rt import compare as C
+from tsr_rt.studies import compare as C
 
 TM_SPEED = 0.1  # m/s, the recommended TM speed limit (see the module docstring)
 IMPULSE_CUT = 0.30  # required median impulse reduction against the paper-exact formulation

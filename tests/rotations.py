@@ -1,4 +1,4 @@
-"""Test-side rotation helpers, written from NOTES.md independently of tsr_rt.mrp."""
+"""Test-side rotation helpers, written from NOTES.md independently of tsr_rt.rotations."""
 
 from __future__ import annotations
 

@@ -9,7 +9,7 @@ import pytest
 
 import tsr_rt
 from tsr_rt import _core
-from tsr_rt.plant import Plant
+from tsr_rt.sim.plant import Plant
 
 
 def _fields(s: tsr_rt.Scenario) -> dict:

@@ -1,8 +1,8 @@
-"""Issue 7's requirements on the recommended preset, and the comparison tool (tsr_rt.compare).
+"""Issue 7's requirements on the recommended preset, and the comparison tool (tsr_rt.studies.compare).
 
 The requirement tests run the recommended preset and the paper-exact preset (Scenario.paper())
 in closed loop for 300 s from the same 21 initial conditions: the paper's (at rest, aligned
-with LVLH) and 20 random ones (tsr_rt.compare.random_initial_conditions with its default seed:
+with LVLH) and 20 random ones (tsr_rt.studies.compare.random_initial_conditions with its default seed:
 uniform random attitudes, rates of random direction and magnitude up to 5 deg/s). A run not
 settled at the end counts as settling time = 300 s. These are the initial conditions, the
 duration and the metrics of ``tsr-rt compare`` and of bench/tune_recommended.py.
@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 
 from tsr_rt import Scenario, SimResult, simulate
-from tsr_rt import compare as C
+from tsr_rt.studies import compare as C
 
 DURATION = 300.0
 CASES = 20

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import tsr_rt
-from tsr_rt import mrp
+from tsr_rt import rotations as rot
 from tsr_rt.equilibria import equilibrium, equilibrium_from, residual_torque
 from tsr_rt.scenario import Scenario
 from rotations import R1, R2, R3, unit  # noqa: E402

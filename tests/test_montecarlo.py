@@ -1,4 +1,4 @@
-"""Monte Carlo campaign (tsr_rt.montecarlo): reproducible cases, identical statistics on local
+"""Monte Carlo campaign (tsr_rt.studies.montecarlo): reproducible cases, identical statistics on local
 processes and on a local Dask cluster, outputs.
 
 The Dask part needs the optional extra ``dask[distributed]``; without it that test is skipped
@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from tsr_rt import Scenario
-from tsr_rt.montecarlo import (DETERMINISTIC_KEYS, Perturbations, draw_case, run_campaign, run_case,
+from tsr_rt.studies.montecarlo import (DETERMINISTIC_KEYS, Perturbations, draw_case, run_campaign, run_case,
                                run_montecarlo_cli, summarize)
 
 K = 8
@@ -95,7 +95,7 @@ def test_campaign_reproducible_and_executor_independent(paper, local):
 
 def test_dask_gives_identical_statistics(paper, local):
     try:
-        from tsr_rt.montecarlo import dask_executor
+        from tsr_rt.studies.montecarlo import dask_executor
         import distributed  # noqa: F401
     except ImportError:
         pytest.skip("dask[distributed] is not installed (pip install 'dask[distributed]'): "

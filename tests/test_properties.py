@@ -43,7 +43,8 @@ from hypothesis import strategies as st
 from hypothesis.stateful import (RuleBasedStateMachine, initialize, invariant, precondition, rule,
                                  run_state_machine_as_test)
 
-from tsr_rt import Controller, Scenario, _core, mrp
+from tsr_rt import Controller, Scenario, _core
+from tsr_rt import rotations as rot
 from tsr_rt.controller import make_config
 from tsr_rt.geometry import lever_arm
 
@@ -71,11 +72,7 @@ def _unit(rng: np.random.Generator) -> np.ndarray:
 
 
 def _rotation(rng: np.random.Generator) -> np.ndarray:
-    q = rng.normal(size=4)
-    q /= np.linalg.norm(q)
-    if q[0] < 0:
-        q = -q
-    return mrp.dcm(q[1:] / (1.0 + q[0]))
+    return rot.dcm(rot.random_attitude(rng))
 
 
 def random_scenario(rng: np.random.Generator, n_max: int = 50) -> Scenario:
@@ -226,12 +223,12 @@ def sequence(rng: np.random.Generator, s: Scenario, sigma_eq: np.ndarray, n: int
         if mode < 0.35:  # smooth motion (a rigid rotation at rate w), MRP reported raw
             rate = rng.normal(size=3) * 10 ** rng.uniform(-4, 0.3)
             for j in range(seg):
-                sig = sig + s.dT * (mrp.kinematics(sig) @ rate) + rng.normal(size=3) * 1e-4
+                sig = sig + s.dT * (rot.kinematics(sig) @ rate) + rng.normal(size=3) * 1e-4
                 if sig @ sig > 1.0 and rng.random() < 0.7:
-                    sig = mrp.shadow(sig)  # navigation switches ... or does not (30%)
+                    sig = rot.shadow(sig)  # navigation switches ... or does not (30%)
                 S[k + j], W[k + j] = sig, rate + rng.normal(size=3) * 1e-4
         elif mode < 0.55:  # random walk around the equilibrium
-            base = mrp.shortest(sigma_eq)
+            base = rot.shortest(sigma_eq)
             for j in range(seg):
                 sig = base + rng.normal(size=3) * 10 ** rng.uniform(-6, -1)
                 w = w + rng.normal(size=3) * 1e-3
@@ -247,9 +244,9 @@ def sequence(rng: np.random.Generator, s: Scenario, sigma_eq: np.ndarray, n: int
                     S[k + j] = _unit(rng) * SPECIAL_SIGMA_NORMS[rng.integers(len(SPECIAL_SIGMA_NORMS))]
                 elif c == 1:  # the equilibrium's aliases: same attitude, other coordinates
                     q = np.asarray(sigma_eq, dtype=float)
-                    S[k + j] = [q, -q, mrp.shadow(q) if q @ q > 0 else q][rng.integers(3)]
+                    S[k + j] = [q, -q, rot.shadow(q) if q @ q > 0 else q][rng.integers(3)]
                 elif c == 2:
-                    S[k + j] = -mrp.shortest(sigma_eq) * (1.0 + rng.uniform(-1e-9, 1e-9))
+                    S[k + j] = -rot.shortest(sigma_eq) * (1.0 + rng.uniform(-1e-9, 1e-9))
                 else:
                     S[k + j] = rng.normal(size=3) * rng.choice([1e-3, 0.3, 1.0, 3.0])
                 W[k + j] = [SPECIAL_RATES[i] * rng.choice([1.0, -1.0])
@@ -372,18 +369,18 @@ def test_paper_scenario_closed_loop_with_disturbances() -> None:
                 T = [-T, T * 1e-3, np.zeros(3), np.array(s.T, dtype=float), _unit(rng) * 75.0][rng.integers(5)]
             sig = sig_true + rng.normal(size=3) * 1e-5
             if rng.random() < 0.5 and sig @ sig > 1e-12:
-                sig = mrp.shadow(sig)
+                sig = rot.shadow(sig)
             w = w_true + rng.normal(size=3) * 1e-5
             if rng.random() < 0.01:
                 w = w + rng.choice([-1.0, 1.0]) * 20.0  # a rate spike: invalid
             u, info = py.step(sig, w, tension=T)
             k.check(sig, w, u, info.status)
-            seq = mrp.shortest(py.sigma_eq)
-            x = np.concatenate([mrp.shortest(mrp.relative(mrp.shortest(sig_true), seq)), w_true])
+            seq = rot.shortest(py.sigma_eq)
+            x = np.concatenate([rot.shortest(rot.relative(rot.shortest(sig_true), seq)), w_true])
             Tp = T if np.linalg.norm(T) > 0 else np.array(s.T) * 1e-12
             x = np.array(_core.step(x, u, s.param_vector(T=np.asarray(Tp, dtype=float), sigma_eq=seq)))
             assert np.all(np.isfinite(x))
-            sig_true, w_true = mrp.shortest(mrp.compose(mrp.shortest(x[:3]), seq)), x[3:]
+            sig_true, w_true = rot.shortest(rot.compose(rot.shortest(x[:3]), seq)), x[3:]
 
 
 # --- hypothesis: stateful machines ------------------------------------------------------------
@@ -460,8 +457,8 @@ class ControllerMachine(RuleBasedStateMachine):
           eps=st.floats(-1e-9, 1e-9), omega=OMEGA)
     def step_at_an_alias_of_the_equilibrium(self, which, eps, omega) -> None:
         q = np.asarray(self.py.sigma_eq, dtype=float)
-        qs = mrp.shortest(q)
-        sigma = {"eq": q, "neg": -q, "shadow": mrp.shadow(q) if q @ q > 0 else q,
+        qs = rot.shortest(q)
+        sigma = {"eq": q, "neg": -q, "shadow": rot.shadow(q) if q @ q > 0 else q,
                  "neg_shortest": -qs}[which] * (1.0 + eps)
         u, info = self.py.step(sigma, omega)
         self.kp.check(sigma, omega, u, info.status)
@@ -547,7 +544,7 @@ def test_hypothesis_single_steps_on_long_lived_controllers(examples: int) -> Non
 
 def _attitude_error(a: np.ndarray, b: np.ndarray) -> float:
     """Angle [rad] of the rotation between the attitudes of MRPs a and b."""
-    R = mrp.dcm(a) @ mrp.dcm(b).T
+    R = rot.dcm(a) @ rot.dcm(b).T
     return float(np.arccos(np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)))
 
 
@@ -565,7 +562,7 @@ def test_error_state_is_the_relative_attitude(examples: int) -> None:
         assert np.all(np.isfinite(x))
         se = x[:3]
         assert se @ se <= 1.0 + 1e-12
-        assert _attitude_error(mrp.compose(se, sigma_eq), mrp.shortest(sigma)) <= 1e-7
+        assert _attitude_error(rot.compose(se, sigma_eq), rot.shortest(sigma)) <= 1e-7
 
     one()
 
@@ -584,7 +581,7 @@ def test_error_state_finite_and_right_next_to_a_180_degree_equilibrium() -> None
         if not np.all(np.isfinite(x)):
             bad += 1
             continue
-        worst = max(worst, _attitude_error(mrp.compose(x[:3], seq), sig))
+        worst = max(worst, _attitude_error(rot.compose(x[:3], seq), sig))
     assert bad == 0 and worst < 1e-6, f"{bad}/400 non-finite, worst attitude error {worst:.3g} rad"
 
 
@@ -599,7 +596,7 @@ def _residual_cos(s: Scenario, sigma_eq, T) -> float:
     """cos of the angle between the lever arm and the tether direction in body axes at
     sigma_eq: +1 on the stable branch of Eq. 3, -1 on the unstable one."""
     arm = lever_arm(s.C, s.alpha, s.beta, s.l0)
-    v = mrp.dcm(sigma_eq) @ np.asarray(T, dtype=float)
+    v = rot.dcm(sigma_eq) @ np.asarray(T, dtype=float)
     return float(arm @ v / np.linalg.norm(arm) / np.linalg.norm(v))
 
 

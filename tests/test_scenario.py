@@ -11,7 +11,7 @@ import tomllib
 import numpy as np
 import pytest
 
-from tsr_rt import mrp
+from tsr_rt import rotations as rot
 from tsr_rt.equilibria import equilibrium
 from tsr_rt.scenario import Scenario
 
@@ -79,7 +79,7 @@ def test_paper_sigma_eq_is_reported_equilibrium(paper):
     R1 = np.array([[1, 0, 0], [0, c(phi), s_(phi)], [0, -s_(phi), c(phi)]])
     R2 = np.array([[c(th), 0, -s_(th)], [0, 1, 0], [s_(th), 0, c(th)]])
     R3 = np.array([[c(psi), s_(psi), 0], [-s_(psi), c(psi), 0], [0, 0, 1]])
-    np.testing.assert_allclose(mrp.dcm(paper.sigma_eq), R3 @ R2 @ R1, rtol=0, atol=1e-14)
+    np.testing.assert_allclose(rot.dcm(paper.sigma_eq), R3 @ R2 @ R1, rtol=0, atol=1e-14)
     np.testing.assert_array_equal(paper.equilibrium_mrp(), paper.sigma_eq)
 
 
@@ -209,7 +209,7 @@ def test_from_toml_sigma_eq_computed(tmp_path, paper):
     np.testing.assert_array_equal(s.equilibrium_mrp(), equilibrium(s))
     # the computed equilibrium satisfies Eq. 3 for this geometry (torque recomputed here)
     a = np.array([np.cos(s.beta) * np.sin(s.alpha), np.cos(s.beta) * np.cos(s.alpha), np.sin(s.beta)])
-    assert np.linalg.norm(np.cross(s.C + s.l0 * a, mrp.dcm(s.equilibrium_mrp()) @ s.T)) < 1e-10
+    assert np.linalg.norm(np.cross(s.C + s.l0 * a, rot.dcm(s.equilibrium_mrp()) @ s.T)) < 1e-10
     # an explicit vector that is an equilibrium of the file's geometry is kept
     seq = [0.1, 0.2, -0.3]
     T = tension_for(paper.C, paper.alpha, paper.beta, paper.l0, seq, 75.0)

@@ -1,4 +1,4 @@
-"""Tension profiles (tsr_rt.tension) and the closed loop under them.
+"""Tension profiles (tsr_rt.sim.tension) and the closed loop under them.
 
 The plant feels T(t) sampled at each plant substep's start (held over the substep); the
 controller gets T(t_k) each step as a measurement (``step(..., tension=T)``). Closed-loop
@@ -15,12 +15,13 @@ import tomllib
 import numpy as np
 import pytest
 
-from tsr_rt import Controller, Scenario, SimResult, mrp, simulate
+from tsr_rt import Controller, Scenario, SimResult, simulate
+from tsr_rt import rotations as rot
 from tsr_rt.equilibria import equilibrium_from
 from tsr_rt.geometry import lever_arm
-from tsr_rt.plant import Plant
-from tsr_rt.simulate import SETTLE_TOL
-from tsr_rt.tension import SLACK_TENSION, TensionProfile, TensionProfileError
+from tsr_rt.sim.plant import Plant
+from tsr_rt.sim.simulate import SETTLE_TOL
+from tsr_rt.sim.tension import SLACK_TENSION, TensionProfile, TensionProfileError
 
 DURATION = 400.0
 
@@ -245,26 +246,26 @@ def test_direction_change_moves_equilibrium(paper, turn):
     np.testing.assert_allclose(r.tension[-1], T_new)
     # the equilibrium moved, to the nearest point of the new circle, and is one (Eq. 3)
     seq = c.sigma_eq
-    assert np.linalg.norm(mrp.relative(seq, r.sigma_eq)) > 0.02
+    assert np.linalg.norm(rot.relative(seq, r.sigma_eq)) > 0.02
     before = r.sigma_eq_t[np.searchsorted(r.t, turn["start"]) - 1]
     np.testing.assert_array_equal(before, r.sigma_eq_t[0])  # unmoved before the turn
     if "end" not in turn:  # at once: one jump, from the old point to the nearest of the new circle
         np.testing.assert_allclose(seq, equilibrium_from(arm(s), T_new, reference=before), atol=1e-12)
-    torque_eq = np.linalg.norm(np.cross(arm(s), mrp.dcm(seq) @ T_new))
+    torque_eq = np.linalg.norm(np.cross(arm(s), rot.dcm(seq) @ T_new))
     assert torque_eq < 1e-9
     # the debris settles on the new equilibrium: residual tension torque at the final
     # attitude (dl = 0) small against the torque per radian |BN0| |T| of the restoring pull
     assert settled(r) > turn["start"]
-    final_torque = np.linalg.norm(np.cross(arm(s), mrp.dcm(r.sigma[-1]) @ T_new))
+    final_torque = np.linalg.norm(np.cross(arm(s), rot.dcm(r.sigma[-1]) @ T_new))
     scale = np.linalg.norm(arm(s)) * np.linalg.norm(T_new)
-    angle = 4.0 * math.atan(np.linalg.norm(mrp.relative(r.sigma[-1], seq)))
-    print(f"\ndirection {turn}: sigma_eq moved by {np.degrees(4 * math.atan(np.linalg.norm(mrp.relative(seq, r.sigma_eq)))):.2f} deg; "
+    angle = 4.0 * math.atan(np.linalg.norm(rot.relative(r.sigma[-1], seq)))
+    print(f"\ndirection {turn}: sigma_eq moved by {np.degrees(4 * math.atan(np.linalg.norm(rot.relative(seq, r.sigma_eq)))):.2f} deg; "
           f"final attitude {np.degrees(angle):.3f} deg from it, residual torque {final_torque:.3f} N m "
           f"(|BN0||T| = {scale:.0f} N m/rad), at the equilibrium {torque_eq:.1e} N m")
     assert angle < math.radians(1.0)
     assert final_torque < 0.01 * scale
     # and away from the old equilibrium
-    assert np.linalg.norm(mrp.relative(r.sigma[-1], r.sigma_eq)) > 0.01
+    assert np.linalg.norm(rot.relative(r.sigma[-1], r.sigma_eq)) > 0.01
 
 
 def test_save_load_keeps_tension_arrays(tmp_path, paper):
@@ -313,18 +314,18 @@ def test_one_tension_rule_in_controller_simulator_record_and_baseline(paper):
     moves = [False, True, False, False, True, False, True]  # the rule, by hand
     # Expected: a taut tether whose direction differs from the one sigma_eq belongs to moves
     # it to the nearest equilibrium of the new direction; slack holds it.
-    expected, cur = [], mrp.shortest(paper.equilibrium_mrp())
+    expected, cur = [], rot.shortest(paper.equilibrium_mrp())
     for T, mv in zip(seq_T, moves):
         if mv:
             cur = equilibrium_from(arm(paper), T, reference=cur)
         expected.append(cur)
     for T, mv, e in zip(seq_T, moves, expected):
         if np.linalg.norm(T) >= SLACK_TENSION:
-            RT = mrp.dcm(e) @ T
+            RT = rot.dcm(e) @ T
             assert np.linalg.norm(np.cross(arm(paper), RT)) < 1e-9 * np.linalg.norm(T)
             assert arm(paper) @ RT > 0  # stable branch: BN0 along +R(sigma_eq) T
-    assert np.linalg.norm(mrp.relative(expected[1], expected[0])) > 0.1  # T -> -T moved it
-    assert np.linalg.norm(mrp.relative(expected[4], expected[3])) > 0.01  # taut again: moved
+    assert np.linalg.norm(rot.relative(expected[1], expected[0])) > 0.1  # T -> -T moved it
+    assert np.linalg.norm(rot.relative(expected[4], expected[3])) > 0.01  # taut again: moved
 
     rng = np.random.default_rng(3)
     meas = [(rng.uniform(-0.2, 0.2, 3), rng.uniform(-0.05, 0.05, 3)) for _ in seq_T]

@@ -22,8 +22,9 @@ import math
 import numpy as np
 import pytest
 
-from tsr_rt import Controller, Scenario, SimResult, mrp, simulate
-from tsr_rt.simulate import SETTLE_TOL
+from tsr_rt import Controller, Scenario, SimResult, simulate
+from tsr_rt import rotations as rot
+from tsr_rt.sim.simulate import SETTLE_TOL
 
 W = math.radians(10.0)
 RATES = {
@@ -39,9 +40,9 @@ def _attitudes() -> dict[str, np.ndarray]:
     seq = Scenario.paper().equilibrium_mrp()
     return {
         "lvlh": np.zeros(3),
-        "179deg_x": mrp.from_euler123(np.radians([179.0, 0.0, 0.0])),   # |sigma| = tan(179/4 deg)
+        "179deg_x": rot.from_euler123(np.radians([179.0, 0.0, 0.0])),   # |sigma| = tan(179/4 deg)
         "178deg_about_111": np.ones(3) / math.sqrt(3) * math.tan(math.radians(178.0) / 4.0),
-        "180deg_from_eq": mrp.shortest(mrp.compose(np.array([0.0, 0.0, 0.999]), seq)),  # ~180 deg off sigma_eq
+        "180deg_from_eq": rot.shortest(rot.compose(np.array([0.0, 0.0, 0.999]), seq)),  # ~180 deg off sigma_eq
     }
 
 

@@ -4,6 +4,6 @@ from ._core import __version__
 from .controller import Controller, StepInfo
 from .equilibria import equilibrium
 from .scenario import Scenario
-from .simulate import SimResult, simulate
+from .sim import SimResult, simulate
 
 __all__ = ["Controller", "Scenario", "SimResult", "StepInfo", "equilibrium", "simulate", "__version__"]

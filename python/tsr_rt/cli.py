@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import mrp
+from . import rotations
 from .scenario import Scenario
 
 
@@ -23,7 +23,7 @@ def _scenario(arg: str) -> Scenario:
 
 def _cmd_simulate(a: argparse.Namespace) -> int:
     from .plots import save_figures
-    from .simulate import simulate
+    from .sim.simulate import simulate
 
     s = _scenario(a.scenario)
     res = simulate(s, duration=a.duration)
@@ -33,7 +33,7 @@ def _cmd_simulate(a: argparse.Namespace) -> int:
     figs = save_figures(res, out)
     summ = res.summary()
     (out / "summary.json").write_text(json.dumps(summ, indent=2) + "\n")
-    eq = np.degrees(mrp.to_euler123(res.sigma_eq))
+    eq = np.degrees(rotations.to_euler123(res.sigma_eq))
     print(f"scenario: {a.scenario}, duration {a.duration:g} s, N = {s.N}, dT = {s.dT:g} s")
     print(f"equilibrium (Euler 1-2-3): [{eq[0]:.3f}, {eq[1]:.3f}, {eq[2]:.3f}] deg")
     st = summ["settling_time_s"]
@@ -56,7 +56,7 @@ def _cmd_scenario(a: argparse.Namespace) -> int:
     for k, v in s.to_dict().items():
         print(f"{k} = {v}")
     for name, seq in (("scenario sigma_eq", s.equilibrium_mrp()), ("smallest rotation", equilibrium(s))):
-        eul = np.degrees(mrp.to_euler123(seq))
+        eul = np.degrees(rotations.to_euler123(seq))
         print(f"{name}: sigma = {np.array2string(seq, precision=6)}, Euler 1-2-3 = "
               f"{np.array2string(eul, precision=3)} deg, residual torque "
               f"{np.linalg.norm(residual_torque(s, seq)):.2e} N m")
@@ -64,13 +64,13 @@ def _cmd_scenario(a: argparse.Namespace) -> int:
 
 
 def _cmd_compare(a: argparse.Namespace) -> int:
-    from .compare import run_compare_cli
+    from .studies.compare import run_compare_cli
 
     return run_compare_cli(a)
 
 
 def _cmd_montecarlo(a: argparse.Namespace) -> int:
-    from .montecarlo import run_montecarlo_cli
+    from .studies.montecarlo import run_montecarlo_cli
 
     return run_montecarlo_cli(a)
 
@@ -87,12 +87,12 @@ def main(argv: list[str] | None = None) -> int:
     pc = sub.add_parser("scenario", help="print a scenario and its equilibria")
     pc.add_argument("--scenario", default="paper", help="'paper', 'recommended' or a TOML file")
     pc.set_defaults(func=_cmd_scenario)
-    from .montecarlo import build_parser as _montecarlo_parser
+    from .studies.montecarlo import build_parser as _montecarlo_parser
 
     pm = sub.add_parser("montecarlo", help="robustness campaign: K randomised closed-loop cases; table, JSON, plots")
     _montecarlo_parser(pm)
     pm.set_defaults(func=_cmd_montecarlo)
-    from .compare import build_parser as _compare_parser
+    from .studies.compare import build_parser as _compare_parser
 
     pk = sub.add_parser("compare", help="paper, recommended and variants on the same initial conditions; table, JSON, figure")
     _compare_parser(pk)

@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import _core, mrp
+from . import _core, rotations
 from .geometry import lever_arm
 
 if TYPE_CHECKING:
@@ -50,7 +50,7 @@ def equilibrium_from(arm: ArrayLike, T: ArrayLike, twist: float | None = None,
 def residual_torque(scenario: "Scenario", sigma_eq: ArrayLike) -> NDArray[np.float64]:
     """Tension torque BN0 x R(sigma_eq) T at Delta-l = 0 (zero at an equilibrium)."""
     s = scenario
-    return np.cross(lever_arm(s.C, s.alpha, s.beta, s.l0), mrp.dcm(sigma_eq) @ np.asarray(s.T, float))
+    return np.cross(lever_arm(s.C, s.alpha, s.beta, s.l0), rotations.dcm(sigma_eq) @ np.asarray(s.T, float))
 
 
 def tension_tracker(scenario: "Scenario") -> "_core.TensionTracker":
@@ -59,4 +59,4 @@ def tension_tracker(scenario: "Scenario") -> "_core.TensionTracker":
     tension measurement (a new taut direction moves it, a slack tether holds it)."""
     s = scenario
     return _core.TensionTracker(lever_arm(s.C, s.alpha, s.beta, s.l0), np.asarray(s.T, dtype=float),
-                                mrp.shortest(s.equilibrium_mrp()))
+                                rotations.shortest(s.equilibrium_mrp()))

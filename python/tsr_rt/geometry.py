@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import mrp
+from . import rotations
 
 
 def tm_axis(alpha: float, beta: float) -> NDArray[np.float64]:
@@ -22,4 +22,4 @@ def tension_torque(sigma: ArrayLike, dl: float, T: ArrayLike, C: ArrayLike, alph
                    beta: float, l0: float) -> NDArray[np.float64]:
     """Eq. 1: tau_T = (BN0 + dl a) x R(sigma) T, body frame, with sigma the LVLH->body MRP."""
     arm = lever_arm(C, alpha, beta, l0) + dl * tm_axis(alpha, beta)
-    return np.cross(arm, mrp.dcm(sigma) @ np.asarray(T, dtype=float))
+    return np.cross(arm, rotations.dcm(sigma) @ np.asarray(T, dtype=float))

@@ -6,8 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
-from . import mrp
-from .simulate import SimResult
+from . import rotations
+from .sim.simulate import SimResult
 
 FIGURES = {
     "fig4_euler_angles.png": "Euler angles of debris",
@@ -28,7 +28,7 @@ def save_figures(result: SimResult, outdir: str | Path) -> list[Path]:
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
     t = result.t
-    eq_deg = np.degrees(mrp.to_euler123(result.sigma_eq))
+    eq_deg = np.degrees(rotations.to_euler123(result.sigma_eq))
     names = list(FIGURES)
     axes3 = ("x", "y", "z")
     series = [

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import mrp
+from . import rotations
 from .geometry import lever_arm, tm_axis
 from .scenario import Scenario
 
@@ -21,11 +21,11 @@ def error_ode(x: ArrayLike, u: ArrayLike, s: Scenario, sigma_eq: ArrayLike | Non
     seq = s.equilibrium_mrp() if sigma_eq is None else np.asarray(sigma_eq, dtype=float)
     Tl = s.T if T is None else np.asarray(T, dtype=float)
     sig, w = x[:3], x[3:]
-    R = mrp.dcm(sig) @ mrp.dcm(seq)  # Eq. 4: R(sigma) = R(sigma_e) R(sigma_eq)
+    R = rotations.dcm(sig) @ rotations.dcm(seq)  # Eq. 4: R(sigma) = R(sigma_e) R(sigma_eq)
     arm = lever_arm(s.C, s.alpha, s.beta, s.l0) + u[0] * tm_axis(s.alpha, s.beta)
     tau = np.cross(arm, R @ Tl) + u[1:]
     wdot = np.linalg.solve(s.J, tau - np.cross(w, s.J @ w))
-    return np.concatenate([mrp.kinematics(sig) @ w, wdot])
+    return np.concatenate([rotations.kinematics(sig) @ w, wdot])
 
 
 def rk4_step(x: ArrayLike, u: ArrayLike, s: Scenario, sigma_eq: ArrayLike | None = None,

@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from . import mrp
+from . import rotations as mrp
 from .geometry import lever_arm
 
 Arr = NDArray[np.float64]
@@ -117,7 +117,7 @@ class Scenario:
             object.__setattr__(self, name, int(v))
         self._validate()
         self._settle_sigma_eq()
-        from .tension import normalize  # validates; the canonical form is what is stored
+        from .sim.tension import normalize  # validates; the canonical form is what is stored
 
         object.__setattr__(self, "tension_profile", normalize(self.tension_profile, self.T))
 

@@ -9,9 +9,9 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import mrp
-from .geometry import lever_arm, tm_axis
-from .scenario import Scenario
+from .. import rotations
+from ..geometry import lever_arm, tm_axis
+from ..scenario import Scenario
 
 Arr = NDArray[np.float64]
 
@@ -32,7 +32,7 @@ class Plant:
 
     def tension_torque(self, sigma: ArrayLike, dl: float, T: ArrayLike | None = None) -> Arr:
         Tl = self.T if T is None else np.asarray(T, dtype=float)
-        return np.cross(self.arm0 + dl * self.axis, mrp.dcm(sigma) @ Tl)
+        return np.cross(self.arm0 + dl * self.axis, rotations.dcm(sigma) @ Tl)
 
     def rates(self, y: Arr, u: Arr, T: Arr) -> Arr:
         """d/dt [sigma, omega]. Scalar arithmetic: numpy call overhead dominates at this size."""

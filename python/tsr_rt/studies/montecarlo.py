@@ -48,10 +48,10 @@ from typing import Any, Iterator, Sequence, TextIO
 
 import numpy as np
 
-from . import mrp
-from .equilibria import tension_tracker
-from .scenario import Scenario
-from .jsonable import jsonable as _jsonable
+from .. import rotations
+from ..equilibria import tension_tracker
+from ..jsonable import jsonable as _jsonable
+from ..scenario import Scenario
 
 DEFAULT_DURATION = 400.0
 DEFAULT_SUBSTEPS = 20
@@ -80,16 +80,6 @@ class Perturbations:
 # --------------------------------------------------------------------------------------------
 # One case: draw, run, measure. Module-level functions so that any executor can pickle them.
 # --------------------------------------------------------------------------------------------
-def _rotation(rotvec: np.ndarray) -> np.ndarray:
-    """Rotation matrix of a rotation vector (Rodrigues)."""
-    th = float(np.linalg.norm(rotvec))
-    if th < 1e-15:
-        return np.eye(3)
-    k = rotvec / th
-    K = mrp.skew(k)
-    return np.eye(3) + math.sin(th) * K + (1.0 - math.cos(th)) * (K @ K)
-
-
 def _draw_inertia(rng: np.random.Generator, J0: np.ndarray, a: float, p: float) -> np.ndarray:
     for _ in range(1000):
         s = np.sqrt(rng.uniform(1.0 - a, 1.0 + a, 3))
@@ -114,11 +104,9 @@ def draw_case(base: Scenario, seed: int, index: int, pert: Perturbations) -> dic
     axis = np.cross(T0, rng.normal(size=3))
     axis /= np.linalg.norm(axis)
     tilt = np.radians(rng.uniform(0.0, pert.tension_direction_deg))
-    T = mag * (_rotation(axis * tilt) @ T0)
+    T = mag * rotations.rotate(axis * tilt, T0)
     if pert.random_attitude:
-        q = rng.normal(size=4)
-        q /= np.linalg.norm(q)
-        sigma0 = mrp.shortest(q[1:] / (1.0 + q[0]))
+        sigma0 = rotations.random_attitude(rng)
     else:
         sigma0 = np.zeros(3)
     omega0 = np.radians(rng.uniform(-pert.rate_max_deg, pert.rate_max_deg, 3))
@@ -139,39 +127,12 @@ class _Navigation:
         p, rng = self.p, self.rng
         s = sigma
         if p.sigma_noise > 0:
-            s = _compose_shortest(rng.normal(0.0, p.sigma_noise, 3), sigma)
+            s = rotations.compose_shortest(rng.normal(0.0, p.sigma_noise, 3), sigma)
         w = omega + (rng.normal(0.0, p.omega_noise, 3) if p.omega_noise > 0 else 0.0)
         if p.tension_noise_deg > 0 or p.tension_noise_rel > 0:
             rv = np.radians(rng.normal(0.0, p.tension_noise_deg, 3))
-            T = (1.0 + rng.normal(0.0, p.tension_noise_rel)) * _rotate(rv, T)
+            T = (1.0 + rng.normal(0.0, p.tension_noise_rel)) * rotations.rotate(rv, T)
         return s, w, T
-
-
-def _compose_shortest(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """mrp.shortest(mrp.compose(a, b)) on floats (np.cross is slow at this size)."""
-    a1, a2, a3 = (float(v) for v in a)
-    b1, b2, b3 = (float(v) for v in b)
-    aa, bb = a1 * a1 + a2 * a2 + a3 * a3, b1 * b1 + b2 * b2 + b3 * b3
-    d = 1.0 + aa * bb - 2.0 * (a1 * b1 + a2 * b2 + a3 * b3)
-    c1, c2, c3 = a2 * b3 - a3 * b2, a3 * b1 - a1 * b3, a1 * b2 - a2 * b1
-    r = [((1.0 - bb) * x + (1.0 - aa) * y - 2.0 * z) / d for x, y, z in ((a1, b1, c1), (a2, b2, c2), (a3, b3, c3))]
-    n2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2]
-    return np.array([-x / n2 for x in r] if n2 > 1.0 else r)
-
-
-def _rotate(rv: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """v turned by the rotation vector rv (Rodrigues), on floats."""
-    r1, r2, r3 = (float(x) for x in rv)
-    v1, v2, v3 = (float(x) for x in v)
-    th = math.sqrt(r1 * r1 + r2 * r2 + r3 * r3)
-    if th < 1e-15:
-        return np.array([v1, v2, v3])
-    k1, k2, k3 = r1 / th, r2 / th, r3 / th
-    c, s = math.cos(th), math.sin(th)
-    kv = (k1 * v1 + k2 * v2 + k3 * v3) * (1.0 - c)
-    return np.array([v1 * c + (k2 * v3 - k3 * v2) * s + k1 * kv,
-                     v2 * c + (k3 * v1 - k1 * v3) * s + k2 * kv,
-                     v3 * c + (k1 * v2 - k2 * v1) * s + k3 * kv])
 
 
 def _settling_time(t: np.ndarray, x_norm: np.ndarray, tol: float = 1e-2) -> float:
@@ -191,8 +152,8 @@ def run_case(base: dict[str, Any], seed: int, index: int, pert: dict[str, Any],
     """Run case ``index`` and return its metrics (plain JSON-able values). ``base`` and
     ``pert`` are ``Scenario.to_dict()`` and ``Perturbations.to_dict()`` (plain data travels
     to any worker)."""
-    from .controller import Controller
-    from .simulate import relative_rows, simulate
+    from ..controller import Controller
+    from ..sim.simulate import simulate
 
     t0 = time.perf_counter()
     scen = Scenario.from_dict(base)
@@ -210,7 +171,7 @@ def run_case(base: dict[str, Any], seed: int, index: int, pert: dict[str, Any],
     # a noise-free tension measurement (nominal lever arm, true T, nearest to the nominal
     # sigma_eq): fixed, unlike res.sigma_eq_t, which jitters with the tension noise.
     target = np.array(tension_tracker(scen).update(np.asarray(c["T"], dtype=float)))
-    se = relative_rows(res.sigma, np.broadcast_to(target, res.sigma.shape))
+    se = rotations.relative_rows(res.sigma, np.broadcast_to(target, res.sigma.shape))
     x_norm = np.sqrt((se ** 2).sum(1) + (res.omega ** 2).sum(1))
     st = _settling_time(res.t, x_norm)
     finite = bool(np.all(np.isfinite(res.u)) and np.all(np.isfinite(res.sigma)) and np.all(np.isfinite(res.omega)))
@@ -229,7 +190,7 @@ def run_case(base: dict[str, Any], seed: int, index: int, pert: dict[str, Any],
         final_x_norm=float(x_norm[-1]),
         settling_time_vs_controller_eq_s=_none_if_nan(res.settling_time()),
         max_x_norm_last_10pct=float(x_norm[int(0.9 * x_norm.size):].max()),
-        controller_eq_drift=float(np.linalg.norm(mrp.relative(res.sigma_eq_t[-1], target))),
+        controller_eq_drift=float(np.linalg.norm(rotations.relative(res.sigma_eq_t[-1], target))),
         worst_step_time_us=float(step.max() * 1e6),
         median_step_time_us=float(np.median(step) * 1e6),
         p99_step_time_us=float(np.percentile(step, 99) * 1e6),
@@ -478,7 +439,7 @@ def _core_id() -> str:
     comparable between campaigns only on the same build."""
     import hashlib
 
-    from . import _core
+    from .. import _core
 
     try:
         return hashlib.sha256(Path(_core.__file__).read_bytes()).hexdigest()[:16]
@@ -567,5 +528,5 @@ def run_montecarlo_cli(args: argparse.Namespace | Sequence[str] | None = None) -
     return 0
 
 
-if __name__ == "__main__":  # python -m tsr_rt.montecarlo
+if __name__ == "__main__":  # python -m tsr_rt.studies.montecarlo
     sys.exit(run_montecarlo_cli())

@@ -49,10 +49,10 @@ from typing import Any, Iterable, Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import mrp
-from .scenario import Scenario
-from .simulate import SETTLE_TOL, SimResult, simulate
-from .jsonable import jsonable as _jsonable
+from .. import rotations
+from ..jsonable import jsonable as _jsonable
+from ..scenario import Scenario
+from ..sim.simulate import SETTLE_TOL, SimResult, simulate
 
 Arr = NDArray[np.float64]
 InitialCondition = tuple[Arr, Arr]  # (sigma0 MRP LVLH -> body, omega0 [rad/s])
@@ -91,11 +91,7 @@ def random_initial_conditions(k: int, seed: int = DEFAULT_SEED,
     rng = np.random.default_rng(seed)
     out: list[InitialCondition] = []
     for _ in range(k):
-        q = rng.standard_normal(4)
-        q /= np.linalg.norm(q)
-        if q[0] < 0.0:
-            q = -q
-        sigma0 = q[1:] / (1.0 + q[0])
+        sigma0 = rotations.random_attitude(rng)
         d = rng.standard_normal(3)
         d /= np.linalg.norm(d)
         omega0 = np.radians(rng.uniform(0.0, max_rate_deg_s)) * d
@@ -111,7 +107,7 @@ def standard_initial_conditions(k: int, seed: int = DEFAULT_SEED) -> list[Initia
 def describe_initial_condition(ic: InitialCondition) -> str:
     """'att 123.4 deg from LVLH, |w| 3.21 deg/s'."""
     sigma0, omega0 = ic
-    ang = np.degrees(4.0 * np.arctan(np.linalg.norm(mrp.shortest(sigma0))))
+    ang = np.degrees(4.0 * np.arctan(np.linalg.norm(rotations.shortest(sigma0))))
     return f"att {ang:.1f} deg from LVLH, |w| {np.degrees(np.linalg.norm(omega0)):.2f} deg/s"
 
 
@@ -429,7 +425,7 @@ def run_compare_cli(args: argparse.Namespace | Sequence[str] | None = None,
     out.mkdir(parents=True, exist_ok=True)
     fig = save_overlay_figure(cr.results, out / "compare_overlay.png",
                               "Paper initial condition (at rest, LVLH-aligned); dotted: settling tolerance")
-    from . import __version__
+    from .. import __version__
 
     head = (f"tsr-rt compare: {len(ics)} initial conditions (paper's + {args.cases} random, seed "
             f"{args.seed}, rates <= {MAX_RATE_DEG_S:g} deg/s), {args.duration:g} s runs, medians over them; "

@@ -9,11 +9,11 @@ from typing import Callable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import mrp
-from .controller import Controller
-from .equilibria import tension_tracker
+from .. import rotations
+from ..controller import Controller
+from ..equilibria import tension_tracker
+from ..scenario import Scenario
 from .plant import Plant
-from .scenario import Scenario
 from .tension import TensionProfile
 
 Arr = NDArray[np.float64]
@@ -91,24 +91,6 @@ class SimResult:
         return cls(**kw)
 
 
-def relative_rows(S: Arr, R: Arr) -> Arr:
-    """mrp.shortest(mrp.relative(S[k], R[k])) for each row k (Eq. 5), vectorised."""
-    a = (R * R).sum(1, keepdims=True)
-    b = (S * S).sum(1, keepdims=True)
-    d = 1.0 + a * b + 2.0 * (R * S).sum(1, keepdims=True)
-    e = ((1.0 - a) * S + (b - 1.0) * R - 2.0 * np.cross(R, S)) / d
-    n2 = (e * e).sum(1, keepdims=True)
-    return np.where(n2 > 1.0, -e / np.where(n2 > 1.0, n2, 1.0), e)
-
-
-def rotate_rows(S: Arr, V: Arr) -> Arr:
-    """mrp.dcm(S[k]) @ V[k] for each row k: V - a (s x V) + b s x (s x V)."""
-    ss = (S * S).sum(1, keepdims=True)
-    d = (1.0 + ss) ** 2
-    c = np.cross(S, V)
-    return V - 4.0 * (1.0 - ss) / d * c + 8.0 / d * np.cross(S, c)
-
-
 # measurement(k, t, sigma, omega, T) -> (sigma, omega, T) as the controller sees them.
 Measurement = Callable[[int, float, Arr, Arr, Arr], tuple[ArrayLike, ArrayLike, ArrayLike]]
 
@@ -145,7 +127,7 @@ def simulate(scenario: Scenario, duration: float = 200.0, sigma0: ArrayLike | No
     w = np.zeros(3) if omega0 is None else np.asarray(omega0, dtype=float).copy()
     if sig.shape != (3,) or w.shape != (3,) or not (np.all(np.isfinite(sig)) and np.all(np.isfinite(w))):
         raise ValueError("sigma0 and omega0 must be finite arrays of shape (3,)")
-    sig = mrp.shortest(sig)
+    sig = rotations.shortest(sig)
     seq = s.equilibrium_mrp()
     # A controller without ``sigma_eq`` is recorded with the C++ controller's tension rule.
     tracker = None if hasattr(ctrl, "sigma_eq") else tension_tracker(s)
@@ -188,15 +170,15 @@ def simulate(scenario: Scenario, duration: float = 200.0, sigma0: ArrayLike | No
     Tr = np.array(rec["T"]).reshape(-1, 3)
     seq_t = np.array(rec["seq"]).reshape(-1, 3)
     # Per-sample derived quantities, vectorised over the run (np.cross per step is slow).
-    sigma_e = relative_rows(sigma, seq_t)
+    sigma_e = rotations.relative_rows(sigma, seq_t)
     arm = plant.arm0[None, :] + U[:, :1] * plant.axis[None, :]
-    tension_torque = np.cross(arm, rotate_rows(sigma, Tr))
+    tension_torque = np.cross(arm, rotations.rotate_rows(sigma, Tr))
     return SimResult(
         t=np.arange(K) * s.dT,
         sigma=sigma,
         omega=np.array(rec["omega"]).reshape(-1, 3),
         sigma_e=sigma_e,
-        euler_deg=np.degrees(np.array([mrp.to_euler123(x) for x in sigma])).reshape(-1, 3),
+        euler_deg=np.degrees(np.array([rotations.to_euler123(x) for x in sigma])).reshape(-1, 3),
         u=U,
         tension_torque=tension_torque,
         prepare_time=np.array(rec["tp"]),

@@ -1,9 +1,16 @@
-"""Modified Rodrigues parameters and Euler 1-2-3 angles (conventions of NOTES.md).
+"""Attitude representations, once: modified Rodrigues parameters (MRP, shadow set), DCMs,
+Euler 1-2-3 angles, rotation vectors (Rodrigues' formula) and the uniform random attitude
+(conventions of NOTES.md).
 
 R(sigma) is the DCM from LVLH to body: a vector's body components are R @ v_lvlh.
+The ``*_rows`` functions apply the MRP formulas to every row of an (n, 3) array at once;
+``compose_shortest`` and ``rotate`` work on plain floats (numpy's per-call overhead dominates
+on 3-vectors in per-step loops).
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -129,3 +136,63 @@ def from_euler123(angles: ArrayLike) -> Vec:
 def to_euler123(sigma: ArrayLike) -> Vec:
     """Euler 1-2-3 angles in radians of an MRP."""
     return dcm_to_euler123(dcm(sigma))
+
+
+def compose_shortest(a: ArrayLike, b: ArrayLike) -> Vec:
+    """shortest(compose(a, b)) on floats."""
+    a1, a2, a3 = (float(v) for v in a)
+    b1, b2, b3 = (float(v) for v in b)
+    aa, bb = a1 * a1 + a2 * a2 + a3 * a3, b1 * b1 + b2 * b2 + b3 * b3
+    d = 1.0 + aa * bb - 2.0 * (a1 * b1 + a2 * b2 + a3 * b3)
+    c1, c2, c3 = a2 * b3 - a3 * b2, a3 * b1 - a1 * b3, a1 * b2 - a2 * b1
+    r = [((1.0 - bb) * x + (1.0 - aa) * y - 2.0 * z) / d for x, y, z in ((a1, b1, c1), (a2, b2, c2), (a3, b3, c3))]
+    n2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2]
+    return np.array([-x / n2 for x in r] if n2 > 1.0 else r)
+
+
+def relative_rows(S: ArrayLike, R: ArrayLike) -> Vec:
+    """shortest(relative(S[k], R[k])) for each row k (Eq. 5)."""
+    S = np.asarray(S, dtype=float)
+    R = np.asarray(R, dtype=float)
+    a = (R * R).sum(1, keepdims=True)
+    b = (S * S).sum(1, keepdims=True)
+    d = 1.0 + a * b + 2.0 * (R * S).sum(1, keepdims=True)
+    e = ((1.0 - a) * S + (b - 1.0) * R - 2.0 * np.cross(R, S)) / d
+    n2 = (e * e).sum(1, keepdims=True)
+    return np.where(n2 > 1.0, -e / np.where(n2 > 1.0, n2, 1.0), e)
+
+
+def rotate_rows(S: ArrayLike, V: ArrayLike) -> Vec:
+    """dcm(S[k]) @ V[k] for each row k: V - a (s x V) + b s x (s x V)."""
+    S = np.asarray(S, dtype=float)
+    V = np.asarray(V, dtype=float)
+    ss = (S * S).sum(1, keepdims=True)
+    d = (1.0 + ss) ** 2
+    c = np.cross(S, V)
+    return V - 4.0 * (1.0 - ss) / d * c + 8.0 / d * np.cross(S, c)
+
+
+def rotate(rotvec: ArrayLike, v: ArrayLike) -> Vec:
+    """v turned by the rotation vector ``rotvec`` (axis times angle [rad], Rodrigues' formula),
+    on floats."""
+    r1, r2, r3 = (float(x) for x in rotvec)
+    v1, v2, v3 = (float(x) for x in v)
+    th = math.sqrt(r1 * r1 + r2 * r2 + r3 * r3)
+    if th < 1e-15:
+        return np.array([v1, v2, v3])
+    k1, k2, k3 = r1 / th, r2 / th, r3 / th
+    c, s = math.cos(th), math.sin(th)
+    kv = (k1 * v1 + k2 * v2 + k3 * v3) * (1.0 - c)
+    return np.array([v1 * c + (k2 * v3 - k3 * v2) * s + k1 * kv,
+                     v2 * c + (k3 * v1 - k1 * v3) * s + k2 * kv,
+                     v3 * c + (k1 * v2 - k2 * v1) * s + k3 * kv])
+
+
+def random_attitude(rng: np.random.Generator) -> Vec:
+    """An attitude uniform over all rotations, as the MRP with |sigma| <= 1: a normalised
+    Gaussian quaternion (four standard normal draws from ``rng``) on the q0 >= 0 sheet."""
+    q = rng.standard_normal(4)
+    q /= np.linalg.norm(q)
+    if q[0] < 0.0:
+        q = -q
+    return q[1:] / (1.0 + q[0])

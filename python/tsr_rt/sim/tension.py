@@ -40,7 +40,7 @@ from numpy.typing import ArrayLike, NDArray
 
 Arr = NDArray[np.float64]
 
-from ._core import SLACK_TENSION  # N: the controller's slack threshold (C++ kSlackTension)
+from .._core import SLACK_TENSION  # N: the controller's slack threshold (C++ kSlackTension)
 
 # type -> (required keys, optional keys with their defaults). "target" = exactly one of T, magnitude.
 _KEYS: dict[str, tuple[tuple[str, ...], dict[str, Any]]] = {

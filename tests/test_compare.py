@@ -141,7 +141,7 @@ def _fake_result(K: int = 200, dT: float = 0.1) -> SimResult:
 
 def test_metrics_on_a_known_run():
     r = _fake_result()
-    m = C.metrics(r, 20.0)
+    m = C.case_metrics(r, 20.0)
     assert m["settled"] and m["settling_time_s"] == pytest.approx(r.settling_time())
     assert m["impulse_Nms"] == pytest.approx(2.0 * 50 * 0.1 + 1.0 * 30 * 0.1)
     assert m["peak_thrust_Nm"] == 2.0
@@ -152,7 +152,7 @@ def test_metrics_on_a_known_run():
     assert m["worst_step_time_us"] == pytest.approx(2010.0)
     # Not settled: counts as the duration.
     r.sigma_e[-1, 0] = 1.0
-    m = C.metrics(r, 20.0)
+    m = C.case_metrics(r, 20.0)
     assert not m["settled"] and m["settling_time_s"] == 20.0
 
 
@@ -179,7 +179,7 @@ def test_compare_rows_and_tables(tmp_path, rec):
         (n, c) for n in sc for c in (0, 1, "median", "worst")]
     assert set(cr.results) == set(sc) and all(r.t.size == 50 for r in cr.results.values())
     # Same as running a case alone.
-    alone = C.metrics(simulate(p, 5.0, *ics[1]), 5.0)
+    alone = C.case_metrics(simulate(p, 5.0, *ics[1]), 5.0)
     assert cr.metrics["paper"][1]["impulse_Nms"] == pytest.approx(alone["impulse_Nms"], rel=1e-12)
     # Two processes give the same numbers (timing aside).
     rows2 = C.compare(sc, ics, 5.0, processes=2)

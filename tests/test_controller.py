@@ -18,7 +18,7 @@ import pytest
 
 from tsr_rt import Controller, Scenario, SimResult, simulate
 from tsr_rt.sim.plant import Plant
-from tsr_rt.sim.simulate import SETTLE_TOL
+from tsr_rt.metrics import SETTLE_TOL
 
 ZERO3 = np.zeros(3)
 DURATION = 200.0          # s, closed-loop runs

@@ -20,7 +20,7 @@ from tsr_rt import rotations as rot
 from tsr_rt.equilibria import equilibrium_from
 from tsr_rt.geometry import lever_arm
 from tsr_rt.sim.plant import Plant
-from tsr_rt.sim.simulate import SETTLE_TOL
+from tsr_rt.metrics import SETTLE_TOL
 from tsr_rt.sim.tension import SLACK_TENSION, TensionProfile, TensionProfileError
 
 DURATION = 400.0

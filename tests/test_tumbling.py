@@ -24,7 +24,7 @@ import pytest
 
 from tsr_rt import Controller, Scenario, SimResult, simulate
 from tsr_rt import rotations as rot
-from tsr_rt.sim.simulate import SETTLE_TOL
+from tsr_rt.metrics import SETTLE_TOL
 
 W = math.radians(10.0)
 RATES = {

@@ -9,15 +9,15 @@ from typing import Callable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .. import rotations
+from .. import metrics, rotations
 from ..controller import Controller
 from ..equilibria import tension_tracker
+from ..metrics import SETTLE_TOL
 from ..scenario import Scenario
 from .plant import Plant
 from .tension import TensionProfile
 
 Arr = NDArray[np.float64]
-SETTLE_TOL = 1e-2  # |x| below which the debris counts as settled
 
 
 @dataclass
@@ -46,32 +46,26 @@ class SimResult:
     @property
     def x_norm(self) -> Arr:
         """|[sigma_e, omega]| per sample."""
-        return np.sqrt((self.sigma_e ** 2).sum(1) + (self.omega ** 2).sum(1))
+        return metrics.x_norm(self.sigma_e, self.omega)
 
     def settling_time(self, tol: float = SETTLE_TOL) -> float:
         """First time after which |x| stays below tol (nan if it never does)."""
-        bad = np.nonzero(self.x_norm >= tol)[0]
-        if bad.size == 0:
-            return float(self.t[0])
-        k = bad[-1] + 1
-        return float(self.t[k]) if k < self.t.size else float("nan")
+        return metrics.settling_time(self.t, self.x_norm, tol)
 
     def summary(self) -> dict[str, float]:
-        """Headline figures of the run."""
-        step_time = self.prepare_time + self.feedback_time
+        """Headline figures of the run (:mod:`tsr_rt.metrics`)."""
         return {
             "settling_time_s": self.settling_time(),
-            "peak_thrust_Nm": float(np.abs(self.u[:, 1:]).max()),
-            "final_dl_m": float(self.u[-1, 0]),
-            "final_thrust_Nm": float(np.abs(self.u[-1, 1:]).max()),
-            "final_tension_torque_Nm": float(np.linalg.norm(self.tension_torque[-1])),
-            "final_residual_torque_Nm": float(np.linalg.norm(self.tension_torque[-1] + self.u[-1, 1:])),
+            "peak_thrust_Nm": metrics.peak_thrust(self.u),
+            "final_dl_m": metrics.final_dl(self.u),
+            "final_thrust_Nm": metrics.final_thrust(self.u),
+            "final_tension_torque_Nm": metrics.final_tension_torque(self.tension_torque),
+            "final_residual_torque_Nm": metrics.final_residual_torque(self.tension_torque, self.u),
             "final_x_norm": float(self.x_norm[-1]),
-            "worst_step_time_us": float(step_time.max() * 1e6),
-            "median_step_time_us": float(np.median(step_time) * 1e6),
-            "nonzero_status_steps": int(np.count_nonzero(self.status)),
+            **metrics.step_times_us(self.prepare_time, self.feedback_time),
+            "nonzero_status_steps": metrics.count(self.status),
             "shadow_switches": int(self.shadow_switches),
-            "slack_steps": int(np.count_nonzero(self.slack)),
+            "slack_steps": metrics.count(self.slack),
         }
 
     def save(self, path: str | Path) -> None:

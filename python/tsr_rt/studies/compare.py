@@ -37,11 +37,9 @@ import argparse
 import dataclasses
 import json
 import math
-import multiprocessing
 import os
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterable, Sequence
@@ -49,15 +47,16 @@ from typing import Any, Iterable, Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .. import rotations
+from .. import metrics, rotations
 from ..jsonable import jsonable as _jsonable
 from ..scenario import Scenario
-from ..sim.simulate import SETTLE_TOL, SimResult, simulate
+from ..metrics import SETTLE_TOL, STANDING_WINDOW_S
+from ..sim.simulate import SimResult, simulate
+from .pool import run_jobs
 
 Arr = NDArray[np.float64]
 InitialCondition = tuple[Arr, Arr]  # (sigma0 MRP LVLH -> body, omega0 [rad/s])
 
-STANDING_WINDOW_S = 5.0  # standing thrust: max |tau_F| over the last 5 s of the run
 DEFAULT_SEED = 20240607  # of the random initial conditions of the standard comparison
 MAX_RATE_DEG_S = 5.0     # random initial body rates: |omega0| uniform in [0, 5] deg/s
 
@@ -153,40 +152,33 @@ def standard_presets(rec: Scenario | None = None) -> dict[str, Scenario]:
 
 # ---------------------------------------------------------------------------------------------
 # One run
-def metrics(res: SimResult, duration: float | None = None,
-            standing_window: float = STANDING_WINDOW_S) -> dict[str, Any]:
-    """The metrics of one closed-loop run (see the module docstring)."""
+def case_metrics(res: SimResult, duration: float | None = None,
+                 standing_window: float = STANDING_WINDOW_S) -> dict[str, Any]:
+    """The metrics of one closed-loop run (see the module docstring; :mod:`tsr_rt.metrics`)."""
     dT = float(res.dT)
     u = res.u
-    tau = u[:, 1:]
-    dl = u[:, 0]
     st = res.settling_time(SETTLE_TOL)
     settled = bool(np.isfinite(st))
     dur = float(res.t.size * dT) if duration is None else float(duration)
-    n_end = max(1, int(round(standing_window / dT)))
-    step = res.prepare_time + res.feedback_time
-    ddl = np.diff(np.concatenate([[0.0], dl]))
     return {
         "settled": settled,
         "settling_time_s": float(st) if settled else dur,
-        "impulse_Nms": float(np.abs(tau).sum() * dT),
-        "peak_thrust_Nm": float(np.abs(tau).max()),
-        "final_dl_m": float(dl[-1]),
-        "standing_thrust_Nm": float(np.abs(tau[-n_end:]).max()),
-        "peak_tm_speed_m_s": float(np.abs(ddl).max() / dT),
-        "max_dl_step_m": float(np.abs(ddl).max()),
-        "worst_step_time_us": float(step.max() * 1e6),
-        "median_step_time_us": float(np.median(step) * 1e6),
-        "nonzero_status_steps": int(np.count_nonzero(res.status)),
+        "impulse_Nms": metrics.impulse(u, dT),
+        "peak_thrust_Nm": metrics.peak_thrust(u),
+        "final_dl_m": metrics.final_dl(u),
+        "standing_thrust_Nm": metrics.standing_thrust(u, dT, standing_window),
+        "peak_tm_speed_m_s": metrics.peak_tm_speed(u, dT),
+        "max_dl_step_m": metrics.max_dl_step(u),
+        **metrics.step_times_us(res.prepare_time, res.feedback_time),
+        "nonzero_status_steps": metrics.count(res.status),
         "final_x_norm": float(res.x_norm[-1]),
     }
 
 
-def _run_one(job: tuple[str, Scenario, int, Arr, Arr, float, bool]) -> tuple[str, int, dict[str, Any],
-                                                                            SimResult | None]:
-    name, scen, i, sigma0, omega0, duration, keep = job
+def _run_one(name: str, scen: Scenario, i: int, sigma0: Arr, omega0: Arr, duration: float, keep: bool
+             ) -> tuple[str, int, dict[str, Any], SimResult | None]:
     res = simulate(scen, duration, sigma0, omega0)
-    return name, i, metrics(res, duration), (res if keep else None)
+    return name, i, case_metrics(res, duration), (res if keep else None)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -256,7 +248,7 @@ def run(scenarios: dict[str, Scenario], initial_conditions: Sequence[tuple[Array
     t0 = time.perf_counter()
     done = 0
 
-    def collect(item):
+    def collect(_job: int, item) -> None:
         nonlocal done
         n, i, m, res = item
         per[n][i] = m
@@ -268,14 +260,7 @@ def run(scenarios: dict[str, Scenario], initial_conditions: Sequence[tuple[Array
                 f"{'' if m['settled'] else ' (not settled)'}, impulse {m['impulse_Nms']:.0f} N m s "
                 f"({time.perf_counter() - t0:.0f} s)")
 
-    if processes <= 1:
-        for j in jobs:
-            collect(_run_one(j))
-    else:
-        ctx = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=processes, mp_context=ctx) as ex:
-            for item in ex.map(_run_one, jobs, chunksize=1):
-                collect(item)
+    run_jobs(_run_one, jobs, workers=processes, on_result=collect)
     per_done = {n: [m for m in v if m is not None] for n, v in per.items()}
     out = CompareRun(names, ics, float(duration), per_done, results, time.perf_counter() - t0)
     out.rows = _rows(names, per_done, scenarios)

@@ -11,7 +11,7 @@ control:
 
 (acados' LINEAR_LS cost is 1/2 |y|_W^2, hence the factor 2: the same objective, not only the
 same minimiser). F is the discrete dynamics (``integrator_type = DISCRETE``): m RK4 substeps
-of ``codegen.model.rk4_substep``, with the scenario parameter vector p as acados parameters
+of ``tsr_rt.baselines.MODEL.rk4_substep``, with the scenario parameter vector p as acados parameters
 (as the C of tsr_rt takes p at run time). Gauss-Newton Hessian (exact for this cost, as in
 tsr_rt's condensed QP), HPIPM, one SQP iteration per sample split into the preparation
 (``rti_phase = 1``) and the feedback (``rti_phase = 2``) phase. Between samples the primal
@@ -102,15 +102,6 @@ def setup() -> dict[str, Any]:
     return _loaded
 
 
-def _model_module():
-    try:
-        from codegen import model
-    except ImportError:
-        sys.path.insert(0, str(report.ROOT))
-        from codegen import model
-    return model
-
-
 @dataclass
 class AcadosInfo:
     status: int
@@ -132,7 +123,8 @@ class AcadosRti:
 
         from tsr_rt import rotations
 
-        M = _model_module()
+        from tsr_rt.baselines import MODEL as M
+        from tsr_rt.baselines import model as model_module
         s = scenario
         self.s = s
         self.N = N = s.N
@@ -144,7 +136,7 @@ class AcadosRti:
         key = json.dumps({"N": N, "m": s.m, "p": p.tolist(), "Q": Q.tolist(), "R": R.tolist(), "P": P.tolist(),
                           "umin": np.asarray(s.u_min).tolist(), "umax": np.asarray(s.u_max).tolist(),
                           "qp": qp_solver, "flags": compile_flags, "casadi": env["casadi_version"],
-                          "model": Path(M.__file__).read_text(), "v": 1}, sort_keys=True)
+                          "model": Path(model_module.__file__).read_text(), "v": 1}, sort_keys=True)
         h = hashlib.sha1(key.encode()).hexdigest()[:10]
         cond = {"FULL_CONDENSING_HPIPM": "fc", "PARTIAL_CONDENSING_HPIPM": "pc"}.get(qp_solver, "qp")
         name = f"tsr_N{N}_{cond}_{h}"

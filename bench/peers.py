@@ -219,7 +219,7 @@ def run_acados(ics, steps: int, own: dict[int, list], horizons=(2, 10),
     out: dict[str, Any] = {"rows": [], "note": (
         "acados solves the same OCP with the state augmented by the previous control "
         "(x_aug = [x, u_prev], cost on x and on u - u_prev by LINEAR_LS), discrete RK4 dynamics "
-        "(m substeps of codegen.model.rk4_substep, p as acados parameters), Gauss-Newton, SQP_RTI "
+        "(m substeps of the CasADi model's rk4_substep, p as acados parameters), Gauss-Newton, SQP_RTI "
         "split into preparation/feedback phases, shifted warm start")}
     for N in horizons:
         for qp in qp_solvers:

@@ -1,155 +1,37 @@
-"""The paper's error model (Eqs. 1-8) in CasADi: the one symbolic definition of the dynamics."""
+"""The error model that codegen exports, on ``layout``'s parameter layout.
+
+The CasADi definition itself is part of the package, ``python/tsr_rt/baselines/model.py``
+(the IPOPT baseline needs it in an installed wheel too). It is loaded here by its file path:
+importing ``tsr_rt`` would import the compiled core, which is built from what codegen writes.
+"""
 
 from __future__ import annotations
 
-import casadi as ca
+import importlib.util
+import sys
+from pathlib import Path
 
-from .layout import NP, NU, NX, offsets
+from .layout import NU, NX, PARAMS
 
-
-def _skew(v: ca.SX) -> ca.SX:
-    return ca.vertcat(
-        ca.horzcat(0, -v[2], v[1]),
-        ca.horzcat(v[2], 0, -v[0]),
-        ca.horzcat(-v[1], v[0], 0),
-    )
+PATH = Path(__file__).resolve().parent.parent / "python" / "tsr_rt" / "baselines" / "model.py"
 
 
-def mrp_dcm(s: ca.SX) -> ca.SX:
-    """R(sigma) of Section 2.1: the DCM from LVLH to body."""
-    s2 = ca.dot(s, s)
-    S = _skew(s)
-    d = (1 + s2) ** 2
-    return ca.SX.eye(3) - 4 * (1 - s2) / d * S + 8 / d * (S @ S)
+def _load(path: Path):
+    name = "codegen._casadi_model"
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    spec.loader.exec_module(module)
+    return module
 
 
-def mrp_kinematics(s: ca.SX) -> ca.SX:
-    """G(sigma) of Eq. 2."""
-    return 0.25 * ((1 - ca.dot(s, s)) * ca.SX.eye(3) + 2 * _skew(s) + 2 * (s @ s.T))
+casadi_model = _load(PATH)
+MODEL = casadi_model.Model(PARAMS, NX, NU)
+NQ = casadi_model.NQ
+NP = MODEL.NP
 
-
-def unpack(p: ca.SX) -> dict[str, ca.SX]:
-    """Split the parameter vector into named symbolic parts (see layout.PARAMS)."""
-    return {name: p[o:o + n] for name, (o, n) in offsets().items()}
-
-
-def inertia(jv: ca.SX) -> tuple[ca.SX, ca.SX]:
-    """Symmetric inertia and its inverse by the adjugate (cheaper than a symbolic solve)."""
-    jxx, jyy, jzz, jxy, jxz, jyz = (jv[i] for i in range(6))
-    J = ca.vertcat(
-        ca.horzcat(jxx, jxy, jxz),
-        ca.horzcat(jxy, jyy, jyz),
-        ca.horzcat(jxz, jyz, jzz),
-    )
-    c00 = jyy * jzz - jyz * jyz
-    c01 = jxz * jyz - jxy * jzz
-    c02 = jxy * jyz - jxz * jyy
-    c11 = jxx * jzz - jxz * jxz
-    c12 = jxy * jxz - jxx * jyz
-    c22 = jxx * jyy - jxy * jxy
-    det = jxx * c00 + jxy * c01 + jxz * c02
-    adj = ca.vertcat(
-        ca.horzcat(c00, c01, c02),
-        ca.horzcat(c01, c11, c12),
-        ca.horzcat(c02, c12, c22),
-    )
-    return J, adj / det
-
-
-# Parameter-only terms, computed once per parameter set (tsr_derived) instead of at every
-# model call: J and J^-1 (6 unique entries each), BN0, the TM axis a, R(sigma_eq) T, h = dT/m.
-NQ = 22
-
-
-def derived(p: ca.SX) -> ca.SX:
-    """q(p): the parameter-only quantities the dynamics use."""
-    q = unpack(p)
-    al, be = q["alpha"], q["beta"]
-    axis = ca.vertcat(ca.cos(be) * ca.sin(al), ca.cos(be) * ca.cos(al), ca.sin(be))
-    bn0 = q["C"] + q["l0"] * axis
-    # R(sigma) = R(sigma_e) R(sigma_eq) (NOTES.md): the equilibrium part is parameter-only.
-    t_eq = mrp_dcm(q["sigma_eq"]) @ q["T"]
-    _, Jinv = inertia(q["J"])
-    jinv = ca.vertcat(Jinv[0, 0], Jinv[1, 1], Jinv[2, 2], Jinv[0, 1], Jinv[0, 2], Jinv[1, 2])
-    return ca.vertcat(q["J"], jinv, bn0, axis, t_eq, q["dT"] / q["m"])
-
-
-def _sym3(v: ca.SX) -> ca.SX:
-    return ca.vertcat(ca.horzcat(v[0], v[3], v[4]), ca.horzcat(v[3], v[1], v[5]), ca.horzcat(v[4], v[5], v[2]))
-
-
-def ode_derived(x: ca.SX, u: ca.SX, q: ca.SX) -> ca.SX:
-    """f(x, u) of Eq. 6 on the derived parameters q (omega_d = 0, so omega_e = omega)."""
-    J, Jinv = _sym3(q[0:6]), _sym3(q[6:12])
-    bn0, axis, t_eq = q[12:15], q[15:18], q[18:21]
-    sig, w = x[0:3], x[3:6]
-    dl, tau_f = u[0], u[1:4]
-    tau_t = ca.cross(bn0 + dl * axis, mrp_dcm(sig) @ t_eq)
-    wdot = Jinv @ (-ca.cross(w, J @ w) + tau_t + tau_f)
-    return ca.vertcat(mrp_kinematics(sig) @ w, wdot)
-
-
-def rk4_substep_derived(x: ca.SX, u: ca.SX, q: ca.SX) -> ca.SX:
-    """One RK4 substep of length h = q[21] = dT/m (Eqs. 7-8)."""
-    h = q[21]
-    k1 = h * ode_derived(x, u, q)
-    k2 = h * ode_derived(x + 0.5 * k1, u, q)
-    k3 = h * ode_derived(x + 0.5 * k2, u, q)
-    k4 = h * ode_derived(x + k3, u, q)
-    return x + (k1 + 2 * k2 + 2 * k3 + k4) / 6
-
-
-def ode(x: ca.SX, u: ca.SX, p: ca.SX) -> ca.SX:
-    """Continuous error dynamics f(x, u, p) of Eq. 6."""
-    return ode_derived(x, u, derived(p))
-
-
-def rk4_substep(x: ca.SX, u: ca.SX, p: ca.SX) -> ca.SX:
-    """One RK4 substep of length dT/m (Eqs. 7-8)."""
-    return rk4_substep_derived(x, u, derived(p))
-
-
-def symbols() -> tuple[ca.SX, ca.SX, ca.SX]:
-    return ca.SX.sym("x", NX), ca.SX.sym("u", NU), ca.SX.sym("p", NP)
-
-
-def exported_functions() -> list[ca.Function]:
-    """The functions written to C.
-
-    Route for the Jacobians of the discrete step: forward sensitivities. The C++ Model
-    propagates S = d(state)/d(x0, u) through the four stages of every RK4 substep using the
-    exported ODE Jacobians (df/dx, df/du); that is the exact derivative of the discrete map
-    (the chain rule applied to Eqs. 7-8), keeps m a runtime parameter, and is the cheapest
-    exact route measured: the symbolic Jacobian of the whole 5-substep RK4 is ~62k
-    instructions, that of one substep ~9.5k (x5 = ~48k when chained), while 20 ODE Jacobians
-    plus the 6x6-by-6x10 products cost a fraction of that (bench/README.md has the figures).
-    The model functions take the derived vector q = tsr_derived(p), which the C++ Model
-    computes once per parameter change, so no call repeats the sin/cos, the inverse inertia
-    or R(sigma_eq) T.
-    """
-    x, u, p = symbols()
-    q = ca.SX.sym("q", NQ)
-    xdot = ode_derived(x, u, q)
-    return [
-        ca.Function("tsr_derived", [p], [derived(p)], ["p"], ["q"]),
-        ca.Function("tsr_ode", [x, u, q], [xdot], ["x", "u", "q"], ["xdot"]),
-        ca.Function(
-            "tsr_ode_jac",
-            [x, u, q],
-            [xdot, ca.densify(ca.jacobian(xdot, x)), ca.densify(ca.jacobian(xdot, u))],
-            ["x", "u", "q"],
-            ["xdot", "fx", "fu"],
-        ),
-        ca.Function("tsr_substep", [x, u, q], [rk4_substep_derived(x, u, q)], ["x", "u", "q"], ["xn"]),
-    ]
-
-
-def discrete_step(m: int) -> ca.Function:
-    """Whole sample step F(x, u, p) and its symbolic Jacobians, for tests and references only."""
-    x, u, p = symbols()
-    xs = x
-    for _ in range(m):
-        xs = rk4_substep(xs, u, p)
-    return ca.Function(
-        "F", [x, u, p], [xs, ca.jacobian(xs, x), ca.jacobian(xs, u)], ["x", "u", "p"], ["xn", "A", "B"]
-    )
+symbols = MODEL.symbols
+ode = MODEL.ode
+rk4_substep = MODEL.rk4_substep
+exported_functions = MODEL.exported_functions
+discrete_step = MODEL.discrete_step

@@ -11,12 +11,15 @@ Run with ``-s`` to see the measured figures.
 from __future__ import annotations
 
 import dataclasses
+import subprocess
+import sys
 import time
 
 import numpy as np
 import pytest
 
 from tsr_rt import Controller, Scenario, SimResult, simulate
+from tsr_rt import _core as core
 from tsr_rt.sim.plant import Plant
 from tsr_rt.metrics import SETTLE_TOL
 
@@ -57,6 +60,40 @@ def test_ipopt_refuses_terminal_riccati(baselines):
 
 
 VARIANTS = _variants()
+
+
+def test_baseline_runs_without_the_source_tree(paper, tmp_path):
+    """The installed package carries the CasADi model: the baseline imports and steps from a
+    directory outside the repository with nothing added to sys.path, and never imports the
+    repository's ``codegen``."""
+    pytest.importorskip("casadi")
+    code = ("import sys, numpy as np, tsr_rt, tsr_rt.baselines as b\n"
+            "assert 'codegen' not in sys.modules and not any('codegen' in k for k in sys.modules)\n"
+            "u, info = b.IpoptController(tsr_rt.Scenario.paper()).step(np.zeros(3), np.zeros(3))\n"
+            "print(info.status, *u)\n")
+    res = subprocess.run([sys.executable, "-I", "-c", code], cwd=tmp_path, capture_output=True, text=True,
+                         timeout=300)
+    assert res.returncode == 0, res.stderr
+    status, *u = res.stdout.split()
+    assert status == "0"
+    ref, _ = Controller(paper, max_sqp_iter=50).step(ZERO3, ZERO3)
+    np.testing.assert_allclose(np.array(u, dtype=float), ref, rtol=0, atol=FIRST_CONTROL_TOL)
+
+
+def test_baseline_model_is_the_exported_one(baselines):
+    """codegen's model (codegen/layout.py) and the baseline's (the compiled core's layout) are
+    one definition on one layout: the same sizes and the same discrete step."""
+    from codegen import model as cgm
+
+    M = baselines.MODEL
+    assert (M.NX, M.NU, M.NP, M.offsets) == (cgm.MODEL.NX, cgm.MODEL.NU, cgm.MODEL.NP, cgm.MODEL.offsets)
+    s = VARIANTS["N5_terminal"]
+    p = np.asarray(s.param_vector(), dtype=float)
+    x, u = np.array([0.1, -0.2, 0.05, 0.01, 0.0, -0.02]), np.array([0.3, 1.0, -2.0, 0.5])
+    a = np.asarray(M.discrete_step(s.m)(x, u, p)[0]).ravel()
+    b = np.asarray(cgm.discrete_step(s.m)(x, u, p)[0]).ravel()
+    np.testing.assert_array_equal(a, b)
+    np.testing.assert_allclose(a, core.step(x, u, p), rtol=0, atol=1e-12)
 
 
 @pytest.fixture(scope="module")

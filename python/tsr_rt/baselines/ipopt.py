@@ -5,7 +5,7 @@
 
     min   [x_0' Q x_0] + sum_{k=1}^{N-1} x_k' Q x_k + x_N' P x_N
           + sum_{k=0}^{N-1} (u_k - u_{k-1})' R (u_k - u_{k-1}) + u_k' S u_k,   u_{-1} = previous control
-    s.t.  x_{k+1} = F(x_k, u_k, p)   (m RK4 substeps of dT/m, ``codegen.model.rk4_substep``)
+    s.t.  x_{k+1} = F(x_k, u_k, p)   (m RK4 substeps of dT/m, ``tsr_rt.baselines.model``)
           u_min <= u_k <= u_max,     x_0 = error state of the measurement (Eq. 4),
           |dl_k - dl_{k-1}| <= dl_rate_max dT   (when dl_rate_max is finite),
 
@@ -21,19 +21,16 @@ casadi is an optional dependency (the ``test`` extra: ``pip install -e .[test]``
 
 from __future__ import annotations
 
-import sys
 import time
 from dataclasses import dataclass
-from pathlib import Path
-from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import _core
-from .equilibria import tension_tracker
-from .controller import _vec
-from .scenario import Scenario
+from .. import _core
+from ..controller import _vec
+from ..equilibria import tension_tracker
+from ..scenario import Scenario
 
 Arr = NDArray[np.float64]
 
@@ -45,29 +42,11 @@ except ImportError as _e:  # pragma: no cover - depends on the environment
         "install the 'test' extra (pip install -e '.[test]' or pip install 'tsr_rt[test]')"
     ) from _e
 
-
-def _import_model() -> Any:
-    """``codegen.model`` (the one symbolic definition of the dynamics).
-
-    ``codegen`` lives at the repository root, next to ``python/``, and is not part of the
-    installed package; when it is not importable from ``sys.path`` the source tree that holds
-    this file is tried.
-    """
-    try:
-        from codegen import model
-    except ImportError:
-        root = Path(__file__).resolve().parents[2]
-        if not (root / "codegen" / "model.py").is_file():
-            raise ImportError(
-                "tsr_rt.baselines needs the 'codegen' package of the tsr_rt source tree "
-                "(run from the repository root or put it on PYTHONPATH)"
-            ) from None
-        sys.path.insert(0, str(root))
-        from codegen import model
-    return model
+from .model import Model  # noqa: E402 - after the casadi check, for its message
 
 
-_model = _import_model()
+# The one CasADi definition of the dynamics, on the compiled core's parameter layout.
+MODEL = Model.from_layout_string(_core.PARAM_LAYOUT, _core.NX, _core.NU)
 
 # IPOPT return statuses reported as success. Only a full convergence to ``tol`` counts.
 _OK = {"Solve_Succeeded"}
@@ -118,20 +97,20 @@ class IpoptController:
         self.scenario = s = scenario
         self.tol = float(tol)
         N, m = s.N, s.m
-        nx, nu = _model.NX, _model.NU
+        nx, nu = MODEL.NX, MODEL.NU
         self._N, self._nx, self._nu = N, nx, nu
         self._u_min = np.asarray(s.u_min, dtype=float)
         self._u_max = np.asarray(s.u_max, dtype=float)
         self._tracker = tension_tracker(s)  # the C++ controller's tension rule
         self._p = np.asarray(s.param_vector(), dtype=float)
-        if self._p.size != _model.NP:
-            raise ValueError(f"param_vector has {self._p.size} entries, codegen.model expects {_model.NP}")
+        if self._p.size != MODEL.NP:
+            raise ValueError(f"param_vector has {self._p.size} entries, the model expects {MODEL.NP}")
 
         # Discrete step F(x, u, p): m RK4 substeps, exactly as the generated C chains them.
-        xs, us, ps = _model.symbols()
+        xs, us, ps = MODEL.symbols()
         xn = xs
         for _ in range(m):
-            xn = _model.rk4_substep(xn, us, ps)
+            xn = MODEL.rk4_substep(xn, us, ps)
         self._F = ca.Function("F", [xs, us, ps], [xn], ["x", "u", "p"], ["xn"])
 
         Q = ca.DM(s.Q)
@@ -143,7 +122,7 @@ class IpoptController:
         X = ca.SX.sym("X", nx, N)          # x_1 .. x_N
         x0 = ca.SX.sym("x0", nx)
         up = ca.SX.sym("u_prev", nu)
-        p = ca.SX.sym("p", _model.NP)
+        p = ca.SX.sym("p", MODEL.NP)
 
         J = 0 if s.stage_from_one else ca.bilin(Q, x0, x0)
         g, g_rate = [], []
@@ -296,4 +275,4 @@ class IpoptController:
         return u, info
 
 
-__all__ = ["IpoptController", "IpoptInfo"]
+__all__ = ["MODEL", "IpoptController", "IpoptInfo"]

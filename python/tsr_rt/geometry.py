@@ -1,11 +1,9 @@
-"""TM geometry and the tension torque of Eq. 1."""
+"""TM geometry: the TM axis and the lever arm BN0 of the tension torque (Eq. 1)."""
 
 from __future__ import annotations
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-
-from . import rotations
 
 
 def tm_axis(alpha: float, beta: float) -> NDArray[np.float64]:
@@ -17,9 +15,3 @@ def lever_arm(C: ArrayLike, alpha: float, beta: float, l0: float) -> NDArray[np.
     """BN0 = C + l0 a: from the debris CoM to the tether attachment point at Delta-l = 0."""
     return np.asarray(C, dtype=float) + l0 * tm_axis(alpha, beta)
 
-
-def tension_torque(sigma: ArrayLike, dl: float, T: ArrayLike, C: ArrayLike, alpha: float,
-                   beta: float, l0: float) -> NDArray[np.float64]:
-    """Eq. 1: tau_T = (BN0 + dl a) x R(sigma) T, body frame, with sigma the LVLH->body MRP."""
-    arm = lever_arm(C, alpha, beta, l0) + dl * tm_axis(alpha, beta)
-    return np.cross(arm, rotations.dcm(sigma) @ np.asarray(T, dtype=float))

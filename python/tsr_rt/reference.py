@@ -1,5 +1,6 @@
-"""Plain numpy model of the error dynamics and its RK4 step, written apart from the CasADi
-definition in codegen/ so tests can check the generated C against an independent path."""
+"""Plain Python model of the error dynamics and its RK4 step, written apart from the CasADi
+definition (tsr_rt.baselines.model) so tests can check the generated C against an
+independent path: the plant's right-hand side (tsr_rt.sim.plant.rates) in error coordinates."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ from numpy.typing import ArrayLike, NDArray
 from . import rotations
 from .geometry import lever_arm, tm_axis
 from .scenario import Scenario
+from .sim.plant import rates
 
 Arr = NDArray[np.float64]
 
@@ -20,12 +22,11 @@ def error_ode(x: ArrayLike, u: ArrayLike, s: Scenario, sigma_eq: ArrayLike | Non
     u = np.asarray(u, dtype=float)
     seq = s.equilibrium_mrp() if sigma_eq is None else np.asarray(sigma_eq, dtype=float)
     Tl = s.T if T is None else np.asarray(T, dtype=float)
-    sig, w = x[:3], x[3:]
-    R = rotations.dcm(sig) @ rotations.dcm(seq)  # Eq. 4: R(sigma) = R(sigma_e) R(sigma_eq)
+    # Eq. 4: R(sigma) = R(sigma_e) R(sigma_eq), so the plant's dynamics at sigma_e with the
+    # tension R(sigma_eq) T in place of T (what the plant turns into the body frame).
     arm = lever_arm(s.C, s.alpha, s.beta, s.l0) + u[0] * tm_axis(s.alpha, s.beta)
-    tau = np.cross(arm, R @ Tl) + u[1:]
-    wdot = np.linalg.solve(s.J, tau - np.cross(w, s.J @ w))
-    return np.concatenate([rotations.kinematics(sig) @ w, wdot])
+    f = rates(s.J, np.linalg.inv(s.J), arm, u[1:])
+    return np.array(f(*x, *(rotations.dcm(seq) @ Tl)))
 
 
 def rk4_step(x: ArrayLike, u: ArrayLike, s: Scenario, sigma_eq: ArrayLike | None = None,

@@ -6,14 +6,52 @@ omega, not the error state, with a finer step, and switches to the MRP shadow se
 
 from __future__ import annotations
 
+from typing import Callable
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .. import rotations
 from ..geometry import lever_arm, tm_axis
 from ..scenario import Scenario
 
 Arr = NDArray[np.float64]
+
+
+def rates(J: ArrayLike, Jinv: ArrayLike, arm: ArrayLike, tau_f: ArrayLike) -> Callable[..., tuple[float, ...]]:
+    """The right-hand side of the debris dynamics (Eq. 2 with the tension torque of Eq. 1),
+    once: ``f(s1, s2, s3, w1, w2, w3, t1, t2, t3) -> d/dt (sigma, omega)`` for the MRP sigma,
+    the body rate omega and the tension t (LVLH), with the inertia ``J`` (and its inverse),
+    the lever arm ``arm`` = BN0 + dl a (body) and the thrust ``tau_f`` held. Plain floats:
+    numpy's per-call overhead dominates at this size, and the plant calls it 4 times a substep.
+    """
+    l1, l2, l3 = (float(v) for v in arm)
+    f1, f2, f3 = (float(v) for v in tau_f)
+    (j11, j12, j13), (j21, j22, j23), (j31, j32, j33) = np.asarray(J, dtype=float).tolist()
+    (i11, i12, i13), (i21, i22, i23), (i31, i32, i33) = np.asarray(Jinv, dtype=float).tolist()
+
+    def f(s1, s2, s3, w1, w2, w3, t1, t2, t3):
+        ss = s1 * s1 + s2 * s2 + s3 * s3
+        d = (1.0 + ss) ** 2
+        a, b = 4.0 * (1.0 - ss) / d, 8.0 / d
+        c1, c2, c3 = s2 * t3 - s3 * t2, s3 * t1 - s1 * t3, s1 * t2 - s2 * t1
+        e1, e2, e3 = s2 * c3 - s3 * c2, s3 * c1 - s1 * c3, s1 * c2 - s2 * c1
+        r1, r2, r3 = t1 - a * c1 + b * e1, t2 - a * c2 + b * e2, t3 - a * c3 + b * e3
+        h1 = j11 * w1 + j12 * w2 + j13 * w3
+        h2 = j21 * w1 + j22 * w2 + j23 * w3
+        h3 = j31 * w1 + j32 * w2 + j33 * w3
+        m1 = l2 * r3 - l3 * r2 + f1 - (w2 * h3 - w3 * h2)
+        m2 = l3 * r1 - l1 * r3 + f2 - (w3 * h1 - w1 * h3)
+        m3 = l1 * r2 - l2 * r1 + f3 - (w1 * h2 - w2 * h1)
+        sw = s1 * w1 + s2 * w2 + s3 * w3
+        q = 1.0 - ss
+        return (0.25 * (q * w1 + 2.0 * (s2 * w3 - s3 * w2) + 2.0 * s1 * sw),
+                0.25 * (q * w2 + 2.0 * (s3 * w1 - s1 * w3) + 2.0 * s2 * sw),
+                0.25 * (q * w3 + 2.0 * (s1 * w2 - s2 * w1) + 2.0 * s3 * sw),
+                i11 * m1 + i12 * m2 + i13 * m3,
+                i21 * m1 + i22 * m2 + i23 * m3,
+                i31 * m1 + i32 * m2 + i33 * m3)
+
+    return f
 
 
 class Plant:
@@ -29,42 +67,6 @@ class Plant:
         self.dT = s.dT
         self.n = int(substeps_per_sample)
         self.switches = 0  # shadow-set switches performed
-
-    def tension_torque(self, sigma: ArrayLike, dl: float, T: ArrayLike | None = None) -> Arr:
-        Tl = self.T if T is None else np.asarray(T, dtype=float)
-        return np.cross(self.arm0 + dl * self.axis, rotations.dcm(sigma) @ Tl)
-
-    def rates(self, y: Arr, u: Arr, T: Arr) -> Arr:
-        """d/dt [sigma, omega]. Scalar arithmetic: numpy call overhead dominates at this size."""
-        s1, s2, s3, w1, w2, w3 = (float(v) for v in y)
-        ss = s1 * s1 + s2 * s2 + s3 * s3
-        d = (1.0 + ss) ** 2
-        a, b = 4.0 * (1.0 - ss) / d, 8.0 / d
-        t1, t2, t3 = (float(v) for v in T)
-        # R(sigma) T = T - a (sigma x T) + b sigma x (sigma x T)
-        c1, c2, c3 = s2 * t3 - s3 * t2, s3 * t1 - s1 * t3, s1 * t2 - s2 * t1
-        e1, e2, e3 = s2 * c3 - s3 * c2, s3 * c1 - s1 * c3, s1 * c2 - s2 * c1
-        r1, r2, r3 = t1 - a * c1 + b * e1, t2 - a * c2 + b * e2, t3 - a * c3 + b * e3
-        dl = float(u[0])
-        l1, l2, l3 = (float(v) for v in self.arm0 + dl * self.axis)
-        J = self.J
-        h1 = J[0][0] * w1 + J[0][1] * w2 + J[0][2] * w3
-        h2 = J[1][0] * w1 + J[1][1] * w2 + J[1][2] * w3
-        h3 = J[2][0] * w1 + J[2][1] * w2 + J[2][2] * w3
-        m1 = l2 * r3 - l3 * r2 + float(u[1]) - (w2 * h3 - w3 * h2)
-        m2 = l3 * r1 - l1 * r3 + float(u[2]) - (w3 * h1 - w1 * h3)
-        m3 = l1 * r2 - l2 * r1 + float(u[3]) - (w1 * h2 - w2 * h1)
-        Ji = self.Jinv
-        sw = s1 * w1 + s2 * w2 + s3 * w3
-        q = 1.0 - ss
-        return np.array([
-            0.25 * (q * w1 + 2.0 * (s2 * w3 - s3 * w2) + 2.0 * s1 * sw),
-            0.25 * (q * w2 + 2.0 * (s3 * w1 - s1 * w3) + 2.0 * s2 * sw),
-            0.25 * (q * w3 + 2.0 * (s1 * w2 - s2 * w1) + 2.0 * s3 * sw),
-            Ji[0][0] * m1 + Ji[0][1] * m2 + Ji[0][2] * m3,
-            Ji[1][0] * m1 + Ji[1][1] * m2 + Ji[1][2] * m3,
-            Ji[2][0] * m1 + Ji[2][1] * m2 + Ji[2][2] * m3,
-        ])
 
     def advance(self, sigma: ArrayLike, omega: ArrayLike, u: ArrayLike, T: ArrayLike | None = None,
                 duration: float | None = None) -> tuple[Arr, Arr]:
@@ -87,33 +89,7 @@ class Plant:
                 raise ValueError(f"T must have shape (3,) or ({self.n}, 3), got {Ta.shape}")
         u = np.asarray(u, dtype=float)
         h = (self.dT if duration is None else duration) / self.n
-        l1, l2, l3 = (float(v) for v in self.arm0 + float(u[0]) * self.axis)
-        f1, f2, f3 = float(u[1]), float(u[2]), float(u[3])
-        (j11, j12, j13), (j21, j22, j23), (j31, j32, j33) = self.J
-        (i11, i12, i13), (i21, i22, i23), (i31, i32, i33) = self.Jinv
-
-        # rates() inlined on plain floats: numpy's per-call overhead dominates at this size.
-        def f(s1, s2, s3, w1, w2, w3, t1, t2, t3):
-            ss = s1 * s1 + s2 * s2 + s3 * s3
-            d = (1.0 + ss) ** 2
-            a, b = 4.0 * (1.0 - ss) / d, 8.0 / d
-            c1, c2, c3 = s2 * t3 - s3 * t2, s3 * t1 - s1 * t3, s1 * t2 - s2 * t1
-            e1, e2, e3 = s2 * c3 - s3 * c2, s3 * c1 - s1 * c3, s1 * c2 - s2 * c1
-            r1, r2, r3 = t1 - a * c1 + b * e1, t2 - a * c2 + b * e2, t3 - a * c3 + b * e3
-            h1 = j11 * w1 + j12 * w2 + j13 * w3
-            h2 = j21 * w1 + j22 * w2 + j23 * w3
-            h3 = j31 * w1 + j32 * w2 + j33 * w3
-            m1 = l2 * r3 - l3 * r2 + f1 - (w2 * h3 - w3 * h2)
-            m2 = l3 * r1 - l1 * r3 + f2 - (w3 * h1 - w1 * h3)
-            m3 = l1 * r2 - l2 * r1 + f3 - (w1 * h2 - w2 * h1)
-            sw = s1 * w1 + s2 * w2 + s3 * w3
-            q = 1.0 - ss
-            return (0.25 * (q * w1 + 2.0 * (s2 * w3 - s3 * w2) + 2.0 * s1 * sw),
-                    0.25 * (q * w2 + 2.0 * (s3 * w1 - s1 * w3) + 2.0 * s2 * sw),
-                    0.25 * (q * w3 + 2.0 * (s1 * w2 - s2 * w1) + 2.0 * s3 * sw),
-                    i11 * m1 + i12 * m2 + i13 * m3,
-                    i21 * m1 + i22 * m2 + i23 * m3,
-                    i31 * m1 + i32 * m2 + i33 * m3)
+        f = rates(self.J, self.Jinv, self.arm0 + float(u[0]) * self.axis, u[1:])
 
         y1, y2, y3 = (float(v) for v in sigma)
         y4, y5, y6 = (float(v) for v in omega)

@@ -8,7 +8,7 @@
  *     NUL-terminated message inside msg_len;
  *   - step/feedback: a status in 0..5, u finite and inside [0, dl_max] x [tau_min, tau_max]
  *     exactly, the TM rate limit kept; status 4 exactly when the measurement is invalid
- *     (non-finite sigma/omega or a component |omega_i| > 10 rad/s) and then u is the safe
+ *     (non-finite sigma/omega or a rate norm |omega| > 10 rad/s) and then u is the safe
  *     control (hold dl, zero thrust, clipped into the bounds) bit for bit;
  *   - NULL pointers and non-finite arguments: INVALID_ARGUMENT and nothing written;
  *   - info (when given) agrees with the returned status, its flags are 0/1.

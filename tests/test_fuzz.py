@@ -42,10 +42,6 @@ REGRESSIONS = FUZZ / "regressions"
 APT = "apt-get install -y clang libclang-rt-14-dev"
 BUILD = Path(os.environ.get("TSR_RT_FUZZ_BUILD_DIR", REPO / "build" / "fuzz"))
 SECONDS = int(os.environ.get("TSR_RT_FUZZ_SECONDS", "0")) or sized(90)
-# Until the B5 finding (out-of-range N allocated before it is validated) is fixed, the
-# campaign keeps garbage N below this, or it re-finds that one bug in seconds every run; the
-# regression inputs open-b5-* pin it. Remove (set to 0) with the fix.
-CAMPAIGN_MAX_N = os.environ.get("TSR_RT_FUZZ_MAX_N", "200")
 
 OPEN_REASONS: dict[str, str] = {}  # file name -> why it is still expected to crash
 
@@ -137,7 +133,7 @@ def test_fuzz_campaign(fuzzer: Path) -> None:
            "-rss_limit_mb=4096", "-seed=1", "-print_final_stats=1", f"-artifact_prefix={artifacts}/",
            str(corpus)]
     t0 = time.perf_counter()
-    r = _run(cmd, SECONDS + 600, env={"TSR_RT_FUZZ_MAX_N": CAMPAIGN_MAX_N})
+    r = _run(cmd, SECONDS + 600)
     found = sorted(p for p in artifacts.iterdir() if p.name.split("-")[0] in ("crash", "leak", "timeout", "oom"))
     stats = [ln for ln in r.stdout.splitlines() if ln.startswith(("stat::", "Done "))]
     print(f"\nfuzz campaign: {time.perf_counter() - t0:.0f} s, " + "; ".join(stats))

@@ -25,8 +25,8 @@ suite is deterministic. The number of step() calls is printed at the end of the 
 checked by each test (default tier: 85,000 over the two long-sequence tests; the campaign tier
 runs ten times as many, times TSR_RT_CAMPAIGN_SIZE, and ten times the hypothesis examples).
 
-Tests marked xfail(strict=True) pin bugs found by this suite (see each reason); fixing the bug
-turns them into XPASS failures, so their markers go with the fix.
+Bugs this suite found are fixed; the tests at the end of the module, named after them, keep
+them fixed.
 """
 
 from __future__ import annotations
@@ -567,7 +567,7 @@ def test_error_state_is_the_relative_attitude(examples: int) -> None:
     one()
 
 
-# --- bugs found by this suite (strict xfails: remove the marker with the fix) --------------------
+# --- bugs found by this suite, fixed: their regression tests -------------------------------------
 
 def test_error_state_finite_and_right_next_to_a_180_degree_equilibrium() -> None:
     rng = np.random.default_rng(0)

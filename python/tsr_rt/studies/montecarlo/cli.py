@@ -75,6 +75,3 @@ def run_montecarlo_cli(args: argparse.Namespace | Sequence[str] | None = None) -
     print(f"wrote {js}, {out / 'table.txt'} and {', '.join(str(f) for f in figs)}")
     return 0
 
-
-if __name__ == "__main__":  # python -m tsr_rt.studies.montecarlo.cli
-    sys.exit(run_montecarlo_cli())

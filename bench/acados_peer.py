@@ -1,6 +1,6 @@
 """acados SQP-RTI on the OCP of tsr_rt, for the peers bench (optional: skipped when absent).
 
-The OCP is the one of :class:`tsr_rt.Controller` (``python/tsr_rt/baselines.py`` writes it
+The OCP is the one of :class:`tsr_rt.Controller` (``python/tsr_rt/baselines/ipopt.py`` writes it
 out). acados has no cost on control increments, so the state is augmented with the previous
 control:
 

@@ -1,7 +1,7 @@
 """Tests of the SQP-RTI controller (tsr_rt.Controller) against a converged IPOPT baseline.
 
 The reference is tsr_rt.baselines.IpoptController: the same OCP (cost, terminal options,
-bounds, m RK4 substeps of codegen.model) solved to full convergence by CasADi + IPOPT. It is
+bounds, m RK4 substeps of tsr_rt.baselines.model) solved to full convergence by CasADi + IPOPT. It is
 never the C++ code under test. Closed-loop runs use the paper scenario from rest at the
 LVLH-aligned attitude (sigma = 0, omega = 0, previous control 0), NOTES.md's initial state.
 

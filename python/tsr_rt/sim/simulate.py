@@ -100,7 +100,7 @@ def simulate(scenario: Scenario, duration: float = 200.0, sigma0: ArrayLike | No
 
     The plant integrates ``plant_scenario`` (default: ``scenario``; give a perturbed one for
     model error: the controller keeps the nominal ``scenario``). Its tension follows
-    ``plant_scenario.tension_profile`` (tsr_rt.tension): T(t) is sampled at the start of each
+    ``plant_scenario.tension_profile`` (tsr_rt.sim.tension): T(t) is sampled at the start of each
     plant substep (``plant_substeps`` per sample) and held over that substep.
 
     Each step the controller gets the measurement: the true sigma, omega and T(t_k), passed

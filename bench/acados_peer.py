@@ -1,6 +1,6 @@
 """acados SQP-RTI on the OCP of tsr_rt, for the peers bench (optional: skipped when absent).
 
-The OCP is the one of :class:`tsr_rt.Controller` (``python/tsr_rt/baselines.py`` writes it
+The OCP is the one of :class:`tsr_rt.Controller` (``python/tsr_rt/baselines/ipopt.py`` writes it
 out). acados has no cost on control increments, so the state is augmented with the previous
 control:
 
@@ -11,7 +11,7 @@ control:
 
 (acados' LINEAR_LS cost is 1/2 |y|_W^2, hence the factor 2: the same objective, not only the
 same minimiser). F is the discrete dynamics (``integrator_type = DISCRETE``): m RK4 substeps
-of ``codegen.model.rk4_substep``, with the scenario parameter vector p as acados parameters
+of ``tsr_rt.baselines.MODEL.rk4_substep``, with the scenario parameter vector p as acados parameters
 (as the C of tsr_rt takes p at run time). Gauss-Newton Hessian (exact for this cost, as in
 tsr_rt's condensed QP), HPIPM, one SQP iteration per sample split into the preparation
 (``rti_phase = 1``) and the feedback (``rti_phase = 2``) phase. Between samples the primal
@@ -102,15 +102,6 @@ def setup() -> dict[str, Any]:
     return _loaded
 
 
-def _model_module():
-    try:
-        from codegen import model
-    except ImportError:
-        sys.path.insert(0, str(report.ROOT))
-        from codegen import model
-    return model
-
-
 @dataclass
 class AcadosInfo:
     status: int
@@ -130,10 +121,11 @@ class AcadosRti:
         env = setup()
         import casadi as ca
 
-        from tsr_rt import mrp
+        from tsr_rt import rotations
         from tsr_rt.core_params import param_vector
 
-        M = _model_module()
+        from tsr_rt.baselines import MODEL as M
+        from tsr_rt.baselines import model as model_module
         s = scenario
         self.s = s
         self.N = N = s.N
@@ -145,7 +137,7 @@ class AcadosRti:
         key = json.dumps({"N": N, "m": s.m, "p": p.tolist(), "Q": Q.tolist(), "R": R.tolist(), "P": P.tolist(),
                           "umin": np.asarray(s.u_min).tolist(), "umax": np.asarray(s.u_max).tolist(),
                           "qp": qp_solver, "flags": compile_flags, "casadi": env["casadi_version"],
-                          "model": Path(M.__file__).read_text(), "v": 1}, sort_keys=True)
+                          "model": Path(model_module.__file__).read_text(), "v": 1}, sort_keys=True)
         h = hashlib.sha1(key.encode()).hexdigest()[:10]
         cond = {"FULL_CONDENSING_HPIPM": "fc", "PARTIAL_CONDENSING_HPIPM": "pc"}.get(qp_solver, "qp")
         name = f"tsr_N{N}_{cond}_{h}"
@@ -220,8 +212,8 @@ class AcadosRti:
         self.build_s = time.perf_counter() - t0
         self.cached = cached
         log(f"  acados {name}: {'loaded from cache' if cached else 'generated and compiled'} in {self.build_s:.1f} s")
-        self._sigma_eq = mrp.shortest(s.equilibrium_mrp())
-        self._mrp = mrp
+        self._sigma_eq = rotations.shortest(s.equilibrium_mrp())
+        self._rot = rotations
         self._umin = np.asarray(s.u_min, dtype=float)
         self._umax = np.asarray(s.u_max, dtype=float)
         self.qp_solver_cond_N = getattr(o, "qp_solver_cond_N", N)
@@ -232,7 +224,7 @@ class AcadosRti:
         self._cold = True
 
     def error_state(self, sigma, omega) -> np.ndarray:
-        m = self._mrp
+        m = self._rot
         se = m.shortest(m.relative(m.shortest(np.asarray(sigma, float)), self._sigma_eq))
         return np.concatenate([se, np.asarray(omega, float)])
 

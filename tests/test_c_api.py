@@ -9,12 +9,12 @@ import pytest
 
 import tsr_rt
 from tsr_rt import _core
-from tsr_rt.plant import Plant
+from tsr_rt.sim.plant import Plant
 
 
 def _fields(s: tsr_rt.Scenario) -> dict:
     """tsr_rt_params fields of a Scenario (row-major matrices), built here independently of
-    tsr_rt.controller.make_config so a mistake in either shows."""
+    tsr_rt.core_params.to_params so a mistake in either shows."""
     return {
         "J": s.J.ravel().tolist(), "C": s.C.tolist(), "alpha": s.alpha, "beta": s.beta, "l0": s.l0,
         "T": s.T.tolist(), "sigma_eq": s.equilibrium_mrp().tolist(), "dT": s.dT, "m": s.m, "N": s.N,

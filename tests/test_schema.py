@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from codegen import params as gen
-from tsr_rt import _core, mrp, schema
+from tsr_rt import _core, rotations, schema
 from tsr_rt.core_params import to_params
 from tsr_rt.scenario import Scenario
 
@@ -81,7 +81,7 @@ def test_c_api_defaults_drive_like_the_cpp_defaults() -> None:
 def test_paper_sigma_eq_is_the_reported_euler_angles() -> None:
     """The schema writes the paper's equilibrium as an MRP; it is the paper's Euler 1-2-3
     angles (NOTES.md) converted by the rotations module, and its residual is 3.25e-3 N m."""
-    sigma = mrp.from_euler123(np.radians(schema.PAPER_SIGMA_EQ_EULER_DEG))
+    sigma = rotations.from_euler123(np.radians(schema.PAPER_SIGMA_EQ_EULER_DEG))
     np.testing.assert_allclose(Scenario.paper().sigma_eq, sigma, rtol=0, atol=1e-15)
     residual, limit = _core.sigma_eq_residual(to_params(Scenario.paper()))
     assert abs(residual - 3.25e-3) < 5e-6 and residual < limit

@@ -17,8 +17,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from . import mrp
-from .geometry import lever_arm
 from .schema import BY_NAME, PARAMS, Param
 
 Arr = NDArray[np.float64]
@@ -35,7 +33,7 @@ class _ScenarioMethods:
             object.__setattr__(self, p.name, _coerce(p, value))
         self._settle_sigma_eq()
         self._validate()
-        from .tension import normalize  # validates; the canonical form is what is stored
+        from .sim.tension import normalize  # validates; the canonical form is what is stored
 
         object.__setattr__(self, "tension_profile",
                            normalize(self.tension_profile, self.T, self.slack_tension))
@@ -256,13 +254,13 @@ for the computed one.
 
 Fields:
 """ + "\n".join(f"    {p.name}: {p.doc}" + (f" [{p.unit}]" if p.unit else "") for p in PARAMS) + """
-    tension_profile: simulator only, T(t) as segments starting from T (tsr_rt.tension)
+    tension_profile: simulator only, T(t) as segments starting from T (tsr_rt.sim.tension)
 """
 
 Scenario = dataclasses.make_dataclass(
     "Scenario",
     [(p.name, _python_type(p), _field(p)) for p in PARAMS] + [
-        # Simulator only: T(t) as segments (dicts) starting from T; see tsr_rt.tension.
+        # Simulator only: T(t) as segments (dicts) starting from T; see tsr_rt.sim.tension.
         ("tension_profile", tuple, field(default=())),
         # Internal: the geometry and value sigma_eq was checked for (not data: not in TOML,
         # dicts or equality). Carried by dataclasses.replace, so a stale sigma_eq is recognised.

@@ -37,11 +37,9 @@ import argparse
 import dataclasses
 import json
 import math
-import multiprocessing
 import os
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterable, Sequence
@@ -49,15 +47,16 @@ from typing import Any, Iterable, Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import mrp
-from .scenario import Scenario
-from .simulate import SETTLE_TOL, SimResult, simulate
-from .jsonable import jsonable as _jsonable
+from .. import metrics, rotations
+from ..jsonable import jsonable as _jsonable
+from ..scenario import Scenario
+from ..metrics import SETTLE_TOL, STANDING_WINDOW_S
+from ..sim.simulate import SimResult, simulate
+from .pool import run_jobs
 
 Arr = NDArray[np.float64]
 InitialCondition = tuple[Arr, Arr]  # (sigma0 MRP LVLH -> body, omega0 [rad/s])
 
-STANDING_WINDOW_S = 5.0  # standing thrust: max |tau_F| over the last 5 s of the run
 DEFAULT_SEED = 20240607  # of the random initial conditions of the standard comparison
 MAX_RATE_DEG_S = 5.0     # random initial body rates: |omega0| uniform in [0, 5] deg/s
 
@@ -91,11 +90,7 @@ def random_initial_conditions(k: int, seed: int = DEFAULT_SEED,
     rng = np.random.default_rng(seed)
     out: list[InitialCondition] = []
     for _ in range(k):
-        q = rng.standard_normal(4)
-        q /= np.linalg.norm(q)
-        if q[0] < 0.0:
-            q = -q
-        sigma0 = q[1:] / (1.0 + q[0])
+        sigma0 = rotations.random_attitude(rng)
         d = rng.standard_normal(3)
         d /= np.linalg.norm(d)
         omega0 = np.radians(rng.uniform(0.0, max_rate_deg_s)) * d
@@ -111,7 +106,7 @@ def standard_initial_conditions(k: int, seed: int = DEFAULT_SEED) -> list[Initia
 def describe_initial_condition(ic: InitialCondition) -> str:
     """'att 123.4 deg from LVLH, |w| 3.21 deg/s'."""
     sigma0, omega0 = ic
-    ang = np.degrees(4.0 * np.arctan(np.linalg.norm(mrp.shortest(sigma0))))
+    ang = np.degrees(4.0 * np.arctan(np.linalg.norm(rotations.shortest(sigma0))))
     return f"att {ang:.1f} deg from LVLH, |w| {np.degrees(np.linalg.norm(omega0)):.2f} deg/s"
 
 
@@ -157,40 +152,33 @@ def standard_presets(rec: Scenario | None = None) -> dict[str, Scenario]:
 
 # ---------------------------------------------------------------------------------------------
 # One run
-def metrics(res: SimResult, duration: float | None = None,
-            standing_window: float = STANDING_WINDOW_S) -> dict[str, Any]:
-    """The metrics of one closed-loop run (see the module docstring)."""
+def case_metrics(res: SimResult, duration: float | None = None,
+                 standing_window: float = STANDING_WINDOW_S) -> dict[str, Any]:
+    """The metrics of one closed-loop run (see the module docstring; :mod:`tsr_rt.metrics`)."""
     dT = float(res.dT)
     u = res.u
-    tau = u[:, 1:]
-    dl = u[:, 0]
     st = res.settling_time(SETTLE_TOL)
     settled = bool(np.isfinite(st))
     dur = float(res.t.size * dT) if duration is None else float(duration)
-    n_end = max(1, int(round(standing_window / dT)))
-    step = res.prepare_time + res.feedback_time
-    ddl = np.diff(np.concatenate([[0.0], dl]))
     return {
         "settled": settled,
         "settling_time_s": float(st) if settled else dur,
-        "impulse_Nms": float(np.abs(tau).sum() * dT),
-        "peak_thrust_Nm": float(np.abs(tau).max()),
-        "final_dl_m": float(dl[-1]),
-        "standing_thrust_Nm": float(np.abs(tau[-n_end:]).max()),
-        "peak_tm_speed_m_s": float(np.abs(ddl).max() / dT),
-        "max_dl_step_m": float(np.abs(ddl).max()),
-        "worst_step_time_us": float(step.max() * 1e6),
-        "median_step_time_us": float(np.median(step) * 1e6),
-        "nonzero_status_steps": int(np.count_nonzero(res.status)),
+        "impulse_Nms": metrics.impulse(u, dT),
+        "peak_thrust_Nm": metrics.peak_thrust(u),
+        "final_dl_m": metrics.final_dl(u),
+        "standing_thrust_Nm": metrics.standing_thrust(u, dT, standing_window),
+        "peak_tm_speed_m_s": metrics.peak_tm_speed(u, dT),
+        "max_dl_step_m": metrics.max_dl_step(u),
+        **metrics.step_times_us(res.prepare_time, res.feedback_time),
+        "nonzero_status_steps": metrics.count(res.status),
         "final_x_norm": float(res.x_norm[-1]),
     }
 
 
-def _run_one(job: tuple[str, Scenario, int, Arr, Arr, float, bool]) -> tuple[str, int, dict[str, Any],
-                                                                            SimResult | None]:
-    name, scen, i, sigma0, omega0, duration, keep = job
+def _run_one(name: str, scen: Scenario, i: int, sigma0: Arr, omega0: Arr, duration: float, keep: bool
+             ) -> tuple[str, int, dict[str, Any], SimResult | None]:
     res = simulate(scen, duration, sigma0, omega0)
-    return name, i, metrics(res, duration), (res if keep else None)
+    return name, i, case_metrics(res, duration), (res if keep else None)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -260,7 +248,7 @@ def run(scenarios: dict[str, Scenario], initial_conditions: Sequence[tuple[Array
     t0 = time.perf_counter()
     done = 0
 
-    def collect(item):
+    def collect(_job: int, item) -> None:
         nonlocal done
         n, i, m, res = item
         per[n][i] = m
@@ -272,14 +260,7 @@ def run(scenarios: dict[str, Scenario], initial_conditions: Sequence[tuple[Array
                 f"{'' if m['settled'] else ' (not settled)'}, impulse {m['impulse_Nms']:.0f} N m s "
                 f"({time.perf_counter() - t0:.0f} s)")
 
-    if processes <= 1:
-        for j in jobs:
-            collect(_run_one(j))
-    else:
-        ctx = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=processes, mp_context=ctx) as ex:
-            for item in ex.map(_run_one, jobs, chunksize=1):
-                collect(item)
+    run_jobs(_run_one, jobs, workers=processes, on_result=collect)
     per_done = {n: [m for m in v if m is not None] for n, v in per.items()}
     out = CompareRun(names, ics, float(duration), per_done, results, time.perf_counter() - t0)
     out.rows = _rows(names, per_done, scenarios)
@@ -427,7 +408,7 @@ def run_compare_cli(args: argparse.Namespace | Sequence[str] | None = None,
     out.mkdir(parents=True, exist_ok=True)
     fig = save_overlay_figure(cr.results, out / "compare_overlay.png",
                               "Paper initial condition (at rest, LVLH-aligned); dotted: settling tolerance")
-    from . import __version__
+    from .. import __version__
 
     head = (f"tsr-rt compare: {len(ics)} initial conditions (paper's + {args.cases} random, seed "
             f"{args.seed}, rates <= {MAX_RATE_DEG_S:g} deg/s), {args.duration:g} s runs, medians over them; "

@@ -9,15 +9,15 @@ from typing import Callable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import mrp
-from .controller import Controller
-from .equilibria import tension_tracker
+from .. import metrics, rotations
+from ..controller import Controller
+from ..equilibria import tension_tracker
+from ..metrics import SETTLE_TOL
+from ..scenario import Scenario
 from .plant import Plant
-from .scenario import Scenario
 from .tension import TensionProfile
 
 Arr = NDArray[np.float64]
-SETTLE_TOL = 1e-2  # |x| below which the debris counts as settled
 
 
 @dataclass
@@ -46,32 +46,26 @@ class SimResult:
     @property
     def x_norm(self) -> Arr:
         """|[sigma_e, omega]| per sample."""
-        return np.sqrt((self.sigma_e ** 2).sum(1) + (self.omega ** 2).sum(1))
+        return metrics.x_norm(self.sigma_e, self.omega)
 
     def settling_time(self, tol: float = SETTLE_TOL) -> float:
         """First time after which |x| stays below tol (nan if it never does)."""
-        bad = np.nonzero(self.x_norm >= tol)[0]
-        if bad.size == 0:
-            return float(self.t[0])
-        k = bad[-1] + 1
-        return float(self.t[k]) if k < self.t.size else float("nan")
+        return metrics.settling_time(self.t, self.x_norm, tol)
 
     def summary(self) -> dict[str, float]:
-        """Headline figures of the run."""
-        step_time = self.prepare_time + self.feedback_time
+        """Headline figures of the run (:mod:`tsr_rt.metrics`)."""
         return {
             "settling_time_s": self.settling_time(),
-            "peak_thrust_Nm": float(np.abs(self.u[:, 1:]).max()),
-            "final_dl_m": float(self.u[-1, 0]),
-            "final_thrust_Nm": float(np.abs(self.u[-1, 1:]).max()),
-            "final_tension_torque_Nm": float(np.linalg.norm(self.tension_torque[-1])),
-            "final_residual_torque_Nm": float(np.linalg.norm(self.tension_torque[-1] + self.u[-1, 1:])),
+            "peak_thrust_Nm": metrics.peak_thrust(self.u),
+            "final_dl_m": metrics.final_dl(self.u),
+            "final_thrust_Nm": metrics.final_thrust(self.u),
+            "final_tension_torque_Nm": metrics.final_tension_torque(self.tension_torque),
+            "final_residual_torque_Nm": metrics.final_residual_torque(self.tension_torque, self.u),
             "final_x_norm": float(self.x_norm[-1]),
-            "worst_step_time_us": float(step_time.max() * 1e6),
-            "median_step_time_us": float(np.median(step_time) * 1e6),
-            "nonzero_status_steps": int(np.count_nonzero(self.status)),
+            **metrics.step_times_us(self.prepare_time, self.feedback_time),
+            "nonzero_status_steps": metrics.count(self.status),
             "shadow_switches": int(self.shadow_switches),
-            "slack_steps": int(np.count_nonzero(self.slack)),
+            "slack_steps": metrics.count(self.slack),
         }
 
     def save(self, path: str | Path) -> None:
@@ -91,24 +85,6 @@ class SimResult:
         return cls(**kw)
 
 
-def relative_rows(S: Arr, R: Arr) -> Arr:
-    """mrp.shortest(mrp.relative(S[k], R[k])) for each row k (Eq. 5), vectorised."""
-    a = (R * R).sum(1, keepdims=True)
-    b = (S * S).sum(1, keepdims=True)
-    d = 1.0 + a * b + 2.0 * (R * S).sum(1, keepdims=True)
-    e = ((1.0 - a) * S + (b - 1.0) * R - 2.0 * np.cross(R, S)) / d
-    n2 = (e * e).sum(1, keepdims=True)
-    return np.where(n2 > 1.0, -e / np.where(n2 > 1.0, n2, 1.0), e)
-
-
-def rotate_rows(S: Arr, V: Arr) -> Arr:
-    """mrp.dcm(S[k]) @ V[k] for each row k: V - a (s x V) + b s x (s x V)."""
-    ss = (S * S).sum(1, keepdims=True)
-    d = (1.0 + ss) ** 2
-    c = np.cross(S, V)
-    return V - 4.0 * (1.0 - ss) / d * c + 8.0 / d * np.cross(S, c)
-
-
 # measurement(k, t, sigma, omega, T) -> (sigma, omega, T) as the controller sees them.
 Measurement = Callable[[int, float, Arr, Arr, Arr], tuple[ArrayLike, ArrayLike, ArrayLike]]
 
@@ -124,7 +100,7 @@ def simulate(scenario: Scenario, duration: float = 200.0, sigma0: ArrayLike | No
 
     The plant integrates ``plant_scenario`` (default: ``scenario``; give a perturbed one for
     model error: the controller keeps the nominal ``scenario``). Its tension follows
-    ``plant_scenario.tension_profile`` (tsr_rt.tension): T(t) is sampled at the start of each
+    ``plant_scenario.tension_profile`` (tsr_rt.sim.tension): T(t) is sampled at the start of each
     plant substep (``plant_substeps`` per sample) and held over that substep.
 
     Each step the controller gets the measurement: the true sigma, omega and T(t_k), passed
@@ -145,7 +121,7 @@ def simulate(scenario: Scenario, duration: float = 200.0, sigma0: ArrayLike | No
     w = np.zeros(3) if omega0 is None else np.asarray(omega0, dtype=float).copy()
     if sig.shape != (3,) or w.shape != (3,) or not (np.all(np.isfinite(sig)) and np.all(np.isfinite(w))):
         raise ValueError("sigma0 and omega0 must be finite arrays of shape (3,)")
-    sig = mrp.shortest(sig)
+    sig = rotations.shortest(sig)
     seq = s.equilibrium_mrp()
     # A controller without ``sigma_eq`` is recorded with the C++ controller's tension rule.
     tracker = None if hasattr(ctrl, "sigma_eq") else tension_tracker(s)
@@ -188,15 +164,15 @@ def simulate(scenario: Scenario, duration: float = 200.0, sigma0: ArrayLike | No
     Tr = np.array(rec["T"]).reshape(-1, 3)
     seq_t = np.array(rec["seq"]).reshape(-1, 3)
     # Per-sample derived quantities, vectorised over the run (np.cross per step is slow).
-    sigma_e = relative_rows(sigma, seq_t)
+    sigma_e = rotations.relative_rows(sigma, seq_t)
     arm = plant.arm0[None, :] + U[:, :1] * plant.axis[None, :]
-    tension_torque = np.cross(arm, rotate_rows(sigma, Tr))
+    tension_torque = np.cross(arm, rotations.rotate_rows(sigma, Tr))
     return SimResult(
         t=np.arange(K) * s.dT,
         sigma=sigma,
         omega=np.array(rec["omega"]).reshape(-1, 3),
         sigma_e=sigma_e,
-        euler_deg=np.degrees(np.array([mrp.to_euler123(x) for x in sigma])).reshape(-1, 3),
+        euler_deg=np.degrees(np.array([rotations.to_euler123(x) for x in sigma])).reshape(-1, 3),
         u=U,
         tension_torque=tension_torque,
         prepare_time=np.array(rec["tp"]),

@@ -24,8 +24,14 @@ bool all_finite(const double* v, int n) noexcept {
     if (!std::isfinite(v[i])) return false;
   return true;
 }
-void require(bool ok, const std::string& what) {
-  if (!ok) throw std::invalid_argument("tsr_rt::Controller: " + what);
+// The message is only built on failure, so that checking a valid configuration allocates
+// nothing (Controller(cfg, arena) and the C API's tsr_rt_create_in promise no allocation).
+void require(bool ok, const char* what) {
+  if (!ok) throw std::invalid_argument(std::string("tsr_rt::Controller: ") + what);
+}
+template <class MakeText>
+void require_with(bool ok, const MakeText& what) {
+  if (!ok) throw std::invalid_argument("tsr_rt::Controller: " + what());
 }
 }  // namespace
 
@@ -44,17 +50,30 @@ const char* to_string(Status s) noexcept {
 namespace {
 // Checked before anything is sized by it.
 int checked_horizon(const ControllerConfig& cfg) {
-  require(cfg.N >= 1 && cfg.N <= kMaxHorizon,
-          "N must be in 1.." + std::to_string(kMaxHorizon) + ", got " + std::to_string(cfg.N));
+  require_with(cfg.N >= 1 && cfg.N <= kMaxHorizon,
+               [&] { return "N must be in 1.." + std::to_string(kMaxHorizon) + ", got " + std::to_string(cfg.N); });
   return cfg.N;
 }
 }  // namespace
 
-Controller::Controller(const ControllerConfig& cfg)
-    : cfg_(cfg), n_(kNu * checked_horizon(cfg)), qp_(kNu * cfg.N, cfg.N) {
+Controller::Controller(const ControllerConfig& cfg) : Controller(cfg, nullptr) {}
+
+Controller::Controller(const ControllerConfig& cfg, Arena& arena) : Controller(cfg, &arena) {}
+
+std::size_t Controller::required_bytes(const ControllerConfig& cfg) {
+  Arena sizing;
+  const Controller probe(cfg, sizing);
+  return sizing.used();
+}
+
+// arena == nullptr: lay out in a heap block of our own. A sizing arena: validate and count
+// the bytes only (required_bytes); the instance is then not usable.
+Controller::Controller(const ControllerConfig& cfg, Arena* arena)
+    : cfg_(cfg), n_(kNu * checked_horizon(cfg)) {
   const ModelParams& mp = cfg.model;
-  require(mp.m >= 1 && mp.m <= kMaxSubsteps,
-          "m (RK4 substeps) must be in 1.." + std::to_string(kMaxSubsteps) + ", got " + std::to_string(mp.m));
+  require_with(mp.m >= 1 && mp.m <= kMaxSubsteps, [&] {
+    return "m (RK4 substeps) must be in 1.." + std::to_string(kMaxSubsteps) + ", got " + std::to_string(mp.m);
+  });
   require(std::isfinite(mp.dT) && mp.dT > 0.0, "dT must be finite and > 0");
   require(mp.J.allFinite(), "J must be finite");
   require(mp.C.allFinite(), "C must be finite");
@@ -99,39 +118,58 @@ Controller::Controller(const ControllerConfig& cfg)
   P_ = cfg.terminal_weight * cfg.Q + cfg.terminal_soft * Mat66::Identity() + P_riccati_;
   PN_ = P_ + (cfg.stage_from_one ? cfg.Q : Mat66::Zero());
   x_last_free_ = PN_.isZero(0.0);
-  const size_t N = static_cast<size_t>(cfg.N);
-  xbar_.assign(N + 1, Vec6::Zero());
-  ubar_.assign(N, Vec4::Zero());
-  A_.assign(N, Mat66::Zero());
-  B_.assign(N, Mat64::Zero());
-  Phi_.assign(N + 1, Mat66::Zero());
-  Lam_.assign(N + 1, Mat66::Zero());
-  Gam_.assign(N + 1, Mat64::Zero());
-  Y_.assign(N + 1, Mat64::Zero());
-  const size_t n = static_cast<size_t>(n_);
-  H_.assign(n * n, 0.0);
-  g0_.assign(n, 0.0);
-  M_.assign(n * kNx, 0.0);
-  g_.assign(n, 0.0);
-  lb_.assign(n, 0.0);
-  ub_.assign(n, 0.0);
-  dz_.assign(n, 0.0);
-  if (std::isfinite(cfg.dl_rate_max)) {
-    // Row k: dl(k) - dl(k-1) (row 0 against the applied u_prev, which sits in the bounds).
-    rows_ = cfg.N;
-    Arows_.assign(static_cast<size_t>(rows_) * n, 0.0);
-    for (int k = 0; k < cfg.N; ++k) {
-      Arows_[static_cast<size_t>(k) + static_cast<size_t>(kNu * k) * rows_] = 1.0;
-      if (k > 0) Arows_[static_cast<size_t>(k) + static_cast<size_t>(kNu * (k - 1)) * rows_] = -1.0;
-    }
-    lbA_.assign(static_cast<size_t>(rows_), 0.0);
-    ubA_.assign(static_cast<size_t>(rows_), 0.0);
-  }
-  qp_.settings().max_iter = cfg.qp_max_iter;
   // The condensed Hessian must be positive definite: R must be, on the increments.
   require(Eigen::LLT<Mat44>(cfg.R).info() == Eigen::Success,
           "R (blockdiag(R_l, R_tau)) must be positive definite");
+  // Validated: only now is anything sized by the configuration laid out.
+  rows_ = std::isfinite(cfg.dl_rate_max) ? cfg.N : 0;  // the TM rate limit rows, when enabled
+  if (arena == nullptr) {
+    Arena sizing;
+    layout(sizing);
+    owned_ = HeapBlock(sizing.used());
+    Arena heap = owned_.arena();
+    layout(heap);
+  } else {
+    layout(*arena);
+    if (arena->sizing()) return;
+    if (arena->exhausted())
+      throw std::length_error("tsr_rt::Controller: arena too small (see Controller::required_bytes)");
+  }
+  // Row k: dl(k) - dl(k-1) (row 0 against the applied u_prev, which sits in the bounds).
+  for (int k = 0; k < rows_; ++k) {
+    Arows_[static_cast<size_t>(k) + static_cast<size_t>(kNu * k) * rows_] = 1.0;
+    if (k > 0) Arows_[static_cast<size_t>(k) + static_cast<size_t>(kNu * (k - 1)) * rows_] = -1.0;
+  }
+  qp_.settings().max_iter = cfg.qp_max_iter;
   reset();
+}
+
+// Every buffer sized by the configuration, in one pass over `arena` (a sizing pass counts).
+void Controller::layout(Arena& arena) noexcept {
+  const std::size_t start = arena.used();
+  const size_t N = static_cast<size_t>(cfg_.N);
+  const size_t n = static_cast<size_t>(n_);
+  const size_t rows = static_cast<size_t>(rows_);
+  qp_ = DenseQp(n_, cfg_.N, arena);
+  xbar_ = Span<Vec6>::make(arena, N + 1, Vec6::Zero());
+  ubar_ = Span<Vec4>::make(arena, N, Vec4::Zero());
+  A_ = Span<Mat66>::make(arena, N, Mat66::Zero());
+  B_ = Span<Mat64>::make(arena, N, Mat64::Zero());
+  Phi_ = Span<Mat66>::make(arena, N + 1, Mat66::Zero());
+  Lam_ = Span<Mat66>::make(arena, N + 1, Mat66::Zero());
+  Gam_ = Span<Mat64>::make(arena, N + 1, Mat64::Zero());
+  Y_ = Span<Mat64>::make(arena, N + 1, Mat64::Zero());
+  H_ = Span<double>::make(arena, n * n, 0.0);
+  g0_ = Span<double>::make(arena, n, 0.0);
+  M_ = Span<double>::make(arena, n * kNx, 0.0);
+  g_ = Span<double>::make(arena, n, 0.0);
+  lb_ = Span<double>::make(arena, n, 0.0);
+  ub_ = Span<double>::make(arena, n, 0.0);
+  dz_ = Span<double>::make(arena, n, 0.0);
+  Arows_ = Span<double>::make(arena, rows * n, 0.0);
+  lbA_ = Span<double>::make(arena, rows, 0.0);
+  ubA_ = Span<double>::make(arena, rows, 0.0);
+  buffer_bytes_ = arena.used() - start;
 }
 
 Vec4 Controller::clip(const Vec4& u) const noexcept {
@@ -451,18 +489,7 @@ Status Controller::feedback(const Vec3& sigma, const Vec3& omega, Vec4& u, StepI
   return status;
 }
 
-namespace {
-template <class V>
-std::size_t bytes(const V& v) noexcept {
-  return v.capacity() * sizeof(typename V::value_type);
-}
-}  // namespace
-
-std::size_t Controller::memory_bytes() const noexcept {
-  return sizeof(Controller) + qp_.buffer_bytes() + bytes(xbar_) + bytes(ubar_) + bytes(A_) + bytes(B_) +
-         bytes(Phi_) + bytes(Lam_) + bytes(Gam_) + bytes(Y_) + bytes(H_) + bytes(g0_) + bytes(M_) +
-         bytes(g_) + bytes(lb_) + bytes(ub_) + bytes(dz_) + bytes(Arows_) + bytes(lbA_) + bytes(ubA_);
-}
+std::size_t Controller::memory_bytes() const noexcept { return sizeof(Controller) + buffer_bytes_; }
 
 Status Controller::step(const Vec3& sigma, const Vec3& omega, Vec4& u, StepInfo& info) noexcept {
   const Status s = feedback(sigma, omega, u, info);

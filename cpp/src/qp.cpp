@@ -74,25 +74,46 @@ const char* to_string(QpStatus s) noexcept {
   return "unknown";
 }
 
+DenseQp::DenseQp(int n_max, int m_max, Arena& arena) noexcept
+    : n_max_(std::max(n_max, 1)), m_max_(std::max(m_max, 0)) {
+  layout(arena);
+}
+
 DenseQp::DenseQp(int n_max, int m_max)
-    : n_max_(std::max(n_max, 1)),
-      m_max_(std::max(m_max, 0)),
-      J0_(static_cast<size_t>(n_max_) * n_max_),
-      J_(static_cast<size_t>(n_max_) * n_max_),
-      R_(static_cast<size_t>(n_max_) * n_max_),
-      d_(n_max_),
-      zdir_(n_max_),
-      r_(n_max_),
-      u_(n_max_),
-      y_(static_cast<size_t>(n_max_) + m_max_),
-      work_(n_max_),
-      act_c_(n_max_),
-      act_side_(n_max_),
-      warm_c_(n_max_),
-      warm_side_(n_max_),
-      tmp_c_(n_max_),
-      tmp_side_(n_max_),
-      active_(static_cast<size_t>(n_max_) + static_cast<size_t>(m_max_)) {}
+    : n_max_(std::max(n_max, 1)), m_max_(std::max(m_max, 0)), owned_(required_bytes(n_max, m_max)) {
+  Arena arena = owned_.arena();
+  layout(arena);
+}
+
+std::size_t DenseQp::required_bytes(int n_max, int m_max) noexcept {
+  Arena sizing;
+  DenseQp probe(n_max, m_max, sizing);
+  return sizing.used();
+}
+
+void DenseQp::layout(Arena& arena) noexcept {
+  const std::size_t start = arena.used();
+  const size_t n = static_cast<size_t>(n_max_), nm = n + static_cast<size_t>(m_max_);
+  J0_ = Span<double>::make(arena, n * n, 0.0);
+  J_ = Span<double>::make(arena, n * n, 0.0);
+  R_ = Span<double>::make(arena, n * n, 0.0);
+  d_ = Span<double>::make(arena, n, 0.0);
+  zdir_ = Span<double>::make(arena, n, 0.0);
+  r_ = Span<double>::make(arena, n, 0.0);
+  u_ = Span<double>::make(arena, n, 0.0);
+  y_ = Span<double>::make(arena, nm, 0.0);
+  work_ = Span<double>::make(arena, n, 0.0);
+  act_c_ = Span<int>::make(arena, n, 0);
+  act_side_ = Span<int>::make(arena, n, 0);
+  warm_c_ = Span<int>::make(arena, n, 0);
+  warm_side_ = Span<int>::make(arena, n, 0);
+  tmp_c_ = Span<int>::make(arena, n, 0);
+  tmp_side_ = Span<int>::make(arena, n, 0);
+  active_ = Span<char>::make(arena, nm, 0);
+  buffer_bytes_ = arena.used() - start;
+  // Sizing pass or exhausted arena: no memory, so no capacity (every call is kInvalidInput).
+  if (active_.data() == nullptr) n_max_ = m_max_ = 0;
+}
 
 QpStatus DenseQp::factorize(int n, const double* H) noexcept {
   factored_ = false;

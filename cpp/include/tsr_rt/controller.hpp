@@ -5,11 +5,14 @@
 // for the next sample. step() does both. Nothing on this path allocates or throws.
 #pragma once
 
+#include <cstddef>
 #include <limits>
-#include <vector>
 
+#include "tsr_rt/arena.hpp"
+#include "tsr_rt/heap_block.hpp"
 #include "tsr_rt/model.hpp"
 #include "tsr_rt/qp.hpp"
+#include "tsr_rt/span.hpp"
 #include "tsr_rt/tension_tracker.hpp"
 #include "tsr_rt/types.hpp"
 
@@ -74,8 +77,22 @@ Vec6 error_state(const Vec3& sigma, const Vec3& omega, const Vec3& sigma_eq) noe
 
 class Controller {
  public:
-  // Throws std::invalid_argument for an unusable configuration (this is the only throw).
+  // Throws std::invalid_argument for an unusable configuration, std::bad_alloc if its one
+  // heap block (every buffer, see memory_bytes) cannot be allocated.
   explicit Controller(const ControllerConfig& cfg);
+  // The same controller with every buffer laid out in `arena`, which must outlive it: no
+  // allocation. The configuration is validated before anything is laid out. Throws
+  // std::invalid_argument for an unusable configuration, std::length_error if the arena is
+  // too small (use required_bytes).
+  Controller(const ControllerConfig& cfg, Arena& arena);
+  // The buffers point into one block: an instance is neither copied nor moved.
+  Controller(const Controller&) = delete;
+  Controller& operator=(const Controller&) = delete;
+
+  // Bytes Controller(cfg, arena) takes from an arena whose use so far is a multiple of
+  // Arena::kAlignment, padding included (the object itself not included). Validates cfg as
+  // the constructor does (throws std::invalid_argument); allocates nothing.
+  static std::size_t required_bytes(const ControllerConfig& cfg);
 
   const ControllerConfig& config() const noexcept { return cfg_; }
 
@@ -118,10 +135,13 @@ class Controller {
   // Terminal weight from the discrete Riccati equation (zero unless terminal_riccati).
   const Mat66& riccati_weight() const noexcept { return P_riccati_; }
 
-  // Bytes this instance occupies: the object plus every buffer it allocated at construction.
+  // Bytes this instance occupies: the object plus every buffer it laid out at construction
+  // (in its own heap block or the caller's arena), alignment padding included.
   std::size_t memory_bytes() const noexcept;
 
  private:
+  Controller(const ControllerConfig& cfg, Arena* arena);
+  void layout(Arena& arena) noexcept;
   void linearize(const Vec6& x0) noexcept;
   void condense() noexcept;
   Vec4 clip(const Vec4& u) const noexcept;
@@ -138,16 +158,18 @@ class Controller {
   Mat66 P_riccati_ = Mat66::Zero();
   bool x_last_free_ = false;  // no weight on x(N): its linearisation is not needed
   int rows_ = 0;  // general QP rows: the TM rate limit, one per stage, when enabled
+  HeapBlock owned_;              // every buffer below, unless they live in a caller's arena
+  std::size_t buffer_bytes_ = 0;  // bytes of the layout below (the QP's included)
   DenseQp qp_;
-  // Trajectory and linearisation (sized at construction).
-  std::vector<Vec6> xbar_;   // N+1
-  std::vector<Vec4> ubar_;   // N
-  std::vector<Mat66> A_;     // N
-  std::vector<Mat64> B_;     // N
-  std::vector<Mat66> Phi_, Lam_;  // N+1
-  std::vector<Mat64> Gam_, Y_;    // N+1 (one column block at a time)
-  std::vector<double> H_, g0_, M_, g_, lb_, ub_, dz_;
-  std::vector<double> Arows_, lbA_, ubA_;
+  // Trajectory and linearisation (laid out at construction).
+  Span<Vec6> xbar_;   // N+1
+  Span<Vec4> ubar_;   // N
+  Span<Mat66> A_;     // N
+  Span<Mat64> B_;     // N
+  Span<Mat66> Phi_, Lam_;  // N+1
+  Span<Mat64> Gam_, Y_;    // N+1 (one column block at a time)
+  Span<double> H_, g0_, M_, g_, lb_, ub_, dz_;
+  Span<double> Arows_, lbA_, ubA_;
   Vec4 u_prev_ = Vec4::Zero();
   Vec6 x_last_ = Vec6::Zero();
   bool have_last_ = false;

@@ -13,12 +13,15 @@
 // once per Hessian (factorize) and reused across solves with new g and bounds (the RTI
 // feedback phase changes only those).
 //
-// All memory is allocated in the constructor; factorize() and solve() never allocate and
-// never throw.
+// All memory is laid out by the constructor, in a heap block it owns or in a caller's Arena;
+// factorize() and solve() never allocate and never throw.
 #pragma once
 
 #include <cstddef>
-#include <vector>
+
+#include "tsr_rt/arena.hpp"
+#include "tsr_rt/heap_block.hpp"
+#include "tsr_rt/span.hpp"
 
 namespace tsr_rt {
 
@@ -42,8 +45,17 @@ struct QpSettings {
 
 class DenseQp {
  public:
-  // Capacity: at most n_max variables and m_max general rows.
+  // No capacity: usable only as the target of a move (solve() then reports kInvalidInput).
+  DenseQp() noexcept : n_max_(0), m_max_(0) {}
+  // Capacity: at most n_max variables and m_max general rows, in one heap block it owns
+  // (throws std::bad_alloc).
   DenseQp(int n_max, int m_max);
+  // The same capacity laid out in `arena` (which must outlive the solver); allocates nothing.
+  // In a sizing Arena it only counts the bytes (the solver is then not usable).
+  DenseQp(int n_max, int m_max, Arena& arena) noexcept;
+  // Bytes DenseQp(n_max, m_max, arena) takes from an arena whose use so far is a multiple of
+  // Arena::kAlignment (padding included).
+  static std::size_t required_bytes(int n_max, int m_max) noexcept;
 
   int n_max() const noexcept { return n_max_; }
   int m_max() const noexcept { return m_max_; }
@@ -81,12 +93,9 @@ class DenseQp {
   // H z + g = sum_i y_i a_i; y_i > 0 at a lower bound, y_i < 0 at an upper bound, 0 if inactive.
   int iterations() const noexcept { return iter_; }
   int active_count() const noexcept { return q_; }
-  // Bytes of the buffers allocated by the constructor (not counting the object itself).
-  std::size_t buffer_bytes() const noexcept {
-    auto b = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
-    return b(J0_) + b(J_) + b(R_) + b(d_) + b(zdir_) + b(r_) + b(u_) + b(y_) + b(work_) + b(act_c_) +
-           b(act_side_) + b(warm_c_) + b(warm_side_) + b(tmp_c_) + b(tmp_side_) + b(active_);
-  }
+  // Bytes of the buffers laid out by the constructor, alignment padding included (not
+  // counting the object itself).
+  std::size_t buffer_bytes() const noexcept { return buffer_bytes_; }
   const double* multipliers() const noexcept { return y_.data(); }
 
  private:
@@ -95,21 +104,24 @@ class DenseQp {
   void add_constraint(int c, int side, double mult) noexcept;
   void drop_constraint(int k) noexcept;
   bool pick_violated(const double* z, int& c, int& side, double& s) const noexcept;
+  void layout(Arena& arena) noexcept;
 
   int n_max_, m_max_;
+  HeapBlock owned_;  // empty unless this solver owns its memory
+  std::size_t buffer_bytes_ = 0;
   QpSettings settings_;
   int n_ = 0, m_ = 0, q_ = 0, iter_ = 0;
   bool factored_ = false;
   // Problem data of the current solve (borrowed, not owned).
   const double *lb_ = nullptr, *ub_ = nullptr, *A_ = nullptr, *lbA_ = nullptr, *ubA_ = nullptr;
-  std::vector<double> J0_;   // L^-T from factorize (n x n, upper triangular)
-  std::vector<double> J_;    // L^-T Q, updated by the active-set changes
-  std::vector<double> R_;    // upper triangular factor of the active normals
-  std::vector<double> d_, zdir_, r_, u_, y_, work_;
-  std::vector<int> act_c_, act_side_;        // active constraints (index, +1 lower / -1 upper)
-  std::vector<int> warm_c_, warm_side_;      // active set of the previous solve
-  std::vector<int> tmp_c_, tmp_side_;
-  std::vector<char> active_;                 // per constraint: in the active set now
+  Span<double> J0_;   // L^-T from factorize (n x n, upper triangular)
+  Span<double> J_;    // L^-T Q, updated by the active-set changes
+  Span<double> R_;    // upper triangular factor of the active normals
+  Span<double> d_, zdir_, r_, u_, y_, work_;
+  Span<int> act_c_, act_side_;        // active constraints (index, +1 lower / -1 upper)
+  Span<int> warm_c_, warm_side_;      // active set of the previous solve
+  Span<int> tmp_c_, tmp_side_;
+  Span<char> active_;                 // per constraint: in the active set now
   int warm_q_ = 0;
 };
 

@@ -1,19 +1,36 @@
 /* tsr_rt C API: the SQP-RTI detumbling controller for flight software.
  *
- * Plain C types, no exceptions cross this boundary, every function returns a status.
- * Call sequence of a 10 Hz task:
- *     tsr_rt_params_paper(&p);  (edit p)  tsr_rt_create(&p, &c);
- *     each period: tsr_rt_feedback(c, sigma, omega, u, &info);  send u;  tsr_rt_prepare(c, &info);
- *     tsr_rt_destroy(c);
- * Memory: tsr_rt_create allocates once; no other call allocates. One instance must not be
- * used from two threads at once; separate instances are independent.
+ * Plain C types; no exception crosses this boundary; every call that can fail returns a
+ * status. Units are SI and radians throughout; matrices are row-major.
+ *
+ * Call sequence of a 10 Hz task, with the instance in memory the caller owns (no malloc):
+ *     tsr_rt_params p;  tsr_rt_params_paper(&p);  (edit p)
+ *     size_t need = tsr_rt_memsize(&p);            (0: p is invalid)
+ *     (buf: need bytes, aligned to TSR_RT_BUFFER_ALIGNMENT, e.g. a static array)
+ *     tsr_rt_controller* c;  char msg[256];
+ *     tsr_rt_create_in(&p, buf, need, &c, msg, (int)sizeof msg);
+ *     each period:  tsr_rt_feedback(c, sigma, omega, u, &info);  send u;  tsr_rt_prepare(c, &info);
+ *     tsr_rt_destroy(c);                           (then the caller frees or reuses buf)
+ * or, with one malloc inside:  tsr_rt_create(&p, &c, msg, (int)sizeof msg); ... tsr_rt_destroy(c);
+ *
+ * Memory: tsr_rt_create makes exactly one malloc (and tsr_rt_destroy the matching free);
+ * no other function allocates, tsr_rt_create_in and tsr_rt_memsize included, when the
+ * parameters are valid (a rejected parameter set may allocate while building its message).
+ * Threads: there is no global state. One instance must not be used from two threads at once;
+ * separate instances, and the functions that take no instance, may be used concurrently.
  */
 #ifndef TSR_RT_H
 #define TSR_RT_H
 
+#include <stddef.h>
+
 #ifdef __cplusplus
 extern "C" {
 #endif
+
+/* Alignment in bytes that tsr_rt_create_in requires of its buffer (malloc's alignment on
+ * the supported targets; a static array needs _Alignas(TSR_RT_BUFFER_ALIGNMENT) in C11). */
+#define TSR_RT_BUFFER_ALIGNMENT 16
 
 typedef enum tsr_rt_status {
   TSR_RT_OK = 0,                    /* control computed, QP optimal */
@@ -24,8 +41,10 @@ typedef enum tsr_rt_status {
                                        zero thrust (in bounds); the next good one recovers */
   TSR_RT_NOT_CONVERGED = 5,         /* max_sqp_iter > 1 and the SQP did not converge; u in bounds */
   TSR_RT_INVALID_ARGUMENT = 100,    /* null pointer or non-finite argument; nothing changed */
-  TSR_RT_INVALID_PARAMS = 101,      /* tsr_rt_create: the parameters are unusable (see message) */
-  TSR_RT_OUT_OF_MEMORY = 102        /* tsr_rt_create: allocation failed */
+  TSR_RT_INVALID_PARAMS = 101,      /* create/create_in: the parameters are unusable (see message) */
+  TSR_RT_OUT_OF_MEMORY = 102,       /* tsr_rt_create: allocation failed */
+  TSR_RT_BUFFER_TOO_SMALL = 103,    /* tsr_rt_create_in: size < tsr_rt_memsize(p) */
+  TSR_RT_BUFFER_MISALIGNED = 104    /* tsr_rt_create_in: buffer not aligned to TSR_RT_BUFFER_ALIGNMENT */
 } tsr_rt_status;
 
 /* Every parameter of the problem, SI units and radians. Matrices are row-major. */
@@ -70,33 +89,118 @@ typedef struct tsr_rt_info {
   double x[6];           /* error state used */
 } tsr_rt_info;
 
+/* An instance: opaque, made by tsr_rt_create or tsr_rt_create_in, ended by tsr_rt_destroy. */
 typedef struct tsr_rt_controller tsr_rt_controller;
 
-/* The paper's scenario (NOTES.md), with its reported equilibrium. */
+/* Fill *p with the paper's scenario (NOTES.md, horizon N = 2) and its reported equilibrium.
+ *   p: out; every field is written. NULL: nothing happens.
+ * Allocates nothing; thread-safe. */
 void tsr_rt_params_paper(tsr_rt_params* p);
 
-/* Validate p and allocate a controller into *out. On TSR_RT_INVALID_PARAMS, if msg is not
- * NULL, a description is written into msg (at most msg_len bytes, NUL-terminated). */
+/* Bytes an instance with parameters *p needs in tsr_rt_create_in (the instance object and
+ * every buffer, alignment padding included; it grows about as 560 N^2 bytes).
+ *   p: in, the parameters; validated exactly as tsr_rt_create_in validates them.
+ * Returns 0 if p is NULL or the parameters are invalid (tsr_rt_create_in then says why).
+ * Allocates nothing for valid parameters; thread-safe. */
+size_t tsr_rt_memsize(const tsr_rt_params* p);
+
+/* Validate *p and lay a whole instance out in the caller's buffer: no malloc, no new.
+ *   p:       in, the parameters (copied; p may be discarded afterwards).
+ *   buffer:  in, at least tsr_rt_memsize(p) bytes, aligned to TSR_RT_BUFFER_ALIGNMENT. The
+ *            caller owns it: it must stay valid and untouched until tsr_rt_destroy(*out), after
+ *            which the caller frees or reuses it (tsr_rt_destroy never frees it).
+ *   size:    in, bytes available at buffer; only the first tsr_rt_memsize(p) are used.
+ *   out:     out, the instance (it starts at buffer). On any failure *out is set to NULL.
+ *   msg:     out, may be NULL; on return holds "" on success or a description of the failure,
+ *            at most msg_len bytes including the terminating NUL (msg_len <= 0: not written).
+ * Returns TSR_RT_OK; TSR_RT_INVALID_ARGUMENT if out, p or buffer is NULL (with out NULL
+ * nothing is written at all); TSR_RT_BUFFER_MISALIGNED; TSR_RT_INVALID_PARAMS (checked
+ * before anything is written into buffer); TSR_RT_BUFFER_TOO_SMALL (message gives both
+ * sizes). On failure the buffer may have been partly written and holds no instance.
+ * Allocates nothing for valid parameters; thread-safe on distinct buffers. */
+tsr_rt_status tsr_rt_create_in(const tsr_rt_params* p, void* buffer, size_t size, tsr_rt_controller** out,
+                               char* msg, int msg_len);
+
+/* As tsr_rt_create_in, in one block from malloc of tsr_rt_memsize(p) bytes (the convenience
+ * form; tsr_rt_destroy frees the block). p, out, msg, msg_len as for tsr_rt_create_in.
+ * Returns TSR_RT_OK, TSR_RT_INVALID_ARGUMENT (out or p NULL), TSR_RT_INVALID_PARAMS or
+ * TSR_RT_OUT_OF_MEMORY; on failure *out is NULL and nothing stays allocated.
+ * Allocates exactly once on success; thread-safe. */
 tsr_rt_status tsr_rt_create(const tsr_rt_params* p, tsr_rt_controller** out, char* msg, int msg_len);
+
+/* End an instance: runs its destructors; frees its block if tsr_rt_create made it, frees
+ * nothing if tsr_rt_create_in did (the caller then owns the buffer again).
+ *   c: in, the instance, or NULL (nothing happens); it must not be used afterwards.
+ * Must not run concurrently with any other call on c. */
 void tsr_rt_destroy(tsr_rt_controller* c);
 
-/* feedback then prepare. sigma: MRP body relative to LVLH; omega: body rate [rad/s];
- * u: out [dl, tau_x, tau_y, tau_z], always within the bounds. info may be NULL. */
+/* One sample: tsr_rt_feedback, then tsr_rt_prepare for the next one.
+ *   c:     in/out, the instance.
+ *   sigma: in, MRP of the body relative to LVLH (any |sigma|; the shadow set is handled).
+ *   omega: in, body rate relative to LVLH, body frame [rad/s].
+ *   u:     out, [dl (TM length change) m, tau_x, tau_y, tau_z N m], always finite and within
+ *          the bounds and the TM rate limit, whatever the status (see tsr_rt_status).
+ *   info:  out, may be NULL; details of this call (see tsr_rt_info).
+ * Returns a tsr_rt_status 0..5, or TSR_RT_INVALID_ARGUMENT if c, sigma, omega or u is NULL
+ * (then nothing is written and nothing changes). Allocates nothing; does not block. */
 tsr_rt_status tsr_rt_step(tsr_rt_controller* c, const double sigma[3], const double omega[3],
                           double u[4], tsr_rt_info* info);
+
+/* The latency-critical half of a sample: solve the QP prepared by the last tsr_rt_prepare
+ * (re-linearising at the measurement if it has to) and return the control to apply now.
+ * Arguments, statuses and the NULL case as for tsr_rt_step. Allocates nothing. */
 tsr_rt_status tsr_rt_feedback(tsr_rt_controller* c, const double sigma[3], const double omega[3],
                               double u[4], tsr_rt_info* info);
+
+/* The other half: linearise and condense along the shifted plan for the next sample (needs
+ * no measurement; call it after sending u).
+ *   c:    in/out, the instance.
+ *   info: out, may be NULL; only info->prepare_time [s] is written.
+ * Returns TSR_RT_OK, or TSR_RT_INVALID_ARGUMENT if c is NULL. Allocates nothing. */
 tsr_rt_status tsr_rt_prepare(tsr_rt_controller* c, tsr_rt_info* info);
-/* Forget the plan; u_prev (may be NULL for zero) is the control applied before the next step. */
+
+/* Forget the plan and the warm start: the instance behaves like a fresh one.
+ *   c:      in/out, the instance.
+ *   u_prev: in, may be NULL for zero; the control applied before the next step, [m, N m x3],
+ *           clipped into the bounds.
+ * Returns TSR_RT_OK, or TSR_RT_INVALID_ARGUMENT (nothing changed) if c is NULL or u_prev is
+ * not finite. Allocates nothing. */
 tsr_rt_status tsr_rt_reset(tsr_rt_controller* c, const double u_prev[4]);
-/* New tension measurement (LVLH); the next feedback re-linearises. Its direction moves the
- * equilibrium to the nearest one of the new direction; below 1 N the tether counts as slack. */
+
+/* New tension measurement; the next feedback re-linearises with it.
+ *   c: in/out, the instance.
+ *   T: in, tension in LVLH [N]. A taut tether (|T| >= 1 N) whose direction changed moves the
+ *      equilibrium to the nearest one of the new direction; below 1 N the tether counts as
+ *      slack (equilibrium held, thrusters only; info.slack = 1).
+ * Returns TSR_RT_OK, or TSR_RT_INVALID_ARGUMENT (nothing changed) if c or T is NULL or T is
+ * not finite. Allocates nothing. */
 tsr_rt_status tsr_rt_set_tension(tsr_rt_controller* c, const double T[3]);
 
-/* Text of a status; takes int so that any value a caller passes is defined ("unknown status"). */
+/* The equilibrium attitude of Eq. 3 for a geometry of the caller's own: the attitude whose
+ * lever arm BN0 = C + l0 a(alpha, beta) points along the tension (stable branch, BN0 x R T = 0
+ * with BN0 . R T > 0), reached from `reference` by the smallest rotation.
+ *   C:            in, capture point, body frame [m].
+ *   alpha, beta:  in, TM axis angles [rad], a = [cos b sin a, cos b cos a, sin b].
+ *   l0:           in, TM length [m] (any finite value; only the lever arm matters).
+ *   T:            in, tension, LVLH [N]; only its direction matters.
+ *   reference:    in, may be NULL for LVLH (zero MRP); the attitude to rotate from (MRP).
+ *   sigma_eq_out: out, the equilibrium MRP (LVLH -> body), |sigma_eq_out| <= 1.
+ * Returns TSR_RT_OK, or TSR_RT_INVALID_ARGUMENT, sigma_eq_out untouched, if a pointer other
+ * than reference is NULL, an input is not finite, or |BN0| or |T| is below 1e-12 (no
+ * equilibrium). Allocates nothing; thread-safe. */
+tsr_rt_status tsr_rt_equilibrium(const double C[3], double alpha, double beta, double l0, const double T[3],
+                                 const double reference[3], double sigma_eq_out[3]);
+
+/* Text of a status (static storage, never NULL). Takes int so that any value a caller passes
+ * is defined ("unknown status"). Allocates nothing; thread-safe. */
 const char* tsr_rt_status_string(int status);
-/* Bytes allocated by tsr_rt_create for this instance (the controller object and its buffers). */
+
+/* Bytes the instance occupies: the instance object and every buffer, padding included; equal
+ * to tsr_rt_memsize of its parameters, for either way of creating it. 0 if c is NULL.
+ * Allocates nothing; thread-safe (reads nothing that changes). */
 unsigned long tsr_rt_footprint(const tsr_rt_controller* c);
+
+/* The library version, "major.minor.patch" (static storage). Thread-safe. */
 const char* tsr_rt_version(void);
 
 #ifdef __cplusplus

@@ -58,8 +58,11 @@ if(NOT SKBUILD)
   include(CMakePackageConfigHelpers)
   install(TARGETS tsr_rt EXPORT tsr_rtTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
   install(DIRECTORY cpp/include/tsr_rt DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  # The generated headers sit next to the library's own: #include <tsr_rt/tsr_model.h>. The
+  # C++ headers include "tsr_model_layout.h", which a compiler finds in the including header's
+  # own directory here and on the include path (cpp/generated) in the build tree.
   install(FILES cpp/generated/tsr_model.h cpp/generated/tsr_model_layout.h
-          DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+          DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/tsr_rt)
   install(EXPORT tsr_rtTargets NAMESPACE tsr_rt:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tsr_rt)
   configure_package_config_file(cmake/tsr_rtConfig.cmake.in
     ${CMAKE_CURRENT_BINARY_DIR}/tsr_rtConfig.cmake INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tsr_rt)

@@ -21,10 +21,12 @@ from cmake_tools import REPO, configure_and_build, run
 
 
 def test_install_tree_layout(install_prefix: Path) -> None:
-    for rel in ("include/tsr_rt/tsr_rt.h", "include/tsr_rt/controller.hpp", "include/tsr_model.h",
-                "include/tsr_model_layout.h", "lib/cmake/tsr_rt/tsr_rtConfig.cmake",
+    for rel in ("include/tsr_rt/tsr_rt.h", "include/tsr_rt/controller.hpp", "include/tsr_rt/tsr_model.h",
+                "include/tsr_rt/tsr_model_layout.h", "lib/cmake/tsr_rt/tsr_rtConfig.cmake",
                 "lib/cmake/tsr_rt/tsr_rt_find_eigen.cmake"):
         assert (install_prefix / rel).is_file() or (install_prefix / rel.replace("lib/", "lib64/")).is_file(), rel
+    # Nothing at the include root but the tsr_rt/ directory: no bare tsr_model.h to collide with.
+    assert sorted(p.name for p in (install_prefix / "include").iterdir()) == ["tsr_rt"]
     assert list(install_prefix.glob("lib*/libtsr_rt.a")), "static library not installed"
 
 

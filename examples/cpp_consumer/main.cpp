@@ -7,6 +7,9 @@
 
 #include <tsr_rt/controller.hpp>
 #include <tsr_rt/paper.hpp>
+#include <tsr_rt/tsr_model_layout.h>  // the generated headers are installed under tsr_rt/
+
+static_assert(TSR_NP == tsr_rt::kNp, "generated layout and the C++ headers agree");
 
 int main() {
   try {

@@ -4,8 +4,11 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
+#include <cstddef>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <vector>
 #include <stdexcept>
 
@@ -40,6 +43,30 @@ py::tuple info_tuple(const StepInfo& i) {
 // The Python API raises on non-finite measurements rather than taking the C++ safe path.
 void require_finite(const char* name, const Vec3& v) {
   if (!v.allFinite()) throw py::value_error(std::string(name) + " must be finite");
+}
+
+// tsr_rt_params from a dict of its fields (row-major matrices); missing fields take
+// tsr_rt_params_paper() values.
+tsr_rt_params capi_params(const py::dict& fields) {
+  tsr_rt_params p;
+  tsr_rt_params_paper(&p);
+  auto arr = [&](const char* k, double* dst, int n) {
+    if (!fields.contains(k)) return;
+    const auto v = fields[k].cast<std::vector<double>>();
+    if (static_cast<int>(v.size()) != n) throw std::invalid_argument(std::string(k) + ": wrong size");
+    std::copy(v.begin(), v.end(), dst);
+  };
+  auto num = [&](const char* k, double& dst) { if (fields.contains(k)) dst = fields[k].cast<double>(); };
+  auto integer = [&](const char* k, int& dst) { if (fields.contains(k)) dst = fields[k].cast<int>(); };
+  arr("J", p.J, 9); arr("C", p.C, 3); num("alpha", p.alpha); num("beta", p.beta); num("l0", p.l0);
+  arr("T", p.T, 3); arr("sigma_eq", p.sigma_eq, 3); num("dT", p.dT); integer("m", p.m);
+  integer("N", p.N); arr("Q", p.Q, 36); num("R_l", p.R_l); arr("R_tau", p.R_tau, 9);
+  num("dl_max", p.dl_max); arr("tau_min", p.tau_min, 3); arr("tau_max", p.tau_max, 3);
+  num("terminal_weight", p.terminal_weight); num("terminal_soft", p.terminal_soft);
+  num("S_l", p.S_l); arr("S_tau", p.S_tau, 9); integer("terminal_riccati", p.terminal_riccati);
+  integer("stage_from_one", p.stage_from_one); num("dl_rate_max", p.dl_rate_max);
+  integer("max_sqp_iter", p.max_sqp_iter); integer("qp_max_iter", p.qp_max_iter);
+  return p;
 }
 
 }  // namespace
@@ -200,43 +227,70 @@ PYBIND11_MODULE(_core, mod) {
   // --- the C API, driven from Python so tests can compare it with the binding above ----
   struct CApi {
     tsr_rt_controller* c = nullptr;
-    ~CApi() { tsr_rt_destroy(c); }
+    std::unique_ptr<std::max_align_t[]> buffer;  // caller_buffer=True: the memory create_in used
+    std::size_t buffer_bytes = 0;
+    ~CApi() { tsr_rt_destroy(c); }  // runs before `buffer` is released
   };
   py::class_<CApi>(mod, "CApiController")
-      .def(py::init([](const py::dict& fields) {
-             tsr_rt_params p;
-             tsr_rt_params_paper(&p);
-             auto arr = [&](const char* k, double* dst, int n) {
-               if (!fields.contains(k)) return;
-               const auto v = fields[k].cast<std::vector<double>>();
-               if (static_cast<int>(v.size()) != n) throw std::invalid_argument(std::string(k) + ": wrong size");
-               std::copy(v.begin(), v.end(), dst);
-             };
-             auto num = [&](const char* k, double& dst) { if (fields.contains(k)) dst = fields[k].cast<double>(); };
-             auto integer = [&](const char* k, int& dst) { if (fields.contains(k)) dst = fields[k].cast<int>(); };
-             arr("J", p.J, 9); arr("C", p.C, 3); num("alpha", p.alpha); num("beta", p.beta); num("l0", p.l0);
-             arr("T", p.T, 3); arr("sigma_eq", p.sigma_eq, 3); num("dT", p.dT); integer("m", p.m);
-             integer("N", p.N); arr("Q", p.Q, 36); num("R_l", p.R_l); arr("R_tau", p.R_tau, 9);
-             num("dl_max", p.dl_max); arr("tau_min", p.tau_min, 3); arr("tau_max", p.tau_max, 3);
-             num("terminal_weight", p.terminal_weight); num("terminal_soft", p.terminal_soft);
-             num("S_l", p.S_l); arr("S_tau", p.S_tau, 9); integer("terminal_riccati", p.terminal_riccati);
-             integer("stage_from_one", p.stage_from_one); num("dl_rate_max", p.dl_rate_max);
-             integer("max_sqp_iter", p.max_sqp_iter); integer("qp_max_iter", p.qp_max_iter);
+      .def(py::init([](const py::dict& fields, bool caller_buffer) {
+             const tsr_rt_params p = capi_params(fields);
              auto h = std::make_unique<CApi>();
              char msg[256];
-             const tsr_rt_status st = tsr_rt_create(&p, &h->c, msg, static_cast<int>(sizeof msg));
+             tsr_rt_status st;
+             if (caller_buffer) {
+               const std::size_t need = tsr_rt_memsize(&p);
+               const std::size_t units = (need + sizeof(std::max_align_t) - 1) / sizeof(std::max_align_t);
+               h->buffer.reset(new std::max_align_t[units > 0 ? units : 1]);
+               h->buffer_bytes = need;
+               st = tsr_rt_create_in(&p, h->buffer.get(), need, &h->c, msg, static_cast<int>(sizeof msg));
+             } else {
+               st = tsr_rt_create(&p, &h->c, msg, static_cast<int>(sizeof msg));
+             }
              if (st != TSR_RT_OK) throw std::invalid_argument(std::string(tsr_rt_status_string(st)) + ": " + msg);
              return h;
-           }), py::arg("fields") = py::dict(),
+           }), py::arg("fields") = py::dict(), py::arg("caller_buffer") = false,
            "A controller made through the C API from tsr_rt_params fields (row-major matrices); "
-           "missing fields take tsr_rt_params_paper() values.")
+           "missing fields take tsr_rt_params_paper() values. caller_buffer: made by "
+           "tsr_rt_create_in in a buffer of tsr_rt_memsize bytes held here, else by tsr_rt_create.")
       .def("step", [](CApi& h, const Vec3& s, const Vec3& w) {
         double u[4];
         tsr_rt_info info;
         const int st = tsr_rt_step(h.c, s.data(), w.data(), u, &info);
         return py::make_tuple(Vec4(Eigen::Map<const Vec4>(u)), st);
       })
-      .def_property_readonly("footprint", [](const CApi& h) { return tsr_rt_footprint(h.c); });
+      .def_property_readonly("footprint", [](const CApi& h) { return tsr_rt_footprint(h.c); })
+      .def_property_readonly("in_caller_buffer", [](const CApi& h) {
+        return h.buffer != nullptr && static_cast<const void*>(h.c) == static_cast<const void*>(h.buffer.get());
+      }, "True if the instance starts the buffer held here (tsr_rt_create_in).");
+
+  mod.def("capi_memsize", [](const py::dict& fields) {
+    const tsr_rt_params p = capi_params(fields);
+    return tsr_rt_memsize(&p);
+  }, py::arg("fields") = py::dict(), "tsr_rt_memsize of tsr_rt_params fields (0: invalid).");
+  mod.def("capi_create_in", [](const py::dict& fields, std::size_t offset, std::size_t size, int msg_len) {
+    // tsr_rt_create_in at buffer + offset with `size` bytes; the instance, if made, is destroyed
+    // again. Returns (status, out is NULL after the call, message).
+    const tsr_rt_params p = capi_params(fields);
+    const std::size_t need = tsr_rt_memsize(&p);
+    const std::size_t units = (std::max(need, size) + offset) / sizeof(std::max_align_t) + 2;
+    std::unique_ptr<std::max_align_t[]> buf(new std::max_align_t[units]);
+    auto* c = reinterpret_cast<tsr_rt_controller*>(buf.get());  // not NULL: create_in must overwrite it
+    std::vector<char> msg(static_cast<std::size_t>(std::max(msg_len, 1)), 'x');
+    const int st = tsr_rt_create_in(&p, reinterpret_cast<unsigned char*>(buf.get()) + offset, size, &c,
+                                    msg.data(), msg_len);
+    const bool out_null = c == nullptr;
+    if (st == TSR_RT_OK) tsr_rt_destroy(c);
+    return py::make_tuple(st, out_null, msg_len > 0 ? std::string(msg.data()) : std::string());
+  }, py::arg("fields"), py::arg("offset"), py::arg("size"), py::arg("msg_len") = 256);
+  mod.def("capi_equilibrium", [](const Vec3& C, double alpha, double beta, double l0, const Vec3& T,
+                                 std::optional<Vec3> reference) {
+    Vec3 out = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
+    const int st = tsr_rt_equilibrium(C.data(), alpha, beta, l0, T.data(),
+                                      reference ? reference->data() : nullptr, out.data());
+    return py::make_tuple(st, out);
+  }, py::arg("C"), py::arg("alpha"), py::arg("beta"), py::arg("l0"), py::arg("T"),
+     py::arg("reference") = py::none(), "tsr_rt_equilibrium: (status, sigma_eq; NaN where not written).");
+  mod.def("capi_status_string", [](int s) { return std::string(tsr_rt_status_string(s)); });
 
   mod.def("status_text", [](int s) { return to_string(static_cast<Status>(s)); });
 }

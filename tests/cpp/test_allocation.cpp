@@ -13,6 +13,7 @@
 #include <cstdlib>
 #include <limits>
 #include <new>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -230,6 +231,54 @@ TEST_CASE("allocation hook: building a Controller allocates (the library is coun
     total = counts().total();
   }
   CHECK(total > 0);
+}
+
+TEST_CASE("Controller in a caller's Arena: sizing, construction and destruction allocate nothing") {
+  struct Case {
+    const char* name;
+    ControllerConfig cfg;
+  };
+  ControllerConfig options = paper_config(10);
+  options.dl_rate_max = 0.05;
+  options.terminal_riccati = true;
+  options.S = Vec4(1.0, 1e-3, 1e-3, 1e-3).asDiagonal();
+  const Case cases[] = {{"N=2", paper_config(2)}, {"N=50", paper_config(50)}, {"N=10 options", options}};
+  for (const Case& cs : cases) {
+    CAPTURE(cs.name);
+    // The block comes from the heap outside the counted region, as a static array would.
+    const std::size_t need = Controller::required_bytes(cs.cfg);
+    std::vector<std::max_align_t> block(need / sizeof(std::max_align_t) + 1);
+    Counts n{};
+    std::size_t bytes = 0, used = 0;
+    Vec4 u = Vec4::Zero();
+    {
+      Counting c;
+      const std::size_t again = Controller::required_bytes(cs.cfg);
+      {
+        Arena arena(block.data(), need);
+        Controller ctrl(cs.cfg, arena);
+        StepInfo info;
+        for (int k = 0; k < 20; ++k) ctrl.step(Vec3(0.1, -0.2, 0.05), Vec3(0.01, 0.02, -0.01), u, info);
+        bytes = ctrl.memory_bytes();
+        used = arena.used();
+        CHECK(!arena.exhausted());
+      }
+      n = counts();
+      CHECK(again == need);
+    }
+    MESSAGE(std::string(cs.name) << ": required_bytes " << need << ", memory_bytes " << bytes << "; operator new " << n.news
+                    << ", delete " << n.deletes << ", malloc " << n.mallocs);
+    CHECK(n.total() == 0);
+    CHECK(used == need);
+    CHECK(bytes == sizeof(Controller) + need);
+    CHECK(u.allFinite());
+  }
+  // One byte short: refused before any step can run on a partial layout.
+  const std::size_t need = Controller::required_bytes(paper_config(2));
+  std::vector<std::max_align_t> block(need / sizeof(std::max_align_t) + 1);
+  Arena small(block.data(), need - 1);
+  CHECK_THROWS_AS(Controller(paper_config(2), small), std::length_error);
+  CHECK_THROWS_AS(Controller::required_bytes(paper_config(51)), std::invalid_argument);
 }
 
 namespace {

@@ -5,7 +5,9 @@
  * arbitrary doubles, NULL pointers now and then). Every output is checked against the
  * header's contract and the harness aborts (a libFuzzer finding) on any violation:
  *   - tsr_rt_create: OK, or INVALID_PARAMS / OUT_OF_MEMORY with out == NULL and a
- *     NUL-terminated message inside msg_len;
+ *     NUL-terminated message inside msg_len; tsr_rt_memsize is 0 for rejected parameters
+ *     and equals tsr_rt_footprint for accepted ones (the instance's block is exactly that
+ *     size, so ASan sees any write past the layout);
  *   - step/feedback: a status in 0..5, u finite and inside [0, dl_max] x [tau_min, tau_max]
  *     exactly, the TM rate limit kept; status 4 exactly when the measurement is invalid
  *     (non-finite sigma/omega or a component |omega_i| > 10 rad/s) and then u is the safe
@@ -455,6 +457,7 @@ int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     CHECK(e.p.N >= 1 && e.p.N <= 50 ? 1 : cs == TSR_RT_INVALID_PARAMS, "N = %d gave status %d", e.p.N, (int)cs);
     CHECK(c == NULL, "create failed but *out != NULL");
     CHECK(msg_len < 2 || msg[0] != '\0', "create failed without a message");
+    CHECK(cs != TSR_RT_INVALID_PARAMS || tsr_rt_memsize(&e.p) == 0, "memsize of rejected parameters is not 0");
     /* Parameters drawn from the valid ranges must be accepted. One known exception: the
      * terminal Riccati fixed-point iteration can fail to converge (its own message). */
     CHECK(garbage || (e.p.terminal_riccati && strstr(msg, "Riccati") != NULL) || msg_len < 40,
@@ -462,6 +465,9 @@ int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     return 0;
   }
   CHECK(c != NULL, "create OK but *out == NULL");
+  /* tsr_rt_create's block is exactly tsr_rt_memsize bytes: ASan sees any write past the layout. */
+  CHECK(tsr_rt_footprint(c) == tsr_rt_memsize(&e.p), "footprint %lu != memsize %zu", tsr_rt_footprint(c),
+        tsr_rt_memsize(&e.p));
   /* What create accepted must be usable: the bounds the output is checked against. */
   CHECK(isfinite(e.p.dl_max) && e.p.dl_max >= 0.0 && isfinite(e.p.dT) && e.p.dT > 0.0, "accepted dl_max/dT");
   for (int i = 0; i < 3; ++i)

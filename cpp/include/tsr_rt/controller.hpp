@@ -83,7 +83,8 @@ class Controller {
   // The same controller with every buffer laid out in `arena`, which must outlive it: no
   // allocation. The configuration is validated before anything is laid out. Throws
   // std::invalid_argument for an unusable configuration, std::length_error if the arena is
-  // too small (use required_bytes).
+  // too small (use required_bytes). In a sizing Arena it validates and counts the bytes only;
+  // that instance must not be used (required_bytes is built on this).
   Controller(const ControllerConfig& cfg, Arena& arena);
   // The buffers point into one block: an instance is neither copied nor moved.
   Controller(const Controller&) = delete;

@@ -58,10 +58,13 @@ if(NOT SKBUILD)
   include(CMakePackageConfigHelpers)
   install(TARGETS tsr_rt EXPORT tsr_rtTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
   install(DIRECTORY cpp/include/tsr_rt DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  # The generated headers sit next to the library's own: #include <tsr_rt/tsr_model.h>. The
+  # C++ headers include "tsr_model_layout.h", which a compiler finds in the including header's
+  # own directory here and on the include path (cpp/generated) in the build tree.
+  # The generated headers (the model's, and the parameter schema's C and C++ faces) beside
+  # the headers that include them.
   install(FILES cpp/generated/tsr_model.h cpp/generated/tsr_model_layout.h
-          DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-  # The parameter schema's C and C++ faces, beside the headers that include them.
-  install(FILES cpp/generated/tsr_rt_params.h cpp/generated/tsr_rt_params.hpp
+                cpp/generated/tsr_rt_params.h cpp/generated/tsr_rt_params.hpp
           DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/tsr_rt)
   install(EXPORT tsr_rtTargets NAMESPACE tsr_rt:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tsr_rt)
   configure_package_config_file(cmake/tsr_rtConfig.cmake.in

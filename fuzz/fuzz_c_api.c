@@ -5,7 +5,9 @@
  * arbitrary doubles, NULL pointers now and then). Every output is checked against the
  * header's contract and the harness aborts (a libFuzzer finding) on any violation:
  *   - tsr_rt_create: OK, or INVALID_PARAMS / OUT_OF_MEMORY with out == NULL and a
- *     NUL-terminated message inside msg_len;
+ *     NUL-terminated message inside msg_len; tsr_rt_memsize is 0 for rejected parameters
+ *     and equals tsr_rt_footprint for accepted ones (the instance's block is exactly that
+ *     size, so ASan sees any write past the layout);
  *   - step/feedback: a status in 0..5, u finite and inside [0, dl_max] x [tau_min, tau_max]
  *     exactly, the TM rate limit kept; status 4 exactly when the measurement is invalid
  *     (non-finite sigma/omega or a rate norm |omega| > 10 rad/s) and then u is the safe
@@ -119,13 +121,15 @@ static int draw_params(reader* r, tsr_rt_params* p) {
     double t[3] = {rd_range(r, -1, 1), rd_range(r, -1, 1), rd_range(r, -1, 1)};
     const double tn = sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]);
     for (int i = 0; i < 3; ++i) p->T[i] = tn > 1e-3 ? t[i] / tn * tm : (i == 1 ? tm : 0.0);
+    /* sigma_eq must be an equilibrium of the drawn geometry (tsr_rt_create refuses others):
+     * the point of the equilibrium circle nearest a random reference attitude, in its short
+     * form, on or near the shadow boundary, or as its long shadow (-s/|s|^2, the same attitude). */
     const uint8_t sm = rd_u8(r);
-    double s[3] = {rd_range(r, -1, 1), rd_range(r, -1, 1), rd_range(r, -1, 1)};
-    const double sn = sqrt(s[0] * s[0] + s[1] * s[1] + s[2] * s[2]);
-    for (int i = 0; i < 3; ++i) {
-      if (sm % 4 == 0 && sn > 1e-3) p->sigma_eq[i] = s[i] / sn;  /* on the shadow boundary */
-      else if (sm % 4 == 1) p->sigma_eq[i] = s[i] * 3.0;            /* long MRP (its shadow is used) */
-      else p->sigma_eq[i] = s[i] * 0.577;
+    double ref[3] = {rd_range(r, -1, 1), rd_range(r, -1, 1), rd_range(r, -1, 1)};
+    double s[3] = {0.0, 0.0, 0.0};
+    if (tsr_rt_equilibrium(p->C, p->alpha, p->beta, p->l0, p->T, sm % 4 == 3 ? NULL : ref, s) == TSR_RT_OK) {
+      const double s2 = s[0] * s[0] + s[1] * s[1] + s[2] * s[2];
+      for (int i = 0; i < 3; ++i) p->sigma_eq[i] = (sm % 4 == 1 && s2 > 1e-6) ? -s[i] / s2 : s[i];
     }
     p->dT = rd_log(r, 0.005, 1.0);
     p->m = 1 + rd_u8(r) % 8;
@@ -453,6 +457,7 @@ int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     CHECK(e.p.N >= 1 && e.p.N <= 50 ? 1 : cs == TSR_RT_INVALID_PARAMS, "N = %d gave status %d", e.p.N, (int)cs);
     CHECK(c == NULL, "create failed but *out != NULL");
     CHECK(msg_len < 2 || msg[0] != '\0', "create failed without a message");
+    CHECK(cs != TSR_RT_INVALID_PARAMS || tsr_rt_memsize(&e.p) == 0, "memsize of rejected parameters is not 0");
     /* Parameters drawn from the valid ranges must be accepted. One known exception: the
      * terminal Riccati fixed-point iteration can fail to converge (its own message). */
     CHECK(garbage || (e.p.terminal_riccati && strstr(msg, "Riccati") != NULL) || msg_len < 40,
@@ -460,6 +465,9 @@ int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     return 0;
   }
   CHECK(c != NULL, "create OK but *out == NULL");
+  /* tsr_rt_create's block is exactly tsr_rt_memsize bytes: ASan sees any write past the layout. */
+  CHECK(tsr_rt_footprint(c) == tsr_rt_memsize(&e.p), "footprint %lu != memsize %zu", tsr_rt_footprint(c),
+        tsr_rt_memsize(&e.p));
   /* What create accepted must be usable: the bounds the output is checked against. */
   CHECK(isfinite(e.p.dl_max) && e.p.dl_max >= 0.0 && isfinite(e.p.dT) && e.p.dT > 0.0, "accepted dl_max/dT");
   for (int i = 0; i < 3; ++i)

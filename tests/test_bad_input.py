@@ -157,7 +157,7 @@ def test_python_huge_finite_sigma_is_a_valid_attitude(paper, sigma) -> None:
     [0.0, -10.5, 0.0], [11.0, 11.0, 11.0],
 ], ids=["1e300", "-1e300", "dbl_max", "10+ulp", "-10.5", "11_each"])
 def test_python_implausible_rate_gives_status_4_safe_control_and_recovers(paper, omega) -> None:
-    """|omega_i| > 10 rad/s is an invalid measurement (ControllerConfig::max_measured_rate):
+    """|omega_i| > 10 rad/s is an invalid measurement (Params::max_measured_rate):
     finite, so Python passes it on and the C++ status is 4 with the safe control."""
     ctrl = Controller(paper)
     u_prev = _warm(ctrl)

@@ -4,8 +4,11 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
+#include <cstddef>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <vector>
 #include <stdexcept>
 
@@ -52,6 +55,24 @@ void assign_c(const char* name, const py::handle& v, double (&dst)[n]) {
 // The Python API raises on non-finite measurements rather than taking the C++ safe path.
 void require_finite(const char* name, const Vec3& v) {
   if (!v.allFinite()) throw py::value_error(std::string(name) + " must be finite");
+}
+
+// tsr_rt_params from Python: straight into the C struct by field name (row-major lists),
+// not through Params, so a slip in either conversion shows against the Python binding.
+// Missing fields keep their tsr_rt_params_init values.
+tsr_rt_params capi_params(const py::dict& fields) {
+  tsr_rt_params p;
+  tsr_rt_params_init(&p);
+  std::size_t used = 0;
+#define TSR_RT_C_FIELD(name, index)         \
+  if (fields.contains(#name)) {             \
+    assign_c(#name, fields[#name], p.name); \
+    ++used;                                 \
+  }
+  TSR_RT_PARAMS_FIELDS(TSR_RT_C_FIELD)
+#undef TSR_RT_C_FIELD
+  if (used != fields.size()) throw std::invalid_argument("unknown tsr_rt_params field(s)");
+  return p;
 }
 
 }  // namespace
@@ -199,38 +220,70 @@ PYBIND11_MODULE(_core, mod) {
   // --- the C API, driven from Python so tests can compare it with the binding above ----
   struct CApi {
     tsr_rt_controller* c = nullptr;
-    ~CApi() { tsr_rt_destroy(c); }
+    std::unique_ptr<std::max_align_t[]> buffer;  // caller_buffer=True: the memory create_in used
+    std::size_t buffer_bytes = 0;
+    ~CApi() { tsr_rt_destroy(c); }  // runs before `buffer` is released
   };
   py::class_<CApi>(mod, "CApiController")
-      .def(py::init([](const py::dict& fields) {
-             // Straight into the C struct by field name (row-major lists), not through Params,
-             // so a slip in either conversion shows against the Python binding.
-             tsr_rt_params p;
-             tsr_rt_params_init(&p);
-             std::size_t used = 0;
-#define TSR_RT_C_FIELD(name, index) \
-  if (fields.contains(#name)) {     \
-    assign_c(#name, fields[#name], p.name); \
-    ++used;                         \
-  }
-             TSR_RT_PARAMS_FIELDS(TSR_RT_C_FIELD)
-#undef TSR_RT_C_FIELD
-             if (used != fields.size()) throw std::invalid_argument("unknown tsr_rt_params field(s)");
+      .def(py::init([](const py::dict& fields, bool caller_buffer) {
+             const tsr_rt_params p = capi_params(fields);
              auto h = std::make_unique<CApi>();
-             char msg[512];
-             const tsr_rt_status st = tsr_rt_create(&p, &h->c, msg, static_cast<int>(sizeof msg));
+             char msg[256];
+             tsr_rt_status st;
+             if (caller_buffer) {
+               const std::size_t need = tsr_rt_memsize(&p);
+               const std::size_t units = (need + sizeof(std::max_align_t) - 1) / sizeof(std::max_align_t);
+               h->buffer.reset(new std::max_align_t[units > 0 ? units : 1]);
+               h->buffer_bytes = need;
+               st = tsr_rt_create_in(&p, h->buffer.get(), need, &h->c, msg, static_cast<int>(sizeof msg));
+             } else {
+               st = tsr_rt_create(&p, &h->c, msg, static_cast<int>(sizeof msg));
+             }
              if (st != TSR_RT_OK) throw std::invalid_argument(std::string(tsr_rt_status_string(st)) + ": " + msg);
              return h;
-           }), py::arg("fields") = py::dict(),
-           "A controller made through the C API from tsr_rt_params fields (row-major lists); "
-           "missing fields keep their tsr_rt_params_init values.")
+           }), py::arg("fields") = py::dict(), py::arg("caller_buffer") = false,
+           "A controller made through the C API from tsr_rt_params fields (row-major matrices); "
+           "missing fields keep their tsr_rt_params_init values. caller_buffer: made by "
+           "tsr_rt_create_in in a buffer of tsr_rt_memsize bytes held here, else by tsr_rt_create.")
       .def("step", [](CApi& h, const Vec3& s, const Vec3& w) {
         double u[4];
         tsr_rt_info info;
         const int st = tsr_rt_step(h.c, s.data(), w.data(), u, &info);
         return py::make_tuple(Vec4(Eigen::Map<const Vec4>(u)), st);
       })
-      .def_property_readonly("footprint", [](const CApi& h) { return tsr_rt_footprint(h.c); });
+      .def_property_readonly("footprint", [](const CApi& h) { return tsr_rt_footprint(h.c); })
+      .def_property_readonly("in_caller_buffer", [](const CApi& h) {
+        return h.buffer != nullptr && static_cast<const void*>(h.c) == static_cast<const void*>(h.buffer.get());
+      }, "True if the instance starts the buffer held here (tsr_rt_create_in).");
+
+  mod.def("capi_memsize", [](const py::dict& fields) {
+    const tsr_rt_params p = capi_params(fields);
+    return tsr_rt_memsize(&p);
+  }, py::arg("fields") = py::dict(), "tsr_rt_memsize of tsr_rt_params fields (0: invalid).");
+  mod.def("capi_create_in", [](const py::dict& fields, std::size_t offset, std::size_t size, int msg_len) {
+    // tsr_rt_create_in at buffer + offset with `size` bytes; the instance, if made, is destroyed
+    // again. Returns (status, out is NULL after the call, message).
+    const tsr_rt_params p = capi_params(fields);
+    const std::size_t need = tsr_rt_memsize(&p);
+    const std::size_t units = (std::max(need, size) + offset) / sizeof(std::max_align_t) + 2;
+    std::unique_ptr<std::max_align_t[]> buf(new std::max_align_t[units]);
+    auto* c = reinterpret_cast<tsr_rt_controller*>(buf.get());  // not NULL: create_in must overwrite it
+    std::vector<char> msg(static_cast<std::size_t>(std::max(msg_len, 1)), 'x');
+    const int st = tsr_rt_create_in(&p, reinterpret_cast<unsigned char*>(buf.get()) + offset, size, &c,
+                                    msg.data(), msg_len);
+    const bool out_null = c == nullptr;
+    if (st == TSR_RT_OK) tsr_rt_destroy(c);
+    return py::make_tuple(st, out_null, msg_len > 0 ? std::string(msg.data()) : std::string());
+  }, py::arg("fields"), py::arg("offset"), py::arg("size"), py::arg("msg_len") = 256);
+  mod.def("capi_equilibrium", [](const Vec3& C, double alpha, double beta, double l0, const Vec3& T,
+                                 std::optional<Vec3> reference) {
+    Vec3 out = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
+    const int st = tsr_rt_equilibrium(C.data(), alpha, beta, l0, T.data(),
+                                      reference ? reference->data() : nullptr, out.data());
+    return py::make_tuple(st, out);
+  }, py::arg("C"), py::arg("alpha"), py::arg("beta"), py::arg("l0"), py::arg("T"),
+     py::arg("reference") = py::none(), "tsr_rt_equilibrium: (status, sigma_eq; NaN where not written).");
+  mod.def("capi_status_string", [](int s) { return std::string(tsr_rt_status_string(s)); });
 
   mod.def("status_text", [](int s) { return to_string(static_cast<Status>(s)); });
 }

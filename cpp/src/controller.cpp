@@ -25,8 +25,10 @@ bool all_finite(const double* v, int n) noexcept {
     if (!std::isfinite(v[i])) return false;
   return true;
 }
-void require(bool ok, const std::string& what) {
-  if (!ok) throw std::invalid_argument("tsr_rt::Controller: " + what);
+// The message is only built on failure, so that a valid construction allocates nothing
+// (Controller(p, arena) and the C API's tsr_rt_create_in promise no allocation).
+void require(bool ok, const char* what) {
+  if (!ok) throw std::invalid_argument(std::string("tsr_rt::Controller: ") + what);
 }
 }  // namespace
 
@@ -43,7 +45,8 @@ const char* to_string(Status s) noexcept {
 }
 
 namespace {
-// Validated before anything is sized by it; the C++ constructor's one throw.
+// Validated before anything is sized by it; the message is built only on failure, so a
+// valid configuration allocates nothing here (tsr_rt_create_in promises no allocation).
 const Params& checked(const Params& p) {
   char msg[512];
   if (!validate(p, msg, sizeof msg)) throw std::invalid_argument(std::string("tsr_rt::Controller: ") + msg);
@@ -57,8 +60,19 @@ Mat44 blockdiag(double a, const Mat3& B) noexcept {
 }
 }  // namespace
 
-Controller::Controller(const Params& p)
-    : p_(checked(p)), n_(kNu * p.N), qp_(kNu * p.N, p.N) {
+Controller::Controller(const Params& p) : Controller(p, nullptr) {}
+
+Controller::Controller(const Params& p, Arena& arena) : Controller(p, &arena) {}
+
+std::size_t Controller::required_bytes(const Params& p) {
+  Arena sizing;
+  const Controller probe(p, sizing);
+  return sizing.used();
+}
+
+// arena == nullptr: lay out in a heap block of our own. A sizing arena: validate and count
+// the bytes only (required_bytes); the instance is then not usable.
+Controller::Controller(const Params& p, Arena* arena) : p_(checked(p)), n_(kNu * p.N) {
   R_ = blockdiag(p.R_l, p.R_tau);
   S_ = blockdiag(p.S_l, p.S_tau);
   u_min_ << 0.0, p.tau_min;
@@ -71,36 +85,55 @@ Controller::Controller(const Params& p)
   P_ = p.terminal_weight * p.Q + p.terminal_soft * Mat66::Identity() + P_riccati_;
   PN_ = P_ + (p.stage_from_one ? p.Q : Mat66::Zero());
   x_last_free_ = PN_.isZero(0.0);
-  const size_t N = static_cast<size_t>(p.N);
-  xbar_.assign(N + 1, Vec6::Zero());
-  ubar_.assign(N, Vec4::Zero());
-  A_.assign(N, Mat66::Zero());
-  B_.assign(N, Mat64::Zero());
-  Phi_.assign(N + 1, Mat66::Zero());
-  Lam_.assign(N + 1, Mat66::Zero());
-  Gam_.assign(N + 1, Mat64::Zero());
-  Y_.assign(N + 1, Mat64::Zero());
-  const size_t n = static_cast<size_t>(n_);
-  H_.assign(n * n, 0.0);
-  g0_.assign(n, 0.0);
-  M_.assign(n * kNx, 0.0);
-  g_.assign(n, 0.0);
-  lb_.assign(n, 0.0);
-  ub_.assign(n, 0.0);
-  dz_.assign(n, 0.0);
-  if (std::isfinite(p.dl_rate_max)) {
-    // Row k: dl(k) - dl(k-1) (row 0 against the applied u_prev, which sits in the bounds).
-    rows_ = p.N;
-    Arows_.assign(static_cast<size_t>(rows_) * n, 0.0);
-    for (int k = 0; k < p.N; ++k) {
-      Arows_[static_cast<size_t>(k) + static_cast<size_t>(kNu * k) * rows_] = 1.0;
-      if (k > 0) Arows_[static_cast<size_t>(k) + static_cast<size_t>(kNu * (k - 1)) * rows_] = -1.0;
-    }
-    lbA_.assign(static_cast<size_t>(rows_), 0.0);
-    ubA_.assign(static_cast<size_t>(rows_), 0.0);
+  // Validated: only now is anything sized by the parameters laid out.
+  rows_ = std::isfinite(p.dl_rate_max) ? p.N : 0;  // the TM rate limit rows, when enabled
+  if (arena == nullptr) {
+    Arena sizing;
+    layout(sizing);
+    owned_ = HeapBlock(sizing.used());
+    Arena heap = owned_.arena();
+    layout(heap);
+  } else {
+    layout(*arena);
+    if (arena->sizing()) return;
+    if (arena->exhausted())
+      throw std::length_error("tsr_rt::Controller: arena too small (see Controller::required_bytes)");
+  }
+  // Row k: dl(k) - dl(k-1) (row 0 against the applied u_prev, which sits in the bounds).
+  for (int k = 0; k < rows_; ++k) {
+    Arows_[static_cast<size_t>(k) + static_cast<size_t>(kNu * k) * rows_] = 1.0;
+    if (k > 0) Arows_[static_cast<size_t>(k) + static_cast<size_t>(kNu * (k - 1)) * rows_] = -1.0;
   }
   qp_.settings().max_iter = p.qp_max_iter;
   reset();
+}
+
+// Every buffer sized by the parameters, in one pass over `arena` (a sizing pass counts).
+void Controller::layout(Arena& arena) noexcept {
+  const std::size_t start = arena.used();
+  const size_t N = static_cast<size_t>(p_.N);
+  const size_t n = static_cast<size_t>(n_);
+  const size_t rows = static_cast<size_t>(rows_);
+  qp_ = DenseQp(n_, p_.N, arena);
+  xbar_ = Span<Vec6>::make(arena, N + 1, Vec6::Zero());
+  ubar_ = Span<Vec4>::make(arena, N, Vec4::Zero());
+  A_ = Span<Mat66>::make(arena, N, Mat66::Zero());
+  B_ = Span<Mat64>::make(arena, N, Mat64::Zero());
+  Phi_ = Span<Mat66>::make(arena, N + 1, Mat66::Zero());
+  Lam_ = Span<Mat66>::make(arena, N + 1, Mat66::Zero());
+  Gam_ = Span<Mat64>::make(arena, N + 1, Mat64::Zero());
+  Y_ = Span<Mat64>::make(arena, N + 1, Mat64::Zero());
+  H_ = Span<double>::make(arena, n * n, 0.0);
+  g0_ = Span<double>::make(arena, n, 0.0);
+  M_ = Span<double>::make(arena, n * kNx, 0.0);
+  g_ = Span<double>::make(arena, n, 0.0);
+  lb_ = Span<double>::make(arena, n, 0.0);
+  ub_ = Span<double>::make(arena, n, 0.0);
+  dz_ = Span<double>::make(arena, n, 0.0);
+  Arows_ = Span<double>::make(arena, rows * n, 0.0);
+  lbA_ = Span<double>::make(arena, rows, 0.0);
+  ubA_ = Span<double>::make(arena, rows, 0.0);
+  buffer_bytes_ = arena.used() - start;
 }
 
 Vec4 Controller::clip(const Vec4& u) const noexcept {
@@ -420,18 +453,7 @@ Status Controller::feedback(const Vec3& sigma, const Vec3& omega, Vec4& u, StepI
   return status;
 }
 
-namespace {
-template <class V>
-std::size_t bytes(const V& v) noexcept {
-  return v.capacity() * sizeof(typename V::value_type);
-}
-}  // namespace
-
-std::size_t Controller::memory_bytes() const noexcept {
-  return sizeof(Controller) + qp_.buffer_bytes() + bytes(xbar_) + bytes(ubar_) + bytes(A_) + bytes(B_) +
-         bytes(Phi_) + bytes(Lam_) + bytes(Gam_) + bytes(Y_) + bytes(H_) + bytes(g0_) + bytes(M_) +
-         bytes(g_) + bytes(lb_) + bytes(ub_) + bytes(dz_) + bytes(Arows_) + bytes(lbA_) + bytes(ubA_);
-}
+std::size_t Controller::memory_bytes() const noexcept { return sizeof(Controller) + buffer_bytes_; }
 
 Status Controller::step(const Vec3& sigma, const Vec3& omega, Vec4& u, StepInfo& info) noexcept {
   const Status s = feedback(sigma, omega, u, info);

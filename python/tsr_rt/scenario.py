@@ -53,7 +53,8 @@ class _ScenarioMethods:
         """What the equilibrium depends on: C, alpha, beta, l0 and the direction of T."""
         T = np.asarray(self.T, dtype=float)
         norm = np.linalg.norm(T)
-        direction = T / norm if norm > 0.0 else T  # a zero T is refused by the validator
+        with np.errstate(invalid="ignore"):  # a zero or non-finite T is refused by the validator
+            direction = T / norm if norm > 0.0 else T
         return np.concatenate([self.C, [self.alpha, self.beta, self.l0], direction]).tobytes()
 
     def _settle_sigma_eq(self) -> None:

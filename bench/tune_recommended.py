@@ -54,8 +54,8 @@ search's final point is the recommendation. Finally the chosen point is measured
 0.2 m/s, with the paper's sigma_eq, and on a held-out set of 20 other random initial conditions
 (seed + 1), none of which feed back into the choice.
 
-:data:`CHOSEN` holds the result of the last full run (the values of ``Scenario.recommended()``);
-the script prints whether its run agrees.
+The result of the last full run is ``Scenario.recommended()``, the "recommended" column of the
+parameter schema (python/tsr_rt/schema.py); the script prints whether its run agrees.
 """
 
 from __future__ import annotations
@@ -71,9 +71,10 @@ from typing import Any, Sequence
 import numpy as np
 
 from tsr_rt import Scenario
+from tsr_rt.schema import BY_NAME
 from tsr_rt.studies import compare as C
 
-TM_SPEED = 0.1  # m/s, the recommended TM speed limit (see the module docstring)
+TM_SPEED = BY_NAME["dl_rate_max"].recommended  # m/s, the schema's (see the module docstring)
 IMPULSE_CUT = 0.30  # required median impulse reduction against the paper-exact formulation
 FINAL_DL_TOL = 0.01  # m
 STANDING_TOL = 0.1  # N m
@@ -90,27 +91,6 @@ GRID: dict[str, tuple[Any, ...]] = {
 }
 START: dict[str, Any] = {"S_tau": 0.1, "S_l": 50.0, "terminal": "riccati", "stage_from_one": False, "N": 2}
 FIXED: dict[str, Any] = {"dl_rate_max": TM_SPEED, "sigma_eq": None}
-
-# Result of the last full run (python -m bench.tune_recommended, defaults): the fields that
-# Scenario.recommended() sets on top of Scenario.paper().
-CHOSEN: dict[str, Any] = {
-    "S_l": 1000.0,
-    "S_tau": 0.1,            # times the 3x3 identity
-    "terminal_riccati": True,
-    "terminal_weight": 0.0,
-    "stage_from_one": False,
-    "N": 10,
-    "dl_rate_max": TM_SPEED,
-    "sigma_eq": None,
-}
-
-
-def chosen_scenario() -> Scenario:
-    """Scenario.paper() with :data:`CHOSEN` (what Scenario.recommended() returns)."""
-    kw = dict(CHOSEN)
-    kw["S_tau"] = float(kw["S_tau"]) * np.eye(3)
-    return dataclasses.replace(Scenario.paper(), **kw)
-
 
 def scenario_of(point: dict[str, Any], **override: Any) -> Scenario:
     """The Scenario of a search point (over Scenario.paper() and :data:`FIXED`)."""
@@ -288,14 +268,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     paper_m = Measured("paper-exact (Scenario.paper())", None, paper, paper_per,
                        checks(paper_per, paper_med, paper), score(paper_per, paper_med))
     rows = [paper_m.row(paper_med)] + [m.row(paper_med) for m in ranked]
-    chosen_dict = {
-        "S_l": float(best["S_l"]), "S_tau": float(best["S_tau"]),
-        "terminal_riccati": best["terminal"] == "riccati",
-        "terminal_weight": float(best["terminal"][:-1]) if best["terminal"].endswith("Q") else 0.0,
-        "stage_from_one": bool(best["stage_from_one"]), "N": int(best["N"]),
-        "dl_rate_max": TM_SPEED, "sigma_eq": None,
-    }
-    agrees = chosen_dict == CHOSEN
+    chosen_dict = {k: v for k, v in chosen.scenario.to_dict().items() if v != paper.to_dict()[k]}
+    agrees = chosen.scenario == Scenario.recommended()
     text = [
         "# Tuning of Scenario.recommended()",
         "",
@@ -317,7 +291,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "",
         "```python\n" + json.dumps(chosen_dict, indent=2) + "\n```",
         "",
-        f"Agrees with bench/tune_recommended.CHOSEN (Scenario.recommended()): {'yes' if agrees else 'NO'}",
+        f"Agrees with Scenario.recommended() (the schema's recommended column): {'yes' if agrees else 'NO'}",
     ]
     if extra:
         text += ["", "## Sensitivity of the chosen point (not used for the choice)", "",
@@ -330,7 +304,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     (a.out / "tune_recommended.md").write_text(md)
     data = {
         "duration_s": a.duration, "cases": a.cases, "seed": a.seed, "wall_s": wall,
-        "paper_median": paper_med, "chosen": chosen_dict, "agrees_with_CHOSEN": agrees, "history": history,
+        "paper_median": paper_med, "chosen": chosen_dict, "agrees_with_recommended": agrees, "history": history,
         "candidates": [{"name": m.name, "point": m.point, "checks": m.checks, "score": m.score,
                         "median": C.aggregate(m.per_case)["median"], "worst": C.aggregate(m.per_case)["worst"],
                         "per_case": m.per_case} for m in [paper_m, *ranked, *extra]],

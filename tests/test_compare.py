@@ -50,11 +50,17 @@ def runs(paper: Scenario, rec: Scenario) -> C.CompareRun:
 
 
 # --- the preset ---------------------------------------------------------------------------
-def test_recommended_is_defined():
-    """Scenario.recommended() exists and holds the values the tuning chose."""
-    from bench.tune_recommended import chosen_scenario
+def test_recommended_is_a_point_of_the_tuning_search():
+    """Scenario.recommended() (the schema's column) is a scenario the tuning search can reach:
+    its fixed TM speed and computed equilibrium, and a value of each searched coordinate."""
+    from bench import tune_recommended as T
 
-    assert Scenario.recommended() == chosen_scenario()
+    rec = Scenario.recommended()
+    point = {"S_tau": rec.S_tau[0, 0], "S_l": rec.S_l, "N": rec.N, "stage_from_one": rec.stage_from_one,
+             "terminal": "riccati" if rec.terminal_riccati else "none"}
+    for k, v in point.items():
+        assert v in T.GRID[k], (k, v)
+    assert T.scenario_of(point) == rec
 
 
 def test_recommended_keeps_the_paper_plant(rec):
@@ -198,9 +204,14 @@ def test_compare_rows_and_tables(tmp_path, rec):
 def test_standard_presets(rec):
     ps = C.standard_presets(rec)
     assert ps["paper"] == Scenario.paper() and ps["recommended"] == rec
-    assert ps["paper + S_l"].S_l == rec.S_l
-    assert ps["paper + TM speed limit"].dl_rate_max == rec.dl_rate_max
-    assert ps["paper + terminal"].terminal_riccati == rec.terminal_riccati
+    paper = Scenario.paper().to_dict()
+    singles = {n: s for n, s in ps.items() if n.startswith("paper + ")}
+    assert set(singles) == {f"paper + {k}" for k, v in rec.to_dict().items() if k != "N" and v != paper[k]}
+    assert {"paper + S_l", "paper + dl_rate_max", "paper + terminal_riccati", "paper + sigma_eq"} <= set(singles)
+    for name, s in singles.items():  # exactly the named field differs from the paper, as in rec
+        field = name.removeprefix("paper + ")
+        assert {k for k, v in s.to_dict().items() if v != paper[k]} == {field}
+        assert s.to_dict()[field] == rec.to_dict()[field]
     assert {s.N for n, s in ps.items() if n.startswith("recommended N")} == {2, 10, 50} - {rec.N}
 
 

@@ -126,6 +126,25 @@ std::size_t instance_bytes(const Params& p) {
   return own + Controller::required_bytes(p);
 }
 
+// f() with the C++ exceptions of construction turned into statuses and a message: bad_alloc
+// (the caller's own heap, or the Controller's) and the refusals thrown after validation (a
+// Riccati equation with no usable solution).
+template <class F>
+tsr_rt_status guarded(char* msg, int msg_len, F&& f) noexcept {
+  try {
+    return f();
+  } catch (const std::bad_alloc&) {
+    write_msg(msg, msg_len, "out of memory");
+    return TSR_RT_OUT_OF_MEMORY;
+  } catch (const std::exception& e) {
+    write_msg(msg, msg_len, e.what());
+    return TSR_RT_INVALID_PARAMS;
+  } catch (...) {
+    write_msg(msg, msg_len, "unknown error");
+    return TSR_RT_INVALID_PARAMS;
+  }
+}
+
 void to_info(const StepInfo& s, tsr_rt_info* out) {
   if (out == nullptr) return;
   out->status = static_cast<int>(s.status);
@@ -177,7 +196,7 @@ tsr_rt_status tsr_rt_create_in(const tsr_rt_params* p, void* buffer, size_t size
   }
   Params params;
   if (!checked_params(*p, msg, msg_len, params)) return TSR_RT_INVALID_PARAMS;  // before any layout
-  try {
+  const tsr_rt_status s = guarded(msg, msg_len, [&] {
     const std::size_t need = instance_bytes(params);
     if (size < need) {
       char text[128];
@@ -189,16 +208,9 @@ tsr_rt_status tsr_rt_create_in(const tsr_rt_params* p, void* buffer, size_t size
     Arena arena(buffer, size);
     void* slot = arena.take(sizeof(tsr_rt_controller), alignof(tsr_rt_controller));
     *out = ::new (slot) tsr_rt_controller(params, arena);
-  } catch (const std::bad_alloc&) {
-    write_msg(msg, msg_len, "out of memory");
-    return TSR_RT_OUT_OF_MEMORY;
-  } catch (const std::exception& e) {
-    write_msg(msg, msg_len, e.what());
-    return TSR_RT_INVALID_PARAMS;
-  } catch (...) {
-    write_msg(msg, msg_len, "unknown error");
-    return TSR_RT_INVALID_PARAMS;
-  }
+    return TSR_RT_OK;
+  });
+  if (s != TSR_RT_OK) return s;
   write_msg(msg, msg_len, "");
   return TSR_RT_OK;
 }
@@ -210,18 +222,11 @@ tsr_rt_status tsr_rt_create(const tsr_rt_params* p, tsr_rt_controller** out, cha
   Params params;
   if (!checked_params(*p, msg, msg_len, params)) return TSR_RT_INVALID_PARAMS;
   std::size_t need = 0;
-  try {
+  const tsr_rt_status sized = guarded(msg, msg_len, [&] {
     need = instance_bytes(params);
-  } catch (const std::bad_alloc&) {
-    write_msg(msg, msg_len, "out of memory");
-    return TSR_RT_OUT_OF_MEMORY;
-  } catch (const std::exception& e) {
-    write_msg(msg, msg_len, e.what());
-    return TSR_RT_INVALID_PARAMS;
-  } catch (...) {
-    write_msg(msg, msg_len, "unknown error");
-    return TSR_RT_INVALID_PARAMS;
-  }
+    return TSR_RT_OK;
+  });
+  if (sized != TSR_RT_OK) return sized;
   void* block = std::malloc(need);  // aligned for max_align_t, hence for the instance
   if (block == nullptr) {
     write_msg(msg, msg_len, "out of memory");

@@ -50,6 +50,7 @@ from numpy.typing import ArrayLike, NDArray
 from .. import metrics, rotations
 from ..jsonable import jsonable as _jsonable
 from ..scenario import Scenario
+from ..schema import PARAMS
 from ..metrics import SETTLE_TOL, STANDING_WINDOW_S
 from ..sim.simulate import SimResult, simulate
 from .pool import run_jobs
@@ -122,28 +123,19 @@ def recommended() -> Scenario:
 
 
 def standard_presets(rec: Scenario | None = None) -> dict[str, Scenario]:
-    """The presets of ``tsr-rt compare``: paper, recommended, each formulation option of the
-    recommended preset alone on the paper preset, and the recommended preset at the other
-    horizons of N = 2, 10, 50.
+    """The presets of ``tsr-rt compare``: paper, recommended, each field in which the
+    recommended preset differs from the paper (other than N) alone on the paper preset
+    ("paper + <field>"), and the recommended preset at the other horizons of N = 2, 10, 50.
 
     ``rec`` defaults to :func:`recommended`."""
     p = Scenario.paper()
     r = recommended() if rec is None else rec
     rep = dataclasses.replace
-    out = {
-        "paper": p,
-        "recommended": r,
-        "paper + S_l": rep(p, S_l=r.S_l),
-    }
-    if np.any(r.S_tau != 0.0):
-        out["paper + S_tau"] = rep(p, S_tau=r.S_tau)
-    terminal = {k: getattr(r, k) for k in ("terminal_riccati", "terminal_weight", "terminal_soft",
-                                           "stage_from_one")}
-    out["paper + terminal"] = rep(p, **terminal)
-    if np.isfinite(r.dl_rate_max):
-        out["paper + TM speed limit"] = rep(p, dl_rate_max=r.dl_rate_max)
-    if r.sigma_eq is None and p.sigma_eq is not None:
-        out["paper + computed σeq"] = rep(p, sigma_eq=None)
+    out = {"paper": p, "recommended": r}
+    paper_values, rec_values = p.to_dict(), r.to_dict()
+    for name in (f.name for f in PARAMS):
+        if name != "N" and rec_values[name] != paper_values[name]:
+            out[f"paper + {name}"] = rep(p, **{name: getattr(r, name)})
     for n in (2, 10, 50):
         if n != r.N:
             out[f"recommended N = {n}"] = rep(r, N=n)

@@ -359,6 +359,23 @@ static void contract_checks(void) {
             msg[8] == 'x', "message truncated to msg_len = 8");
   memset(msg, 'x', sizeof msg);
   CHECK(tsr_rt_create(&bad, &c, msg, 1) == TSR_RT_INVALID_PARAMS && msg[0] == '\0' && msg[1] == 'x', "msg_len 1");
+  /* A struct from another tsr_rt_params.h (another size or field list) is refused, by name. */
+  {
+    tsr_rt_params other = p;
+    other.struct_size -= 8;
+    c = (tsr_rt_controller*)0x1;
+    CHECK(tsr_rt_create(&other, &c, msg, sizeof msg) == TSR_RT_INVALID_PARAMS && c == NULL &&
+              strstr(msg, "not made by this library's tsr_rt_params_init") != NULL,
+          "create(struct_size - 8): %.100s", msg);
+    other = p;
+    other.layout ^= 1u;
+    CHECK(tsr_rt_create(&other, &c, msg, sizeof msg) == TSR_RT_INVALID_PARAMS && c == NULL &&
+              strstr(msg, "layout") != NULL, "create(another layout): %.100s", msg);
+    CHECK(tsr_rt_memsize(&other) == 0, "memsize(another layout) is 0");
+    memset(&other, 0, sizeof other); /* never initialised: struct_size 0 */
+    CHECK(tsr_rt_create(&other, &c, msg, sizeof msg) == TSR_RT_INVALID_PARAMS && c == NULL,
+          "create(zeroed params)");
+  }
   memset(msg, 'x', sizeof msg);
   CHECK(tsr_rt_create(&bad, &c, msg, 0) == TSR_RT_INVALID_PARAMS && msg[0] == 'x', "msg_len 0 writes nothing");
   CHECK(tsr_rt_create(&bad, &c, NULL, 64) == TSR_RT_INVALID_PARAMS && c == NULL, "NULL msg");

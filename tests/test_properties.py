@@ -32,6 +32,7 @@ them fixed.
 from __future__ import annotations
 
 import dataclasses
+import re
 import math
 import time
 from collections import Counter
@@ -75,8 +76,15 @@ def _rotation(rng: np.random.Generator) -> np.ndarray:
     return rot.dcm(rot.random_attitude(rng))
 
 
+# What the validator's numerical rules say (tsr_rt::validate, check_numerics): these draws are
+# redrawn; every other refusal of a draw is a failure of the generator or the validator.
+_NUMERICAL_REFUSAL = re.compile(r"too long for this inertia and tension|too few RK4 substeps|"
+                                r"one sample of full control")
+
+
 def random_scenario(rng: np.random.Generator, n_max: int = 50) -> Scenario:
-    """A valid Scenario from wide ranges (every draw passes Scenario validation)."""
+    """A valid Scenario from wide ranges: every draw passes the field and cross-field rules;
+    a draw the numerical envelope refuses is drawn again."""
     base = Scenario.paper()
     while True:
         moments = np.array([_logu(rng, 10.0, 1e5) for _ in range(3)])
@@ -128,7 +136,11 @@ def random_scenario(rng: np.random.Generator, n_max: int = 50) -> Scenario:
             terminal_riccati=bool(rng.random() < 0.08), stage_from_one=bool(rng.random() < 0.3),
             dl_rate_max=float("inf") if rng.random() < 0.6 else _logu(rng, 1e-3, 1.0),
         )
-        return dataclasses.replace(base, **kw)
+        try:
+            return dataclasses.replace(base, **kw)
+        except ValueError as e:  # the numerical envelope (tests/test_envelope.py) refuses some draws
+            if not _NUMERICAL_REFUSAL.search(str(e)):
+                raise
 
 
 def c_fields(s: Scenario) -> dict:
@@ -679,10 +691,13 @@ _B6 = dict(
 
 
 def test_terminal_riccati_accepts_a_solvable_dare() -> None:
-    """The case's DARE is solved at its equilibrium. Its drawn sigma_eq is not an equilibrium
-    of this T (it was drawn before parameters had to hold one): the validator, in C++, now
-    refuses it by its residual torque, through the C++ controller as through Scenario."""
-    s = dataclasses.replace(Scenario.paper(), **{**_B6, "sigma_eq": None})
+    """The case's DARE is solved at its equilibrium. Its dT (0.82 s) aliases its fastest swing
+    (0.36 s period) and is now refused at create; at dT = 0.15 s it builds. Its drawn sigma_eq
+    is not an equilibrium of this T (it was drawn before parameters had to hold one): the
+    validator, in C++, refuses it by its residual torque."""
+    with pytest.raises(ValueError, match=r"^Scenario\.dT = 0\.8189698850490662 s is too long .* dT <= 0\.1803 s$"):
+        dataclasses.replace(Scenario.paper(), **{**_B6, "sigma_eq": None})
+    s = dataclasses.replace(Scenario.paper(), **{**_B6, "sigma_eq": None, "dT": 0.15})
     _core.Controller(to_params(s))
     with pytest.raises(ValueError, match=r"sigma_eq .* is not an equilibrium .* residual tension torque"):
         _core.Controller(to_params(s, sigma_eq=np.array(_B6["sigma_eq"])))

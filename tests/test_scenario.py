@@ -350,7 +350,7 @@ def test_frozen_and_read_only(paper):
 
 
 def test_inputs_are_copied(paper):
-    J = np.diag([1.0, 2.0, 3.0])
+    J = np.diag([1000.0, 2000.0, 3000.0])
     C = np.array([1.0, 2.0, 3.0])
     seq = np.array([0.1, 0.0, 0.0])
     s = replace(paper, J=J, C=C, sigma_eq=None)
@@ -358,7 +358,7 @@ def test_inputs_are_copied(paper):
     J[0, 0] = 100.0
     C[0] = -5.0
     seq[0] = 0.9
-    assert s.J[0, 0] == 1.0 and s.C[0] == 1.0 and s.sigma_eq[0] == 0.1
+    assert s.J[0, 0] == 1000.0 and s.C[0] == 1.0 and s.sigma_eq[0] == 0.1
     # derived arrays are fresh, so mutating them does not touch the scenario
     e = s.equilibrium_mrp()
     e[0] = 7.0

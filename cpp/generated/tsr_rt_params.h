@@ -7,6 +7,8 @@
 #define TSR_RT_MAX_SUBSTEPS 1000
 #define TSR_RT_SIGMA_EQ_RESIDUAL_TOL 0.001
 #define TSR_RT_SYMMETRY_TOL 1e-12
+#define TSR_RT_RK4_STEP_LIMIT 2.0
+#define TSR_RT_SAMPLE_MODE_LIMIT 3.141592653589793
 /* Fingerprint of the field list below: tsr_rt_params_init writes it into `layout`, and
  * tsr_rt_create refuses parameters whose layout or struct_size differ from the library's. */
 #define TSR_RT_PARAMS_LAYOUT 0xbc8a58beu

@@ -15,6 +15,8 @@ inline constexpr int kMaxHorizon = TSR_RT_MAX_HORIZON;
 inline constexpr int kMaxSubsteps = TSR_RT_MAX_SUBSTEPS;
 inline constexpr double kSigmaEqResidualTol = TSR_RT_SIGMA_EQ_RESIDUAL_TOL;
 inline constexpr double kSymmetryTol = TSR_RT_SYMMETRY_TOL;
+inline constexpr double kRk4StepLimit = TSR_RT_RK4_STEP_LIMIT;
+inline constexpr double kSampleModeLimit = TSR_RT_SAMPLE_MODE_LIMIT;
 
 // Every parameter of the problem, SI units and radians.
 struct Params {

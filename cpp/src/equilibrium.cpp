@@ -17,11 +17,11 @@ Mat3 rotation(const Vec3& axis, double angle) noexcept {
 bool equilibrium(const Vec3& arm, const Vec3& T, const Vec3& reference, double twist,
                  Vec3& sigma) noexcept {
   if (!arm.allFinite() || !T.allFinite() || !reference.allFinite() || !std::isfinite(twist)) return false;
-  const double na = arm.norm(), nt = T.norm();
-  if (na < 1e-12 || nt < 1e-12) return false;
-  const Vec3 b = arm / na;
+  // Directions taken scaled: a finite vector whose norm overflows (|T| ~ 1e308) has one too.
+  if (magnitude(arm) < 1e-12 || magnitude(T) < 1e-12) return false;
+  const Vec3 b = unit_direction(arm);
   const Mat3 R_ref = mrp::dcm(reference);
-  const Vec3 v = R_ref * (T / nt);  // tether direction in body axes at the reference attitude
+  const Vec3 v = R_ref * unit_direction(T);  // tether direction in body axes at the reference attitude
   const Vec3 axis = v.cross(b);
   const double s = axis.norm();
   const double c = std::min(1.0, std::max(-1.0, v.dot(b)));

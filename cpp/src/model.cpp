@@ -62,6 +62,12 @@ void Model::ode(const Vec6& x, const Vec4& u, Vec6& xdot) noexcept {
   tsr_ode(arg, res, iw_.data(), w_.data(), 0);
 }
 
+void Model::ode_jac(const Vec6& x, const Vec4& u, Vec6& xdot, Mat66& fx, Mat64& fu) noexcept {
+  const double* arg[TSR_SZ_ARG] = {x.data(), u.data(), q_.data()};
+  double* res[TSR_SZ_RES] = {xdot.data(), fx.data(), fu.data()};  // dense, column-major
+  tsr_ode_jac(arg, res, iw_.data(), w_.data(), 0);
+}
+
 void Model::step(const Vec6& x, const Vec4& u, Vec6& xn) noexcept {
   Vec6 cur = x;
   const double* arg[TSR_SZ_ARG] = {cur.data(), u.data(), q_.data()};

@@ -9,22 +9,22 @@ void TensionTracker::reset(const Vec3& arm, const Vec3& T, const Vec3& sigma_eq,
   arm_ = arm;
   T_ = T;
   sigma_eq_ = sigma_eq;
-  direction_ = T.normalized();
+  direction_ = unit_direction(T);
   slack_tension_ = slack_tension;
   follow_ = follow;
-  slack_ = T.norm() < slack_tension;
+  slack_ = magnitude(T) < slack_tension;
 }
 
 bool TensionTracker::update(const Vec3& T) noexcept {
   if (!T.allFinite()) return false;
-  slack_ = T.norm() < slack_tension_;
+  slack_ = magnitude(T) < slack_tension_;  // a finite T: never NaN
   // Compared with the direction sigma_eq belongs to, not with the last measurement: after a
   // slack spell the last measurement has no meaningful direction.
-  if (follow_ && !slack_ && (T.normalized() - direction_).norm() > 1e-12) {
+  if (follow_ && !slack_ && (unit_direction(T) - direction_).norm() > 1e-12) {
     Vec3 s;
-    if (equilibrium(arm_, T, sigma_eq_, 0.0, s)) {
+    if (equilibrium(arm_, T, sigma_eq_, 0.0, s) && s.allFinite()) {  // never store a non-finite target
       sigma_eq_ = s;
-      direction_ = T.normalized();
+      direction_ = unit_direction(T);
     }
   }
   T_ = T;

@@ -2,12 +2,14 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include <Eigen/LU>
 
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
 #include <cstdlib>
 
+#include "tsr_rt/equilibrium.hpp"
 #include "tsr_rt/model.hpp"
 #include "tsr_rt/mrp.hpp"
 
@@ -27,12 +29,14 @@ bool fail(char* msg, std::size_t len, const char* fmt, ...) noexcept {
 
 const char* bound_word(bool open) noexcept { return open ? ">" : ">="; }
 
-// The shortest of %.15g / %.17g that reads back as v: "-0.1", not "-0.10000000000000001".
+// The shortest of %.15g, %.16g, %.17g that reads back as v: "-0.1", not "-0.10000000000000001".
 struct Num {
   char text[32];
   explicit Num(double v) noexcept {
-    std::snprintf(text, sizeof text, "%.15g", v);
-    if (std::strtod(text, nullptr) != v && !std::isnan(v)) std::snprintf(text, sizeof text, "%.17g", v);
+    for (int digits = 15; digits <= 17; ++digits) {
+      std::snprintf(text, sizeof text, "%.*g", digits, v);
+      if (std::isnan(v) || std::strtod(text, nullptr) == v) break;
+    }
   }
 };
 
@@ -82,6 +86,68 @@ bool check_field(const ParamSpec&, bool, char*, std::size_t) noexcept { return t
 
 Vec3 lever_arm(const Params& p) noexcept { return p.C + p.l0 * tm_axis(p.alpha, p.beta); }
 
+// The rules no single field shows: the model linearised once at the equilibrium (x = 0,
+// u = 0) must give finite Jacobians, a substep RK4 integrates stably, a finite one-sample
+// prediction that stays finite over the horizon, and a finite positive definite stage Hessian.
+bool check_numerics(const Params& p, char* msg, std::size_t len) noexcept {
+  Model model;
+  model.set_params(model_params(p));
+  const Vec6 x0 = Vec6::Zero();
+  const Vec4 u0 = Vec4::Zero();
+  Vec6 f;
+  Mat66 fx;
+  Mat64 fu;
+  model.ode_jac(x0, u0, f, fx, fu);
+  if (!fx.allFinite() || !fu.allFinite())
+    return fail(msg, len, "the model's Jacobian at the equilibrium is not finite: J, T and l0 are out of "
+                          "the range the model can represent (scale the units)");
+  const double rate = Eigen::EigenSolver<Mat66>(fx, false).eigenvalues().cwiseAbs().maxCoeff();
+  if (!(p.dT * rate <= kSampleModeLimit))
+    return fail(msg, len,
+                "dT = %s s is too long for this inertia and tension: the fastest mode at the equilibrium, "
+                "|lambda| = %.4g 1/s (a period of %.4g s), aliases unless dT |lambda| <= %.4g: dT <= %.4g s",
+                Num(p.dT).text, rate, 2.0 * std::acos(-1.0) / rate, kSampleModeLimit, kSampleModeLimit / rate);
+  const double h = p.dT / p.m;
+  if (!(h * rate <= kRk4StepLimit)) {  // dT |lambda| <= pi above: at most 2 substeps are ever needed
+    const double need = std::ceil(p.dT * rate / kRk4StepLimit);
+    return fail(msg, len,
+                "m = %d is too few RK4 substeps for this inertia and tension: the fastest mode at the "
+                "equilibrium, |lambda| = %.4g 1/s, needs dT/m <= %g/|lambda|: m >= %d (or a shorter dT)",
+                p.m, rate, kRk4StepLimit, static_cast<int>(need));
+  }
+  // One sample of full control must not take the debris from rest past the rates the
+  // controller accepts as measurements: the thrust bounds and the TM's tension torque
+  // (at most dl_max |T|) over J's smallest principal moment.
+  const double j_min = Eigen::SelfAdjointEigenSolver<Mat3>(p.J, Eigen::EigenvaluesOnly).eigenvalues()(0);
+  const double thrust = p.tau_min.cwiseAbs().cwiseMax(p.tau_max.cwiseAbs()).norm();
+  const double authority = p.dT * (thrust + p.dl_max * p.T.norm()) / j_min;
+  if (!(authority <= p.max_measured_rate))
+    return fail(msg, len,
+                "one sample of full control can change |omega| by %.4g rad/s (thrust bounds %.4g N m and "
+                "dl_max |T| = %.4g N m over J's smallest principal moment %.4g kg m^2, for dT = %s s), "
+                "more than max_measured_rate = %s rad/s: lower the bounds or dT, or raise max_measured_rate",
+                authority, thrust, p.dl_max * p.T.norm(), j_min, Num(p.dT).text, Num(p.max_measured_rate).text);
+  Vec6 xn;
+  Mat66 A;
+  Mat64 B;
+  model.step_jac(x0, u0, xn, A, B);
+  if (!xn.allFinite() || !A.allFinite() || !B.allFinite())
+    return fail(msg, len, "the one-sample prediction at the equilibrium is not finite (scale the units)");
+  Mat66 power = Mat66::Identity();
+  for (int k = 0; k < p.N; ++k) {
+    power = A * power;
+    if (!power.allFinite())
+      return fail(msg, len, "the prediction over N = %d samples overflows at sample %d (a shorter N or dT)", p.N, k + 1);
+  }
+  Mat44 H = B.transpose() * p.Q * B;
+  H(0, 0) += p.R_l;
+  H.bottomRightCorner<3, 3>() += p.R_tau;
+  if (!H.allFinite() || Eigen::LLT<Mat44>(H).info() != Eigen::Success)
+    return fail(msg, len, "the QP Hessian of one stage, B'QB + R, is not finite and positive definite "
+                          "(Q, R_l, R_tau and the model's scale are too far apart)");
+  return true;
+}
+
 }  // namespace
 
 double sigma_eq_residual(const Params& p) noexcept {
@@ -104,15 +170,20 @@ bool validate(const Params& p, char* msg, std::size_t len, bool check_equilibriu
     if (!(p.tau_min(i) <= p.tau_max(i)))
       return fail(msg, len, "tau_min[%d] = %s must be <= tau_max[%d] = %s", i, Num(p.tau_min(i)).text, i,
                   Num(p.tau_max(i)).text);
-  if (!check_equilibrium) return true;
-  const double residual = sigma_eq_residual(p), limit = sigma_eq_residual_limit(p);
-  if (!(residual <= limit))
-    return fail(msg, len,
+  if (check_equilibrium) {
+    const double residual = sigma_eq_residual(p), limit = sigma_eq_residual_limit(p);
+    if (!(residual <= limit))
+      return fail(msg, len,
                 "sigma_eq [%s, %s, %s] is not an equilibrium of this geometry: residual tension "
                 "torque |BN0 x R(sigma_eq) T| = %.4g N m, above %.3g N m (%g |BN0||T|)",
-                Num(p.sigma_eq(0)).text, Num(p.sigma_eq(1)).text, Num(p.sigma_eq(2)).text, residual, limit,
-                kSigmaEqResidualTol);
-  return true;
+                  Num(p.sigma_eq(0)).text, Num(p.sigma_eq(1)).text, Num(p.sigma_eq(2)).text, residual, limit,
+                  kSigmaEqResidualTol);
+  }
+  if (check_equilibrium) return check_numerics(p, msg, len);
+  Params computed = p;  // the numerics at the equilibrium the caller is going to compute
+  if (!equilibrium(lever_arm(p), p.T, Vec3::Zero(), 0.0, computed.sigma_eq))
+    return fail(msg, len, "the equilibrium of this geometry is undefined (lever arm or tension too small)");
+  return check_numerics(computed, msg, len);
 }
 
 }  // namespace tsr_rt

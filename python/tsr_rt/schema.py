@@ -27,12 +27,21 @@ MAX_SUBSTEPS = 1000       # most RK4 substeps m per sample
 SIGMA_EQ_RESIDUAL_TOL = 1e-3
 # A matrix counts as symmetric when |M - M'| <= this times max(1, max |M|).
 SYMMETRY_TOL = 1e-12
+# RK4 substep h = dT/m against the fastest mode of the linearisation at the equilibrium:
+# h |lambda|max at most this. RK4's stability interval reaches 2.78 on the negative real axis
+# and 2.83 on the imaginary one (the undamped swing about the tether line): a 28 % margin.
+RK4_STEP_LIMIT = 2.0
+# The sample time against the same mode: dT |lambda|max at most this (pi: the Nyquist limit;
+# a faster swing aliases and no sampled controller can damp it).
+SAMPLE_MODE_LIMIT = 3.141592653589793
 
 LIMITS: dict[str, float | int] = {
     "MAX_HORIZON": MAX_HORIZON,
     "MAX_SUBSTEPS": MAX_SUBSTEPS,
     "SIGMA_EQ_RESIDUAL_TOL": SIGMA_EQ_RESIDUAL_TOL,
     "SYMMETRY_TOL": SYMMETRY_TOL,
+    "RK4_STEP_LIMIT": RK4_STEP_LIMIT,
+    "SAMPLE_MODE_LIMIT": SAMPLE_MODE_LIMIT,
 }
 
 

@@ -6,6 +6,19 @@
 
 namespace tsr_rt {
 
+// v (in): any finite vector. Returns v / |v|, scaled first by its largest component so that
+// a vector whose norm overflows (|v| ~ 1e308) or underflows keeps its direction; zero for 0.
+inline Vec3 unit_direction(const Vec3& v) noexcept {
+  const double m = v.cwiseAbs().maxCoeff();
+  return m > 0.0 ? Vec3((v / m).normalized()) : Vec3::Zero();
+}
+
+// v (in): any finite vector. Returns |v|, +inf when it overflows (but never NaN).
+inline double magnitude(const Vec3& v) noexcept {
+  const double m = v.cwiseAbs().maxCoeff();
+  return m > 0.0 ? m * (v / m).norm() : 0.0;
+}
+
 // The equilibrium on the stable branch (lever arm BN0 along +R(sigma) T) reached from
 // `reference` (an MRP) by the smallest rotation, then turned by `twist` rad about the tether
 // line. Writes an MRP with |sigma| <= 1. Returns false (sigma untouched) if |arm| or |T| is

@@ -45,6 +45,8 @@ class Model {
   int substeps() const noexcept { return m_; }
 
   void ode(const Vec6& x, const Vec4& u, Vec6& xdot) noexcept;
+  // The continuous dynamics and their exact Jacobians at (x, u): fx = df/dx, fu = df/du.
+  void ode_jac(const Vec6& x, const Vec4& u, Vec6& xdot, Mat66& fx, Mat64& fu) noexcept;
   void step(const Vec6& x, const Vec4& u, Vec6& xn) noexcept;
   // Exact Jacobians of step() by forward sensitivities (see codegen/model.py for why).
   void step_jac(const Vec6& x, const Vec4& u, Vec6& xn, Mat66& A, Mat64& B) noexcept;

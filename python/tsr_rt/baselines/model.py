@@ -36,26 +36,32 @@ def mrp_kinematics(s: ca.SX) -> ca.SX:
 
 
 def inertia(jv: ca.SX) -> tuple[ca.SX, ca.SX]:
-    """Symmetric inertia and its inverse by the adjugate (cheaper than a symbolic solve)."""
+    """Symmetric inertia and its inverse by the adjugate (cheaper than a symbolic solve).
+
+    The adjugate and determinant are taken of J / s, s the mean principal moment, and the
+    inverse divided by s: the cubic determinant of J itself under- or overflows for inertias
+    far from 1 kg m^2 (1e-110 or 1e110), which J / s, of order one, does not."""
     jxx, jyy, jzz, jxy, jxz, jyz = (jv[i] for i in range(6))
     J = ca.vertcat(
         ca.horzcat(jxx, jxy, jxz),
         ca.horzcat(jxy, jyy, jyz),
         ca.horzcat(jxz, jyz, jzz),
     )
-    c00 = jyy * jzz - jyz * jyz
-    c01 = jxz * jyz - jxy * jzz
-    c02 = jxy * jyz - jxz * jyy
-    c11 = jxx * jzz - jxz * jxz
-    c12 = jxy * jxz - jxx * jyz
-    c22 = jxx * jyy - jxy * jxy
-    det = jxx * c00 + jxy * c01 + jxz * c02
+    scale = (jxx + jyy + jzz) / 3.0  # > 0 for a positive definite J
+    axx, ayy, azz, axy, axz, ayz = (v / scale for v in (jxx, jyy, jzz, jxy, jxz, jyz))
+    c00 = ayy * azz - ayz * ayz
+    c01 = axz * ayz - axy * azz
+    c02 = axy * ayz - axz * ayy
+    c11 = axx * azz - axz * axz
+    c12 = axy * axz - axx * ayz
+    c22 = axx * ayy - axy * axy
+    det = axx * c00 + axy * c01 + axz * c02
     adj = ca.vertcat(
         ca.horzcat(c00, c01, c02),
         ca.horzcat(c01, c11, c12),
         ca.horzcat(c02, c12, c22),
     )
-    return J, adj / det
+    return J, adj / (det * scale)
 
 
 # Parameter-only terms, computed once per parameter set (tsr_derived) instead of at every

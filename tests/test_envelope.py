@@ -1,0 +1,321 @@
+"""The validated envelope: every parameter set is refused at create with a message, or works.
+
+Random parameter sets, drawn from the extremes (inertias of 1e-12 to 1e12 kg m^2, tensions of
+1e-3 to 1e10 N, samples of 1 ms to 100 s, lever arms of mm to Mm, weights over twelve decades)
+down to the ordinary. Each set is either refused by tsr_rt::validate (through tsr_rt_create,
+the one validator) with a message, or it must run a closed loop from a perturbed equilibrium
+with every output finite and within the bounds and status 0 on at least 99 % of the steps whose
+measurement is valid, and recover after chaotic input: after NaN and huge measurements, zero
+and reversed tensions, reset() and the original tension, every step of a fresh loop from the
+equilibrium is status 0 again.
+
+Steps whose measurement is invalid (|omega| above max_measured_rate) are the contract working,
+not a failure: a closed loop can diverge, since Eq. 9 with arbitrary weights and no terminal
+ingredient has no stability guarantee. Such sets are counted and printed ("diverged"); the
+first ten steps from the perturbed equilibrium must still be valid and status 0.
+
+The plant is the controller's own discrete model (_core.step), so a failure is the
+controller's, not a model mismatch. The default tier runs a small draw; the campaign tier
+1000 x TSR_RT_CAMPAIGN_SIZE sets, and prints the refusal reasons by kind.
+"""
+
+from __future__ import annotations
+
+import collections
+import dataclasses
+import re
+
+import numpy as np
+import pytest
+
+from tsr_rt import _core, rotations
+from tiers import sized, tiers
+
+STEPS = 120        # closed-loop samples per accepted set
+RECOVERY = 30      # samples after the chaos, all of which must be status 0
+MIN_OK = 0.99      # fraction of status-0 steps an accepted set must reach
+
+
+def _log(rng: np.random.Generator, lo: float, hi: float) -> float:
+    return float(10.0 ** rng.uniform(np.log10(lo), np.log10(hi)))
+
+
+def draw(rng: np.random.Generator) -> dict:
+    """One parameter set as tsr_rt_params fields (row-major lists); extremes in some fields,
+    the paper's values in the others, with ~1/3 of the sets wholly ordinary."""
+    wild = rng.random() < 0.67
+    f: dict = {}
+    if wild or rng.random() < 0.5:
+        d = [_log(rng, 1e-12, 1e12) if wild else _log(rng, 10.0, 1e5)] * 3
+        d = [v * _log(rng, 0.3, 3.0) for v in d]
+        J = np.diag(d)
+        off = rng.uniform(-0.2, 0.2, 3)
+        J[0, 1] = J[1, 0] = off[0] * np.sqrt(d[0] * d[1])
+        J[0, 2] = J[2, 0] = off[1] * np.sqrt(d[0] * d[2])
+        J[1, 2] = J[2, 1] = off[2] * np.sqrt(d[1] * d[2])
+        f["J"] = J.ravel().tolist()
+    if rng.random() < 0.5:
+        scale = _log(rng, 1e-3, 1e6) if wild else _log(rng, 0.5, 5.0)
+        f["C"] = (rng.uniform(-1, 1, 3) * scale).tolist()
+        f["l0"] = _log(rng, 1e-3, 1e6) if wild else _log(rng, 0.5, 5.0)
+        f["alpha"], f["beta"] = float(rng.uniform(-np.pi, np.pi)), float(rng.uniform(-1.5, 1.5))
+    if rng.random() < 0.5:
+        t = rng.normal(size=3)
+        f["T"] = (t / np.linalg.norm(t) * (_log(rng, 1e-3, 1e10) if wild else _log(rng, 5.0, 500.0))).tolist()
+    if rng.random() < 0.5:
+        f["dT"] = _log(rng, 1e-3, 100.0) if wild else _log(rng, 0.02, 0.5)
+        f["m"] = int(rng.integers(1, 40)) if rng.random() < 0.8 else int(rng.integers(1, 1001))
+    u = rng.random()
+    f["N"] = int(rng.integers(1, 6)) if u < 0.7 else int(rng.integers(6, 21)) if u < 0.95 else 50
+    if rng.random() < 0.5:
+        lo, hi = (1e-8, 1e8) if wild else (1e-1, 1e5)
+        f["Q"] = np.diag([_log(rng, lo, hi) for _ in range(6)]).ravel().tolist()
+        f["R_l"] = _log(rng, lo, hi)
+        f["R_tau"] = np.diag([_log(rng, lo * 1e-3, hi) for _ in range(3)]).ravel().tolist()
+    if rng.random() < 0.4:
+        f["dl_max"] = _log(rng, 1e-4, 1e3)
+        hi = np.array([_log(rng, 1e-3, 1e4) for _ in range(3)])
+        f["tau_max"], f["tau_min"] = hi.tolist(), (-hi * rng.uniform(0.0, 1.5, 3)).tolist()
+    if rng.random() < 0.3:
+        f["S_l"] = _log(rng, 1e-3, 1e4)
+        f["S_tau"] = (np.eye(3) * _log(rng, 1e-4, 10.0)).ravel().tolist()
+    if rng.random() < 0.2:
+        f["terminal_riccati"] = 1
+    if rng.random() < 0.2:
+        f["terminal_weight"] = _log(rng, 0.1, 100.0)
+    if rng.random() < 0.2:
+        f["stage_from_one"] = 1
+    if rng.random() < 0.3:
+        f["dl_rate_max"] = _log(rng, 1e-4, 10.0)
+    return f
+
+
+def _params(fields: dict) -> "_core.Params":
+    p = _core.Params()
+    for k, v in fields.items():
+        shape = np.asarray(getattr(p, k)).shape
+        setattr(p, k, np.reshape(np.asarray(v, dtype=float), shape) if shape else v)
+    return p
+
+
+def _kind(message: str) -> str:
+    """A refusal message without its numbers: the kind of refusal."""
+    return re.sub(r"-?\d[\d.e+-]*", "#", message)[:90]
+
+
+class Run:
+    """One accepted set in closed loop on the controller's own model."""
+
+    def __init__(self, p: "_core.Params", rng: np.random.Generator) -> None:
+        self.p, self.rng = p, rng
+        self.pvec = np.array(_core.pack_params(p))
+        self.ctrl = _core.Controller(p)
+        self.lo = np.concatenate([[0.0], np.asarray(p.tau_min)])
+        self.hi = np.concatenate([[p.dl_max], np.asarray(p.tau_max)])
+
+    def perturbation(self) -> float:
+        """The attitude perturbation [MRP]: 0.03, or less when the swing it starts would exceed
+        the valid measured rate (a fast swing: rate ~ amplitude x frequency)."""
+        _, A, _ = _core.step_jac(np.zeros(6), np.zeros(4), self.pvec)
+        mu = np.linalg.eigvals(np.asarray(A))
+        fastest = float(np.max(np.abs(np.log(mu.astype(complex))))) / self.p.dT
+        return min(0.03, 0.1 * self.p.max_measured_rate / max(fastest, 1e-300))
+
+    def loop(self, steps: int, sigma_e0: np.ndarray) -> tuple[list[int], list[bool]]:
+        """Statuses of a closed loop, and whether each step's measurement was valid."""
+        x = np.concatenate([sigma_e0, np.zeros(3)])
+        seq = np.asarray(self.ctrl.sigma_eq)
+        statuses, valid = [], []
+        for _ in range(steps):
+            if not (np.all(np.isfinite(x)) and np.linalg.norm(x[3:]) <= self.p.max_measured_rate):
+                valid += [False] * (steps - len(valid))  # diverged: the rest is invalid too
+                statuses += [4] * (steps - len(statuses))
+                break
+            sigma = rotations.shortest(rotations.compose(x[:3], seq))
+            u, info = self.ctrl.step(sigma, x[3:])
+            u = np.asarray(u)
+            assert np.all(np.isfinite(u)) and np.all(u >= self.lo) and np.all(u <= self.hi), (u, info)
+            statuses.append(int(info[0]))
+            valid.append(True)
+            with np.errstate(all="ignore"):  # a diverging loop may overflow the model
+                x = np.array(_core.step(x, u, self.pvec))
+                x[:3] = rotations.shortest(x[:3])
+        return statuses, valid
+
+    def chaos(self) -> None:
+        T0 = np.asarray(self.p.T)
+        for k in range(40):
+            r = self.rng.random()
+            if r < 0.3:
+                self.ctrl.set_tension(T0 * self.rng.choice([0.0, -1.0, 1e-6, 1e6]))
+            s = self.rng.normal(size=3) * 10.0 ** self.rng.uniform(-3, 300)
+            w = self.rng.normal(size=3) * 10.0 ** self.rng.uniform(-3, 300)
+            if r > 0.8:
+                s[0] = np.nan
+            try:
+                self.ctrl.step(s, w)
+            except ValueError:  # the Python binding refuses non-finite measurements
+                pass
+
+    def recover(self) -> list[int]:
+        self.ctrl.set_tension(np.asarray(self.p.T))
+        self.ctrl.reset(np.zeros(4))
+        return self.loop(RECOVERY, np.zeros(3))[0]
+
+
+def campaign(n_sets: int, seed: int) -> dict:
+    rng = np.random.default_rng(seed)
+    out = {"sets": n_sets, "refused": 0, "accepted": 0, "diverged": 0, "dead": [], "unrecoverable": [],
+           "kinds": collections.Counter()}
+    for i in range(n_sets):
+        fields = draw(rng)
+        p = _params(fields)
+        # sigma_eq: the drawn geometry's equilibrium (a stale one is refused: tested elsewhere).
+        arm = np.asarray(p.C) + p.l0 * np.array([np.cos(p.beta) * np.sin(p.alpha),
+                                                 np.cos(p.beta) * np.cos(p.alpha), np.sin(p.beta)])
+        try:
+            p.sigma_eq = np.array(_core.equilibrium(arm, np.asarray(p.T), np.zeros(3), 0.0))
+        except ValueError:
+            pass  # no equilibrium: the validator must refuse the set
+        message = _core.validate(p)
+        if message:
+            out["refused"] += 1
+            out["kinds"][_kind(message)] += 1
+            with pytest.raises(ValueError, match=re.escape(message[:40])):
+                _core.Controller(p)  # the controller refuses it with the same message
+            continue
+        try:
+            run = Run(p, rng)
+        except ValueError as e:  # refused at construction, after validation: the DARE has no solution
+            out["refused"] += 1
+            out["kinds"][_kind(str(e).removeprefix("tsr_rt::Controller: "))] += 1
+            continue
+        out["accepted"] += 1
+        st, valid = run.loop(STEPS, rng.normal(size=3) * run.perturbation())
+        st, valid = np.array(st), np.array(valid)
+        if not valid.all():
+            out["diverged"] += 1
+        if (not valid[:10].all() or np.any(st[:10] != 0) or np.mean(st[valid] == 0) < MIN_OK):
+            out["dead"].append((i, fields, collections.Counter(st.tolist())))
+            continue
+        run.chaos()
+        rec = run.recover()
+        if any(s != 0 for s in rec):
+            out["unrecoverable"].append((i, fields, collections.Counter(rec)))
+    return out
+
+
+def _report(r: dict) -> str:
+    lines = [f"{r['sets']} sets: {r['refused']} refused at create, {r['accepted']} accepted "
+             f"({r['diverged']} of them diverged, an unstable tuning); {len(r['dead'])} accepted but "
+             f"failing, {len(r['unrecoverable'])} unrecoverable",
+             "refusals by kind:"]
+    lines += [f"  {n:5d}  {k}" for k, n in r["kinds"].most_common()]
+    for name in ("dead", "unrecoverable"):
+        for i, fields, counts in r[name][:5]:
+            lines.append(f"{name} #{i}: statuses {dict(counts)} fields {fields}")
+    return "\n".join(lines)
+
+
+@pytest.mark.parametrize("n_sets", tiers(quick=150, campaign=sized(1000)))
+def test_every_set_is_refused_with_a_message_or_works(n_sets) -> None:
+    r = campaign(n_sets, seed=16 + n_sets)
+    print(_report(r))
+    assert r["accepted"] > 0.2 * n_sets and r["refused"] > 0.1 * n_sets  # both sides exercised
+    assert not r["dead"], _report(r)
+    assert not r["unrecoverable"], _report(r)
+
+
+# --- the findings of the adversarial review, one plain regression each --------------------------
+
+def _paper_with(**kw):
+    from tsr_rt import Scenario
+
+    return dataclasses.replace(Scenario.paper(), sigma_eq=None, **kw)
+
+
+@pytest.mark.parametrize("change, message", [
+    ({"J": np.diag([1500.0, 2000.0, 3000.0]) * 1e-6}, r"^Scenario\.dT = 0\.1 s is too long .* dT <= 0\.00\d+ s$"),
+    ({"J": np.diag([1500.0, 2000.0, 3000.0]) * 1e-6, "m": 20}, r"^Scenario\.dT = 0\.1 s is too long"),
+    ({"T": [0.0, 1e9, 0.0]}, r"^Scenario\.dT = 0\.1 s is too long for this inertia and tension"),
+    ({"l0": 1e9}, r"^Scenario\.dT = 0\.1 s is too long"),
+    ({"dT": 1e3}, r"^Scenario\.dT = 1000 s is too long"),
+    ({"J": np.eye(3) * 1e-110}, r"^Scenario\.dT = 0\.1 s is too long"),
+    ({"dT": 8.0, "m": 1}, r"^Scenario\.m = 1 is too few RK4 substeps .*: m >= 2 \(or a shorter dT\)$"),
+    ({"J": np.eye(3), "tau_max": [20.0] * 3, "tau_min": [-20.0] * 3},
+     r"^Scenario: one sample of full control can change \|omega\| by .* more than max_measured_rate"),
+], ids=["J*1e-6", "J*1e-6,m=20", "T=1e9", "l0=1e9", "dT=1e3", "J=1e-110", "dT=8,m=1", "authority"])
+def test_dead_on_arrival_sets_are_refused_with_a_message(change, message) -> None:
+    """Each set the review found accepted but dead (every step status 3 with u = 0) is now
+    refused at create, and the message names the quantity and the change it needs."""
+    with pytest.raises(ValueError, match=message):
+        _paper_with(**change)
+
+
+def test_huge_inertia_is_accepted_and_works() -> None:
+    """The inverse of J no longer over- or underflows (the model inverts J / s, then / s):
+    J = 1e110 I passes and steps with status 0 and a finite error state."""
+    from tsr_rt import Controller
+
+    ctrl = Controller(_paper_with(J=np.eye(3) * 1e110))
+    for _ in range(5):
+        _, info = ctrl.step(np.array([0.05, 0.0, 0.0]), np.zeros(3))
+        assert info.status == 0 and np.all(np.isfinite(info.x))
+
+
+def test_overflowing_tension_leaves_sigma_eq_finite_and_the_instance_recovers() -> None:
+    """Finite tensions whose norm overflows still have a direction (taken scaled), a subnormal
+    one is slack: sigma_eq stays finite and an equilibrium of the last taut direction, and the
+    original tension and a reset bring back status-0 steps at an equilibrium of it."""
+    from tsr_rt import Controller, Scenario
+    from rotations import lever_arm, mrp_dcm
+
+    s = Scenario.paper()
+    arm = lever_arm(s.C, s.alpha, s.beta, s.l0)
+    ctrl = Controller(s)
+    for T in ([1e308, 1e308, 0.0], [-1.7e308, 1.7e308, 1.7e308], [1e-320, 0.0, 0.0]):
+        _, info = ctrl.step(np.zeros(3), np.zeros(3), tension=T)
+        assert np.all(np.isfinite(ctrl.sigma_eq)) and np.all(np.isfinite(info.x))
+    d = np.array([-1.0, 1.0, 1.0]) / np.sqrt(3.0)  # the last taut direction
+    np.testing.assert_allclose(np.cross(arm, mrp_dcm(ctrl.sigma_eq) @ d), 0.0, atol=1e-12)
+    ctrl.reset()
+    for _ in range(5):
+        _, info = ctrl.step(np.zeros(3), np.zeros(3), tension=s.T)
+        assert info.status == 0
+    np.testing.assert_allclose(np.cross(arm, mrp_dcm(ctrl.sigma_eq) @ s.T), 0.0, atol=1e-9)
+
+
+def test_the_equilibrium_after_a_loop_of_the_tension_is_turned_by_its_solid_angle() -> None:
+    """The tension rule is path dependent, as stated in tension_tracker.hpp: each new direction
+    moves sigma_eq by the smallest rotation, so a closed loop of the tension direction leaves
+    it turned about the lever arm by the loop's solid angle (the holonomy of parallel
+    transport): 2 pi (1 - cos 40 deg) = 84.25 deg for a 40-deg cone. Still an equilibrium."""
+    from tsr_rt import Scenario
+    from tsr_rt.equilibria import tension_tracker
+    from rotations import lever_arm, mrp_dcm
+
+    s = Scenario.recommended()
+    tracker = tension_tracker(s)
+    s0 = np.array(tracker.sigma_eq)
+    T0 = np.asarray(s.T)
+    e3 = T0 / np.linalg.norm(T0)
+    e1 = np.cross(e3, [1.0, 0.0, 0.0])
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(e3, e1)
+    cone = np.radians(40.0)
+    path = [np.cos(a) * e3 + np.sin(a) * e1 for a in np.linspace(0.0, cone, 200)]
+    path += [np.cos(cone) * e3 + np.sin(cone) * (np.cos(p) * e1 + np.sin(p) * e2)
+             for p in np.linspace(0.0, 2 * np.pi, 4000)]
+    path += [np.cos(a) * e3 + np.sin(a) * e1 for a in np.linspace(cone, 0.0, 200)]
+    for d in path:
+        tracker.update(75.0 * d)
+    s1 = np.array(tracker.sigma_eq)
+    R = mrp_dcm(s1) @ mrp_dcm(s0).T  # body(after) from body(before)
+    turn = np.degrees(np.arccos(np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)))
+    axis = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    arm = lever_arm(s.C, s.alpha, s.beta, s.l0)
+    off = np.arccos(np.clip(abs(axis @ arm) / np.linalg.norm(axis) / np.linalg.norm(arm), 0.0, 1.0))
+    print(f"turned {turn:.3f} deg about an axis {np.degrees(off):.2e} deg off the lever arm")
+    assert abs(turn - np.degrees(2 * np.pi * (1 - np.cos(cone)))) < 0.3
+    assert abs(axis @ arm) / np.linalg.norm(axis) / np.linalg.norm(arm) > 1.0 - 1e-6
+    np.testing.assert_allclose(np.cross(arm, mrp_dcm(s1) @ T0), 0.0, atol=1e-9 * np.linalg.norm(arm) * 75.0)

@@ -1,6 +1,6 @@
 cmake_minimum_required(VERSION 3.18)
 # The project version below is the one version number of tsr_rt (pyproject.toml reads it).
-project(tsr_rt VERSION 0.1.0 LANGUAGES C CXX)
+project(tsr_rt VERSION 0.2.0 LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -10,6 +10,12 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 option(TSR_RT_BUILD_TESTS "Build the C++ tests (needs doctest)" OFF)
+# CMake's own switch: OFF (the default) builds libtsr_rt.a, ON builds libtsr_rt.so. The Python
+# module always links the library statically (a wheel carries one self-contained extension).
+option(BUILD_SHARED_LIBS "Build tsr_rt as a shared library" OFF)
+if(SKBUILD)
+  set(BUILD_SHARED_LIBS OFF)
+endif()
 option(TSR_RT_WERROR "Treat warnings on the project's own code as errors" OFF)
 
 include(${CMAKE_CURRENT_SOURCE_DIR}/cmake/tsr_rt_find_eigen.cmake)
@@ -23,7 +29,7 @@ target_include_directories(tsr_model_c PUBLIC cpp/generated)
 # Generated code: unused-variable warnings are the generator's, not ours.
 target_compile_options(tsr_model_c PRIVATE -w)
 
-add_library(tsr_rt STATIC
+add_library(tsr_rt
   cpp/src/model.cpp
   cpp/src/qp.cpp
   cpp/src/controller.cpp
@@ -36,7 +42,9 @@ target_include_directories(tsr_rt PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/generated>
   $<INSTALL_INTERFACE:include>)
-# A C program linking this static C++ library needs the C++ runtime on its link line.
+set_target_properties(tsr_rt PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
+# A C program linking this C++ library (static: always; shared: harmless) needs the C++
+# runtime on its link line.
 target_link_libraries(tsr_rt INTERFACE $<$<LINK_LANGUAGE:C>:stdc++> $<$<LINK_LANGUAGE:C>:m>)
 # Eigen is header-only and appears only in the C++ headers: the installed package carries it
 # when its consumer finds Eigen (tsr_rtConfig.cmake), so a C consumer of tsr_rt.h needs none.
@@ -56,7 +64,8 @@ add_library(tsr_rt::tsr_rt ALIAS tsr_rt)
 if(NOT SKBUILD)
   include(GNUInstallDirs)
   include(CMakePackageConfigHelpers)
-  install(TARGETS tsr_rt EXPORT tsr_rtTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  install(TARGETS tsr_rt EXPORT tsr_rtTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+          LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
   install(DIRECTORY cpp/include/tsr_rt DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
   # The generated headers sit next to the library's own: #include <tsr_rt/tsr_model.h>. The
   # C++ headers include "tsr_model_layout.h", which a compiler finds in the including header's
@@ -81,7 +90,26 @@ if(SKBUILD)
   find_package(pybind11 CONFIG REQUIRED)
   pybind11_add_module(_core cpp/bindings/core_module.cpp)
   target_link_libraries(_core PRIVATE tsr_rt)
-  target_compile_definitions(_core PRIVATE TSR_RT_VERSION="${PROJECT_VERSION}")
+  # The commit the module was built from, when the source is a git checkout ("" otherwise):
+  # the run manifests record it. "-dirty" marks uncommitted changes.
+  set(TSR_RT_GIT_COMMIT "")
+  find_package(Git QUIET)
+  if(GIT_FOUND)
+    execute_process(COMMAND ${GIT_EXECUTABLE} rev-parse HEAD WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
+                    OUTPUT_VARIABLE TSR_RT_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET
+                    RESULT_VARIABLE _git_rc)
+    if(_git_rc EQUAL 0)
+      execute_process(COMMAND ${GIT_EXECUTABLE} diff --quiet HEAD WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
+                      RESULT_VARIABLE _git_dirty ERROR_QUIET)
+      if(NOT _git_dirty EQUAL 0)
+        string(APPEND TSR_RT_GIT_COMMIT "-dirty")
+      endif()
+    else()
+      set(TSR_RT_GIT_COMMIT "")
+    endif()
+  endif()
+  target_compile_definitions(_core PRIVATE TSR_RT_VERSION="${PROJECT_VERSION}"
+                                           TSR_RT_GIT_COMMIT="${TSR_RT_GIT_COMMIT}")
   install(TARGETS _core DESTINATION tsr_rt)
 endif()
 

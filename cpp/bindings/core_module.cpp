@@ -80,6 +80,7 @@ tsr_rt_params capi_params(const py::dict& fields) {
 PYBIND11_MODULE(_core, mod) {
   mod.doc() = "tsr_rt compiled core: generated model, dense QP, SQP-RTI controller";
   mod.attr("__version__") = TSR_RT_VERSION;
+  mod.attr("__commit__") = TSR_RT_GIT_COMMIT;  // "" when not built from a git checkout
   mod.attr("NX") = kNx;
   mod.attr("NU") = kNu;
   mod.attr("NP") = kNp;

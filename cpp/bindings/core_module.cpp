@@ -207,6 +207,13 @@ PYBIND11_MODULE(_core, mod) {
         for (int k = 0; k < c.params().N; ++k) P.row(k) = c.plan(k).transpose();
         return P;
       })
+      .def("predicted_states", [](Controller& c) -> py::object {
+        std::vector<Vec6> x(static_cast<size_t>(c.params().N + 1));
+        if (!c.predicted_states(x.data())) return py::none();
+        Eigen::MatrixXd X(c.params().N + 1, kNx);
+        for (int k = 0; k <= c.params().N; ++k) X.row(k) = x[static_cast<size_t>(k)].transpose();
+        return py::cast(X);
+      }, "x(0..N) of the last feedback's solution, (N+1, 6) error states; None before one.")
       .def("last_qp", [](const Controller& c) {
         const int n = c.qp_size();
         using V = Eigen::VectorXd;

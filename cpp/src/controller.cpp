@@ -453,6 +453,18 @@ Status Controller::feedback(const Vec3& sigma, const Vec3& omega, Vec4& u, StepI
   return status;
 }
 
+bool Controller::predicted_states(Vec6* x) noexcept {
+  if (!have_last_ || x == nullptr) return false;
+  x[0] = x_last_;
+  for (int k = 0; k < p_.N; ++k) {
+    // After feedback the plan is shifted: plan(k - 1) is the solution's u(k).
+    const Vec4& u = k == 0 ? u_prev_ : ubar_[static_cast<size_t>(k - 1)];
+    model_.step(x[k], u, x[k + 1]);
+    x[k + 1].head<3>() = mrp::shortest(x[k + 1].head<3>());
+  }
+  return true;
+}
+
 std::size_t Controller::memory_bytes() const noexcept { return sizeof(Controller) + buffer_bytes_; }
 
 Status Controller::step(const Vec3& sigma, const Vec3& omega, Vec4& u, StepInfo& info) noexcept {

@@ -128,6 +128,15 @@ class Controller:
         """The equilibrium the controller regulates to (moves with the tension direction)."""
         return np.array(self._c.sigma_eq)
 
+    def predicted_states(self) -> Arr | None:
+        """The state trajectory x(0..N) of the last feedback's solution, shape (N+1, 6): the
+        error states [sigma_e, omega_e] (Eq. 4), x(0) the measured one, then the controller's
+        model driven by the applied control and the rest of the solution (acados'
+        ``get(stage, "x")``). None before the first feedback, after ``reset`` or an invalid
+        measurement."""
+        x = self._c.predicted_states()
+        return None if x is None else np.array(x)
+
     def plan(self) -> Arr:
         """The current control plan, shape (N, 4)."""
         return np.array(self._c.plan())

@@ -329,6 +329,8 @@ Counts run_counted_loop(const Params& cfg, LoopStats& st) {
       } else {
         status = ctrl.step(s, w, u, info);
       }
+      Vec6 predicted[kMaxHorizon + 1];  // the getter of the prediction, on the stack
+      if (ctrl.predicted_states(predicted) && !predicted[cfg.N].allFinite()) st.all_in_bounds = false;
       if (k == 200) ctrl.set_tension(Vec3(0.0, 40.0, 5.0));
       if (k == 260) ctrl.set_tension(cfg.T);
       if (k == 300) ctrl.reset(Vec4(0.2, 1.0, -1.0, 0.0));

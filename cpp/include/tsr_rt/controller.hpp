@@ -98,6 +98,15 @@ class Controller {
   const Vec4& plan(int k) const noexcept { return ubar_[static_cast<size_t>(k)]; }
   const Vec4& previous_control() const noexcept { return u_prev_; }
 
+  // The state trajectory of the last feedback()'s solution, like acados' get(stage, "x"):
+  // x[0] the measured error state [sigma_e, omega_e] of Eq. 4, x[k+1] the model's step (m RK4
+  // substeps, the current parameters) from x[k] under the applied control (k = 0) and the rest
+  // of that solution (k >= 1), each attitude in the |sigma_e| <= 1 set.
+  // x (out): N + 1 states. Returns false and writes nothing before the first good feedback
+  // (after construction, reset() or an invalid measurement). Allocates nothing. Uses the
+  // model's workspace (hence not const): call it between control steps, not during one.
+  bool predicted_states(Vec6* x) noexcept;
+
   // The QP solved by the last feedback(), valid until the next prepare(): minimise
   // 1/2 z'Hz + g'z s.t. lb <= z <= ub, z = control corrections (4N, stacked u(0..N-1)),
   // H column-major 4N x 4N. z is the solution the controller used. For benchmarks and checks.

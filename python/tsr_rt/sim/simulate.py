@@ -42,6 +42,9 @@ class SimResult:
     tension: Arr        # (K, 3) true tension at the sample, LVLH [N] (what the plant feels)
     slack: Arr          # (K,) bool: the controller reported a slack tether (info.slack)
     sigma_eq_t: Arr     # (K, 3) the equilibrium the controller regulated to at each step
+    # (K, N+1, 6) Controller.predicted_states() after each step, when simulate(...,
+    # record_prediction=True); None otherwise.
+    predicted: Arr | None = None
 
     @property
     def x_norm(self) -> Arr:
@@ -70,7 +73,7 @@ class SimResult:
 
     def save(self, path: str | Path) -> None:
         """Write all arrays to a .npz file."""
-        np.savez(path, **{f.name: getattr(self, f.name) for f in fields(self)})
+        np.savez(path, **{f.name: getattr(self, f.name) for f in fields(self) if getattr(self, f.name) is not None})
 
     @classmethod
     def load(cls, path: str | Path) -> "SimResult":
@@ -92,9 +95,11 @@ Measurement = Callable[[int, float, Arr, Arr, Arr], tuple[ArrayLike, ArrayLike, 
 def simulate(scenario: Scenario, duration: float = 200.0, sigma0: ArrayLike | None = None,
              omega0: ArrayLike | None = None, *, controller: Controller | None = None,
              plant_substeps: int = 20, plant_scenario: Scenario | None = None,
-             measurement: Measurement | None = None) -> SimResult:
-    """Run the closed loop for ``duration`` seconds from sigma0 (default 0: LVLH-aligned) and
-    omega0 (default 0), previous control 0. ``controller`` may be any object with
+             measurement: Measurement | None = None, record_prediction: bool = False,
+             on_step: Callable[[int], None] | None = None) -> SimResult:
+    """Run the closed loop for ``duration`` seconds from sigma0 and omega0 [rad/s] (default:
+    the scenario's ``sigma0`` and ``omega0``, which are 0, LVLH-aligned at rest, unless set),
+    previous control 0. ``controller`` may be any object with
     ``step(sigma, omega[, tension=T]) -> (u, info)`` (e.g. a baseline); default:
     tsr_rt.Controller on ``scenario``.
 
@@ -108,6 +113,9 @@ def simulate(scenario: Scenario, duration: float = 200.0, sigma0: ArrayLike | No
     navigation noise; the plant keeps the truth). The tension is passed as
     ``step(..., tension=T)`` whenever the tension is not the scenario's constant T (a
     profile, a plant scenario or a measurement hook is given); otherwise ``step(sigma, omega)``.
+
+    ``record_prediction``: keep ``controller.predicted_states()`` after each step
+    (``SimResult.predicted``). ``on_step(k)``: called after step k (progress bars).
     """
     s = scenario
     ps = s if plant_scenario is None else plant_scenario
@@ -117,8 +125,8 @@ def simulate(scenario: Scenario, duration: float = 200.0, sigma0: ArrayLike | No
     plant = Plant(ps, plant_substeps)
     profile = TensionProfile.of(ps)
     feed_tension = not profile.constant or plant_scenario is not None or measurement is not None
-    sig = np.zeros(3) if sigma0 is None else np.asarray(sigma0, dtype=float).copy()
-    w = np.zeros(3) if omega0 is None else np.asarray(omega0, dtype=float).copy()
+    sig = np.array(s.sigma0, dtype=float) if sigma0 is None else np.asarray(sigma0, dtype=float).copy()
+    w = np.array(s.omega0, dtype=float) if omega0 is None else np.asarray(omega0, dtype=float).copy()
     if sig.shape != (3,) or w.shape != (3,) or not (np.all(np.isfinite(sig)) and np.all(np.isfinite(w))):
         raise ValueError("sigma0 and omega0 must be finite arrays of shape (3,)")
     sig = rotations.shortest(sig)
@@ -129,7 +137,7 @@ def simulate(scenario: Scenario, duration: float = 200.0, sigma0: ArrayLike | No
     n = plant.n
     h = s.dT / n
     T_const = np.array(ps.T, dtype=float)
-    rec = {k: [] for k in ("sigma", "omega", "u", "tp", "tf", "st", "it", "cost", "T", "slack", "seq")}
+    rec = {k: [] for k in ("sigma", "omega", "u", "tp", "tf", "st", "it", "cost", "T", "slack", "seq", "pred")}
     for k in range(K):
         tk = k * s.dT
         if profile.constant:
@@ -158,7 +166,12 @@ def simulate(scenario: Scenario, duration: float = 200.0, sigma0: ArrayLike | No
         rec["st"].append(info.status)
         rec["it"].append(info.qp_iterations)
         rec["cost"].append(info.cost)
+        if record_prediction:
+            xp = ctrl.predicted_states()
+            rec["pred"].append(np.full((s.N + 1, 6), np.nan) if xp is None else np.asarray(xp, float))
         sig, w = plant.advance(sig, w, u, T_sub)
+        if on_step is not None:
+            on_step(k)
     sigma = np.array(rec["sigma"]).reshape(-1, 3)
     U = np.array(rec["u"]).reshape(-1, 4)
     Tr = np.array(rec["T"]).reshape(-1, 3)
@@ -186,4 +199,5 @@ def simulate(scenario: Scenario, duration: float = 200.0, sigma0: ArrayLike | No
         tension=Tr,
         slack=np.array(rec["slack"], dtype=bool),
         sigma_eq_t=seq_t,
+        predicted=np.array(rec["pred"]).reshape(-1, s.N + 1, 6) if record_prediction else None,
     )

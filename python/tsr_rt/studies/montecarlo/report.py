@@ -1,18 +1,15 @@
-"""What a Monte Carlo campaign reports: its result (table, JSON, plots) and the progress bar."""
+"""What a Monte Carlo campaign reports: its result (table, JSON, plots)."""
 
 from __future__ import annotations
 
-import json
 import math
-import sys
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, TextIO
+from typing import Any
 
 import numpy as np
 
-from ...jsonable import jsonable as _jsonable
+from ...outputs import write_json
 from .stats import DETERMINISTIC_KEYS
 
 
@@ -57,24 +54,24 @@ class CampaignResult:
 
     def to_json(self, path: str | Path) -> Path:
         path = Path(path)
-        path.write_text(json.dumps(_jsonable({"config": self.config, "summary": self.summary,
-                                              "cases": self.cases}), indent=1) + "\n")
-        return path
+        return write_json(path, {"config": self.config, "summary": self.summary, "cases": self.cases},
+                          indent=1)
 
     def save_plots(self, outdir: str | Path) -> list[Path]:
         """settling_hist.png (settling times; unsettled cases counted in the title) and
         peak_thrust_hist.png."""
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
+        from matplotlib.figure import Figure
+        from matplotlib.ticker import MaxNLocator
 
         out = Path(outdir)
         out.mkdir(parents=True, exist_ok=True)
         paths = []
         st = np.array([c["settling_time_s"] for c in self.cases if c.get("settling_time_s") is not None])
-        fig, ax = plt.subplots(figsize=(7, 4))
+        fig = Figure(figsize=(7, 4))
+        ax = fig.subplots()
+        ax.yaxis.set_major_locator(MaxNLocator(integer=True))  # counts of cases: whole numbers
         ax.hist(st, bins=40, color="tab:blue", edgecolor="white")
+        ax.set_ylim(0, max(1.0, ax.get_ylim()[1]))  # whole counts even with no settled case
         s = self.summary
         ax.set_xlabel("settling time (|x| < 1e-2) [s]")
         ax.set_ylabel("cases")
@@ -88,11 +85,13 @@ class CampaignResult:
         fig.tight_layout()
         paths.append(out / "settling_hist.png")
         fig.savefig(paths[-1], dpi=120)
-        plt.close(fig)
         pk = np.array([c["peak_thrust_Nm"] for c in self.cases if "peak_thrust_Nm" in c])
-        fig, ax = plt.subplots(figsize=(7, 4))
+        fig = Figure(figsize=(7, 4))
+        ax = fig.subplots()
+        ax.yaxis.set_major_locator(MaxNLocator(integer=True))
         ax.hist([c["final_thrust_Nm"] for c in self.cases if "final_thrust_Nm" in c], bins=40,
                 color="tab:orange", edgecolor="white", label="final max |tau_F|")
+        ax.set_ylim(0, max(1.0, ax.get_ylim()[1]))
         ax.axvline(pk.max() if pk.size else 0.0, color="k", lw=1, label="peak over the campaign")
         ax.set_xlabel("thrust [N m]")
         ax.set_ylabel("cases")
@@ -100,46 +99,5 @@ class CampaignResult:
         fig.tight_layout()
         paths.append(out / "thrust_hist.png")
         fig.savefig(paths[-1], dpi=120)
-        plt.close(fig)
         return paths
 
-
-class Progress:
-    """A text progress bar on a stream (stderr). Redraws in place on a terminal; elsewhere
-    (a log file) prints a line every 10%."""
-
-    def __init__(self, total: int, stream: TextIO | None = None, label: str = "") -> None:
-        self.total, self.done, self.fail = total, 0, 0
-        self.stream = sys.stderr if stream is None else stream
-        self.label = label
-        self.t0 = time.perf_counter()
-        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
-        self.last_draw = -1.0
-        self.last_decile = -1
-
-    def update(self, success: bool) -> None:
-        self.done += 1
-        self.fail += 0 if success else 1
-        now = time.perf_counter()
-        if self.tty:
-            if now - self.last_draw >= 0.2 or self.done == self.total:
-                self.last_draw = now
-                self.stream.write("\r" + self._line(now))
-                if self.done == self.total:
-                    self.stream.write("\n")
-                self.stream.flush()
-        else:
-            dec = (10 * self.done) // max(self.total, 1)
-            if dec != self.last_decile:
-                self.last_decile = dec
-                self.stream.write(self._line(now) + "\n")
-                self.stream.flush()
-
-    def _line(self, now: float) -> str:
-        width = 30
-        frac = self.done / max(self.total, 1)
-        bar = "#" * int(width * frac) + "." * (width - int(width * frac))
-        el = now - self.t0
-        eta = el / self.done * (self.total - self.done) if self.done else float("nan")
-        return (f"{self.label}[{bar}] {self.done}/{self.total} {100 * frac:5.1f}%  failed {self.fail}  "
-                f"{el:6.0f} s elapsed, ETA {eta:5.0f} s")

@@ -217,8 +217,11 @@ def test_standard_presets(rec):
 
 def test_compare_cli_writes_outputs(tmp_path, rec, capsys):
     out = tmp_path / "cmp"
-    assert C.run_compare_cli(["--duration", "2", "--cases", "1", "--processes", "1", "--out", str(out)],
-                             rec=rec) == 0
+    assert C.run_compare_cli(["--duration", "2", "--cases", "1", "--workers", "1", "--quiet", "--out", str(out)],
+                             rec=rec) == 1  # no run settles in 2 s: exit 1, outputs written
+    assert Scenario.from_toml(out / "scenario.toml") == Scenario.paper()
+    assert Scenario.from_toml(out / "presets" / "recommended.toml") == rec
+    assert json.loads((out / "manifest.json").read_text())["command"][:2] == ["tsr-rt", "compare"]
     data = json.loads((out / "compare.json").read_text())
     assert {"paper", "recommended"} <= set(data["presets"]) and len(data["initial_conditions"]) == 2
     assert (out / "compare_overlay.png").stat().st_size > 1000

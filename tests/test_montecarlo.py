@@ -148,8 +148,8 @@ def test_outputs(tmp_path, local):
 def test_cli(tmp_path, capsys):
     out = tmp_path / "mc"
     rc = run_montecarlo_cli(["--cases", "2", "--duration", "2", "--workers", "1", "--out", str(out),
-                             "--no-progress", "--rate-max-deg", "5", "--random-attitude", "false"])
-    assert rc == 0
+                             "--quiet", "--rate-max-deg", "5", "--random-attitude", "false"])
+    assert rc == 1  # no case can settle in 2 s: nothing succeeded (the outputs are still written)
     j = json.loads((out / "campaign.json").read_text())
     assert j["config"]["perturbations"]["rate_max_deg"] == 5.0
     assert j["config"]["perturbations"]["random_attitude"] is False

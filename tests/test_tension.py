@@ -140,7 +140,7 @@ def test_toml_round_trip_and_tables(tmp_path, paper):
     p = tmp_path / "profile.toml"
     s.to_toml(p)
     text = p.read_text()
-    assert text.count("[[tension_profile]]") == 4
+    assert len(tomllib.loads(text)["tension_profile"]) == 4  # an array of (inline) tables
     back = Scenario.from_toml(p)
     assert back == s and back.tension_profile == s.tension_profile
     back.to_toml(tmp_path / "again.toml")

@@ -1,40 +1,67 @@
-"""Command line: ``tsr-rt simulate`` runs the closed loop and writes figures, data and a summary."""
+"""tsr-rt: the paper's detumbling NMPC from the command line.
+
+simulate runs the closed loop and writes figures, data and a summary; scenario prints a
+scenario and its equilibria, or writes it as TOML; compare and montecarlo run the studies.
+Every subcommand takes the same --scenario (paper, recommended or a TOML file), --workers,
+--out and --quiet, and writes scenario.toml and manifest.json beside its results.
+Exit status: 0 success, 1 a run failed (or nothing succeeded), 2 bad input.
+"""
 
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
 import numpy as np
 
+from . import cli_args as ca
 from . import rotations
-from .scenario import Scenario
+
+DESCRIPTION = __doc__
 
 
-def _scenario(arg: str) -> Scenario:
-    if arg == "paper":
-        return Scenario.paper()
-    if arg == "recommended":
-        return Scenario.recommended()
-    return Scenario.from_toml(arg)
+def _initial_state(a: argparse.Namespace, s):
+    """The scenario with the initial state of the flags (MRP/rad/s or degrees), if given."""
+    import dataclasses
+
+    changes = {}
+    if a.sigma0 is not None:
+        changes["sigma0"] = a.sigma0
+    if a.euler0_deg is not None:
+        changes["sigma0"] = rotations.from_euler123(np.radians(a.euler0_deg))
+    if a.omega0 is not None:
+        changes["omega0"] = a.omega0
+    if a.rate0_deg_s is not None:
+        changes["omega0"] = np.radians(a.rate0_deg_s)
+    return dataclasses.replace(s, **changes) if changes else s
 
 
-def _cmd_simulate(a: argparse.Namespace) -> int:
+def _cmd_simulate(a: argparse.Namespace, argv: list[str]) -> int:
+    from .outputs import write_json, write_run_record
     from .plots import save_figures
+    from .progress import bar
     from .sim.simulate import simulate
 
-    s = _scenario(a.scenario)
-    res = simulate(s, duration=a.duration)
+    s = _initial_state(a, ca.scenario(a.scenario))
+    steps = int(round(a.duration / s.dT))
+    if steps < 1:
+        raise ValueError(f"--duration must cover at least one control sample (dT = {s.dT:g} s), "
+                         f"got {a.duration:g} s")
+    with bar(steps, "simulate", enabled=not a.quiet, unit="step") as pb:
+        res = simulate(s, duration=a.duration, record_prediction=a.prediction, on_step=lambda _k: pb.update(1))
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     res.save(out / "result.npz")
-    figs = save_figures(res, out)
+    figs = save_figures(res, out, prediction=a.prediction)
     summ = res.summary()
-    (out / "summary.json").write_text(json.dumps(summ, indent=2) + "\n")
+    write_json(out / "summary.json", summ)
+    record = write_run_record(out, s, argv, kind="simulate", duration_s=a.duration)
     eq = np.degrees(rotations.to_euler123(res.sigma_eq))
+    e0 = np.degrees(rotations.to_euler123(s.sigma0))
     print(f"scenario: {a.scenario}, duration {a.duration:g} s, N = {s.N}, dT = {s.dT:g} s")
+    print(f"initial state: Euler 1-2-3 [{e0[0]:.3f}, {e0[1]:.3f}, {e0[2]:.3f}] deg, rate "
+          f"{np.array2string(np.degrees(s.omega0), precision=3)} deg/s")
     print(f"equilibrium (Euler 1-2-3): [{eq[0]:.3f}, {eq[1]:.3f}, {eq[2]:.3f}] deg")
     st = summ["settling_time_s"]
     print(f"settling time (|x| < 1e-2): {st:.1f} s" if np.isfinite(st) else "settling time: not settled")
@@ -45,47 +72,72 @@ def _cmd_simulate(a: argparse.Namespace) -> int:
     print(f"step time (prepare + feedback, C++): median {summ['median_step_time_us']:.1f} us, "
           f"worst {summ['worst_step_time_us']:.1f} us")
     print(f"steps with nonzero status: {summ['nonzero_status_steps']}")
-    print(f"wrote {out / 'result.npz'}, {out / 'summary.json'} and {len(figs)} figures in {out}")
+    print(f"wrote {out / 'result.npz'}, {out / 'summary.json'}, {', '.join(r.name for r in record)} "
+          f"and {len(figs)} figures in {out}")
+    if not np.all(np.isfinite(res.sigma)) or not np.all(np.isfinite(res.omega)):
+        return ca.fail("tsr-rt simulate", "the run diverged (non-finite state)")
     return 0
 
 
-def _cmd_scenario(a: argparse.Namespace) -> int:
+def _cmd_scenario(a: argparse.Namespace, argv: list[str]) -> int:
     from .equilibria import equilibrium, residual_torque
 
-    s = _scenario(a.scenario)
-    for k, v in s.to_dict().items():
-        print(f"{k} = {v}")
+    s = ca.scenario(a.scenario)
+    if a.write is not None:
+        s.to_toml(a.write)
+        print(f"wrote {a.write}")
+        return 0
+    print(s.toml_text(), end="")
     for name, seq in (("scenario sigma_eq", s.equilibrium_mrp()), ("smallest rotation", equilibrium(s))):
         eul = np.degrees(rotations.to_euler123(seq))
-        print(f"{name}: sigma = {np.array2string(seq, precision=6)}, Euler 1-2-3 = "
+        print(f"# {name}: sigma = {np.array2string(seq, precision=6)}, Euler 1-2-3 = "
               f"{np.array2string(eul, precision=3)} deg, residual torque "
               f"{np.linalg.norm(residual_torque(s, seq)):.2e} N m")
     return 0
 
 
-def _cmd_compare(a: argparse.Namespace) -> int:
+def _cmd_compare(a: argparse.Namespace, argv: list[str]) -> int:
     from .studies.compare import run_compare_cli
 
-    return run_compare_cli(a)
+    return run_compare_cli(a, argv=argv)
 
 
-def _cmd_montecarlo(a: argparse.Namespace) -> int:
+def _cmd_montecarlo(a: argparse.Namespace, argv: list[str]) -> int:
     from .studies.montecarlo import run_montecarlo_cli
 
-    return run_montecarlo_cli(a)
+    return run_montecarlo_cli(a, argv=argv)
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Entry point of the ``tsr-rt`` command."""
-    p = argparse.ArgumentParser(prog="tsr-rt", description=__doc__)
-    sub = p.add_subparsers(dest="cmd", required=True)
+def build_parser() -> argparse.ArgumentParser:
+    """The ``tsr-rt`` parser with its four subcommands."""
+    from . import __version__
+
+    p = ca.Parser(prog="tsr-rt", description=DESCRIPTION,
+                  formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--version", action="version", version=f"tsr-rt {__version__}")
+    sub = p.add_subparsers(dest="cmd", required=True, metavar="COMMAND")
     ps = sub.add_parser("simulate", help="closed loop on a scenario; figures, data, summary")
-    ps.add_argument("--scenario", default="paper", help="'paper', 'recommended' or a TOML file")
-    ps.add_argument("--duration", type=float, default=200.0, help="seconds (default 200)")
-    ps.add_argument("--out", default="out", help="output folder (default ./out)")
+    ca.add_scenario(ps)
+    ca.add_duration(ps, 200.0)
+    ca.add_out(ps, "out")
+    ca.add_quiet(ps)
+    g = ps.add_mutually_exclusive_group()
+    g.add_argument("--sigma0", type=ca.vector3("MRP"), metavar="S1,S2,S3",
+                   help="initial attitude, MRP LVLH -> body (default: the scenario's sigma0, 0 = LVLH-aligned)")
+    g.add_argument("--euler0-deg", type=ca.vector3("deg"), metavar="PHI,THETA,PSI",
+                   help="initial attitude as Euler 1-2-3 angles [deg]")
+    g = ps.add_mutually_exclusive_group()
+    g.add_argument("--omega0", type=ca.vector3("rad/s"), metavar="WX,WY,WZ",
+                   help="initial body rate [rad/s] (default: the scenario's omega0, 0 = at rest)")
+    g.add_argument("--rate0-deg-s", type=ca.vector3("deg/s"), metavar="WX,WY,WZ",
+                   help="initial body rate [deg/s]")
+    ps.add_argument("--prediction", action="store_true",
+                    help="overlay the controller's predicted trajectory on Figs. 4 and 5")
     ps.set_defaults(func=_cmd_simulate)
-    pc = sub.add_parser("scenario", help="print a scenario and its equilibria")
-    pc.add_argument("--scenario", default="paper", help="'paper', 'recommended' or a TOML file")
+    pc = sub.add_parser("scenario", help="print a scenario as TOML with its equilibria, or write it")
+    ca.add_scenario(pc)
+    pc.add_argument("--write", metavar="FILE", default=None,
+                    help="write the scenario to FILE as TOML (loads back equal) instead of printing it")
     pc.set_defaults(func=_cmd_scenario)
     from .studies.montecarlo import build_parser as _montecarlo_parser
 
@@ -97,11 +149,18 @@ def main(argv: list[str] | None = None) -> int:
     pk = sub.add_parser("compare", help="paper, recommended and variants on the same initial conditions; table, JSON, figure")
     _compare_parser(pk)
     pk.set_defaults(func=_cmd_compare)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``tsr-rt`` command; returns the exit status."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    p = build_parser()
     a = p.parse_args(argv)
     try:
-        return a.func(a)
+        return a.func(a, argv)
     except (ValueError, OSError) as e:
-        print(f"tsr-rt: error: {e}", file=sys.stderr)
+        print(f"tsr-rt {a.cmd}: error: {e}", file=sys.stderr)
         return 2
 
 

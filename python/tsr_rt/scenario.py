@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import tomli_w
 from numpy.typing import NDArray
 
 from .schema import BY_NAME, PARAMS, Param
@@ -28,9 +29,17 @@ class _ScenarioMethods:
     def __post_init__(self) -> None:
         for p in PARAMS:
             value = getattr(self, p.name)
+            if p.name == "sigma_eq" and isinstance(value, str):
+                if value != "computed":
+                    raise ValueError(f"Scenario.sigma_eq must be an MRP (3 numbers), None or "
+                                     f"\"computed\" (the computed equilibrium), got {value!r}")
+                value = None
+                object.__setattr__(self, p.name, None)
             if p.name == "sigma_eq" and value is None:
                 continue
             object.__setattr__(self, p.name, _coerce(p, value))
+        for name in _INITIAL_STATE:
+            object.__setattr__(self, name, _initial_vector(name, getattr(self, name)))
         self._settle_sigma_eq()
         self._validate()
         from .sim.tension import normalize  # validates; the canonical form is what is stored
@@ -137,33 +146,46 @@ class _ScenarioMethods:
         return out
 
     def to_toml(self, path: str | Path) -> None:
-        """Write every field to a TOML file (angles in radians)."""
-        lines = ["# tsr_rt scenario: SI units, angles in radians"]
-        tables = []
-        for k, v in self.to_dict().items():
-            if k == "tension_profile" and v:  # arrays of tables go after every plain key
-                for seg in v:
-                    tables += ["", f"[[{k}]]"] + [f"{a} = {_toml_value(b)}" for a, b in seg.items()]
-                continue
-            lines.append(f"{k} = {_toml_value(v)}")
-        lines += tables
-        Path(path).write_text("\n".join(lines) + "\n")
+        """Write every field to a TOML file (SI units, angles in radians), with tomli-w."""
+        Path(path).write_text(self.toml_text())
+
+    def toml_text(self) -> str:
+        """The TOML of :meth:`to_toml` as a string."""
+        return "# tsr_rt scenario: SI units, angles in radians\n" + tomli_w.dumps(self.to_dict())
 
     @classmethod
     def from_toml(cls, path: str | Path) -> "Scenario":
         """Read a scenario. Missing fields are taken from ``Scenario.paper()``; a key
-        ``sigma_eq = "computed"`` selects the computed equilibrium. Unknown keys are errors."""
-        data = tomllib.loads(Path(path).read_text())
-        return cls.from_dict(data)
+        ``sigma_eq = "computed"`` selects the computed equilibrium. Unknown keys are errors.
+        The initial state of a simulation is ``sigma0`` (MRP) and ``omega0`` [rad/s], or
+        ``euler0_deg`` (Euler 1-2-3 [deg]) and ``rate0_deg_s`` [deg/s]. Every error (TOML
+        syntax, or a value) starts with the file name."""
+        try:
+            text = Path(path).read_text()
+        except OSError as e:
+            raise ValueError(f"{path}: cannot read the scenario file: {e.strerror or e}") from None
+        try:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as e:
+            raise ValueError(f"{path}: not valid TOML: {e}") from None
+        try:
+            return cls.from_dict(data)
+        except ValueError as e:
+            raise ValueError(f"{path}: {e}") from None
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> "Scenario":
         """Build from a mapping of field values over the paper defaults (see from_toml)."""
-        names = {f.name for f in _data_fields()}
+        names = {f.name for f in _data_fields()} | {a for a, _ in _INITIAL_ALIASES.values()}
         unknown = set(data) - names
         if unknown:
             raise ValueError(f"Scenario: unknown field(s) {sorted(unknown)}")
         data = dict(data)
+        for name, (alias, convert) in _INITIAL_ALIASES.items():
+            if alias in data:
+                if name in data:
+                    raise ValueError(f"Scenario: give {name} or {alias}, not both")
+                data[name] = convert(_initial_vector(alias, data.pop(alias)))
         if isinstance(data.get("sigma_eq"), str):
             if data["sigma_eq"] != "computed":
                 raise ValueError(f"Scenario.sigma_eq must be an MRP (3 numbers) or \"computed\", "
@@ -256,6 +278,10 @@ for the computed one.
 Fields:
 """ + "\n".join(f"    {p.name}: {p.doc}" + (f" [{p.unit}]" if p.unit else "") for p in PARAMS) + """
     tension_profile: simulator only, T(t) as segments starting from T (tsr_rt.sim.tension)
+    sigma0: simulator only, initial attitude, MRP LVLH -> body (default 0: LVLH-aligned);
+        in TOML also as euler0_deg, Euler 1-2-3 angles [deg]
+    omega0: simulator only, initial body rate [rad/s] (default 0: at rest); in TOML also as
+        rate0_deg_s [deg/s]
 """
 
 Scenario = dataclasses.make_dataclass(
@@ -263,6 +289,9 @@ Scenario = dataclasses.make_dataclass(
     [(p.name, _python_type(p), _field(p)) for p in PARAMS] + [
         # Simulator only: T(t) as segments (dicts) starting from T; see tsr_rt.sim.tension.
         ("tension_profile", tuple, field(default=())),
+        # Simulator only: the initial state of tsr_rt.simulate (not controller parameters).
+        ("sigma0", "Arr", field(default_factory=lambda: np.zeros(3))),
+        ("omega0", "Arr", field(default_factory=lambda: np.zeros(3))),
         # Internal: the geometry and value sigma_eq was checked for (not data: not in TOML,
         # dicts or equality). Carried by dataclasses.replace, so a stale sigma_eq is recognised.
         ("_sigma_eq_for", "tuple | None", field(default=None, repr=False)),
@@ -287,17 +316,24 @@ def _as_array(name: str, value: Any) -> Arr:
     return raw.astype(float)
 
 
-def _toml_value(v: Any) -> str:
-    if isinstance(v, str):
-        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
 
-    if isinstance(v, list):
-        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, int):
-        return str(v)
-    f = float(v)
-    if np.isinf(f):
-        return "inf" if f > 0 else "-inf"
-    return repr(f)  # repr round-trips a float exactly
+#: The simulator's initial state (Scenario fields that are not controller parameters).
+_INITIAL_STATE = ("sigma0", "omega0")
+
+
+def _initial_vector(name: str, value: Any) -> Arr:
+    a = _as_array(name, value)
+    if a.shape != (3,) or not np.all(np.isfinite(a)):
+        raise ValueError(f"Scenario.{name} must be 3 finite numbers, got {np.asarray(value).tolist()!r}")
+    a.setflags(write=False)
+    return a
+
+
+def _euler_deg_to_mrp(a: Arr) -> Arr:
+    from .rotations import from_euler123
+
+    return from_euler123(np.radians(a))
+
+
+#: TOML keys in the units of the printed output: field -> (key, conversion to the field's units).
+_INITIAL_ALIASES = {"sigma0": ("euler0_deg", _euler_deg_to_mrp), "omega0": ("rate0_deg_s", np.radians)}

@@ -35,9 +35,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import math
-import os
 import sys
 import time
 from dataclasses import dataclass, field
@@ -48,7 +46,6 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .. import metrics, rotations
-from ..jsonable import jsonable as _jsonable
 from ..scenario import Scenario
 from ..schema import PARAMS
 from ..metrics import SETTLE_TOL, STANDING_WINDOW_S
@@ -221,10 +218,11 @@ def _rows(names: Sequence[str], per: dict[str, list[dict[str, Any]]], scen: dict
 
 def run(scenarios: dict[str, Scenario], initial_conditions: Sequence[tuple[ArrayLike, ArrayLike]],
         duration: float = 300.0, *, processes: int = 2, keep_case: int | None = 0,
-        log=None) -> CompareRun:
+        log=None, progress=None) -> CompareRun:
     """Run every preset from every initial condition (in ``processes`` worker processes; 1 =
     in this process). ``keep_case``: index of the initial condition whose full results are kept
-    (for the overlay figure), or None."""
+    (for the overlay figure), or None. ``log``: called with a line per finished run;
+    ``progress``: a tqdm bar advanced by one per finished run."""
     if not scenarios:
         raise ValueError("compare: no scenarios")
     ics = [(np.asarray(s, float).copy(), np.asarray(w, float).copy()) for s, w in initial_conditions]
@@ -247,6 +245,8 @@ def run(scenarios: dict[str, Scenario], initial_conditions: Sequence[tuple[Array
         if res is not None:
             results[n] = res
         done += 1
+        if progress is not None:
+            progress.update(1)
         if log is not None:
             log(f"  [{done}/{len(jobs)}] {n}, case {i}: settling {m['settling_time_s']:.1f} s"
                 f"{'' if m['settled'] else ' (not settled)'}, impulse {m['impulse_Nms']:.0f} N m s "
@@ -319,14 +319,12 @@ def format_table(rows: Iterable[dict[str, Any]], fmt: str = "markdown", cases: s
 def save_overlay_figure(results: dict[str, SimResult], path: str | Path, title: str | None = None) -> Path:
     """One figure overlaying the presets' runs from one initial condition: |x| (log), the
     attitude error angle, Delta-l and max |tau_F| over the axes, against time."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     if not results:
         raise ValueError("save_overlay_figure: no results")
-    fig, axes = plt.subplots(4, 1, figsize=(9, 11), sharex=True)
+    fig = Figure(figsize=(9, 11))
+    axes = fig.subplots(4, 1, sharex=True)
     main = ("paper", "recommended")
     # Variants thin and underneath; the paper and recommended presets thick, on top.
     order = [n for n in results if n not in main] + [n for n in main if n in results]
@@ -356,7 +354,6 @@ def save_overlay_figure(results: dict[str, SimResult], path: str | Path, title: 
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(p, dpi=110)
-    plt.close(fig)
     return p
 
 
@@ -367,35 +364,52 @@ def scenario_options(s: Scenario) -> dict[str, Any]:
 
 
 # ---------------------------------------------------------------------------------------------
+PROG = "tsr-rt compare"
+
+
 def build_parser(p: argparse.ArgumentParser | None = None) -> argparse.ArgumentParser:
     """The arguments of ``tsr-rt compare`` (added to ``p`` if given)."""
-    p = p or argparse.ArgumentParser(prog="tsr-rt compare", description=__doc__.splitlines()[0])
-    p.add_argument("--duration", type=float, default=300.0, help="seconds per run (default 300)")
-    p.add_argument("--cases", type=int, default=20,
-                   help="random initial conditions besides the paper's (default 20)")
-    p.add_argument("--seed", type=int, default=DEFAULT_SEED, help=f"of the random ones (default {DEFAULT_SEED})")
-    p.add_argument("--processes", type=int, default=min(2, os.cpu_count() or 1),
-                   help="worker processes (default 2)")
-    p.add_argument("--out", default="compare_out", help="output folder (default ./compare_out)")
+    from .. import cli_args as ca
+
+    p = p or ca.Parser(prog=PROG, description=__doc__.splitlines()[0])
+    ca.add_duration(p, 300.0, "simulated time per run")
+    p.add_argument("--cases", type=ca.integer(0, 100_000), default=20, metavar="K",
+                   help="random initial conditions besides the paper's, 0 <= K (default 20)")
+    p.add_argument("--seed", type=ca.integer(0, 2**63 - 1), default=DEFAULT_SEED,
+                   help=f"of the random initial conditions, >= 0 (default {DEFAULT_SEED})")
+    ca.add_workers(p, min(2, ca.default_workers()), "worker processes")
+    ca.add_out(p, "compare_out")
+    ca.add_quiet(p)
     return p
 
 
+def _slug(name: str) -> str:
+    return "".join(c if c.isalnum() else "_" for c in name).strip("_").replace("__", "_")
+
+
 def run_compare_cli(args: argparse.Namespace | Sequence[str] | None = None,
-                    rec: Scenario | None = None) -> int:
-    """``tsr-rt compare [--duration S] [--cases K] [--seed S] [--processes P] [--out DIR]``:
+                    rec: Scenario | None = None, argv: Sequence[str] | None = None) -> int:
+    """``tsr-rt compare [--duration S] [--cases K] [--seed S] [--workers N] [--out DIR] [--quiet]``:
     the standard presets on the paper's initial condition plus K random ones; prints the table
-    of medians and writes compare.md, compare.json and compare_overlay.png (paper IC) in DIR.
-    ``args``: a parsed namespace (from :func:`build_parser`) or an argv list."""
+    of medians and writes compare.md, compare.json, compare_overlay.png (paper IC), the
+    presets as presets/NAME.toml, scenario.toml (the paper preset, the base of every variant)
+    and manifest.json in DIR. ``args``: a parsed namespace (from :func:`build_parser`) or an
+    argv list. Exit status 1 when no run settled."""
+    from .. import cli_args as ca
+    from ..outputs import write_json, write_run_record
+    from ..progress import bar
+
     if args is None or not isinstance(args, argparse.Namespace):
-        args = build_parser().parse_args(None if args is None else list(args))
-    if args.cases < 0:
-        raise ValueError(f"--cases must be >= 0, got {args.cases}")
+        argv = list(sys.argv[1:] if args is None else args)
+        args = build_parser().parse_args(argv)
+        argv = ["compare", *argv]
     presets = standard_presets(rec)
     ics = standard_initial_conditions(args.cases, args.seed)
-    log = (lambda m: print(m, file=sys.stderr, flush=True))
+    log = ca.log(args.quiet)
     log(f"compare: {len(presets)} presets x {len(ics)} initial conditions x {args.duration:g} s, "
-        f"{args.processes} process(es)")
-    cr = run(presets, ics, args.duration, processes=args.processes, keep_case=0, log=log)
+        f"{args.workers} worker process(es)")
+    with bar(len(presets) * len(ics), "compare", enabled=not args.quiet, unit="run") as pb:
+        cr = run(presets, ics, args.duration, processes=args.workers, keep_case=0, progress=pb)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     fig = save_overlay_figure(cr.results, out / "compare_overlay.png",
@@ -411,17 +425,29 @@ def run_compare_cli(args: argparse.Namespace | Sequence[str] | None = None,
           format_table([r for r in cr.rows if r["case"] == 0], "markdown", "all"),
           f"\nFigure: `{fig.name}`\n"]
     (out / "compare.md").write_text("\n".join(md) + "\n")
+    (out / "presets").mkdir(exist_ok=True)
+    files = {}
+    for n, s in presets.items():
+        files[n] = f"presets/{_slug(n)}.toml"
+        s.to_toml(out / files[n])
     data = {
         "duration_s": args.duration, "seed": args.seed, "cases": args.cases, "wall_s": cr.wall_s,
         "initial_conditions": [{"sigma0": s, "omega0_rad_s": w, "describe": describe_initial_condition((s, w))}
                                for s, w in ics],
         "presets": {n: scenario_options(s) for n, s in presets.items()},
+        "preset_files": files,
         "rows": cr.rows,
     }
-    (out / "compare.json").write_text(json.dumps(_jsonable(data), indent=2) + "\n")
+    write_json(out / "compare.json", data)
+    settled = sum(m["settled"] for per in cr.metrics.values() for m in per)
+    record = write_run_record(out, presets["paper"], argv, kind="compare",
+                              result={"runs": len(presets) * len(ics), "settled": settled})
     print(head)
     print(format_table(cr.rows, "plain", "median"))
-    print(f"wrote {out / 'compare.md'}, {out / 'compare.json'}, {fig}")
+    print(f"wrote {out / 'compare.md'}, {out / 'compare.json'}, {fig}, {out / 'presets'}/, "
+          f"{', '.join(str(r) for r in record)}")
+    if settled == 0:
+        return ca.fail(PROG, f"no run settled within {args.duration:g} s")
     return 0
 
 

@@ -17,7 +17,8 @@ from ...equilibria import tension_tracker
 from ...scenario import Scenario
 from ..pool import run_jobs
 from .draw import Navigation, Perturbations, draw_case
-from .report import CampaignResult, Progress
+from ...progress import bar as progress_bar
+from .report import CampaignResult
 from .stats import summarize
 
 DEFAULT_DURATION = 400.0
@@ -94,8 +95,8 @@ def run_campaign(base: Scenario, K: int, seed: int = 0, executor: Executor | Non
     ``executor``: anything with the ``concurrent.futures.Executor`` interface (``submit``
     returning a ``concurrent.futures.Future``): e.g. ``distributed.Client(...).get_executor()``
     for a Dask cluster. Default: ``max_workers`` local processes (default: all cores; 1: this
-    process; :func:`tsr_rt.studies.pool.run_jobs`). ``progress``: a text bar on stderr (or on
-    the given stream); False: none. ``engine`` only labels the result. Results do not depend
+    process; :func:`tsr_rt.studies.pool.run_jobs`). ``progress``: a tqdm bar (cases done,
+    failures, ETA) on stderr, or on the given stream; False: none. ``engine`` only labels the result. Results do not depend
     on the executor.
     """
     if not (isinstance(K, (int, np.integer)) and K >= 1):
@@ -106,14 +107,23 @@ def run_campaign(base: Scenario, K: int, seed: int = 0, executor: Executor | Non
     base_d, pert_d = base.to_dict(), p.to_dict()
     own = executor is None
     label = engine or ("process" if own else type(executor).__name__)
-    bar = None
-    if progress:
-        bar = Progress(int(K), None if progress is True else progress, label=f"montecarlo ({label}) ")
+    bar = progress_bar(int(K), f"montecarlo ({label})", enabled=bool(progress), unit="case",
+                       stream=None if isinstance(progress, bool) else progress)
+    failed = 0
+
+    def tick(_i: int, r: dict[str, Any]) -> None:
+        nonlocal failed
+        failed += 0 if r.get("success") else 1
+        bar.set_postfix(failed=failed, refresh=False)
+        bar.update(1)
+
     core = _core_id()
     t0 = time.perf_counter()
     jobs = [(base_d, int(seed), i, pert_d, float(duration), int(plant_substeps)) for i in range(int(K))]
-    cases = run_jobs(run_case, jobs, executor=executor, workers=max_workers,
-                     on_result=(lambda i, r: bar.update(bool(r.get("success")))) if bar else None)
+    try:
+        cases = run_jobs(run_case, jobs, executor=executor, workers=max_workers, on_result=tick)
+    finally:
+        bar.close()
     config = {"K": int(K), "seed": int(seed), "duration_s": float(duration), "plant_substeps": int(plant_substeps),
               "perturbations": pert_d, "engine": label, "wall_time_s": time.perf_counter() - t0,
               "workers": max_workers if own else None, "scenario": base_d, "core": core}

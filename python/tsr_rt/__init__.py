@@ -6,4 +6,7 @@ from .equilibria import equilibrium
 from .scenario import Scenario
 from .sim import SimResult, simulate
 
-__all__ = ["Controller", "Scenario", "SimResult", "StepInfo", "equilibrium", "simulate", "__version__"]
+__all__ = ["Controller", "Scenario", "SimResult", "StepInfo", "equilibrium", "simulate", "__version__",
+           # the public modules (also what the API reference, pdoc, documents)
+           "scenario", "schema", "controller", "equilibria", "rotations", "metrics", "sim", "studies",
+           "baselines", "plots", "outputs", "progress", "cli", "cli_args"]

@@ -276,7 +276,8 @@ value carried over unchanged from a scenario with another geometry or tension di
 for the computed one.
 
 Fields:
-""" + "\n".join(f"    {p.name}: {p.doc}" + (f" [{p.unit}]" if p.unit else "") for p in PARAMS) + """
+""" + "\n".join(f"    {p.name}: {p.doc} [{p.unit or ('dimensionless' if p.kind == 'real' else p.kind)}]"
+                for p in PARAMS) + """
     tension_profile: simulator only, T(t) as segments starting from T (tsr_rt.sim.tension)
     sigma0: simulator only, initial attitude, MRP LVLH -> body (default 0: LVLH-aligned);
         in TOML also as euler0_deg, Euler 1-2-3 angles [deg]
@@ -298,6 +299,21 @@ Scenario = dataclasses.make_dataclass(
     ],
     bases=(_ScenarioMethods,), frozen=True, eq=False, namespace={"__module__": __name__})
 Scenario.__doc__ = _DOC
+
+
+def _document_array_defaults() -> None:
+    """Array fields (default_factory) leave no class attribute behind, so documentation tools
+    (pdoc) cannot tell where they are declared. The default, read-only, as the class attribute
+    documents it; every instance's own value shadows it."""
+    for f in dataclasses.fields(Scenario):
+        if f.default_factory is not dataclasses.MISSING and f.name not in Scenario.__dict__:
+            value = f.default_factory()
+            if isinstance(value, np.ndarray):
+                value.setflags(write=False)
+            setattr(Scenario, f.name, value)
+
+
+_document_array_defaults()
 Scenario.__hash__ = None  # type: ignore[assignment]
 
 

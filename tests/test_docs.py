@@ -1,0 +1,70 @@
+"""Documentation (issue 15, item 5): the API reference builds without warnings, the Python
+examples run, the README stands on its own (no ../shared), and its facts match the code."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import tsr_rt
+from tsr_rt import _core
+
+from cmake_tools import REPO
+
+
+def test_api_reference_builds_without_warnings(tmp_path) -> None:
+    res = subprocess.run([sys.executable, "-W", "error", "-m", "pdoc", "-o", str(tmp_path), "tsr_rt"],
+                         capture_output=True, text=True, cwd=tmp_path, timeout=600)
+    assert res.returncode == 0, res.stderr
+    assert "Warn" not in res.stderr and "warn" not in res.stdout.lower(), res.stderr
+    page = (tmp_path / "tsr_rt" / "scenario.html").read_text()
+    assert "kg m^2" in page and "predicted_states" in (tmp_path / "tsr_rt" / "controller.html").read_text()
+    assert "tsr_rt" in (REPO / "README.md").read_text().split("## API reference")[1].split("##")[0]
+
+
+def test_every_scenario_field_has_a_unit() -> None:
+    doc = tsr_rt.Scenario.__doc__
+    for p in tsr_rt.schema.PARAMS:
+        line = next(ln for ln in doc.splitlines() if ln.strip().startswith(f"{p.name}:"))
+        assert re.search(r"\[[^\]]+\]$", line.strip()), line
+    for name, unit in (("sigma0", "MRP"), ("omega0", "rad/s")):
+        assert unit in doc.split(f"{name}:")[1].split("\n    ")[0], name
+
+
+@pytest.mark.parametrize("script, args, expect", [
+    ("own_control_loop.py", ["--duration", "130"], r"settled \(\|x\| < 1e-2 for good\) at 125\.7 s"),
+    ("model_mismatch.py", ["--duration", "20"], r"inertia \+20 %"),
+    ("montecarlo_dask.py", ["--cases", "2", "--duration", "3", "--workers", "1"], r"success rate"),
+])
+def test_python_examples_run(script, args, expect, tmp_path) -> None:
+    if script == "montecarlo_dask.py":
+        pytest.importorskip("distributed", reason="the dask extra (pip install '.[dask]')")
+    res = subprocess.run([sys.executable, str(REPO / "examples" / "python" / script), *args],
+                         capture_output=True, text=True, cwd=tmp_path, timeout=600)
+    assert res.returncode == 0, res.stderr
+    assert re.search(expect, res.stdout), res.stdout
+
+
+def test_readme_stands_alone_and_matches_the_code() -> None:
+    readme = (REPO / "README.md").read_text()
+    assert "../shared" not in readme and "NOTES.md" not in readme
+    assert (REPO / "docs" / "paper.md").is_file() and "docs/paper.md" in readme
+    # Bad rates return the invalid-measurement status; only non-finite input raises.
+    assert not re.search(r"rad/s\s+raises", readme)
+    c = tsr_rt.Controller(tsr_rt.Scenario.paper())
+    _, info = c.step([0, 0, 0], [0, 11.0, 0])
+    assert info.status == 4
+    # The memory table is tsr_rt_memsize on this code.
+    rows = re.findall(r"^\| (\d+)(?: \(paper\))? \| (\d+) \| (\d+) \|$", readme, re.M)
+    assert len(rows) == 3, rows
+    for n, plain, rate in rows:
+        assert _core.capi_memsize({"N": int(n)}) == int(plain)
+        assert _core.capi_memsize({"N": int(n), "dl_rate_max": 0.1}) == int(rate)
+    # The C header's call sequence calls tsr_rt_create with its four arguments.
+    header = (REPO / "cpp" / "include" / "tsr_rt" / "tsr_rt.h").read_text()
+    for call in re.findall(r"tsr_rt_create\(([^;]*)\);", header.split("#ifndef")[0]):
+        assert call.count(",") == 3, call

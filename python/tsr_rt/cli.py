@@ -58,10 +58,10 @@ def _cmd_simulate(a: argparse.Namespace, argv: list[str]) -> int:
     write_json(out / "summary.json", summ)
     record = write_run_record(out, s, argv, kind="simulate", duration_s=a.duration)
     eq = np.degrees(rotations.to_euler123(res.sigma_eq))
-    e0 = np.degrees(rotations.to_euler123(s.sigma0))
+    e0 = np.degrees(rotations.to_euler123(s.sigma0)) + 0.0  # + 0.0: no "-0.000" printed
     print(f"scenario: {a.scenario}, duration {a.duration:g} s, N = {s.N}, dT = {s.dT:g} s")
     print(f"initial state: Euler 1-2-3 [{e0[0]:.3f}, {e0[1]:.3f}, {e0[2]:.3f}] deg, rate "
-          f"{np.array2string(np.degrees(s.omega0), precision=3)} deg/s")
+          f"{np.array2string(np.degrees(s.omega0) + 0.0, precision=3)} deg/s")
     print(f"equilibrium (Euler 1-2-3): [{eq[0]:.3f}, {eq[1]:.3f}, {eq[2]:.3f}] deg")
     st = summ["settling_time_s"]
     print(f"settling time (|x| < 1e-2): {st:.1f} s" if np.isfinite(st) else "settling time: not settled")

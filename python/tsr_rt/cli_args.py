@@ -59,44 +59,40 @@ def _range_text(lo: float | None, hi: float | None, lo_open: bool, hi_open: bool
     return "any finite number" + (f" [{unit}]" if unit else "")
 
 
-def real(lo: float | None = None, hi: float | None = None, *, lo_open: bool = False,
-         hi_open: bool = False, unit: str = "") -> Callable[[str], float]:
-    """An argparse type: a finite real number in the range (bounds inclusive unless open)."""
-    rng = _range_text(lo, hi, lo_open, hi_open, unit)
+def _checked(what: str, rng: str, convert: Callable[[str], float], ok: Callable[[float], bool],
+             name: str) -> Callable[[str], float]:
+    """An argparse type: ``convert(text)``, refused unless ``ok``; the error names the range."""
 
     def parse(text: str) -> float:
         try:
-            v = float(text)
+            v = convert(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"must be a finite number, {rng}; got {text!r}") from None
-        ok = math.isfinite(v)
-        ok = ok and (lo is None or (v > lo if lo_open else v >= lo))
-        ok = ok and (hi is None or (v < hi if hi_open else v <= hi))
-        if not ok:
-            raise argparse.ArgumentTypeError(f"must be a finite number, {rng}; got {text!r}")
+            v = None
+        if v is None or not ok(v):
+            raise argparse.ArgumentTypeError(f"must be {what}, {rng}; got {text!r}")
         return v
 
-    parse.__name__ = "number"
+    parse.__name__ = name
     parse.range_text = rng  # type: ignore[attr-defined]
     return parse
+
+
+def real(lo: float | None = None, hi: float | None = None, *, lo_open: bool = False,
+         hi_open: bool = False, unit: str = "") -> Callable[[str], float]:
+    """An argparse type: a finite real number in the range (bounds inclusive unless open)."""
+    def ok(v: float) -> bool:
+        return (math.isfinite(v) and (lo is None or (v > lo if lo_open else v >= lo))
+                and (hi is None or (v < hi if hi_open else v <= hi)))
+
+    return _checked("a finite number", _range_text(lo, hi, lo_open, hi_open, unit), float, ok, "number")
 
 
 def integer(lo: int | None = None, hi: int | None = None, *, unit: str = "") -> Callable[[str], int]:
     """An argparse type: an integer in [lo, hi]."""
-    rng = _range_text(lo, hi, False, False, unit)
+    def ok(v: float) -> bool:
+        return (lo is None or v >= lo) and (hi is None or v <= hi)
 
-    def parse(text: str) -> int:
-        try:
-            v = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"must be an integer, {rng}; got {text!r}") from None
-        if (lo is not None and v < lo) or (hi is not None and v > hi):
-            raise argparse.ArgumentTypeError(f"must be an integer, {rng}; got {text!r}")
-        return v
-
-    parse.__name__ = "integer"
-    parse.range_text = rng  # type: ignore[attr-defined]
-    return parse
+    return _checked("an integer", _range_text(lo, hi, False, False, unit), int, ok, "integer")  # type: ignore[return-value]
 
 
 _TRUE = ("true", "yes", "on", "1")

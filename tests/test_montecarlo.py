@@ -114,7 +114,8 @@ def test_progress_bar(paper):
     buf = io.StringIO()
     run_campaign(paper, 2, SEED, ThreadPoolExecutor(1), duration=1.0, plant_substeps=SUBSTEPS, progress=buf)
     text = buf.getvalue()
-    assert "2/2 100.0%" in text and "[" in text and "ETA" in text
+    # tqdm: done/total, percentage, elapsed<remaining (the ETA) and the failures so far.
+    assert "2/2" in text and "100%" in text and "<" in text and "failed=" in text, text
 
 
 def test_summary_percentiles_and_failures():

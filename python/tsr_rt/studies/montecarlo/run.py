@@ -107,8 +107,9 @@ def run_campaign(base: Scenario, K: int, seed: int = 0, executor: Executor | Non
     base_d, pert_d = base.to_dict(), p.to_dict()
     own = executor is None
     label = engine or ("process" if own else type(executor).__name__)
+    stream = None if isinstance(progress, bool) else progress
     bar = progress_bar(int(K), f"montecarlo ({label})", enabled=bool(progress), unit="case",
-                       stream=None if isinstance(progress, bool) else progress)
+                       stream=stream, **({} if stream is None else {"delay": 0.0}))  # a given stream: at once
     failed = 0
 
     def tick(_i: int, r: dict[str, Any]) -> None:

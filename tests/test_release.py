@@ -73,8 +73,8 @@ def test_shared_library_build(tmp_path: Path) -> None:
                         prefixes=(prefix,), only_prefixes=True)
     res = run(["ldd", consumer / "flight_loop"], timeout=60)
     assert "libtsr_rt.so" in res.stdout, res.stdout
-    res = run([consumer / "flight_loop", "20"], timeout=300)
-    assert res.returncode == 0, res.stdout
+    res = run([consumer / "flight_loop", "200"], timeout=300)  # exits 0 once settled
+    assert res.returncode == 0 and "settling time: 125.7 s" in res.stdout, res.stdout
 
 
 @pytest.mark.campaign

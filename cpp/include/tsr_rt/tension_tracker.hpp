@@ -22,6 +22,8 @@ class TensionTracker {
   // the one sigma_eq belongs to (by the difference of unit vectors, so T -> -T counts) moves
   // sigma_eq to the nearest equilibrium of the new direction (smallest rotation from the
   // current one); a slack tether holds it. Returns false, changing nothing, if T is not finite.
+  // The rule is path dependent: a closed loop of tension directions leaves sigma_eq turned about
+  // the lever arm by the loop's solid angle (still an equilibrium; tests/test_envelope.py).
   bool update(const Vec3& T) noexcept;
 
   const Vec3& sigma_eq() const noexcept { return sigma_eq_; }

@@ -19,6 +19,28 @@
  * equation has no usable solution is refused through a C++ exception, which allocates.
  * Threads: there is no global state. One instance must not be used from two threads at once;
  * separate instances, and the functions that take no instance, may be used concurrently.
+ *
+ * The contract.
+ *   What create accepts: a p from tsr_rt_params_init (same struct_size and layout), every
+ *   field within its rule (docs/parameters.md), sigma_eq an equilibrium of the geometry, and
+ *   numerics that can work, checked on the model linearised at the equilibrium: the sample
+ *   time resolves the fastest swing (dT |lambda| <= TSR_RT_SAMPLE_MODE_LIMIT), the RK4
+ *   substep integrates it (dT/m |lambda| <= TSR_RT_RK4_STEP_LIMIT), the prediction and the
+ *   stage Hessian are finite (and positive definite), and one sample of full control cannot
+ *   take the debris from rest past max_measured_rate. A refusal is one message naming the
+ *   quantity and the change it needs (for example the m or dT to use).
+ *   What each status means for u: u is always finite and within the bounds and the TM rate
+ *   limit. 0: the QP's optimum. 1: the QP's iterate at its cap, clipped. 2, 3: the plan held
+ *   from the last good solve, clipped. 4: the safe control (hold dl, zero thrust, clipped).
+ *   5: the last SQP iterate (max_sqp_iter > 1 only).
+ *   What recovers how: a bad measurement (status 4) needs nothing: the next good one is used
+ *   as if none had been bad. A non-finite tension is refused (TSR_RT_INVALID_ARGUMENT) and
+ *   changes nothing; a finite one, however large or small, keeps sigma_eq finite. After any
+ *   sequence of calls, tsr_rt_reset and a good measurement and tension return the instance to
+ *   work (status 0 at an equilibrium of that tension). The equilibrium follows the tension's
+ *   direction by the smallest rotation each time it changes, so it depends on the path: a
+ *   closed loop of directions leaves it turned about the lever arm by the loop's solid angle
+ *   (still an equilibrium).
  */
 #ifndef TSR_RT_H
 #define TSR_RT_H

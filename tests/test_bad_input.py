@@ -499,3 +499,26 @@ def test_c_api_create_message_is_the_status_text_and_the_reason() -> None:
     head, _, reason = str(e.value).partition(": ")
     assert head == "invalid parameters"  # tsr_rt_status_string(TSR_RT_INVALID_PARAMS)
     assert reason == "N must be >= 1, got 0"  # what tsr_rt_create wrote
+
+
+@pytest.mark.parametrize("sigma, omega", [([NAN, 0.0, 0.0], W_GOOD), (S_GOOD, [0.0, INF, 0.0]),
+                                          ([-INF] * 3, [NAN] * 3)], ids=["sigma_nan", "omega_inf", "all"])
+def test_python_status_path_matches_the_c_api(sigma, omega) -> None:
+    """Controller(..., on_invalid="status"): a non-finite measurement gives what the C API
+    gives, status 4 and the same safe control, and the next good measurement recovers."""
+    s = Scenario.paper()
+    py, c = Controller(s, on_invalid="status"), _core.CApiController()
+    for _ in range(5):
+        u_py, info = py.step(S_GOOD, W_GOOD)
+        u_c, st = c.step(S_GOOD, W_GOOD)
+        assert info.status == st == STATUS_OK
+    u_py, info = py.step(np.array(sigma), np.array(omega))
+    u_c, st = c.step(np.array(sigma, dtype=float), np.array(omega, dtype=float))
+    assert info.status == st == STATUS_INVALID_MEASUREMENT
+    np.testing.assert_array_equal(u_py, u_c)
+    u_py, info = py.step(S_GOOD, W_GOOD)
+    assert info.status == STATUS_OK
+    with pytest.raises(ValueError, match="on_invalid"):
+        Controller(s, on_invalid="ignore")
+    with pytest.raises(ValueError, match=r"^(sigma|omega) must be finite"):  # the default mode raises
+        Controller(s).step(np.array(sigma), np.array(omega))

@@ -185,16 +185,21 @@ PYBIND11_MODULE(_core, mod) {
 
   py::class_<Controller>(mod, "Controller")
       .def(py::init<const Params&>(), py::arg("params"))
-      .def("step", [](Controller& c, const Vec3& s, const Vec3& w) {
-        require_finite("sigma", s);
-        require_finite("omega", w);
+      .def("step", [](Controller& c, const Vec3& s, const Vec3& w, bool check_finite) {
+        if (check_finite) {
+          require_finite("sigma", s);
+          require_finite("omega", w);
+        }
         Vec4 u; StepInfo info; c.step(s, w, u, info); return py::make_tuple(u, info_tuple(info));
-      })
-      .def("feedback", [](Controller& c, const Vec3& s, const Vec3& w) {
-        require_finite("sigma", s);
-        require_finite("omega", w);
+      }, py::arg("sigma"), py::arg("omega"), py::arg("check_finite") = true,
+         "check_finite = False: a non-finite measurement takes the C++ path (status 4, safe control).")
+      .def("feedback", [](Controller& c, const Vec3& s, const Vec3& w, bool check_finite) {
+        if (check_finite) {
+          require_finite("sigma", s);
+          require_finite("omega", w);
+        }
         Vec4 u; StepInfo info; c.feedback(s, w, u, info); return py::make_tuple(u, info_tuple(info));
-      })
+      }, py::arg("sigma"), py::arg("omega"), py::arg("check_finite") = true)
       .def("prepare", [](Controller& c) {
         StepInfo info; c.prepare(&info); return info.prepare_time;
       })

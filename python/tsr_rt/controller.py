@@ -38,21 +38,22 @@ class StepInfo:
         return self.status == 0
 
 
-def _meas(name: str, v: ArrayLike) -> Arr:
-    """A measurement 3-vector for the binding, which itself raises ValueError if not finite."""
+def _meas(name: str, v: ArrayLike, finite: bool = True) -> Arr:
+    """A measurement 3-vector for the binding, which itself raises ValueError if not finite
+    (unless ``finite`` is False: then the C++ status path takes it)."""
     if type(v) is np.ndarray and v.dtype == np.float64 and v.shape == (3,):
         return v  # fast path: the per-step Python overhead is most of a step's cost
-    return _vec(name, v, 3)
+    return _vec(name, v, 3, finite)
 
 
-def _vec(name: str, v: ArrayLike, n: int) -> Arr:
+def _vec(name: str, v: ArrayLike, n: int, finite: bool = True) -> Arr:
     a = np.asarray(v)
     if a.shape != (n,):
         raise ValueError(f"{name} must have shape ({n},), got {a.shape}")
     if a.dtype.kind not in "fiu":  # float, signed or unsigned int; not bool, complex, timedelta
         raise ValueError(f"{name} must be real numbers, got dtype {a.dtype}")
     a = a.astype(float)
-    if not np.all(np.isfinite(a)):
+    if finite and not np.all(np.isfinite(a)):
         raise ValueError(f"{name} must be finite, got {a}")
     return a
 
@@ -64,9 +65,17 @@ class Controller:
     LVLH, and omega, the body rate [rad/s]. The error state of Eq. 4 and the MRP shadow set
     are handled inside. ``overrides`` replace scenario fields by name (docs/parameters.md),
     for example ``max_sqp_iter=20`` to iterate each step to convergence (for checks).
+
+    ``on_invalid`` says what a non-finite measurement does: "raise" (the default) raises
+    ValueError; "status" takes the C API's path, status 4 (invalid measurement) with the safe
+    control (hold dl, zero thrust, in bounds), so a flight loop written in Python can run it
+    as the C one does. A rate above ``max_measured_rate`` is status 4 in both modes.
     """
 
-    def __init__(self, scenario: Scenario, **overrides: Any) -> None:
+    def __init__(self, scenario: Scenario, *, on_invalid: str = "raise", **overrides: Any) -> None:
+        if on_invalid not in ("raise", "status"):
+            raise ValueError(f'on_invalid must be "raise" or "status", got {on_invalid!r}')
+        self._finite = on_invalid == "raise"
         if overrides:
             scenario = dataclasses.replace(scenario, **overrides)
         self.scenario = scenario
@@ -88,17 +97,17 @@ class Controller:
     def step(self, sigma: ArrayLike, omega: ArrayLike, tension: ArrayLike | None = None
              ) -> tuple[Arr, StepInfo]:
         """Feedback on the measurement, then prepare the next sample. Returns (u, info)."""
-        s, w = _meas("sigma", sigma), _meas("omega", omega)
+        s, w = _meas("sigma", sigma, self._finite), _meas("omega", omega, self._finite)
         self._set_tension(tension)
-        u, t = self._c.step(s, w)
+        u, t = self._c.step(s, w, self._finite)
         return u, StepInfo(*t)
 
     def feedback(self, sigma: ArrayLike, omega: ArrayLike, tension: ArrayLike | None = None
                  ) -> tuple[Arr, StepInfo]:
         """Only the measurement-dependent half: QP on the prepared linearisation."""
-        s, w = _meas("sigma", sigma), _meas("omega", omega)
+        s, w = _meas("sigma", sigma, self._finite), _meas("omega", omega, self._finite)
         self._set_tension(tension)
-        u, t = self._c.feedback(s, w)
+        u, t = self._c.feedback(s, w, self._finite)
         return u, StepInfo(*t)
 
     def prepare(self) -> float:

@@ -31,6 +31,8 @@ add_library(tsr_rt STATIC
   cpp/src/validate.cpp
   cpp/src/equilibrium.cpp
   cpp/src/tension_tracker.cpp
+  cpp/src/plant.cpp
+  cpp/src/closed_loop.cpp
   $<TARGET_OBJECTS:tsr_model_c>)
 target_include_directories(tsr_rt PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>

@@ -5,6 +5,8 @@
 #include <pybind11/stl.h>
 
 #include <algorithm>
+#include <cmath>
+#include <cstring>
 #include <cstddef>
 #include <limits>
 #include <memory>
@@ -13,10 +15,12 @@
 #include <stdexcept>
 
 #include "tsr_rt/c_params.hpp"
+#include "tsr_rt/closed_loop.hpp"
 #include "tsr_rt/controller.hpp"
 #include "tsr_rt/equilibrium.hpp"
 #include "tsr_rt/model.hpp"
 #include "tsr_rt/mrp.hpp"
+#include "tsr_rt/plant.hpp"
 #include "tsr_rt/qp.hpp"
 #include "tsr_rt/tension_tracker.hpp"
 #include "tsr_rt/tsr_rt.h"
@@ -35,11 +39,28 @@ ParamVec to_params(const Eigen::VectorXd& p) {
   return p;
 }
 
-// In the field order of the Python dataclass tsr_rt.StepInfo (a tuple is cheaper than a dict).
-py::tuple info_tuple(const StepInfo& i) {
-  return py::make_tuple(static_cast<int>(i.status), to_string(i.status), static_cast<int>(i.qp_status),
-                        i.qp_iterations, i.sqp_iterations, i.cost, i.prepare_time, i.feedback_time,
-                        i.relinearized, i.clipped, i.slack, Vec6(i.x));
+// The data of a float64 numpy vector of 3 (native byte order, any stride), or nullptr for
+// anything else: the cheap check of the per-step fast path (no conversion, no copy).
+bool fast_vec3(const py::handle& h, Vec3& out) {
+  auto& api = py::detail::npy_api::get();
+  if (!api.PyArray_Check_(h.ptr())) return false;
+  const auto* a = py::detail::array_proxy(h.ptr());
+  const auto* d = py::detail::array_descriptor_proxy(a->descr);
+  if (a->nd != 1 || a->dimensions[0] != 3 || d->type_num != py::detail::npy_api::NPY_DOUBLE_ ||
+      d->byteorder == '>')
+    return false;
+  const char* p = a->data;
+  const Py_intptr_t st = a->strides[0];
+  for (int i = 0; i < 3; ++i) std::memcpy(&out(i), p + i * st, sizeof(double));
+  return true;
+}
+
+// A 3-vector from Python: the fast path, or a TypeError the Python face answers by converting
+// the argument itself (with its messages for a wrong shape or dtype) and calling again.
+Vec3 measurement(const char* name, const py::handle& h) {
+  Vec3 v;
+  if (!fast_vec3(h, v)) throw py::type_error(std::string(name) + ": not a float64 array of shape (3,)");
+  return v;
 }
 
 // One tsr_rt_params field from a Python value: a number, or a flat (row-major) list.
@@ -73,6 +94,38 @@ tsr_rt_params capi_params(const py::dict& fields) {
 #undef TSR_RT_C_FIELD
   if (used != fields.size()) throw std::invalid_argument("unknown tsr_rt_params field(s)");
   return p;
+}
+
+using ControlCall = Status (Controller::*)(const Vec3&, const Vec3&, Vec4&, StepInfo&) noexcept;
+
+// Controller::step or feedback from Python. sigma, omega (in): float64 arrays of shape (3,)
+// (else TypeError: tsr_rt.Controller converts and checks other inputs); non-finite raises
+// ValueError naming the argument (the Python API raises instead of the C++ safe path).
+// Returns (u, StepInfo): a new array of 4 and a copy of the step's StepInfo.
+py::tuple control_call(Controller& c, ControlCall f, const py::handle& sh, const py::handle& wh) {
+  const Vec3 s = measurement("sigma", sh), w = measurement("omega", wh);
+  require_finite("sigma", s);
+  require_finite("omega", w);
+  py::array_t<double> u(kNu);
+  Vec4 uv;
+  StepInfo info;
+  (c.*f)(s, w, uv, info);
+  std::memcpy(u.mutable_data(), uv.data(), sizeof(double) * kNu);
+  return py::make_tuple(std::move(u), py::cast(std::move(info)));
+}
+
+// An optional C-contiguous float64 array of `rows` x `cols` from Python (None: empty).
+py::array_t<double, py::array::c_style | py::array::forcecast> rows_of(const py::object& o, const char* name,
+                                                                         py::ssize_t rows, py::ssize_t cols) {
+  using A = py::array_t<double, py::array::c_style | py::array::forcecast>;
+  if (o.is_none()) return A();
+  A a = A::ensure(o);
+  if (!a || a.size() != rows * cols)
+    throw py::value_error(std::string(name) + " must have " + std::to_string(rows) + " x " +
+                          std::to_string(cols) + " entries");
+  if (!std::all_of(a.data(), a.data() + a.size(), [](double v) { return std::isfinite(v); }))
+    throw py::value_error(std::string(name) + " must be finite");
+  return a;
 }
 
 }  // namespace
@@ -156,6 +209,124 @@ PYBIND11_MODULE(_core, mod) {
          "Solve min 1/2 z'Hz + g'z s.t. lb<=z<=ub, lbA<=Az<=ubA. Returns (status, z, y, iterations).");
   mod.def("qp_status_text", [](int s) { return to_string(static_cast<QpStatus>(s)); });
 
+  // --- what one step did: tsr_rt::StepInfo as it is (no tuple, no dataclass per step) ---
+  py::class_<StepInfo>(mod, "StepInfo",
+                       "What one control step did (C++ tsr_rt::StepInfo). Times are seconds, measured in "
+                       "C++ (steady clock); status 0 is ok (status_text says what else).")
+      .def_property_readonly("status", [](const StepInfo& i) { return static_cast<int>(i.status); })
+      .def_property_readonly("status_text", [](const StepInfo& i) { return std::string(to_string(i.status)); })
+      .def_property_readonly("qp_status", [](const StepInfo& i) { return static_cast<int>(i.qp_status); })
+      .def_readonly("qp_iterations", &StepInfo::qp_iterations)
+      .def_readonly("sqp_iterations", &StepInfo::sqp_iterations)
+      .def_readonly("cost", &StepInfo::cost, "Eq. 9 (+ terminal terms) along the predicted trajectory")
+      .def_readonly("prepare_time", &StepInfo::prepare_time, "[s] of the preparation run by this call (0 if none)")
+      .def_readonly("feedback_time", &StepInfo::feedback_time, "[s]")
+      .def_readonly("relinearized", &StepInfo::relinearized, "the feedback had to linearise at the measurement")
+      .def_readonly("clipped", &StepInfo::clipped, "the output was clipped to the bounds or the TM rate limit")
+      .def_readonly("slack", &StepInfo::slack, "the last tension is below the slack threshold: thrusters only")
+      .def_property_readonly("x", [](const StepInfo& i) { return Vec6(i.x); },
+                             "the error state [sigma_e, omega_e] used (a new array at each access)")
+      .def_property_readonly("ok", [](const StepInfo& i) { return i.status == Status::kOk; })
+      .def("__repr__", [](const StepInfo& i) {
+        return "StepInfo(status=" + std::to_string(static_cast<int>(i.status)) + " '" + to_string(i.status) +
+               "', qp_iterations=" + std::to_string(i.qp_iterations) + ", feedback_time=" +
+               std::to_string(i.feedback_time) + ")";
+      });
+
+  // --- the C++ plant and the batch closed loop ----------------------------------------
+  py::class_<Plant>(mod, "Plant", "The debris (Eqs. 1-2) with its own fixed-step RK4 (C++ tsr_rt::Plant).")
+      .def(py::init([](const Mat3& J, const Vec3& C, double alpha, double beta, double l0, const Vec3& T,
+                       double dT, int substeps) {
+             PlantParams p;
+             p.J = J;
+             p.C = C;
+             p.alpha = alpha;
+             p.beta = beta;
+             p.l0 = l0;
+             p.T = T;
+             p.dT = dT;
+             p.substeps = substeps;
+             return std::make_unique<Plant>(p);
+           }),
+           py::arg("J"), py::arg("C"), py::arg("alpha"), py::arg("beta"), py::arg("l0"), py::arg("T"),
+           py::arg("dT"), py::arg("substeps"))
+      .def("advance", [](Plant& p, Vec3 s, Vec3 w, const Vec4& u, const py::object& T, double duration) {
+        const int n = p.params().substeps;
+        std::vector<double> Ts;
+        if (!T.is_none()) {  // one vector held throughout, or one per substep
+          const auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(T);
+          const auto rows = (a && a.ndim() == 1) ? py::ssize_t{1} : static_cast<py::ssize_t>(n);
+          const auto v = rows_of(T, "T", rows, 3);
+          for (int i = 0; i < n; ++i) Ts.insert(Ts.end(), v.data() + (rows == 1 ? 0 : 3 * i), v.data() + (rows == 1 ? 3 : 3 * i + 3));
+        }
+        p.advance(s, w, u, Ts.empty() ? nullptr : Ts.data(), duration);
+        return py::make_tuple(s, w);
+      }, py::arg("sigma"), py::arg("omega"), py::arg("u"), py::arg("T") = py::none(), py::arg("duration") = 0.0,
+         "One sample (or `duration` s) with u held: (sigma, omega). T: None (the plant's T) or "
+         "(substeps, 3) tensions held over each substep, LVLH [N].")
+      .def("tension_torque", &Plant::tension_torque, py::arg("sigma"), py::arg("dl"), py::arg("T"),
+           "(BN0 + dl a) x R(sigma) T [N m] (Eq. 1).")
+      .def_property_readonly("substeps", [](const Plant& p) { return p.params().substeps; })
+      .def_property_readonly("switches", &Plant::switches, "shadow-set switches so far");
+
+  mod.def("closed_loop", [](Controller& c, Plant& plant, int K, const Vec3& sigma0, const Vec3& omega0,
+                            const py::object& plant_tension, const py::object& measured_tension,
+                            const py::object& sigma_noise, const py::object& omega_noise) {
+    if (K < 0) throw py::value_error("K must be >= 0");
+    const int n = plant.params().substeps;
+    const auto pt = rows_of(plant_tension, "plant_tension", static_cast<py::ssize_t>(K) * n, 3);
+    const auto mt = rows_of(measured_tension, "measured_tension", K, 3);
+    const auto sn = rows_of(sigma_noise, "sigma_noise", K, 3);
+    const auto wn = rows_of(omega_noise, "omega_noise", K, 3);
+    ClosedLoopInput in;
+    in.samples = K;
+    in.sigma0 = sigma0;
+    in.omega0 = omega0;
+    in.plant_tension = plant_tension.is_none() ? nullptr : pt.data();
+    in.measured_tension = measured_tension.is_none() ? nullptr : mt.data();
+    in.sigma_noise = sigma_noise.is_none() ? nullptr : sn.data();
+    in.omega_noise = omega_noise.is_none() ? nullptr : wn.data();
+    const py::ssize_t k = K;
+    py::array_t<double> sigma({k, py::ssize_t{3}}), omega({k, py::ssize_t{3}}), u({k, py::ssize_t{kNu}}),
+        seq({k, py::ssize_t{3}}), tp(k), tf(k), cost(k);
+    py::array_t<int> status(k), iters(k);
+    py::array_t<bool> slack(k);
+    ClosedLoopRecord out;
+    out.sigma = sigma.mutable_data();
+    out.omega = omega.mutable_data();
+    out.u = u.mutable_data();
+    out.sigma_eq = seq.mutable_data();
+    out.prepare_time = tp.mutable_data();
+    out.feedback_time = tf.mutable_data();
+    out.cost = cost.mutable_data();
+    out.status = status.mutable_data();
+    out.qp_iterations = iters.mutable_data();
+    out.slack = slack.mutable_data();
+    int done;
+    {
+      py::gil_scoped_release release;
+      done = run_closed_loop(c, plant, in, out);
+    }
+    py::dict d;
+    d["samples"] = done;
+    d["sigma"] = sigma;
+    d["omega"] = omega;
+    d["u"] = u;
+    d["sigma_eq"] = seq;
+    d["prepare_time"] = tp;
+    d["feedback_time"] = tf;
+    d["cost"] = cost;
+    d["status"] = status;
+    d["qp_iterations"] = iters;
+    d["slack"] = slack;
+    return d;
+  }, py::arg("controller"), py::arg("plant"), py::arg("K"), py::arg("sigma0"), py::arg("omega0"),
+     py::arg("plant_tension") = py::none(), py::arg("measured_tension") = py::none(),
+     py::arg("sigma_noise") = py::none(), py::arg("omega_noise") = py::none(),
+     "tsr_rt::run_closed_loop over K samples: a dict of the recorded arrays (K rows; 'samples' < K "
+     "when a measurement turned non-finite and the run stopped there). plant_tension: (K*substeps, 3); "
+     "measured_tension, sigma_noise, omega_noise: (K, 3); None: off (closed_loop.hpp).");
+
   // --- controller --------------------------------------------------------------------
   // One class per parameter set, its fields bound by name from the schema's field list.
   py::class_<Params> params(mod, "Params", "tsr_rt::Params: every parameter (docs/parameters.md); "
@@ -184,22 +355,27 @@ PYBIND11_MODULE(_core, mod) {
 
   py::class_<Controller>(mod, "Controller")
       .def(py::init<const Params&>(), py::arg("params"))
-      .def("step", [](Controller& c, const Vec3& s, const Vec3& w) {
-        require_finite("sigma", s);
-        require_finite("omega", w);
-        Vec4 u; StepInfo info; c.step(s, w, u, info); return py::make_tuple(u, info_tuple(info));
-      })
-      .def("feedback", [](Controller& c, const Vec3& s, const Vec3& w) {
-        require_finite("sigma", s);
-        require_finite("omega", w);
-        Vec4 u; StepInfo info; c.feedback(s, w, u, info); return py::make_tuple(u, info_tuple(info));
-      })
+      // step/feedback: (u, StepInfo); see control_call.
+      .def("step", [](Controller& c, const py::handle& s, const py::handle& w) {
+        return control_call(c, &Controller::step, s, w);
+      }, py::arg("sigma"), py::arg("omega"))
+      .def("feedback", [](Controller& c, const py::handle& s, const py::handle& w) {
+        return control_call(c, &Controller::feedback, s, w);
+      }, py::arg("sigma"), py::arg("omega"))
       .def("prepare", [](Controller& c) {
         StepInfo info; c.prepare(&info); return info.prepare_time;
       })
       .def("reset", [](Controller& c, const Vec4& u) { c.reset(u); }, py::arg("u_prev"))
       .def("set_tension", [](Controller& c, const Vec3& T) { return c.set_tension(T); })
+      .def("measure_tension", [](Controller& c, const py::handle& h) {
+        const Vec3 T = measurement("tension", h);
+        require_finite("tension", T);
+        if (T != c.params().T) c.set_tension(T);
+      }, py::arg("T"), "A tension measurement (float64 array of 3, LVLH [N]; else TypeError): set_tension "
+                       "when it differs from the current T; non-finite raises ValueError.")
       .def_property_readonly("sigma_eq", [](const Controller& c) { return Vec3(c.sigma_eq()); })
+      .def_property_readonly("tension", [](const Controller& c) { return Vec3(c.params().T); },
+                             "The last tension set (LVLH, N): the scenario's T until set_tension.")
       .def("error_state", &Controller::error_state)
       .def("plan", [](const Controller& c) {
         Eigen::MatrixXd P(c.params().N, kNu);

@@ -120,12 +120,13 @@ def euler123_to_dcm(angles: ArrayLike) -> Vec:
 
 
 def dcm_to_euler123(R: ArrayLike) -> Vec:
-    """Inverse of euler123_to_dcm, theta in [-pi/2, pi/2]."""
+    """Inverse of euler123_to_dcm, theta in [-pi/2, pi/2]; on a stack (..., 3, 3) of DCMs,
+    angles (..., 3)."""
     C = np.asarray(R, dtype=float)
-    theta = np.arcsin(np.clip(C[2, 0], -1.0, 1.0))
-    phi = np.arctan2(-C[2, 1], C[2, 2])
-    psi = np.arctan2(-C[1, 0], C[0, 0])
-    return np.array([phi, theta, psi])
+    theta = np.arcsin(np.clip(C[..., 2, 0], -1.0, 1.0))
+    phi = np.arctan2(-C[..., 2, 1], C[..., 2, 2])
+    psi = np.arctan2(-C[..., 1, 0], C[..., 0, 0])
+    return np.stack([phi, theta, psi], axis=-1)
 
 
 def from_euler123(angles: ArrayLike) -> Vec:
@@ -136,6 +137,22 @@ def from_euler123(angles: ArrayLike) -> Vec:
 def to_euler123(sigma: ArrayLike) -> Vec:
     """Euler 1-2-3 angles in radians of an MRP."""
     return dcm_to_euler123(dcm(sigma))
+
+
+def dcm_rows(S: ArrayLike) -> Vec:
+    """dcm(S[k]) for each row k of an (n, 3) array of MRPs: shape (n, 3, 3)."""
+    S = np.asarray(S, dtype=float).reshape(-1, 3)
+    X = np.zeros((S.shape[0], 3, 3))
+    X[:, 0, 1], X[:, 0, 2], X[:, 1, 2] = -S[:, 2], S[:, 1], -S[:, 0]
+    X[:, 1, 0], X[:, 2, 0], X[:, 2, 1] = S[:, 2], -S[:, 1], S[:, 0]
+    ss = (S * S).sum(1)[:, None, None]
+    d = (1.0 + ss) ** 2
+    return np.eye(3) - 4.0 * (1.0 - ss) / d * X + 8.0 / d * (X @ X)
+
+
+def to_euler123_rows(S: ArrayLike) -> Vec:
+    """to_euler123(S[k]) for each row k: Euler 1-2-3 angles [rad], shape (n, 3)."""
+    return dcm_to_euler123(dcm_rows(S))
 
 
 def compose_shortest(a: ArrayLike, b: ArrayLike) -> Vec:
@@ -186,6 +203,18 @@ def rotate(rotvec: ArrayLike, v: ArrayLike) -> Vec:
     return np.array([v1 * c + (k2 * v3 - k3 * v2) * s + k1 * kv,
                      v2 * c + (k3 * v1 - k1 * v3) * s + k2 * kv,
                      v3 * c + (k1 * v2 - k2 * v1) * s + k3 * kv])
+
+
+def rotate_by_rows(rotvecs: ArrayLike, V: ArrayLike) -> Vec:
+    """rotate(rotvecs[k], V[k]) for each row k of (n, 3) arrays (Rodrigues' formula)."""
+    Rv = np.asarray(rotvecs, dtype=float).reshape(-1, 3)
+    V = np.asarray(V, dtype=float).reshape(-1, 3)
+    th = np.sqrt((Rv * Rv).sum(1, keepdims=True))
+    turn = th >= 1e-15
+    k = Rv / np.where(turn, th, 1.0)
+    c, s = np.cos(th), np.sin(th)
+    out = V * c + np.cross(k, V) * s + k * ((k * V).sum(1, keepdims=True) * (1.0 - c))
+    return np.where(turn, out, V)
 
 
 def random_attitude(rng: np.random.Generator) -> Vec:

@@ -4,14 +4,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass, fields
 from pathlib import Path
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .. import metrics, rotations
+from .. import _core, metrics, rotations
 from ..controller import Controller
 from ..equilibria import tension_tracker
+from ..geometry import lever_arm, tm_axis
 from ..metrics import SETTLE_TOL
 from ..scenario import Scenario
 from .plant import Plant
@@ -88,11 +89,28 @@ class SimResult:
 # measurement(k, t, sigma, omega, T) -> (sigma, omega, T) as the controller sees them.
 Measurement = Callable[[int, float, Arr, Arr, Arr], tuple[ArrayLike, ArrayLike, ArrayLike]]
 
+PLANTS = ("cpp", "numpy")
+
+
+def make_plant(ps: Scenario, substeps: int, plant: str = "cpp") -> "_core.Plant | Plant":
+    """The simulated debris of scenario ``ps`` with ``substeps`` RK4 substeps a sample:
+    ``"cpp"`` the C++ plant (``tsr_rt._core.Plant``, the default), ``"numpy"`` the numpy
+    reference (:class:`tsr_rt.sim.plant.Plant`). Both have ``advance(sigma, omega, u, T)`` and
+    ``switches``."""
+    if plant == "numpy":
+        return Plant(ps, substeps)
+    if plant != "cpp":
+        raise ValueError(f"plant must be one of {PLANTS}, got {plant!r}")
+    if not (isinstance(substeps, (int, np.integer)) and substeps >= 1):
+        raise ValueError(f"plant_substeps must be an integer >= 1, got {substeps!r}")
+    return _core.Plant(np.asarray(ps.J, dtype=float), np.asarray(ps.C, dtype=float), float(ps.alpha),
+                       float(ps.beta), float(ps.l0), np.asarray(ps.T, dtype=float), float(ps.dT), int(substeps))
+
 
 def simulate(scenario: Scenario, duration: float = 200.0, sigma0: ArrayLike | None = None,
              omega0: ArrayLike | None = None, *, controller: Controller | None = None,
              plant_substeps: int = 20, plant_scenario: Scenario | None = None,
-             measurement: Measurement | None = None) -> SimResult:
+             measurement: Measurement | None = None, plant: str = "cpp") -> SimResult:
     """Run the closed loop for ``duration`` seconds from sigma0 (default 0: LVLH-aligned) and
     omega0 (default 0), previous control 0. ``controller`` may be any object with
     ``step(sigma, omega[, tension=T]) -> (u, info)`` (e.g. a baseline); default:
@@ -101,20 +119,26 @@ def simulate(scenario: Scenario, duration: float = 200.0, sigma0: ArrayLike | No
     The plant integrates ``plant_scenario`` (default: ``scenario``; give a perturbed one for
     model error: the controller keeps the nominal ``scenario``). Its tension follows
     ``plant_scenario.tension_profile`` (tsr_rt.sim.tension): T(t) is sampled at the start of each
-    plant substep (``plant_substeps`` per sample) and held over that substep.
+    plant substep (``plant_substeps`` per sample) and held over that substep. ``plant``:
+    ``"cpp"`` (default) the C++ plant, ``"numpy"`` the numpy reference (:func:`make_plant`).
 
     Each step the controller gets the measurement: the true sigma, omega and T(t_k), passed
     through ``measurement(k, t_k, sigma, omega, T) -> (sigma, omega, T)`` when given (e.g.
     navigation noise; the plant keeps the truth). The tension is passed as
     ``step(..., tension=T)`` whenever the tension is not the scenario's constant T (a
     profile, a plant scenario or a measurement hook is given); otherwise ``step(sigma, omega)``.
+
+    With a :class:`tsr_rt.Controller`, the C++ plant and no measurement hook, or one that gives
+    its noise as arrays in advance (``noise_arrays(K, T)``, e.g. the Monte Carlo
+    :class:`~tsr_rt.studies.montecarlo.draw.Navigation`), the whole run is one C++ call
+    (``tsr_rt._core.closed_loop``: no Python per sample); otherwise the loop steps from Python.
     """
     s = scenario
     ps = s if plant_scenario is None else plant_scenario
     if not (np.isfinite(duration) and duration > 0):
         raise ValueError(f"duration must be > 0, got {duration}")
     ctrl = controller if controller is not None else Controller(s)
-    plant = Plant(ps, plant_substeps)
+    pl = make_plant(ps, plant_substeps, plant)
     profile = TensionProfile.of(ps)
     feed_tension = not profile.constant or plant_scenario is not None or measurement is not None
     sig = np.zeros(3) if sigma0 is None else np.asarray(sigma0, dtype=float).copy()
@@ -122,22 +146,49 @@ def simulate(scenario: Scenario, duration: float = 200.0, sigma0: ArrayLike | No
     if sig.shape != (3,) or w.shape != (3,) or not (np.all(np.isfinite(sig)) and np.all(np.isfinite(w))):
         raise ValueError("sigma0 and omega0 must be finite arrays of shape (3,)")
     sig = rotations.shortest(sig)
-    seq = s.equilibrium_mrp()
+    K = int(round(duration / s.dT))
+    n = int(plant_substeps)
+    h = s.dT / n
+    # The true tension at every plant substep (None: the plant's constant T) and at each sample.
+    if profile.constant:
+        T_sub, T_k = None, np.tile(np.array(ps.T, dtype=float), (K, 1))
+    else:
+        T_sub = profile.sample((np.arange(K)[:, None] * s.dT + h * np.arange(n)[None, :]).ravel())
+        T_k = T_sub[::n].copy()
+    batch = (isinstance(ctrl, Controller) and isinstance(pl, _core.Plant)
+             and (measurement is None or hasattr(measurement, "noise_arrays")))
+    if batch:
+        rec = _run_batch(ctrl, pl, K, sig, w, T_sub, T_k, feed_tension, measurement)
+    else:
+        rec = _run_per_sample(s, ctrl, pl, K, sig, w, T_sub, T_k, feed_tension, measurement)
+    return _result(s, ps, rec, T_k, pl.switches)
+
+
+def _run_batch(ctrl: Controller, pl: "_core.Plant", K: int, sig: Arr, w: Arr, T_sub: Arr | None, T_k: Arr,
+               feed_tension: bool, measurement: Any) -> dict[str, Arr]:
+    """The whole closed loop in one C++ call; the noise of ``measurement`` drawn in advance."""
+    sn = wn = None
+    Tm = T_k if feed_tension else None
+    if measurement is not None:
+        sn, wn, Tm = measurement.noise_arrays(K, T_k)
+    r = _core.closed_loop(ctrl._c, pl, K, sig, w, T_sub, Tm, sn, wn)
+    if r["samples"] < K:  # as the per-sample path: the controller refuses a non-finite measurement
+        raise ValueError(f"sigma, omega or tension must be finite (measurement at sample {r['samples']} is not)")
+    return r
+
+
+def _run_per_sample(s: Scenario, ctrl: Any, pl: Any, K: int, sig: Arr, w: Arr, T_sub: Arr | None, T_k: Arr,
+                    feed_tension: bool, measurement: Measurement | None) -> dict[str, Arr]:
+    """The closed loop stepped from Python: any controller, any measurement hook, either plant."""
     # A controller without ``sigma_eq`` is recorded with the C++ controller's tension rule.
     tracker = None if hasattr(ctrl, "sigma_eq") else tension_tracker(s)
-    K = int(round(duration / s.dT))
-    n = plant.n
-    h = s.dT / n
-    T_const = np.array(ps.T, dtype=float)
-    rec = {k: [] for k in ("sigma", "omega", "u", "tp", "tf", "st", "it", "cost", "T", "slack", "seq")}
+    n = pl.substeps if hasattr(pl, "substeps") else pl.n
+    keys = ("sigma", "omega", "u", "prepare_time", "feedback_time", "status", "qp_iterations", "cost",
+            "slack", "sigma_eq")
+    rec: dict[str, list[Any]] = {k: [] for k in keys}
     for k in range(K):
         tk = k * s.dT
-        if profile.constant:
-            T_sub = T_const
-            Tk = T_const
-        else:
-            T_sub = profile.sample(tk + h * np.arange(n))
-            Tk = T_sub[0]
+        Tk = T_k[k]
         if measurement is not None:
             sm, wm, Tm = measurement(k, tk, sig.copy(), w.copy(), Tk.copy())
         else:
@@ -149,41 +200,42 @@ def simulate(scenario: Scenario, duration: float = 200.0, sigma0: ArrayLike | No
         eq_k = np.array(ctrl.sigma_eq) if tracker is None else np.array(tracker.update(np.asarray(Tm, float)))
         rec["sigma"].append(sig)
         rec["omega"].append(w)
-        rec["seq"].append(eq_k)
+        rec["sigma_eq"].append(eq_k)
         rec["u"].append(np.array(u, dtype=float))  # a copy: never alias a buffer of the controller
-        rec["T"].append(np.array(Tk))
         rec["slack"].append(bool(getattr(info, "slack", False)))
-        rec["tp"].append(info.prepare_time)
-        rec["tf"].append(info.feedback_time)
-        rec["st"].append(info.status)
-        rec["it"].append(info.qp_iterations)
+        rec["prepare_time"].append(info.prepare_time)
+        rec["feedback_time"].append(info.feedback_time)
+        rec["status"].append(info.status)
+        rec["qp_iterations"].append(info.qp_iterations)
         rec["cost"].append(info.cost)
-        sig, w = plant.advance(sig, w, u, T_sub)
-    sigma = np.array(rec["sigma"]).reshape(-1, 3)
-    U = np.array(rec["u"]).reshape(-1, 4)
-    Tr = np.array(rec["T"]).reshape(-1, 3)
-    seq_t = np.array(rec["seq"]).reshape(-1, 3)
-    # Per-sample derived quantities, vectorised over the run (np.cross per step is slow).
-    sigma_e = rotations.relative_rows(sigma, seq_t)
-    arm = plant.arm0[None, :] + U[:, :1] * plant.axis[None, :]
-    tension_torque = np.cross(arm, rotations.rotate_rows(sigma, Tr))
+        sig, w = pl.advance(sig, w, u, None if T_sub is None else T_sub[k * n:(k + 1) * n])
+    shapes = {"sigma": 3, "omega": 3, "u": 4, "sigma_eq": 3}
+    return {k: (np.array(v, dtype=float).reshape(-1, shapes[k]) if k in shapes else np.array(v))
+            for k, v in rec.items()}
+
+
+def _result(s: Scenario, ps: Scenario, rec: dict[str, Arr], T_k: Arr, switches: int) -> SimResult:
+    """SimResult of a recorded run, with the per-sample derived quantities (vectorised)."""
+    sigma, U, seq_t = rec["sigma"], rec["u"], rec["sigma_eq"]
+    K = sigma.shape[0]
+    arm = lever_arm(ps.C, ps.alpha, ps.beta, ps.l0)[None, :] + U[:, :1] * tm_axis(ps.alpha, ps.beta)[None, :]
     return SimResult(
         t=np.arange(K) * s.dT,
         sigma=sigma,
-        omega=np.array(rec["omega"]).reshape(-1, 3),
-        sigma_e=sigma_e,
-        euler_deg=np.degrees(np.array([rotations.to_euler123(x) for x in sigma])).reshape(-1, 3),
+        omega=rec["omega"],
+        sigma_e=rotations.relative_rows(sigma, seq_t),
+        euler_deg=np.degrees(rotations.to_euler123_rows(sigma)),
         u=U,
-        tension_torque=tension_torque,
-        prepare_time=np.array(rec["tp"]),
-        feedback_time=np.array(rec["tf"]),
-        status=np.array(rec["st"], dtype=int),
-        qp_iterations=np.array(rec["it"], dtype=int),
-        cost=np.array(rec["cost"]),
-        sigma_eq=np.asarray(seq),
+        tension_torque=np.cross(arm, rotations.rotate_rows(sigma, T_k)),
+        prepare_time=np.asarray(rec["prepare_time"], dtype=float),
+        feedback_time=np.asarray(rec["feedback_time"], dtype=float),
+        status=np.asarray(rec["status"], dtype=int),
+        qp_iterations=np.asarray(rec["qp_iterations"], dtype=int),
+        cost=np.asarray(rec["cost"], dtype=float),
+        sigma_eq=np.asarray(s.equilibrium_mrp()),
         dT=float(s.dT),
-        shadow_switches=plant.switches,
-        tension=Tr,
-        slack=np.array(rec["slack"], dtype=bool),
+        shadow_switches=int(switches),
+        tension=T_k,
+        slack=np.asarray(rec["slack"], dtype=bool),
         sigma_eq_t=seq_t,
     )

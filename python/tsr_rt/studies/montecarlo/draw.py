@@ -86,3 +86,21 @@ class Navigation:
             rv = np.radians(rng.normal(0.0, p.tension_noise_deg, 3))
             T = (1.0 + rng.normal(0.0, p.tension_noise_rel)) * rotations.rotate(rv, T)
         return s, w, T
+
+    def noise_arrays(self, K: int, T: np.ndarray) -> tuple[np.ndarray | None, np.ndarray | None, np.ndarray]:
+        """The noise of the next K calls at once, for the batch closed loop: (sigma_noise MRPs
+        (K, 3) or None, omega_noise [rad/s] (K, 3) or None, measured tension [N] (K, 3)) for the
+        true tensions ``T`` (K, 3). The same draws from the same stream as K calls of the hook
+        (each call's normals in its order: sigma, omega, tension direction, tension magnitude)."""
+        p, rng = self.p, self.rng
+        parts = [3 if p.sigma_noise > 0 else 0, 3 if p.omega_noise > 0 else 0,
+                 4 if (p.tension_noise_deg > 0 or p.tension_noise_rel > 0) else 0]
+        z = rng.standard_normal((int(K), sum(parts)))
+        a, b = parts[0], parts[0] + parts[1]
+        sn = p.sigma_noise * z[:, :a] if parts[0] else None
+        wn = p.omega_noise * z[:, a:b] if parts[1] else None
+        T = np.asarray(T, dtype=float)
+        if parts[2]:
+            rv = np.radians(p.tension_noise_deg * z[:, b:b + 3])
+            T = (1.0 + p.tension_noise_rel * z[:, b + 3:b + 4]) * rotations.rotate_by_rows(rv, T)
+        return sn, wn, T

@@ -1,0 +1,52 @@
+// The batch closed loop (closed_loop.hpp).
+#include "tsr_rt/closed_loop.hpp"
+
+#include "tsr_rt/mrp.hpp"
+
+namespace tsr_rt {
+
+namespace {
+
+Vec3 row3(const double* a, int k) noexcept { return Vec3(a[3 * k], a[3 * k + 1], a[3 * k + 2]); }
+
+void put(double* a, int k, const Vec3& v) noexcept {
+  a[3 * k] = v.x();
+  a[3 * k + 1] = v.y();
+  a[3 * k + 2] = v.z();
+}
+
+}  // namespace
+
+int run_closed_loop(Controller& controller, Plant& plant, const ClosedLoopInput& in,
+                    const ClosedLoopRecord& out) noexcept {
+  const int n = plant.params().substeps;
+  Vec3 sigma = in.sigma0, omega = in.omega0;
+  Vec4 u;
+  StepInfo info;
+  for (int k = 0; k < in.samples; ++k) {
+    // The measurement: the truth through the navigation noise.
+    const Vec3 sm = in.sigma_noise ? mrp::shortest(mrp::compose(row3(in.sigma_noise, k), sigma)) : sigma;
+    const Vec3 wm = in.omega_noise ? Vec3(omega + row3(in.omega_noise, k)) : omega;
+    if (!sm.allFinite() || !wm.allFinite()) return k;
+    if (in.measured_tension) {
+      const Vec3 Tm = row3(in.measured_tension, k);
+      if (!Tm.allFinite()) return k;
+      if (Tm != controller.params().T) controller.set_tension(Tm);
+    }
+    controller.step(sm, wm, u, info);
+    put(out.sigma, k, sigma);
+    put(out.omega, k, omega);
+    put(out.sigma_eq, k, controller.sigma_eq());
+    for (int i = 0; i < kNu; ++i) out.u[kNu * k + i] = u(i);
+    out.prepare_time[k] = info.prepare_time;
+    out.feedback_time[k] = info.feedback_time;
+    out.cost[k] = info.cost;
+    out.status[k] = static_cast<int>(info.status);
+    out.qp_iterations[k] = info.qp_iterations;
+    out.slack[k] = info.slack;
+    plant.advance(sigma, omega, u, in.plant_tension ? in.plant_tension + 3 * n * k : nullptr);
+  }
+  return in.samples;
+}
+
+}  // namespace tsr_rt

@@ -18,7 +18,10 @@ Arr = NDArray[np.float64]
 
 @dataclass(frozen=True, slots=True)
 class StepInfo:
-    """What one control step did. Times are seconds, measured in C++ (steady clock)."""
+    """What one control step did. Times are seconds, measured in C++ (steady clock).
+
+    The fields of what :meth:`Controller.step` returns (:class:`tsr_rt._core.StepInfo`, the C++
+    struct itself); this plain record is for other controllers (baselines, test doubles)."""
 
     status: int             # 0 ok; see status_text (C++ tsr_rt::Status)
     status_text: str
@@ -36,13 +39,6 @@ class StepInfo:
     @property
     def ok(self) -> bool:
         return self.status == 0
-
-
-def _meas(name: str, v: ArrayLike) -> Arr:
-    """A measurement 3-vector for the binding, which itself raises ValueError if not finite."""
-    if type(v) is np.ndarray and v.dtype == np.float64 and v.shape == (3,):
-        return v  # fast path: the per-step Python overhead is most of a step's cost
-    return _vec(name, v, 3)
 
 
 def _vec(name: str, v: ArrayLike, n: int) -> Arr:
@@ -74,32 +70,38 @@ class Controller:
             self._c = _core.Controller(to_params(scenario))
         except (ValueError, RuntimeError) as e:  # std::invalid_argument arrives as ValueError
             raise ValueError(str(e)) from None
-        self._tension = np.array(scenario.T, dtype=float)
 
-    def _set_tension(self, tension: ArrayLike | None) -> None:
-        if tension is None:
-            return
-        T = _vec("tension", tension, 3)
-        if not np.array_equal(T, self._tension):
-            self._tension = T.copy()
-            self._c.set_tension(T)
-
+    def _set_tension(self, tension: ArrayLike) -> None:
+        """A tension measurement (LVLH, N): given to the C++ controller when it differs from
+        its current T (C++ compares and checks it is finite)."""
+        try:
+            self._c.measure_tension(tension)
+        except TypeError:
+            self._c.measure_tension(_vec("tension", tension, 3))
 
     def step(self, sigma: ArrayLike, omega: ArrayLike, tension: ArrayLike | None = None
-             ) -> tuple[Arr, StepInfo]:
-        """Feedback on the measurement, then prepare the next sample. Returns (u, info)."""
-        s, w = _meas("sigma", sigma), _meas("omega", omega)
-        self._set_tension(tension)
-        u, t = self._c.step(s, w)
-        return u, StepInfo(*t)
+             ) -> tuple[Arr, "_core.StepInfo"]:
+        """Feedback on the measurement, then prepare the next sample. Returns (u, info): a new
+        array of 4 and the step's :class:`tsr_rt._core.StepInfo` (the fields of
+        :class:`StepInfo`; ``x`` and ``status_text`` are made when read). sigma: MRP LVLH ->
+        body; omega: body rate [rad/s]; tension: measured T, LVLH [N] (None: no new one).
+        Raises ValueError on a malformed or non-finite measurement, naming it."""
+        if tension is not None:
+            self._set_tension(tension)
+        try:  # float64 arrays of shape (3,) go straight through; C++ checks them (finite)
+            return self._c.step(sigma, omega)
+        except TypeError:
+            return self._c.step(_vec("sigma", sigma, 3), _vec("omega", omega, 3))
 
     def feedback(self, sigma: ArrayLike, omega: ArrayLike, tension: ArrayLike | None = None
-                 ) -> tuple[Arr, StepInfo]:
-        """Only the measurement-dependent half: QP on the prepared linearisation."""
-        s, w = _meas("sigma", sigma), _meas("omega", omega)
-        self._set_tension(tension)
-        u, t = self._c.feedback(s, w)
-        return u, StepInfo(*t)
+                 ) -> tuple[Arr, "_core.StepInfo"]:
+        """Only the measurement-dependent half: QP on the prepared linearisation (as step)."""
+        if tension is not None:
+            self._set_tension(tension)
+        try:
+            return self._c.feedback(sigma, omega)
+        except TypeError:
+            return self._c.feedback(_vec("sigma", sigma, 3), _vec("omega", omega, 3))
 
     def prepare(self) -> float:
         """Linearise along the shifted plan for the next feedback; returns its time [s]."""

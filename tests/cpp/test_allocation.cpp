@@ -6,18 +6,23 @@
 // (Eigen's dynamic matrices use malloc, not operator new).
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <cerrno>
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
 #include <limits>
+#include <memory>
 #include <new>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "scenario.hpp"
+#include "tsr_rt/closed_loop.hpp"
+#include "tsr_rt/plant.hpp"
 #include "tsr_rt/qp.hpp"
 
 #if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
@@ -410,6 +415,65 @@ TEST_CASE("Controller real-time path allocates nothing (paper scenario)") {
     CHECK(st.active_set_changes > 0);
     CHECK(st.qp_iter_total > 0);
   }
+}
+
+TEST_CASE("Plant::advance and run_closed_loop allocate nothing (tension per substep, noise, mismatch)") {
+  const Params cfg = paper_config(2);
+  PlantParams pp = plant_params(cfg, 20);
+  pp.J(0, 1) = pp.J(1, 0) = 30.0;  // model mismatch: the plant is not the controller's model
+  pp.C += Vec3(0.02, -0.01, 0.03);
+  const int K = 600;  // 60 s: the TM moves and the thrusters saturate
+  // Every buffer is the caller's, made outside the counted region.
+  std::vector<double> plant_T(static_cast<std::size_t>(K) * 20 * 3), meas_T(K * 3), sn(K * 3), wn(K * 3);
+  for (int i = 0; i < K * 20; ++i) {  // a tension that changes at every substep
+    plant_T[3 * i] = 0.0;
+    plant_T[3 * i + 1] = 75.0 + 5.0 * std::sin(0.01 * i);
+    plant_T[3 * i + 2] = 1.0;
+  }
+  for (int k = 0; k < K; ++k)
+    for (int j = 0; j < 3; ++j) {
+      meas_T[3 * k + j] = plant_T[3 * 20 * k + j];
+      sn[3 * k + j] = 1e-3 * std::sin(1.0 + k + j);
+      wn[3 * k + j] = 1e-4 * std::cos(2.0 + k - j);
+    }
+  std::vector<double> sigma(K * 3), omega(K * 3), u(K * 4), seq(K * 3), tp(K), tf(K), cost(K);
+  std::vector<int> status(K), iters(K);
+  std::unique_ptr<bool[]> slack(new bool[K]);
+  ClosedLoopRecord out;
+  out.sigma = sigma.data();
+  out.omega = omega.data();
+  out.u = u.data();
+  out.sigma_eq = seq.data();
+  out.prepare_time = tp.data();
+  out.feedback_time = tf.data();
+  out.cost = cost.data();
+  out.status = status.data();
+  out.qp_iterations = iters.data();
+  out.slack = slack.get();
+  ClosedLoopInput in;
+  in.samples = K;
+  in.omega0 = Vec3(0.05, -0.03, 0.04);
+  in.plant_tension = plant_T.data();
+  in.measured_tension = meas_T.data();
+  in.sigma_noise = sn.data();
+  in.omega_noise = wn.data();
+  Controller ctrl(cfg);
+  Plant plant(pp);
+  int done = 0;
+  Counts n{};
+  {
+    Counting c;
+    Vec3 s = Vec3::Zero(), w(0.01, 0.0, 0.0);
+    plant.advance(s, w, Vec4(0.1, 1.0, 0.0, 0.0), nullptr, 0.05);
+    plant.advance(s, w, Vec4(0.1, 1.0, 0.0, 0.0), plant_T.data());
+    done = run_closed_loop(ctrl, plant, in, out);
+    n = counts();
+  }
+  CHECK(done == K);
+  CHECK(n.total() == 0);
+  double dl_max = 0.0;
+  for (int k = 0; k < K; ++k) dl_max = std::max(dl_max, u[4 * k]);
+  CHECK(dl_max > 0.0);  // the loop really moved the TM
 }
 
 TEST_CASE("DenseQp factorize/solve allocate nothing") {

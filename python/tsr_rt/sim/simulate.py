@@ -151,7 +151,8 @@ def simulate(scenario: Scenario, duration: float = 200.0, sigma0: ArrayLike | No
     h = s.dT / n
     # The true tension at every plant substep (None: the plant's constant T) and at each sample.
     if profile.constant:
-        T_sub, T_k = None, np.tile(np.array(ps.T, dtype=float), (K, 1))
+        T_sub, T_k = None, np.empty((K, 3))
+        T_k[:] = np.asarray(ps.T, dtype=float)
     else:
         T_sub = profile.sample((np.arange(K)[:, None] * s.dT + h * np.arange(n)[None, :]).ravel())
         T_k = T_sub[::n].copy()

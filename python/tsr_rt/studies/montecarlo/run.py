@@ -8,7 +8,7 @@ import math
 import time
 from concurrent.futures import Executor
 from pathlib import Path
-from typing import Any, Iterator, TextIO
+from typing import Any, Iterator, Sequence, TextIO
 
 import numpy as np
 
@@ -85,6 +85,19 @@ def run_case(base: dict[str, Any], seed: int, index: int, pert: dict[str, Any],
     return out
 
 
+def run_cases(base: dict[str, Any], seed: int, indices: Sequence[int], pert: dict[str, Any],
+              duration: float = DEFAULT_DURATION, plant_substeps: int = DEFAULT_SUBSTEPS) -> list[dict[str, Any]]:
+    """:func:`run_case` for each index: one job of a campaign (fewer, larger jobs for the pool
+    or the cluster to schedule)."""
+    return [run_case(base, seed, i, pert, duration, plant_substeps) for i in indices]
+
+
+def chunk_size(K: int) -> int:
+    """Cases per job: 1 for small campaigns, up to 10 from 1000 cases on (at most K/100, so
+    the progress bar still moves in steps of 1 %)."""
+    return max(1, min(10, int(K) // 100))
+
+
 def run_campaign(base: Scenario, K: int, seed: int = 0, executor: Executor | None = None, *,
                  perturbations: Perturbations | None = None, duration: float = DEFAULT_DURATION,
                  plant_substeps: int = DEFAULT_SUBSTEPS, max_workers: int | None = None,
@@ -96,7 +109,9 @@ def run_campaign(base: Scenario, K: int, seed: int = 0, executor: Executor | Non
     for a Dask cluster. Default: ``max_workers`` local processes (default: all cores; 1: this
     process; :func:`tsr_rt.studies.pool.run_jobs`). ``progress``: a text bar on stderr (or on
     the given stream); False: none. ``engine`` only labels the result. Results do not depend
-    on the executor.
+    on the executor. The cases go out in jobs of :func:`chunk_size` consecutive indices; each
+    case's closed loop runs in C++ (:func:`tsr_rt.simulate`'s batch path, the navigation
+    noise drawn in advance), so a thread pool runs cases in parallel too.
     """
     if not (isinstance(K, (int, np.integer)) and K >= 1):
         raise ValueError(f"K must be a positive integer, got {K!r}")
@@ -111,9 +126,17 @@ def run_campaign(base: Scenario, K: int, seed: int = 0, executor: Executor | Non
         bar = Progress(int(K), None if progress is True else progress, label=f"montecarlo ({label}) ")
     core = _core_id()
     t0 = time.perf_counter()
-    jobs = [(base_d, int(seed), i, pert_d, float(duration), int(plant_substeps)) for i in range(int(K))]
-    cases = run_jobs(run_case, jobs, executor=executor, workers=max_workers,
-                     on_result=(lambda i, r: bar.update(bool(r.get("success")))) if bar else None)
+    c = chunk_size(int(K))
+    jobs = [(base_d, int(seed), list(range(i, min(i + c, int(K)))), pert_d, float(duration), int(plant_substeps))
+            for i in range(0, int(K), c)]
+
+    def one_job_done(_: int, rs: list[dict[str, Any]]) -> None:
+        for r in rs:
+            bar.update(bool(r.get("success")))
+
+    chunks = run_jobs(run_cases, jobs, executor=executor, workers=max_workers,
+                      on_result=one_job_done if bar else None)
+    cases = [r for rs in chunks for r in rs]
     config = {"K": int(K), "seed": int(seed), "duration_s": float(duration), "plant_substeps": int(plant_substeps),
               "perturbations": pert_d, "engine": label, "wall_time_s": time.perf_counter() - t0,
               "workers": max_workers if own else None, "scenario": base_d, "core": core}

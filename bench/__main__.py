@@ -4,7 +4,8 @@ latency (default)  closed loop from Python, N = 2, 5, 10, 20, 50; C++ and Python
 cpp                builds and runs the pure C++ bench (bench/cpp/bench_step.cpp)
 realtime           builds and runs the 10 Hz absolute-clock loop (bench/cpp/realtime.cpp)
 peers              IPOPT, daqp vs DenseQp, acados SQP-RTI (if installed), pair by pair
-all                all of the above; results.json and results.md in --out
+harness            issue 13: simulate 200 s wall, Controller.step overhead, Monte Carlo local and Dask
+all                all of the above but harness; results.json and results.md in --out
 
 See bench/README.md for what every figure means.
 """
@@ -12,6 +13,7 @@ See bench/README.md for what every figure means.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
@@ -94,6 +96,9 @@ def render(res: dict[str, Any]) -> str:
         parts.append("## Pure C++ bench\n\n" + latency.cpp_markdown(res["cpp"]))
     if "realtime" in res:
         parts.append("## Real-time mode\n\n" + latency.realtime_markdown(res["realtime"]))
+    if "harness" in res:
+        from . import harness
+        parts.append("## Closed-loop harness (issue 13)\n\n" + harness.harness_markdown(res["harness"]))
     if "peers" in res:
         parts.append("## Peers\n\n" + peers.peers_markdown(res["peers"]))
     return "\n\n".join(parts) + "\n"
@@ -123,6 +128,15 @@ def main(argv: list[str] | None = None) -> int:
     p_rt.add_argument("--load", type=int, default=1, help="busy threads on the other core(s)")
     p_rt.add_argument("--cpu", type=int, default=0, help="core of the control loop")
     p_rt.add_argument("--N", type=int, default=2)
+    p_h = sub.add_parser("harness", parents=[common], help="simulate wall, step overhead, Monte Carlo at scale")
+    p_h.add_argument("--sim-reps", type=int, default=20, help="timed simulate runs (default 20)")
+    p_h.add_argument("--step-samples", type=int, default=20000, help="timed Controller.step calls")
+    p_h.add_argument("--mc-cases", type=int, default=1000, help="Monte Carlo cases (0: skip; default 1000)")
+    p_h.add_argument("--mc-duration", type=float, default=400.0, help="seconds per case (default 400)")
+    p_h.add_argument("--mc-large", type=int, default=0, help="then this many cases on the local engine (0: skip)")
+    p_h.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="processes / Dask workers")
+    p_h.add_argument("--no-dask", action="store_true", help="skip the Dask run")
+    p_h.add_argument("--dask-address", default=None, help="scheduler of an existing Dask cluster")
     p_peers = sub.add_parser("peers", parents=[common], help="IPOPT, daqp, acados against tsr_rt")
 
     def add_peer_args(p):
@@ -165,6 +179,10 @@ def main(argv: list[str] | None = None) -> int:
         res["realtime"] = latency.run_realtime(args.duration, args.load, args.cpu,
                                                getattr(args, "N", 2), _log)
         exit_code = max(exit_code, 0 if res["realtime"]["exit_code"] == 0 else 1)
+    if cmd == "harness":
+        from . import harness
+        res["harness"] = harness.run_harness(args.sim_reps, args.step_samples, args.mc_cases, args.mc_duration,
+                                             args.workers, not args.no_dask, args.dask_address, args.mc_large, _log)
     if cmd in ("peers", "all"):
         _log("peers ...")
         res["peers"] = peers.run_peers(args.peer_duration, args.peer_cases, args.qp_reps, args.acados_horizons,

@@ -318,3 +318,18 @@ def test_random_attitude_is_uniform_and_shortest():
     assert abs(np.cos(ang).mean() + 0.5) < 0.02
     Rm = np.mean([rot.dcm(s) for s in sig[:5000]], axis=0)
     assert np.abs(Rm).max() < 0.05
+
+
+def test_row_versions_match_the_single_vector_functions() -> None:
+    rng = np.random.default_rng(13)
+    S = np.array([rot.random_attitude(rng) for _ in range(200)])
+    S[0] = 0.0
+    E = rot.to_euler123_rows(S)
+    for k in range(S.shape[0]):
+        np.testing.assert_allclose(E[k], rot.to_euler123(S[k]), rtol=0, atol=1e-12)
+    Rv = rng.normal(0.0, 0.5, (200, 3))
+    Rv[1] = 0.0  # no turn
+    V = rng.normal(0.0, 70.0, (200, 3))
+    out = rot.rotate_by_rows(Rv, V)
+    for k in range(Rv.shape[0]):
+        np.testing.assert_allclose(out[k], rot.rotate(Rv[k], V[k]), rtol=0, atol=1e-12)

@@ -17,6 +17,25 @@ void put(double* a, int k, const Vec3& v) noexcept {
 
 }  // namespace
 
+ClosedLoopStorage::ClosedLoopStorage(int samples) {
+  const auto k = static_cast<std::size_t>(samples > 0 ? samples : 0);
+  sigma.resize(3 * k);
+  omega.resize(3 * k);
+  u.resize(kNu * k);
+  sigma_eq.resize(3 * k);
+  prepare_time.resize(k);
+  feedback_time.resize(k);
+  cost.resize(k);
+  status.resize(k);
+  qp_iterations.resize(k);
+  slack.reset(new bool[k > 0 ? k : 1]);
+}
+
+ClosedLoopRecord ClosedLoopStorage::record() noexcept {
+  return {sigma.data(),        omega.data(), u.data(),      sigma_eq.data(),      prepare_time.data(),
+          feedback_time.data(), cost.data(),  status.data(), qp_iterations.data(), slack.get()};
+}
+
 int run_closed_loop(Controller& controller, Plant& plant, const ClosedLoopInput& in,
                     const ClosedLoopRecord& out) noexcept {
   const int n = plant.params().substeps;

@@ -9,19 +9,6 @@
 
 namespace tsr_rt {
 
-PlantParams plant_params(const Params& params, int substeps) noexcept {
-  PlantParams p;
-  p.J = params.J;
-  p.C = params.C;
-  p.alpha = params.alpha;
-  p.beta = params.beta;
-  p.l0 = params.l0;
-  p.T = params.T;
-  p.dT = params.dT;
-  p.substeps = substeps;
-  return p;
-}
-
 Plant::Plant(const PlantParams& p) : p_(p) {
   if (p.substeps < 1) throw std::invalid_argument("Plant: substeps must be >= 1");
   if (!(std::isfinite(p.dT) && p.dT > 0.0)) throw std::invalid_argument("Plant: dT must be finite and > 0");

@@ -120,13 +120,12 @@ def euler123_to_dcm(angles: ArrayLike) -> Vec:
 
 
 def dcm_to_euler123(R: ArrayLike) -> Vec:
-    """Inverse of euler123_to_dcm, theta in [-pi/2, pi/2]; on a stack (..., 3, 3) of DCMs,
-    angles (..., 3)."""
+    """Inverse of euler123_to_dcm, theta in [-pi/2, pi/2]."""
     C = np.asarray(R, dtype=float)
-    theta = np.arcsin(np.clip(C[..., 2, 0], -1.0, 1.0))
-    phi = np.arctan2(-C[..., 2, 1], C[..., 2, 2])
-    psi = np.arctan2(-C[..., 1, 0], C[..., 0, 0])
-    return np.stack([phi, theta, psi], axis=-1)
+    theta = np.arcsin(np.clip(C[2, 0], -1.0, 1.0))
+    phi = np.arctan2(-C[2, 1], C[2, 2])
+    psi = np.arctan2(-C[1, 0], C[0, 0])
+    return np.array([phi, theta, psi])
 
 
 def from_euler123(angles: ArrayLike) -> Vec:
@@ -139,20 +138,20 @@ def to_euler123(sigma: ArrayLike) -> Vec:
     return dcm_to_euler123(dcm(sigma))
 
 
-def dcm_rows(S: ArrayLike) -> Vec:
-    """dcm(S[k]) for each row k of an (n, 3) array of MRPs: shape (n, 3, 3)."""
-    S = np.asarray(S, dtype=float).reshape(-1, 3)
-    X = np.zeros((S.shape[0], 3, 3))
-    X[:, 0, 1], X[:, 0, 2], X[:, 1, 2] = -S[:, 2], S[:, 1], -S[:, 0]
-    X[:, 1, 0], X[:, 2, 0], X[:, 2, 1] = S[:, 2], -S[:, 1], S[:, 0]
-    ss = (S * S).sum(1)[:, None, None]
-    d = (1.0 + ss) ** 2
-    return np.eye(3) - 4.0 * (1.0 - ss) / d * X + 8.0 / d * (X @ X)
-
-
 def to_euler123_rows(S: ArrayLike) -> Vec:
-    """to_euler123(S[k]) for each row k: Euler 1-2-3 angles [rad], shape (n, 3)."""
-    return dcm_to_euler123(dcm_rows(S))
+    """to_euler123(S[k]) for each row k: Euler 1-2-3 angles [rad], shape (n, 3). Only the five
+    DCM entries the angles need, from R = I - a [s]x + b [s]x^2 with [s]x^2 = s s' - |s|^2 I."""
+    S = np.asarray(S, dtype=float).reshape(-1, 3)
+    s1, s2, s3 = S[:, 0], S[:, 1], S[:, 2]
+    ss = s1 * s1 + s2 * s2 + s3 * s3
+    d = (1.0 + ss) ** 2
+    a, b = 4.0 * (1.0 - ss) / d, 8.0 / d
+    r00 = 1.0 - b * (s2 * s2 + s3 * s3)
+    r10 = -a * s3 + b * s1 * s2
+    r20 = a * s2 + b * s1 * s3
+    r21 = -a * s1 + b * s2 * s3
+    r22 = 1.0 - b * (s1 * s1 + s2 * s2)
+    return np.stack([np.arctan2(-r21, r22), np.arcsin(np.clip(r20, -1.0, 1.0)), np.arctan2(-r10, r00)], axis=1)
 
 
 def compose_shortest(a: ArrayLike, b: ArrayLike) -> Vec:

@@ -419,7 +419,7 @@ TEST_CASE("Controller real-time path allocates nothing (paper scenario)") {
 
 TEST_CASE("Plant::advance and run_closed_loop allocate nothing (tension per substep, noise, mismatch)") {
   const Params cfg = paper_config(2);
-  PlantParams pp = plant_params(cfg, 20);
+  PlantParams pp;  // the paper's debris, 20 substeps
   pp.J(0, 1) = pp.J(1, 0) = 30.0;  // model mismatch: the plant is not the controller's model
   pp.C += Vec3(0.02, -0.01, 0.03);
   const int K = 600;  // 60 s: the TM moves and the thrusters saturate
@@ -436,20 +436,8 @@ TEST_CASE("Plant::advance and run_closed_loop allocate nothing (tension per subs
       sn[3 * k + j] = 1e-3 * std::sin(1.0 + k + j);
       wn[3 * k + j] = 1e-4 * std::cos(2.0 + k - j);
     }
-  std::vector<double> sigma(K * 3), omega(K * 3), u(K * 4), seq(K * 3), tp(K), tf(K), cost(K);
-  std::vector<int> status(K), iters(K);
-  std::unique_ptr<bool[]> slack(new bool[K]);
-  ClosedLoopRecord out;
-  out.sigma = sigma.data();
-  out.omega = omega.data();
-  out.u = u.data();
-  out.sigma_eq = seq.data();
-  out.prepare_time = tp.data();
-  out.feedback_time = tf.data();
-  out.cost = cost.data();
-  out.status = status.data();
-  out.qp_iterations = iters.data();
-  out.slack = slack.get();
+  ClosedLoopStorage store(K);
+  const ClosedLoopRecord out = store.record();
   ClosedLoopInput in;
   in.samples = K;
   in.omega0 = Vec3(0.05, -0.03, 0.04);
@@ -472,7 +460,7 @@ TEST_CASE("Plant::advance and run_closed_loop allocate nothing (tension per subs
   CHECK(done == K);
   CHECK(n.total() == 0);
   double dl_max = 0.0;
-  for (int k = 0; k < K; ++k) dl_max = std::max(dl_max, u[4 * k]);
+  for (int k = 0; k < K; ++k) dl_max = std::max(dl_max, store.u[4 * k]);
   CHECK(dl_max > 0.0);  // the loop really moved the TM
 }
 

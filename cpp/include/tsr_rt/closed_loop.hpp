@@ -3,6 +3,9 @@
 // given (python/tsr_rt/sim/simulate.py); the measurement noise comes in as arrays.
 #pragma once
 
+#include <memory>
+#include <vector>
+
 #include "tsr_rt/controller.hpp"
 #include "tsr_rt/plant.hpp"
 #include "tsr_rt/types.hpp"
@@ -41,6 +44,19 @@ struct ClosedLoopRecord {
   int* status = nullptr;            // K: StepInfo::status
   int* qp_iterations = nullptr;     // K: StepInfo::qp_iterations
   bool* slack = nullptr;            // K: StepInfo::slack
+};
+
+// Arrays for a ClosedLoopRecord of K rows, owned: allocated at construction (and only there).
+class ClosedLoopStorage {
+ public:
+  // samples (in): K >= 0, the rows of every array. Throws std::bad_alloc if memory runs out.
+  explicit ClosedLoopStorage(int samples);
+  // The record pointing into these arrays (valid while this object lives).
+  ClosedLoopRecord record() noexcept;
+
+  std::vector<double> sigma, omega, u, sigma_eq, prepare_time, feedback_time, cost;  // as ClosedLoopRecord
+  std::vector<int> status, qp_iterations;
+  std::unique_ptr<bool[]> slack;  // K (not std::vector<bool>: ClosedLoopRecord needs a bool*)
 };
 
 // Runs the loop: at each sample k the controller steps on the measurement of the true state

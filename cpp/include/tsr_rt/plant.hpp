@@ -9,7 +9,7 @@
 namespace tsr_rt {
 
 // The plant's share of the parameters: what the debris really is (it may differ from the
-// controller's Params: model mismatch).
+// controller's Params: model mismatch). Default: the paper's debris (Params{}).
 struct PlantParams {
   Mat3 J = Params{}.J;            // [kg m^2] inertia about the CoM, body frame (symmetric PD)
   Vec3 C = Params{}.C;            // [m] capture point, body frame
@@ -20,10 +20,6 @@ struct PlantParams {
   double dT = Params{}.dT;        // [s] sample time: the interval advance() integrates
   int substeps = 20;              // RK4 substeps per sample (>= 1)
 };
-
-// params (in): the debris of a parameter set (its J, C, alpha, beta, l0, T, dT), integrated
-// with `substeps` (in, >= 1) RK4 substeps per sample. Returns the PlantParams.
-PlantParams plant_params(const Params& params, int substeps) noexcept;
 
 class Plant {
  public:

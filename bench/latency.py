@@ -1,7 +1,7 @@
 """Latency of the SQP-RTI step: closed loop from Python, the pure C++ bench, the real-time loop.
 
-``run_latency``: the Python :class:`tsr_rt.Controller` drives the independent Python plant
-(:class:`tsr_rt.sim.plant.Plant`, 20 RK4 substeps a sample) from the initial conditions of
+``run_latency``: the Python :class:`tsr_rt.Controller` drives the independent C++ plant
+(:func:`tsr_rt.sim.simulate.make_plant`, 20 RK4 substeps a sample) from the initial conditions of
 ``report.INITIAL_RATES_DEG_S``. Every sample calls ``feedback`` then ``prepare`` (two Python
 calls, the split a flight loop uses) and records
 
@@ -51,7 +51,7 @@ def latency_for_horizon(N: int, steps_per_case: int = 2000, cases: int = 5, budg
     """Closed-loop latency at horizon N. ``budget_s`` (None: no limit) caps the wall time by
     shortening every case, estimated after the first 20 samples; the result says so."""
     import tsr_rt
-    from tsr_rt.sim.plant import Plant
+    from tsr_rt.sim.simulate import make_plant
 
     s = dataclasses.replace(tsr_rt.Scenario.paper(), N=N)
     ctrl = tsr_rt.Controller(s)
@@ -73,7 +73,7 @@ def latency_for_horizon(N: int, steps_per_case: int = 2000, cases: int = 5, budg
     gc.collect()
     for ci, (sig0, w0) in enumerate(ics):
         ctrl.reset()
-        plant = Plant(s)
+        plant = make_plant(s, 20)
         sig, w = sig0.copy(), w0.copy()
         k = 0
         while k < steps:

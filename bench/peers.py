@@ -54,11 +54,11 @@ def tsr_own_run(N: int, sig0, w0, steps: int, qp_reps: int = 0) -> dict[str, Any
     DenseQp and daqp (b)."""
     import tsr_rt
     from tsr_rt import _core
-    from tsr_rt.sim.plant import Plant
+    from tsr_rt.sim.simulate import make_plant
 
     s = _scen(N)
     ctrl = tsr_rt.Controller(s)
-    plant = Plant(s)
+    plant = make_plant(s, 20)
     sig, w = sig0.copy(), w0.copy()
     X, U, t_step = [], [], []
     qp: dict[str, list] = {k: [] for k in ("dense", "daqp", "daqp_internal", "dz_dense_daqp", "dz_dense_ctrl",
@@ -106,11 +106,11 @@ def shadow_run(peer, N: int, sig0, w0, steps: int, peer_times) -> dict[str, Any]
     """``peer`` drives the plant; a tsr_rt Controller of horizon N is stepped on every state.
     ``peer_times(info, wall) -> dict`` extracts the peer's times [s] of one step."""
     import tsr_rt
-    from tsr_rt.sim.plant import Plant
+    from tsr_rt.sim.simulate import make_plant
 
     s = _scen(N)
     shadow = tsr_rt.Controller(s)
-    plant = Plant(s)
+    plant = make_plant(s, 20)
     sig, w = sig0.copy(), w0.copy()
     X, U, du = [], [], []
     rec: dict[str, list] = {}

@@ -74,7 +74,7 @@ def test_c_api_defaults_drive_like_the_cpp_defaults() -> None:
     for _ in range(20):
         u_c, st = c_api.step(sigma, omega)
         u_cpp, info = cpp.step(sigma, omega)
-        assert st == 0 and info[0] == 0
+        assert st == 0 and info.status == 0
         np.testing.assert_array_equal(u_c, u_cpp)
 
 

@@ -135,7 +135,7 @@ class Run:
             u, info = self.ctrl.step(sigma, x[3:])
             u = np.asarray(u)
             assert np.all(np.isfinite(u)) and np.all(u >= self.lo) and np.all(u <= self.hi), (u, info)
-            statuses.append(int(info[0]))
+            statuses.append(int(info.status))
             valid.append(True)
             with np.errstate(all="ignore"):  # a diverging loop may overflow the model
                 x = np.array(_core.step(x, u, self.pvec))

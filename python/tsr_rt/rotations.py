@@ -138,6 +138,22 @@ def to_euler123(sigma: ArrayLike) -> Vec:
     return dcm_to_euler123(dcm(sigma))
 
 
+def to_euler123_rows(S: ArrayLike) -> Vec:
+    """to_euler123(S[k]) for each row k: Euler 1-2-3 angles [rad], shape (n, 3). Only the five
+    DCM entries the angles need, from R = I - a [s]x + b [s]x^2 with [s]x^2 = s s' - |s|^2 I."""
+    S = np.asarray(S, dtype=float).reshape(-1, 3)
+    s1, s2, s3 = S[:, 0], S[:, 1], S[:, 2]
+    ss = s1 * s1 + s2 * s2 + s3 * s3
+    d = (1.0 + ss) ** 2
+    a, b = 4.0 * (1.0 - ss) / d, 8.0 / d
+    r00 = 1.0 - b * (s2 * s2 + s3 * s3)
+    r10 = -a * s3 + b * s1 * s2
+    r20 = a * s2 + b * s1 * s3
+    r21 = -a * s1 + b * s2 * s3
+    r22 = 1.0 - b * (s1 * s1 + s2 * s2)
+    return np.stack([np.arctan2(-r21, r22), np.arcsin(np.clip(r20, -1.0, 1.0)), np.arctan2(-r10, r00)], axis=1)
+
+
 def compose_shortest(a: ArrayLike, b: ArrayLike) -> Vec:
     """shortest(compose(a, b)) on floats."""
     a1, a2, a3 = (float(v) for v in a)
@@ -186,6 +202,18 @@ def rotate(rotvec: ArrayLike, v: ArrayLike) -> Vec:
     return np.array([v1 * c + (k2 * v3 - k3 * v2) * s + k1 * kv,
                      v2 * c + (k3 * v1 - k1 * v3) * s + k2 * kv,
                      v3 * c + (k1 * v2 - k2 * v1) * s + k3 * kv])
+
+
+def rotate_by_rows(rotvecs: ArrayLike, V: ArrayLike) -> Vec:
+    """rotate(rotvecs[k], V[k]) for each row k of (n, 3) arrays (Rodrigues' formula)."""
+    Rv = np.asarray(rotvecs, dtype=float).reshape(-1, 3)
+    V = np.asarray(V, dtype=float).reshape(-1, 3)
+    th = np.sqrt((Rv * Rv).sum(1, keepdims=True))
+    turn = th >= 1e-15
+    k = Rv / np.where(turn, th, 1.0)
+    c, s = np.cos(th), np.sin(th)
+    out = V * c + np.cross(k, V) * s + k * ((k * V).sum(1, keepdims=True) * (1.0 - c))
+    return np.where(turn, out, V)
 
 
 def random_attitude(rng: np.random.Generator) -> Vec:

@@ -8,7 +8,7 @@ import math
 import time
 from concurrent.futures import Executor
 from pathlib import Path
-from typing import Any, Iterator, TextIO
+from typing import Any, Iterator, Sequence, TextIO
 
 import numpy as np
 
@@ -86,6 +86,19 @@ def run_case(base: dict[str, Any], seed: int, index: int, pert: dict[str, Any],
     return out
 
 
+def run_cases(base: dict[str, Any], seed: int, indices: Sequence[int], pert: dict[str, Any],
+              duration: float = DEFAULT_DURATION, plant_substeps: int = DEFAULT_SUBSTEPS) -> list[dict[str, Any]]:
+    """:func:`run_case` for each index: one job of a campaign (fewer, larger jobs for the pool
+    or the cluster to schedule)."""
+    return [run_case(base, seed, i, pert, duration, plant_substeps) for i in indices]
+
+
+def chunk_size(K: int) -> int:
+    """Cases per job: 1 for small campaigns, up to 10 from 1000 cases on (at most K/100, so
+    the progress bar still moves in steps of 1 %)."""
+    return max(1, min(10, int(K) // 100))
+
+
 def run_campaign(base: Scenario, K: int, seed: int = 0, executor: Executor | None = None, *,
                  perturbations: Perturbations | None = None, duration: float = DEFAULT_DURATION,
                  plant_substeps: int = DEFAULT_SUBSTEPS, max_workers: int | None = None,
@@ -97,7 +110,9 @@ def run_campaign(base: Scenario, K: int, seed: int = 0, executor: Executor | Non
     for a Dask cluster. Default: ``max_workers`` local processes (default: all cores; 1: this
     process; :func:`tsr_rt.studies.pool.run_jobs`). ``progress``: a tqdm bar (cases done,
     failures, ETA) on stderr, or on the given stream; False: none. ``engine`` only labels the result. Results do not depend
-    on the executor.
+    on the executor. The cases go out in jobs of :func:`chunk_size` consecutive indices; each
+    case's closed loop runs in C++ (:func:`tsr_rt.simulate`'s batch path, the navigation
+    noise drawn in advance), so a thread pool runs cases in parallel too.
     """
     if not (isinstance(K, (int, np.integer)) and K >= 1):
         raise ValueError(f"K must be a positive integer, got {K!r}")
@@ -111,20 +126,24 @@ def run_campaign(base: Scenario, K: int, seed: int = 0, executor: Executor | Non
     bar = progress_bar(int(K), f"montecarlo ({label})", enabled=bool(progress), unit="case",
                        stream=stream, **({} if stream is None else {"delay": 0.0}))  # a given stream: at once
     failed = 0
-
-    def tick(_i: int, r: dict[str, Any]) -> None:
-        nonlocal failed
-        failed += 0 if r.get("success") else 1
-        bar.set_postfix(failed=failed, refresh=False)
-        bar.update(1)
-
     core = _core_id()
     t0 = time.perf_counter()
-    jobs = [(base_d, int(seed), i, pert_d, float(duration), int(plant_substeps)) for i in range(int(K))]
+    c = chunk_size(int(K))
+    jobs = [(base_d, int(seed), list(range(i, min(i + c, int(K)))), pert_d, float(duration), int(plant_substeps))
+            for i in range(0, int(K), c)]
+
+    def one_job_done(_: int, rs: list[dict[str, Any]]) -> None:
+        nonlocal failed
+        for r in rs:
+            failed += 0 if r.get("success") else 1
+        bar.set_postfix(failed=failed, refresh=False)
+        bar.update(len(rs))
+
     try:
-        cases = run_jobs(run_case, jobs, executor=executor, workers=max_workers, on_result=tick)
+        chunks = run_jobs(run_cases, jobs, executor=executor, workers=max_workers, on_result=one_job_done)
     finally:
         bar.close()
+    cases = [r for rs in chunks for r in rs]
     config = {"K": int(K), "seed": int(seed), "duration_s": float(duration), "plant_substeps": int(plant_substeps),
               "perturbations": pert_d, "engine": label, "wall_time_s": time.perf_counter() - t0,
               "workers": max_workers if own else None, "scenario": base_d, "core": core}

@@ -26,6 +26,7 @@ target_compile_options(tsr_model_c PRIVATE -w)
 add_library(tsr_rt STATIC
   cpp/src/model.cpp
   cpp/src/qp.cpp
+  cpp/src/stagewise_qp.cpp
   cpp/src/controller.cpp
   cpp/src/c_api.cpp
   cpp/src/validate.cpp

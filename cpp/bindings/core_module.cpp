@@ -18,6 +18,7 @@
 #include "tsr_rt/model.hpp"
 #include "tsr_rt/mrp.hpp"
 #include "tsr_rt/qp.hpp"
+#include "tsr_rt/stagewise_qp.hpp"
 #include "tsr_rt/tension_tracker.hpp"
 #include "tsr_rt/tsr_rt.h"
 #include "tsr_rt/validate.hpp"
@@ -154,6 +155,78 @@ PYBIND11_MODULE(_core, mod) {
       }, py::arg("H"), py::arg("g"), py::arg("lb"), py::arg("ub"), py::arg("A"), py::arg("lbA"),
          py::arg("ubA"), py::arg("warm_start") = false, py::arg("max_iter") = 1000,
          "Solve min 1/2 z'Hz + g'z s.t. lb<=z<=ub, lbA<=Az<=ubA. Returns (status, z, y, iterations).");
+  // The stagewise QP (stagewise_qp.hpp), one problem per call: A (N,6,6), B (N,6,4) and the
+  // other per-stage arrays stacked along the first axis (row-major numpy arrays).
+  mod.def("stagewise_qp_solve", [](const RowMat& A, const RowMat& B, const RowMat& Q, const RowMat& QN,
+                                   const RowMat& R, const RowMat& S, const RowMat& q, const RowMat& r,
+                                   const RowMat& lb, const RowMat& ub, const Vec6& x0, const Vec4& p0,
+                                   std::optional<Eigen::VectorXd> lo, std::optional<Eigen::VectorXd> hi,
+                                   std::optional<RowMat> c, int max_iter, double tol) {
+        const int N = static_cast<int>(A.rows() / kNx);
+        auto need = [](bool ok) { if (!ok) throw std::invalid_argument("stagewise_qp_solve: inconsistent sizes"); };
+        need(N >= 1 && A.rows() == N * kNx && A.cols() == kNx && B.rows() == N * kNx && B.cols() == kNu);
+        need(Q.rows() == kNx && Q.cols() == kNx && QN.rows() == kNx && QN.cols() == kNx);
+        need(R.rows() == kNu && R.cols() == kNu && S.rows() == kNu && S.cols() == kNu);
+        need(q.rows() == N + 1 && q.cols() == kNx && r.rows() == N && r.cols() == kNu);
+        need(lb.rows() == N && lb.cols() == kNu && ub.rows() == N && ub.cols() == kNu);
+        need(lo.has_value() == hi.has_value() && (!lo || (lo->size() == N && hi->size() == N)));
+        need(!c || (c->rows() == N && c->cols() == kNx));
+        std::vector<Mat66> Av(N);
+        std::vector<Mat64> Bv(N);
+        std::vector<Vec6> qv(N + 1), cv(N);
+        std::vector<Vec4> rv(N), lbv(N), ubv(N);
+        for (int k = 0; k < N; ++k) {
+          Av[k] = A.block(k * kNx, 0, kNx, kNx);
+          Bv[k] = B.block(k * kNx, 0, kNx, kNu);
+          rv[k] = r.row(k).transpose();
+          lbv[k] = lb.row(k).transpose();
+          ubv[k] = ub.row(k).transpose();
+          if (c) cv[k] = c->row(k).transpose();
+        }
+        for (int k = 0; k <= N; ++k) qv[k] = q.row(k).transpose();
+        StagewiseQpData d;
+        d.N = N;
+        d.A = Av.data();
+        d.B = Bv.data();
+        d.c = c ? cv.data() : nullptr;
+        d.Q = Q;
+        d.QN = QN;
+        d.R = R;
+        d.S = S;
+        d.q = qv.data();
+        d.r = rv.data();
+        d.lb = lbv.data();
+        d.ub = ubv.data();
+        d.lo = lo ? lo->data() : nullptr;
+        d.hi = hi ? hi->data() : nullptr;
+        d.x0 = x0;
+        d.p0 = p0;
+        StagewiseQp s(N);
+        s.settings().max_iter = max_iter;
+        s.settings().tol = tol;
+        const QpStatus st = s.solve(d);
+        RowMat u(N, kNu), x(N + 1, kNx), yb(N, kNu);
+        Eigen::VectorXd yr(N);
+        for (int k = 0; k < N; ++k) {
+          u.row(k) = s.u(k).transpose();
+          yb.row(k) = s.box_multiplier(k).transpose();
+          yr(k) = s.rate_multiplier(k);
+        }
+        for (int k = 0; k <= N; ++k) x.row(k) = s.x(k).transpose();
+        py::dict out;
+        out["status"] = static_cast<int>(st);
+        out["iterations"] = s.iterations();
+        out["u"] = u;
+        out["x"] = x;
+        out["y_box"] = yb;
+        out["y_rate"] = yr;
+        return out;
+      }, py::arg("A"), py::arg("B"), py::arg("Q"), py::arg("QN"), py::arg("R"), py::arg("S"), py::arg("q"),
+         py::arg("r"), py::arg("lb"), py::arg("ub"), py::arg("x0"), py::arg("p0"), py::arg("lo") = py::none(),
+         py::arg("hi") = py::none(), py::arg("c") = py::none(), py::arg("max_iter") = 100,
+         py::arg("tol") = 1e-10,
+         "The stagewise QP of stagewise_qp.hpp (A, B stacked (6N, 6), (6N, 4); q (N+1, 6); r, lb, ub "
+         "(N, 4); lo, hi (N) or None). Returns a dict: status, iterations, u, x, y_box, y_rate.");
   mod.def("qp_status_text", [](int s) { return to_string(static_cast<QpStatus>(s)); });
 
   // --- controller --------------------------------------------------------------------

@@ -1,0 +1,127 @@
+// The stagewise (uncondensed) QP of the controller's OCP, solved by a primal-dual interior
+// point method whose Newton systems are factored by a Riccati recursion: the cost of a solve is
+// linear in the horizon N (HPIPM's approach for ocp_qp; our own code).
+//
+// Problem form (x_k in R^6, u_k in R^4, p_k = u_{k-1} the previous control, p_0 given):
+//     minimise   sum_{k=0}^{N-1} [ 1/2 x_k'Q x_k + q_k'x_k                     (k >= 1 only)
+//                                 + 1/2 (u_k - p_k)'R (u_k - p_k) + 1/2 u_k'S u_k + r_k'u_k ]
+//                + 1/2 x_N'Q_N x_N + q_N'x_N
+//     subject to x_{k+1} = A_k x_k + B_k u_k + c_k,  x_0 given
+//                lb_k <= u_k <= ub_k                       (box; +-inf = none)
+//                lo_k <= u_k[0] - p_k[0] <= hi_k           (the TM rate rows, optional)
+// The Delta-u cost and the rate rows are exact: the previous control p_k is a state of the
+// recursion (value function in [x_k; p_k], 10 states, with the shift p_{k+1} = u_k exploited).
+// R must be positive definite (then the reduced Hessian is, whatever Q, Q_N and S >= 0 are).
+//
+// Why an interior point (measured, bench/README.md "Long horizons"): its iteration count does
+// not grow with N (12-16 Newton steps from N = 2 to 100 on the controller's QPs), each step is
+// one O(N) Riccati factorisation and two O(N) solves; a Riccati-based active set pays a
+// refactorisation per active-set change, and those grow with N (the dense active set needs a
+// median 49, max 272, changes at N = 50). Partial condensing gains nothing here: the stage has
+// 10 states and 4 controls, so blocks of b stages cost (10 + 4b)^3 against b * 14^3.
+//
+// Feasibility is decided exactly before the iterations: the box is separable and the rate rows
+// couple only the u[0] chain, so an interval sweep along that chain proves infeasibility.
+//
+// All memory is laid out by the constructor (heap block of its own, or a caller's Arena);
+// solve() never allocates and never throws.
+#pragma once
+
+#include <cstddef>
+
+#include "tsr_rt/arena.hpp"
+#include "tsr_rt/heap_block.hpp"
+#include "tsr_rt/qp.hpp"
+#include "tsr_rt/span.hpp"
+#include "tsr_rt/types.hpp"
+
+namespace tsr_rt {
+
+using Mat46 = Eigen::Matrix<double, kNu, kNx>;
+
+// One problem, borrowed: every pointer must stay valid during solve().
+struct StagewiseQpData {
+  int N = 0;
+  const Mat66* A = nullptr;   // N
+  const Mat64* B = nullptr;   // N
+  const Vec6* c = nullptr;    // N defects, null for none
+  Mat66 Q = Mat66::Zero();    // weight on x_1..x_{N-1}
+  Mat66 QN = Mat66::Zero();   // weight on x_N
+  Mat44 R = Mat44::Identity();  // weight on u_k - p_k (positive definite)
+  Mat44 S = Mat44::Zero();    // weight on u_k
+  const Vec6* q = nullptr;    // N+1 linear terms on x_0..x_N (q_0 unused), null for none
+  const Vec4* r = nullptr;    // N linear terms on u_k, null for none
+  const Vec4* lb = nullptr;   // N, null for none
+  const Vec4* ub = nullptr;   // N, null for none
+  const double* lo = nullptr;  // N rate-row bounds; both null: no rate rows
+  const double* hi = nullptr;
+  Vec6 x0 = Vec6::Zero();
+  Vec4 p0 = Vec4::Zero();
+};
+
+struct StagewiseQpSettings {
+  int max_iter = 100;    // cap on interior-point (Newton) iterations per solve
+  double tol = 1e-10;    // stop when the scaled stationarity and primal residual are below
+                         // this, and
+  double tol_comp = 1e-14;  // every complementarity product s_i lam_i below this (scaled): a
+                            // constraint inactive by 1e-6 then carries a multiplier < 1e-8
+};
+
+class StagewiseQp {
+ public:
+  static constexpr int kCons = 10;  // per stage: 4 lower, 4 upper, rate lower, rate upper
+
+  StagewiseQp() noexcept = default;
+  // Capacity N_max stages, in a heap block of its own (throws std::bad_alloc).
+  explicit StagewiseQp(int N_max);
+  // The same in `arena` (which must outlive the solver); allocates nothing. A sizing Arena only
+  // counts the bytes (the solver is then not usable).
+  StagewiseQp(int N_max, Arena& arena) noexcept;
+  static std::size_t required_bytes(int N_max) noexcept;
+
+  int N_max() const noexcept { return N_max_; }
+  StagewiseQpSettings& settings() noexcept { return settings_; }
+
+  // Solve d. Returns kOptimal, kIterationLimit (u, x: the last iterate), kInfeasible (proved
+  // before any iteration; u, x untouched), kNumericalFailure (a non-positive-definite Riccati
+  // block or a non-finite iterate) or kInvalidInput (N out of capacity, missing A/B, non-finite
+  // data, NaN bounds).
+  QpStatus solve(const StagewiseQpData& d) noexcept;
+
+  // After solve(): the solution (u: N, x: N+1), interior-point iterations, and multipliers
+  // with the DenseQp sign convention: y > 0 at a lower bound, y < 0 at an upper bound.
+  const Vec4& u(int k) const noexcept { return u_[static_cast<size_t>(k)]; }
+  const Vec6& x(int k) const noexcept { return x_[static_cast<size_t>(k)]; }
+  Vec4 box_multiplier(int k) const noexcept;
+  double rate_multiplier(int k) const noexcept;
+  int iterations() const noexcept { return iter_; }
+  std::size_t buffer_bytes() const noexcept { return buffer_bytes_; }
+
+ private:
+  void layout(Arena& arena) noexcept;
+  bool feasible(const StagewiseQpData& d) const noexcept;
+  void constraint_values(const StagewiseQpData& d) noexcept;  // g_ from u_
+  bool factor(const StagewiseQpData& d) noexcept;              // backward Riccati with weights w_
+  void solve_direction(const StagewiseQpData& d, double sigma_mu, bool corrector) noexcept;
+  double max_step() const noexcept;
+  double stationarity(const StagewiseQpData& d, double& gscale) noexcept;
+
+  int N_max_ = 0;
+  HeapBlock owned_;
+  std::size_t buffer_bytes_ = 0;
+  StagewiseQpSettings settings_;
+  int iter_ = 0;
+  int N_ = 0;
+  bool rows_ = false;
+  Span<Vec4> u_, du_;         // N
+  Span<Vec6> x_, dx_;         // N+1
+  Span<Mat44> L_, Yp_, E_;    // N: Cholesky of the u-block H_uu = M + E, L^-1 H_up, E
+  Span<Mat46> Yx_;            // N: L^-1 H_ux
+  Span<Vec4> l_;              // N: L^-1 times the reduced gradient
+  // Per stage, kCons entries each: constraint values g (>= 0 at a feasible point), slacks s,
+  // multipliers lam, their steps, the affine steps (corrector), the barrier weights, and a mask.
+  Span<double> g_, s_, lam_, ds_, dlam_, ds_aff_, dlam_aff_, w_;
+  Span<char> on_;
+};
+
+}  // namespace tsr_rt

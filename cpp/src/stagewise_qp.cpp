@@ -1,0 +1,438 @@
+#include "tsr_rt/stagewise_qp.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace tsr_rt {
+
+namespace {
+constexpr int kC = StagewiseQp::kCons;
+constexpr int kRateLo = 8, kRateHi = 9;
+
+// Cholesky of a 4x4 symmetric matrix (lower triangle written into L). False unless positive definite.
+bool cholesky4(const Mat44& H, Mat44& L) noexcept {
+  L.setZero();
+  for (int j = 0; j < kNu; ++j) {
+    double d = H(j, j);
+    for (int k = 0; k < j; ++k) d -= L(j, k) * L(j, k);
+    if (!(d > 0.0) || !std::isfinite(d)) return false;
+    const double ljj = std::sqrt(d);
+    L(j, j) = ljj;
+    for (int i = j + 1; i < kNu; ++i) {
+      double v = H(i, j);
+      for (int k = 0; k < j; ++k) v -= L(i, k) * L(j, k);
+      L(i, j) = v / ljj;
+    }
+  }
+  return true;
+}
+
+// Solve L y = b in place (forward substitution); works on every column of b.
+template <class M>
+void lower_solve(const Mat44& L, M& b) noexcept {
+  for (int c = 0; c < b.cols(); ++c)
+    for (int i = 0; i < kNu; ++i) {
+      double v = b(i, c);
+      for (int k = 0; k < i; ++k) v -= L(i, k) * b(k, c);
+      b(i, c) = v / L(i, i);
+    }
+}
+// Solve L' y = b in place (back substitution), one vector.
+void upper_solve_t(const Mat44& L, Vec4& b) noexcept {
+  for (int i = kNu - 1; i >= 0; --i) {
+    double v = b(i);
+    for (int k = i + 1; k < kNu; ++k) v -= L(k, i) * b(k);
+    b(i) = v / L(i, i);
+  }
+}
+
+template <class V>
+bool finite_vec(const V* v, int n) noexcept {
+  if (v == nullptr) return true;
+  for (int i = 0; i < n; ++i)
+    if (!v[i].allFinite()) return false;
+  return true;
+}
+template <class V>
+bool no_nan(const V* v, int n) noexcept {
+  if (v == nullptr) return true;
+  for (int i = 0; i < n; ++i)
+    if (v[i].hasNaN()) return false;
+  return true;
+}
+}  // namespace
+
+StagewiseQp::StagewiseQp(int N_max) : N_max_(std::max(N_max, 1)), owned_(required_bytes(N_max)) {
+  Arena arena = owned_.arena();
+  layout(arena);
+}
+
+StagewiseQp::StagewiseQp(int N_max, Arena& arena) noexcept : N_max_(std::max(N_max, 1)) { layout(arena); }
+
+std::size_t StagewiseQp::required_bytes(int N_max) noexcept {
+  Arena sizing;
+  StagewiseQp probe(N_max, sizing);
+  return sizing.used();
+}
+
+void StagewiseQp::layout(Arena& arena) noexcept {
+  const std::size_t start = arena.used();
+  const size_t N = static_cast<size_t>(N_max_), nc = N * kC;
+  u_ = Span<Vec4>::make(arena, N, Vec4::Zero());
+  du_ = Span<Vec4>::make(arena, N, Vec4::Zero());
+  x_ = Span<Vec6>::make(arena, N + 1, Vec6::Zero());
+  dx_ = Span<Vec6>::make(arena, N + 1, Vec6::Zero());
+  L_ = Span<Mat44>::make(arena, N, Mat44::Zero());
+  Yp_ = Span<Mat44>::make(arena, N, Mat44::Zero());
+  Yx_ = Span<Mat46>::make(arena, N, Mat46::Zero());
+  E_ = Span<Mat44>::make(arena, N, Mat44::Zero());
+  l_ = Span<Vec4>::make(arena, N, Vec4::Zero());
+  g_ = Span<double>::make(arena, nc, 0.0);
+  s_ = Span<double>::make(arena, nc, 0.0);
+  lam_ = Span<double>::make(arena, nc, 0.0);
+  ds_ = Span<double>::make(arena, nc, 0.0);
+  dlam_ = Span<double>::make(arena, nc, 0.0);
+  ds_aff_ = Span<double>::make(arena, nc, 0.0);
+  dlam_aff_ = Span<double>::make(arena, nc, 0.0);
+  w_ = Span<double>::make(arena, nc, 0.0);
+  on_ = Span<char>::make(arena, nc, 0);
+  buffer_bytes_ = arena.used() - start;
+  if (on_.data() == nullptr) N_max_ = 0;  // sizing pass or exhausted arena: no capacity
+}
+
+Vec4 StagewiseQp::box_multiplier(int k) const noexcept {
+  Vec4 y;
+  const size_t b = static_cast<size_t>(k) * kC;
+  for (int j = 0; j < kNu; ++j) y(j) = lam_[b + j] - lam_[b + kNu + j];
+  return y;
+}
+
+double StagewiseQp::rate_multiplier(int k) const noexcept {
+  const size_t b = static_cast<size_t>(k) * kC;
+  return lam_[b + kRateLo] - lam_[b + kRateHi];
+}
+
+// Exact: the box is separable, and the rate rows only chain u_k[0] to u_{k-1}[0].
+bool StagewiseQp::feasible(const StagewiseQpData& d) const noexcept {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  auto slop = [](double a, double b) { return 1e-12 * (1.0 + std::fabs(a) + std::fabs(b)); };
+  for (int k = 0; k < d.N; ++k)
+    for (int j = 0; j < kNu; ++j) {
+      const double lo = d.lb ? d.lb[k](j) : -kInf, hi = d.ub ? d.ub[k](j) : kInf;
+      if (lo > hi + slop(lo, hi)) return false;
+    }
+  if (!rows_) return true;
+  double a = -kInf, b = kInf;  // the reachable interval of u_{k-1}[0]
+  for (int k = 0; k < d.N; ++k) {
+    if (d.lo[k] > d.hi[k] + slop(d.lo[k], d.hi[k])) return false;
+    const double pa = k == 0 ? d.p0(0) : a, pb = k == 0 ? d.p0(0) : b;
+    a = std::max(pa + d.lo[k], d.lb ? d.lb[k](0) : -kInf);
+    b = std::min(pb + d.hi[k], d.ub ? d.ub[k](0) : kInf);
+    if (a > b + slop(a, b)) return false;
+    if (a > b) a = b = 0.5 * (a + b);
+  }
+  return true;
+}
+
+// g_j >= 0 is constraint j of stage k, from the current u_ (p_k = u_{k-1}, p_0 given).
+void StagewiseQp::constraint_values(const StagewiseQpData& d) noexcept {
+  for (int k = 0; k < N_; ++k) {
+    double* g = g_.data() + static_cast<size_t>(k) * kC;
+    const Vec4& u = u_[k];
+    for (int j = 0; j < kNu; ++j) {
+      g[j] = d.lb ? u(j) - d.lb[k](j) : 0.0;
+      g[kNu + j] = d.ub ? d.ub[k](j) - u(j) : 0.0;
+    }
+    if (rows_) {
+      const double inc = u(0) - (k == 0 ? d.p0(0) : u_[k - 1](0));
+      g[kRateLo] = inc - d.lo[k];
+      g[kRateHi] = d.hi[k] - inc;
+    }
+  }
+}
+
+// Backward Riccati recursion of the Newton system, value function in [x_k; p_k]:
+//   V = 1/2 [x;p]' [Pxx Ppx'; Ppx Ppp] [x;p]. The barrier weights w_ enter the u-block
+// (box) and the (u[0], p[0]) pair (rate rows). Stores per stage L (Cholesky of H_uu),
+// Yx = L^-1 H_ux, Yp = L^-1 H_up. x_0 and p_0 are fixed, so stage 0 needs no update of P.
+bool StagewiseQp::factor(const StagewiseQpData& d) noexcept {
+  Mat66 Pxx = d.QN;
+  Mat46 Ppx = Mat46::Zero();
+  Mat44 Ppp = Mat44::Zero();
+  for (int k = N_ - 1; k >= 0; --k) {
+    const Mat66& A = d.A[k];
+    const Mat64& B = d.B[k];
+    const double* w = w_.data() + static_cast<size_t>(k) * kC;
+    // H_uu = M + E with M = R + wr e0 e0' (what couples u to p: H_up = -M, H_pp = M) and
+    // E = S + box weights + [B; I]' P_{k+1} [B; I], both positive semidefinite.
+    const double wr = w[kRateLo] + w[kRateHi];
+    const Mat46 F = B.transpose() * Pxx + Ppx;
+    Mat44& E = E_[k];
+    E = d.S + Ppp;
+    E.noalias() += F * B;
+    E.noalias() += (Ppx * B).transpose();
+    for (int j = 0; j < kNu; ++j) E(j, j) += w[j] + w[kNu + j];
+    Mat44 M = d.R;
+    M(0, 0) += wr;
+    Mat44& L = L_[k];
+    if (!cholesky4(M + E, L)) return false;
+    Mat46& Yx = Yx_[k];
+    Yx.noalias() = F * A;
+    lower_solve(L, Yx);
+    Mat44& Yp = Yp_[k];
+    Yp = -M;
+    lower_solve(L, Yp);
+    if (k == 0) break;
+    const Mat66 PA = Pxx * A;
+    Pxx = d.Q;
+    Pxx.noalias() += A.transpose() * PA;
+    Pxx.noalias() -= Yx.transpose() * Yx;
+    Ppx.noalias() = -Yp.transpose() * Yx;
+    // P_pp = M - M H_uu^-1 M = M H_uu^-1 E: no cancellation when a rate row's weight is large.
+    Mat44 Z = E;
+    lower_solve(L, Z);
+    const Mat44 P = -Yp.transpose() * Z;
+    Ppp = 0.5 * (P + P.transpose());
+  }
+  return true;
+}
+
+// Newton direction for the current iterate: the Riccati factor of factor(), a backward pass
+// for the gradient and a forward pass. sigma_mu: the centring target; corrector: add Mehrotra's
+// second-order term ds_aff .* dlam_aff. Writes du_, dx_, ds_, dlam_.
+void StagewiseQp::solve_direction(const StagewiseQpData& d, double sigma_mu, bool corrector) noexcept {
+  // t_j: what constraint j adds to the gradient along its normal a_j.
+  auto t = [&](size_t i) {
+    if (!on_[i]) return 0.0;
+    const double rp = g_[i] - s_[i];
+    const double corr = corrector ? ds_aff_[i] * dlam_aff_[i] : 0.0;
+    return w_[i] * rp + (corr - sigma_mu) / s_[i];
+  };
+  Vec6 vx = d.QN * x_[N_];
+  if (d.q) vx += d.q[N_];
+  Vec4 vp = Vec4::Zero();
+  for (int k = N_ - 1; k >= 0; --k) {
+    const size_t b = static_cast<size_t>(k) * kC;
+    const Vec4& u = u_[k];
+    const Vec4 p = k == 0 ? d.p0 : u_[k - 1];
+    // The u-gradient is h - gp, with gp the p-gradient (the part M couples: R (u - p) and the
+    // rate rows) and h the rest; kept apart so that no large rate term cancels.
+    Vec4 gp = -(d.R * (u - p));
+    gp(0) -= t(b + kRateLo) - t(b + kRateHi);
+    Vec4 h = d.S * u + vp;
+    if (d.r) h += d.r[k];
+    for (int j = 0; j < kNu; ++j) h(j) += t(b + j) - t(b + kNu + j);
+    h.noalias() += d.B[k].transpose() * vx;
+    Vec4& l = l_[k];
+    l = h - gp;
+    lower_solve(L_[k], l);
+    if (k == 0) break;
+    Vec6 gx = d.Q * x_[k];
+    if (d.q) gx += d.q[k];
+    gx.noalias() += d.A[k].transpose() * vx;
+    gx.noalias() -= Yx_[k].transpose() * l;
+    vx = gx;
+    // v_p = gp - M H_uu^-1 (h - gp) = E H_uu^-1 gp - M H_uu^-1 h (no cancellation either).
+    Vec4 a = gp, c = h;
+    lower_solve(L_[k], a);
+    upper_solve_t(L_[k], a);
+    lower_solve(L_[k], c);
+    vp.noalias() = E_[k] * a;
+    vp.noalias() -= Yp_[k].transpose() * c;
+  }
+  dx_[0].setZero();
+  Vec4 dp = Vec4::Zero();
+  for (int k = 0; k < N_; ++k) {
+    Vec4 v = l_[k];
+    v.noalias() += Yx_[k] * dx_[k];
+    v.noalias() += Yp_[k] * dp;
+    upper_solve_t(L_[k], v);
+    du_[k] = -v;
+    dx_[k + 1].noalias() = d.A[k] * dx_[k];
+    dx_[k + 1].noalias() += d.B[k] * du_[k];
+    dp = du_[k];
+  }
+  for (int k = 0; k < N_; ++k) {
+    const size_t b = static_cast<size_t>(k) * kC;
+    const Vec4& du = du_[k];
+    const double dinc = du(0) - (k == 0 ? 0.0 : du_[k - 1](0));
+    for (int j = 0; j < kC; ++j) {
+      const size_t i = b + j;
+      if (!on_[i]) continue;
+      const double a_dz = j < kNu ? du(j) : j < 2 * kNu ? -du(j - kNu) : j == kRateLo ? dinc : -dinc;
+      ds_[i] = a_dz + g_[i] - s_[i];
+      const double corr = corrector ? ds_aff_[i] * dlam_aff_[i] : 0.0;
+      dlam_[i] = -(s_[i] * lam_[i] - sigma_mu + corr + lam_[i] * ds_[i]) / s_[i];
+    }
+  }
+}
+
+double StagewiseQp::max_step() const noexcept {
+  double a = 1.0;
+  const size_t nc = static_cast<size_t>(N_) * kC;
+  for (size_t i = 0; i < nc; ++i) {
+    if (!on_[i]) continue;
+    if (ds_[i] < 0.0) a = std::min(a, -s_[i] / ds_[i]);
+    if (dlam_[i] < 0.0) a = std::min(a, -lam_[i] / dlam_[i]);
+  }
+  return a;
+}
+
+// Largest |gradient of the Lagrangian| over the controls, by the adjoint of the dynamics;
+// relative to 1 + the largest |gradient of the objective|.
+double StagewiseQp::stationarity(const StagewiseQpData& d, double& gscale) noexcept {
+  Vec6 pi = d.QN * x_[N_];
+  if (d.q) pi += d.q[N_];
+  Vec6 pi_obj = pi;
+  double res = 0.0, scale = 0.0;
+  Vec4 gp_next = Vec4::Zero(), gp_next_obj = Vec4::Zero();
+  for (int k = N_ - 1; k >= 0; --k) {
+    const size_t b = static_cast<size_t>(k) * kC;
+    const Vec4& u = u_[k];
+    const Vec4 p = k == 0 ? d.p0 : u_[k - 1];
+    const Vec4 Rinc = d.R * (u - p);
+    Vec4 gobj = Rinc + d.S * u + gp_next_obj;
+    if (d.r) gobj += d.r[k];
+    gobj.noalias() += d.B[k].transpose() * pi_obj;
+    Vec4 gu = Rinc + d.S * u + gp_next;
+    if (d.r) gu += d.r[k];
+    gu.noalias() += d.B[k].transpose() * pi;
+    Vec4 gp = -Rinc;
+    for (int j = 0; j < kNu; ++j) gu(j) -= lam_[b + j] - lam_[b + kNu + j];
+    if (rows_) {
+      const double yr = lam_[b + kRateLo] - lam_[b + kRateHi];
+      gu(0) -= yr;
+      gp(0) += yr;
+    }
+    res = std::max(res, gu.cwiseAbs().maxCoeff());
+    scale = std::max(scale, gobj.cwiseAbs().maxCoeff());
+    gp_next = gp;
+    gp_next_obj = -Rinc;
+    if (k == 0) break;
+    Vec6 gx = d.Q * x_[k];
+    if (d.q) gx += d.q[k];
+    const Vec6 gx_obj = gx;
+    gx.noalias() += d.A[k].transpose() * pi;
+    pi = gx;
+    Vec6 go = gx_obj;
+    go.noalias() += d.A[k].transpose() * pi_obj;
+    pi_obj = go;
+  }
+  gscale = scale;
+  return res / (1.0 + scale);
+}
+
+QpStatus StagewiseQp::solve(const StagewiseQpData& d) noexcept {
+  iter_ = 0;
+  const int N = d.N;
+  if (N < 1 || N > N_max_ || d.A == nullptr || d.B == nullptr) return QpStatus::kInvalidInput;
+  if (!finite_vec(d.A, N) || !finite_vec(d.B, N) || !finite_vec(d.c, N) || !finite_vec(d.q, N + 1) ||
+      !finite_vec(d.r, N) || !no_nan(d.lb, N) || !no_nan(d.ub, N) || !d.Q.allFinite() || !d.QN.allFinite() ||
+      !d.R.allFinite() || !d.S.allFinite() || !d.x0.allFinite() || !d.p0.allFinite())
+    return QpStatus::kInvalidInput;
+  rows_ = d.lo != nullptr && d.hi != nullptr;
+  if (rows_)
+    for (int k = 0; k < N; ++k)
+      if (std::isnan(d.lo[k]) || std::isnan(d.hi[k])) return QpStatus::kInvalidInput;
+  N_ = N;
+  if (!feasible(d)) return QpStatus::kInfeasible;
+
+  // Start: u inside its box where it can be, x simulated, slacks at least a fraction of each
+  // constraint's width (the rate rows are narrow), multipliers 1.
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  x_[0] = d.x0;
+  for (int k = 0; k < N; ++k) {
+    Vec4 u = Vec4::Zero();
+    for (int j = 0; j < kNu; ++j) {
+      const double lo = d.lb ? d.lb[k](j) : -kInf, hi = d.ub ? d.ub[k](j) : kInf;
+      if (std::isfinite(lo) && std::isfinite(hi)) u(j) = std::min(std::max(0.0, lo + 0.1 * (hi - lo)), hi - 0.1 * (hi - lo));
+      else u(j) = std::min(std::max(0.0, lo), hi);
+    }
+    u_[k] = u;
+    x_[k + 1].noalias() = d.A[k] * x_[k];
+    x_[k + 1].noalias() += d.B[k] * u;
+    if (d.c) x_[k + 1] += d.c[k];
+  }
+  constraint_values(d);
+  int m = 0;
+  double bscale = 0.0;
+  for (int k = 0; k < N; ++k) {
+    const size_t b = static_cast<size_t>(k) * kC;
+    for (int j = 0; j < kC; ++j) {
+      const size_t i = b + j;
+      double lo, hi;
+      if (j < 2 * kNu) {
+        const int c = j % kNu;
+        lo = d.lb ? d.lb[k](c) : -kInf;
+        hi = d.ub ? d.ub[k](c) : kInf;
+      } else {
+        lo = rows_ ? d.lo[k] : -kInf;
+        hi = rows_ ? d.hi[k] : kInf;
+      }
+      const bool lower = j < kNu || j == kRateLo;
+      const double bound = lower ? lo : hi;
+      on_[i] = std::isfinite(bound) ? 1 : 0;
+      if (!on_[i]) {
+        s_[i] = 1.0;
+        lam_[i] = 0.0;
+        w_[i] = 0.0;
+        continue;
+      }
+      ++m;
+      bscale = std::max(bscale, std::fabs(bound));
+      const double width = hi - lo;  // +inf when the other side is open
+      const double floor = std::isfinite(width) ? std::max(0.25 * width, 1e-8) : 1.0;
+      s_[i] = std::max(g_[i], floor);
+      lam_[i] = 1.0;
+    }
+  }
+  const double tol = settings_.tol;
+  for (;;) {
+    double mu = 0.0, rp = 0.0, comp = 0.0;
+    const size_t nc = static_cast<size_t>(N) * kC;
+    for (size_t i = 0; i < nc; ++i) {
+      if (!on_[i]) continue;
+      mu += s_[i] * lam_[i];
+      comp = std::max(comp, s_[i] * lam_[i]);
+      rp = std::max(rp, std::fabs(g_[i] - s_[i]));
+    }
+    mu = m > 0 ? mu / m : 0.0;
+    double gscale = 0.0;
+    const double st = stationarity(d, gscale);
+    if (!std::isfinite(st) || !std::isfinite(mu)) return QpStatus::kNumericalFailure;
+    // Every product s_i lam_i small, not only their mean: a constraint that is clearly
+    // inactive then carries no multiplier, and the point is the solution, not near it.
+    if (st <= tol && rp <= tol * (1.0 + bscale) && comp <= settings_.tol_comp * (1.0 + gscale)) return QpStatus::kOptimal;
+    if (iter_ >= settings_.max_iter) return QpStatus::kIterationLimit;
+    ++iter_;
+    for (size_t i = 0; i < nc; ++i) w_[i] = on_[i] ? lam_[i] / s_[i] : 0.0;
+    if (!factor(d)) return QpStatus::kNumericalFailure;
+    // Predictor (affine scaling), then Mehrotra's centring and second-order corrector.
+    solve_direction(d, 0.0, false);
+    const double a_aff = max_step();
+    double mu_aff = 0.0;
+    for (size_t i = 0; i < nc; ++i) {
+      ds_aff_[i] = ds_[i];
+      dlam_aff_[i] = dlam_[i];
+      if (on_[i]) mu_aff += (s_[i] + a_aff * ds_[i]) * (lam_[i] + a_aff * dlam_[i]);
+    }
+    mu_aff = m > 0 ? mu_aff / m : 0.0;
+    const double ratio = mu > 0.0 ? mu_aff / mu : 0.0;
+    const double sigma = std::min(1.0, ratio * ratio * ratio);
+    if (m > 0) solve_direction(d, sigma * mu, true);
+    const double a = m > 0 ? std::min(1.0, 0.995 * max_step()) : 1.0;
+    for (int k = 0; k < N; ++k) {
+      u_[k] += a * du_[k];
+      x_[k + 1] += a * dx_[k + 1];
+    }
+    for (size_t i = 0; i < nc; ++i) {
+      if (!on_[i]) continue;
+      s_[i] += a * ds_[i];
+      lam_[i] += a * dlam_[i];
+    }
+    constraint_values(d);
+  }
+}
+
+}  // namespace tsr_rt

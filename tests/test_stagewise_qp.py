@@ -1,0 +1,235 @@
+"""The stagewise QP (interior point with Riccati, cpp/src/stagewise_qp.cpp) against daqp.
+
+Each random stagewise problem is also condensed here, in numpy, into a dense QP over the
+stacked controls (the same objective, the box and the rate rows as general rows); daqp solves
+that one. The stagewise solution must match daqp's and satisfy the condensed problem's KKT
+conditions with the stagewise solver's own multipliers, to 1e-9 (and u agree to 1e-6).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+daqp = pytest.importorskip("daqp")
+core = pytest.importorskip("tsr_rt._core")
+
+from test_qp import Qp, kkt_errors  # noqa: E402  (tests/ is on the path)
+
+TOL = 1e-9
+INF = np.inf
+NX, NU = 6, 4
+OPTIMAL, ITER_LIMIT, INFEASIBLE, NUMERICAL = 0, 1, 2, 3
+
+
+class Stagewise:
+    """One stagewise problem (stagewise_qp.hpp's form) and its condensed dense twin."""
+
+    def __init__(self, A, B, c, Q, QN, R, S, q, r, lb, ub, lo, hi, x0, p0):
+        self.__dict__.update(A=A, B=B, c=c, Q=Q, QN=QN, R=R, S=S, q=q, r=r, lb=lb, ub=ub,
+                             lo=lo, hi=hi, x0=x0, p0=p0)
+        self.N = len(A)
+
+    def solve(self, **kw):
+        return core.stagewise_qp_solve(
+            np.vstack(self.A), np.vstack(self.B), self.Q, self.QN, self.R, self.S, self.q, self.r,
+            self.lb, self.ub, self.x0, self.p0, lo=self.lo, hi=self.hi, c=self.c, **kw)
+
+    def condensed(self) -> Qp:
+        """x = x_free + G u; cost in u alone (constants dropped)."""
+        N, n = self.N, NU * self.N
+        xf = [self.x0]
+        G = [np.zeros((NX, n))]
+        for k in range(N):
+            ck = self.c[k] if self.c is not None else 0.0
+            xf.append(self.A[k] @ xf[k] + ck)
+            Gk = self.A[k] @ G[k]
+            Gk[:, NU * k:NU * (k + 1)] += self.B[k]
+            G.append(Gk)
+        H = np.zeros((n, n))
+        g = np.zeros(n)
+        for k in range(1, N + 1):
+            W = self.QN if k == N else self.Q
+            H += G[k].T @ W @ G[k]
+            g += G[k].T @ (W @ xf[k] + self.q[k])
+        # increments: D u - e, e = [p0, 0, ...]; cost 1/2 (Du - e)' R (Du - e) per block
+        D = np.eye(n) - np.eye(n, k=-NU)
+        Rb = np.kron(np.eye(N), self.R)
+        e = np.zeros(n)
+        e[:NU] = self.p0
+        H += D.T @ Rb @ D + np.kron(np.eye(N), self.S)
+        g += -D.T @ Rb @ e + self.r.reshape(-1)
+        if self.lo is not None:
+            Ar = np.zeros((N, n))
+            for k in range(N):
+                Ar[k, NU * k] = 1.0
+                if k > 0:
+                    Ar[k, NU * (k - 1)] = -1.0
+            lbA = self.lo.copy()
+            ubA = self.hi.copy()
+            lbA[0] += self.p0[0]
+            ubA[0] += self.p0[0]
+        else:
+            Ar, lbA, ubA = np.zeros((0, n)), np.zeros(0), np.zeros(0)
+        return Qp(0.5 * (H + H.T), g, self.lb.reshape(-1), self.ub.reshape(-1), Ar, lbA, ubA)
+
+
+def random_problem(rng, N, rows=True, defects=True, tight=1.0):
+    """Stable-ish random dynamics, PSD state weights, PD R; bounds that bind (tight scales
+    them down) and rate rows around a feasible sequence."""
+    A = []
+    for _ in range(N):
+        Ak = np.eye(NX) + 0.1 * rng.standard_normal((NX, NX))
+        A.append(Ak / max(1.0, np.max(np.abs(np.linalg.eigvals(Ak)))) * 1.02)  # spectral radius <= 1.02
+    B = [0.3 * rng.standard_normal((NX, NU)) for _ in range(N)]
+    c = [0.05 * rng.standard_normal(NX) for _ in range(N)] if defects else None
+    M = rng.standard_normal((NX, NX))
+    Q = M @ M.T / NX * rng.uniform(0.1, 3.0)
+    Q[:, 0] = Q[0, :] = 0.0  # a singular (PSD only) state weight
+    QN = 2.0 * Q + np.eye(NX)
+    Mr = rng.standard_normal((NU, NU))
+    R = Mr @ Mr.T / NU + 0.05 * np.eye(NU)
+    S = np.diag(rng.uniform(0.0, 1.0, NU)) * (rng.random() < 0.5)
+    q = rng.standard_normal((N + 1, NX))
+    r = rng.standard_normal((N, NU))
+    lb = -tight * rng.uniform(0.05, 1.0, (N, NU))
+    ub = tight * rng.uniform(0.05, 1.0, (N, NU))
+    lb[rng.random((N, NU)) < 0.1] = -INF
+    ub[rng.random((N, NU)) < 0.1] = INF
+    x0 = rng.standard_normal(NX)
+    p0 = np.clip(rng.standard_normal(NU) * 0.1, np.where(np.isfinite(lb[0]), lb[0], -1),
+                 np.where(np.isfinite(ub[0]), ub[0], 1))
+    p0[0] = 0.0  # u[0] = 0 throughout is feasible: every box holds 0
+    lo = hi = None
+    if rows:
+        step = rng.uniform(0.02, 0.3, N) * tight
+        lo, hi = -step, step
+    return Stagewise(A, B, c, Q, QN, R, S, q, r, lb, ub, lo, hi, x0, p0)
+
+
+def check(p: Stagewise, label, failures):
+    res = p.solve()
+    dense = p.condensed()
+    flag, z_ref = dense.daqp()
+    assert flag == 1, f"{label}: daqp exitflag {flag}"
+    assert res["status"] == OPTIMAL, f"{label}: status {res['status']} after {res['iterations']} it."
+    z = res["u"].reshape(-1)
+    y = np.concatenate([res["y_box"].reshape(-1), res["y_rate"] if p.lo is not None else []])
+    k = kkt_errors(dense, z, y)
+    err = np.max(np.abs(z - z_ref)) / max(1.0, np.max(np.abs(z_ref)))
+    # KKT to 1e-9 with the solver's own multipliers; the controls agree with daqp's to 1e-6
+    # (an interior point stops at its tolerance, and on a flat direction of the objective a
+    # KKT residual of 1e-10 leaves the point itself less determined)
+    if max(k.values()) > TOL or err > 1e-6:
+        failures.append(f"{label}: |u - u_daqp| = {err:.2e}, kkt {k}")
+    # x is the simulated trajectory of u (the dynamics hold exactly)
+    x = [p.x0]
+    for j in range(p.N):
+        x.append(p.A[j] @ x[j] + p.B[j] @ res["u"][j] + (p.c[j] if p.c is not None else 0.0))
+    assert np.max(np.abs(np.array(x) - res["x"])) <= 1e-9 * max(1.0, np.max(np.abs(x)))
+    return res, k
+
+
+@pytest.mark.parametrize("rows", [True, False])
+def test_random_stagewise_against_daqp(rows):
+    rng = np.random.default_rng(12 + rows)
+    failures, active, its = [], 0, []
+    for case in range(60):
+        N = int(rng.choice([1, 2, 5, 10, 30, 60]))
+        p = random_problem(rng, N, rows=rows, defects=case % 2 == 0, tight=rng.choice([0.1, 0.5, 2.0]))
+        res, _ = check(p, f"case {case} N={N}", failures)
+        its.append(res["iterations"])
+        yb = np.abs(res["y_box"]) > 1e-6
+        active += int(yb.any())
+        if rows:
+            active += int((np.abs(res["y_rate"]) > 1e-6).any())
+    assert not failures, "\n".join(failures)
+    assert active >= 40, f"too few problems with active constraints ({active}): the test would be weak"
+    # the iteration count does not grow with N (the point of the method)
+    assert max(its) <= 40, its
+
+
+def test_all_bounds_active():
+    """Every control sits at a bound: a gradient that pushes each component out of its box."""
+    rng = np.random.default_rng(3)
+    p = random_problem(rng, 8, rows=False, defects=False)
+    p.Q = np.zeros((NX, NX))
+    p.QN = np.zeros((NX, NX))
+    p.q[:] = 0.0
+    p.r = 1e3 * np.sign(rng.standard_normal((8, NU)))
+    p.lb[:] = -0.5
+    p.ub[:] = 0.5
+    failures = []
+    res, _ = check(p, "all active", failures)
+    assert not failures, failures
+    expected = np.where(p.r > 0, -0.5, 0.5)
+    assert np.max(np.abs(res["u"] - expected)) <= 1e-10
+    assert np.all(np.abs(res["y_box"]) > 1.0)
+
+
+def test_equal_bounds():
+    """lb == ub on some components (a fixed control): an empty interior is handled."""
+    rng = np.random.default_rng(4)
+    p = random_problem(rng, 6, rows=True, defects=True)
+    p.lb[:, 2] = p.ub[:, 2] = 0.1
+    failures = []
+    res, _ = check(p, "equal bounds", failures)
+    assert not failures, failures
+    assert np.max(np.abs(res["u"][:, 2] - 0.1)) <= 1e-9
+
+
+def test_degenerate_hessian_direction():
+    """Q = Q_N = 0 and S = 0, R almost singular (1e-8 in one direction), no bounds on that
+    direction: the reduced Hessian is barely definite, the solution still exact."""
+    rng = np.random.default_rng(5)
+    p = random_problem(rng, 10, rows=True, defects=False)
+    p.Q = np.zeros((NX, NX))
+    p.QN = np.zeros((NX, NX))
+    V, _ = np.linalg.qr(rng.standard_normal((NU, NU)))
+    p.R = V @ np.diag([1.0, 1.0, 1.0, 1e-8]) @ V.T
+    p.S = np.zeros((NU, NU))
+    p.r = 1e-9 * rng.standard_normal((10, NU))
+    failures = []
+    check(p, "degenerate", failures)
+    assert not failures, failures
+
+
+def test_infeasible_rate_rows():
+    """The rate rows cannot reach the box: u_2[0] must be >= 1 but u[0] starts at 0 and moves
+    at most 0.1 a stage: proved infeasible before any iteration."""
+    rng = np.random.default_rng(6)
+    p = random_problem(rng, 3, rows=True)
+    p.p0[:] = 0.0
+    p.lb[:, 0] = 0.0
+    p.lb[2, 0] = 1.0
+    p.ub[:, 0] = 2.0
+    p.lo[:] = -0.1
+    p.hi[:] = 0.1
+    res = p.solve()
+    assert res["status"] == INFEASIBLE and res["iterations"] == 0
+    flag, _ = p.condensed().daqp(expect_feasible=False)
+    assert flag < 0  # daqp agrees
+    # one more stage of reach makes it feasible: then it solves
+    p.hi[:] = 0.5
+    assert p.solve()["status"] == OPTIMAL
+    # lo > hi on one row, and a crossed box
+    p.lo[1], p.hi[1] = 0.2, 0.1
+    assert p.solve()["status"] == INFEASIBLE
+    p = random_problem(rng, 3, rows=False)
+    p.lb[1, 3], p.ub[1, 3] = 1.0, 0.5
+    assert p.solve()["status"] == INFEASIBLE
+
+
+def test_iteration_cap_and_bad_input():
+    rng = np.random.default_rng(7)
+    p = random_problem(rng, 20, rows=True, tight=0.1)
+    res = p.solve(max_iter=2)
+    assert res["status"] == ITER_LIMIT and res["iterations"] == 2
+    p.q[3, 1] = np.nan
+    assert p.solve()["status"] == 4
+    p = random_problem(rng, 5, rows=False)
+    p.R = -np.eye(NU)  # not positive definite: the Riccati block fails
+    p.S = np.zeros((NU, NU))
+    p.Q = np.zeros((NX, NX))
+    p.QN = np.zeros((NX, NX))
+    assert p.solve()["status"] == NUMERICAL

@@ -279,7 +279,9 @@ PYBIND11_MODULE(_core, mod) {
         for (int k = 0; k < c.params().N; ++k) P.row(k) = c.plan(k).transpose();
         return P;
       })
+      .def_property_readonly("qp_path", &Controller::qp_path, "1 dense condensed, 2 stagewise")
       .def("last_qp", [](const Controller& c) {
+        if (c.qp_path() != 1) throw std::runtime_error("last_qp: the condensed QP exists on the dense path only (qp_path = 1)");
         const int n = c.qp_size();
         using V = Eigen::VectorXd;
         return py::make_tuple(Eigen::MatrixXd(Eigen::Map<const Eigen::MatrixXd>(c.qp_hessian(), n, n)),

@@ -3,13 +3,15 @@
 #define TSR_RT_PARAMS_H
 
 /* Compiled limits (tsr_rt.schema in Python, tsr_rt::k* in C++). */
-#define TSR_RT_MAX_HORIZON 50
+#define TSR_RT_MAX_HORIZON 100
 #define TSR_RT_MAX_SUBSTEPS 1000
 #define TSR_RT_SIGMA_EQ_RESIDUAL_TOL 0.001
 #define TSR_RT_SYMMETRY_TOL 1e-12
+#define TSR_RT_STAGEWISE_FROM_N 8
+#define TSR_RT_STAGEWISE_MAX_ITER 50
 /* Fingerprint of the field list below: tsr_rt_params_init writes it into `layout`, and
  * tsr_rt_create refuses parameters whose layout or struct_size differ from the library's. */
-#define TSR_RT_PARAMS_LAYOUT 0xbc8a58beu
+#define TSR_RT_PARAMS_LAYOUT 0x5cee5a8eu
 
 /* Every parameter of the problem, SI units and radians; matrices are row-major.
  * Fill it with tsr_rt_params_init (the paper's scenario), then change what differs. */
@@ -46,7 +48,8 @@ typedef struct tsr_rt_params {
   /* solver */
   int max_sqp_iter;      /* SQP iterations per step; 1 = real-time iteration; >= 1 */
   double sqp_tol;        /* with max_sqp_iter > 1: stop when max |du| is below this; >= 0 */
-  int qp_max_iter;       /* cap on QP active-set changes per solve; >= 1 */
+  int qp_max_iter;       /* cap per QP solve: active-set changes on the dense path; on the stagewise path the interior-point iterations, at most STAGEWISE_MAX_ITER; >= 1 */
+  int qp_path;           /* QP of each step: 0 auto (dense below N = STAGEWISE_FROM_N, stagewise from it), 1 dense condensed (dual active set, O(N^3)), 2 stagewise (interior point with a Riccati recursion, O(N)); both give the same solution; >= 0, <= 2 */
   int qp_warm_start;     /* start each QP from the last active set, shifted one stage; false solves every QP cold */
   double relinearize_threshold; /* max |sigma_e - predicted| before feedback re-linearises at the measurement; >= 0 */
   /* measurements */

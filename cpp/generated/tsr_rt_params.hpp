@@ -15,6 +15,8 @@ inline constexpr int kMaxHorizon = TSR_RT_MAX_HORIZON;
 inline constexpr int kMaxSubsteps = TSR_RT_MAX_SUBSTEPS;
 inline constexpr double kSigmaEqResidualTol = TSR_RT_SIGMA_EQ_RESIDUAL_TOL;
 inline constexpr double kSymmetryTol = TSR_RT_SYMMETRY_TOL;
+inline constexpr int kStagewiseFromN = TSR_RT_STAGEWISE_FROM_N;
+inline constexpr int kStagewiseMaxIter = TSR_RT_STAGEWISE_MAX_ITER;
 
 // Every parameter of the problem, SI units and radians.
 struct Params {
@@ -68,8 +70,10 @@ struct Params {
   int max_sqp_iter = 1;
   // with max_sqp_iter > 1: stop when max |du| is below this
   double sqp_tol = 1e-10;
-  // cap on QP active-set changes per solve
+  // cap per QP solve: active-set changes on the dense path; on the stagewise path the interior-point iterations, at most STAGEWISE_MAX_ITER
   int qp_max_iter = 500;
+  // QP of each step: 0 auto (dense below N = STAGEWISE_FROM_N, stagewise from it), 1 dense condensed (dual active set, O(N^3)), 2 stagewise (interior point with a Riccati recursion, O(N)); both give the same solution
+  int qp_path = 0;
   // start each QP from the last active set, shifted one stage; false solves every QP cold
   bool qp_warm_start = true;
   // max |sigma_e - predicted| before feedback re-linearises at the measurement
@@ -125,13 +129,14 @@ inline constexpr ParamSpec kParamSpecs[] = {
     {"max_sqp_iter", "", ParamKind::kInt, 1, 1, 1.0, false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
     {"sqp_tol", "", ParamKind::kReal, 1, 1, 0.0, false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
     {"qp_max_iter", "", ParamKind::kInt, 1, 1, 1.0, false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
+    {"qp_path", "", ParamKind::kInt, 1, 1, 0.0, false, 2.0, false, MatrixRule::kNone},
     {"qp_warm_start", "", ParamKind::kBool, 1, 1, -std::numeric_limits<double>::infinity(), false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
     {"relinearize_threshold", "", ParamKind::kReal, 1, 1, 0.0, false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
     {"slack_tension", "N", ParamKind::kReal, 1, 1, 0.0, false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
     {"follow_tension", "", ParamKind::kBool, 1, 1, -std::numeric_limits<double>::infinity(), false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
     {"max_measured_rate", "rad/s", ParamKind::kReal, 1, 1, 0.0, true, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
 };
-inline constexpr int kNumParams = 31;
+inline constexpr int kNumParams = 32;
 
 }  // namespace tsr_rt
 
@@ -163,8 +168,9 @@ inline constexpr int kNumParams = 31;
   X(max_sqp_iter, 23) \
   X(sqp_tol, 24) \
   X(qp_max_iter, 25) \
-  X(qp_warm_start, 26) \
-  X(relinearize_threshold, 27) \
-  X(slack_tension, 28) \
-  X(follow_tension, 29) \
-  X(max_measured_rate, 30)
+  X(qp_path, 26) \
+  X(qp_warm_start, 27) \
+  X(relinearize_threshold, 28) \
+  X(slack_tension, 29) \
+  X(follow_tension, 30) \
+  X(max_measured_rate, 31)

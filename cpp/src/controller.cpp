@@ -87,6 +87,7 @@ Controller::Controller(const Params& p, Arena* arena) : p_(checked(p)), n_(kNu *
   x_last_free_ = PN_.isZero(0.0);
   // Validated: only now is anything sized by the parameters laid out.
   rows_ = std::isfinite(p.dl_rate_max) ? p.N : 0;  // the TM rate limit rows, when enabled
+  stagewise_ = p.qp_path == 2 || (p.qp_path == 0 && p.N >= kStagewiseFromN);
   if (arena == nullptr) {
     Arena sizing;
     layout(sizing);
@@ -100,11 +101,27 @@ Controller::Controller(const Params& p, Arena* arena) : p_(checked(p)), n_(kNu *
       throw std::length_error("tsr_rt::Controller: arena too small (see Controller::required_bytes)");
   }
   // Row k: dl(k) - dl(k-1) (row 0 against the applied u_prev, which sits in the bounds).
-  for (int k = 0; k < rows_; ++k) {
+  for (int k = 0; k < (stagewise_ ? 0 : rows_); ++k) {
     Arows_[static_cast<size_t>(k) + static_cast<size_t>(kNu * k) * rows_] = 1.0;
     if (k > 0) Arows_[static_cast<size_t>(k) + static_cast<size_t>(kNu * (k - 1)) * rows_] = -1.0;
   }
   qp_.settings().max_iter = p.qp_max_iter;
+  sqp_.settings().max_iter = std::min(p.qp_max_iter, kStagewiseMaxIter);
+  // The stagewise QP in deviations from the plan: x_0 = dx_0 (set by each solve), p_0 = 0
+  // (u_prev is exact), no defects (the plan's trajectory is the model's).
+  sd_.N = p.N;
+  sd_.A = A_.data();
+  sd_.B = B_.data();
+  sd_.Q = p.Q;
+  sd_.QN = PN_;
+  sd_.R = R_;
+  sd_.S = S_;
+  sd_.q = qs_.data();
+  sd_.r = rs_.data();
+  sd_.lb = lbs_.data();
+  sd_.ub = ubs_.data();
+  sd_.lo = rows_ > 0 ? lbA_.data() : nullptr;
+  sd_.hi = rows_ > 0 ? ubA_.data() : nullptr;
   reset();
 }
 
@@ -114,25 +131,34 @@ void Controller::layout(Arena& arena) noexcept {
   const size_t N = static_cast<size_t>(p_.N);
   const size_t n = static_cast<size_t>(n_);
   const size_t rows = static_cast<size_t>(rows_);
-  qp_ = DenseQp(n_, p_.N, arena);
+  // Only the chosen path's buffers: the dense ones grow as N^2, the stagewise ones as N.
+  const size_t Nd = stagewise_ ? 0 : N, nd = stagewise_ ? 0 : n, Ns = stagewise_ ? N : 0;
+  if (stagewise_)
+    sqp_ = StagewiseQp(p_.N, arena);
+  else
+    qp_ = DenseQp(n_, p_.N, arena);
   xbar_ = Span<Vec6>::make(arena, N + 1, Vec6::Zero());
   ubar_ = Span<Vec4>::make(arena, N, Vec4::Zero());
   A_ = Span<Mat66>::make(arena, N, Mat66::Zero());
   B_ = Span<Mat64>::make(arena, N, Mat64::Zero());
-  Phi_ = Span<Mat66>::make(arena, N + 1, Mat66::Zero());
-  Lam_ = Span<Mat66>::make(arena, N + 1, Mat66::Zero());
-  Gam_ = Span<Mat64>::make(arena, N + 1, Mat64::Zero());
-  Y_ = Span<Mat64>::make(arena, N + 1, Mat64::Zero());
-  H_ = Span<double>::make(arena, n * n, 0.0);
-  g0_ = Span<double>::make(arena, n, 0.0);
-  M_ = Span<double>::make(arena, n * kNx, 0.0);
-  g_ = Span<double>::make(arena, n, 0.0);
-  lb_ = Span<double>::make(arena, n, 0.0);
-  ub_ = Span<double>::make(arena, n, 0.0);
+  Phi_ = Span<Mat66>::make(arena, Nd + 1, Mat66::Zero());
+  Lam_ = Span<Mat66>::make(arena, Nd + 1, Mat66::Zero());
+  Gam_ = Span<Mat64>::make(arena, Nd + 1, Mat64::Zero());
+  Y_ = Span<Mat64>::make(arena, Nd + 1, Mat64::Zero());
+  H_ = Span<double>::make(arena, nd * nd, 0.0);
+  g0_ = Span<double>::make(arena, nd, 0.0);
+  M_ = Span<double>::make(arena, nd * kNx, 0.0);
+  g_ = Span<double>::make(arena, nd, 0.0);
+  lb_ = Span<double>::make(arena, nd, 0.0);
+  ub_ = Span<double>::make(arena, nd, 0.0);
   dz_ = Span<double>::make(arena, n, 0.0);
-  Arows_ = Span<double>::make(arena, rows * n, 0.0);
+  Arows_ = Span<double>::make(arena, rows * nd, 0.0);
   lbA_ = Span<double>::make(arena, rows, 0.0);
   ubA_ = Span<double>::make(arena, rows, 0.0);
+  qs_ = Span<Vec6>::make(arena, Ns + (stagewise_ ? 1 : 0), Vec6::Zero());
+  rs_ = Span<Vec4>::make(arena, Ns, Vec4::Zero());
+  lbs_ = Span<Vec4>::make(arena, Ns, Vec4::Zero());
+  ubs_ = Span<Vec4>::make(arena, Ns, Vec4::Zero());
   buffer_bytes_ = arena.used() - start;
 }
 
@@ -280,37 +306,79 @@ void Controller::condense() noexcept {
       H.block<kNu, kNu>(kNu * j, kNu * i) = Hij.transpose();
     }
   }
-  // Increment penalty: sum_k (u_k - u_{k-1})' R (u_k - u_{k-1}), u_{-1} = u_prev.
+  // Increment penalty: sum_k (u_k - u_{k-1})' R (u_k - u_{k-1}), u_{-1} = u_prev, and the
+  // deviation from the equilibrium control (Delta-l = 0, tau_F = 0): u_k' S u_k.
   for (int k = 0; k < N; ++k) {
-    H.block<kNu, kNu>(kNu * k, kNu * k) += (k < N - 1 ? 2.0 : 1.0) * R;
+    H.block<kNu, kNu>(kNu * k, kNu * k) += (k < N - 1 ? 2.0 : 1.0) * R + S;
     if (k + 1 < N) {
       H.block<kNu, kNu>(kNu * k, kNu * (k + 1)) -= R;
       H.block<kNu, kNu>(kNu * (k + 1), kNu * k) -= R;
     }
+  }
+  increment_terms();
+  qp_.factorize(n, H_.data());
+}
+
+// The gradient terms of the increment and control weights, the box and the rate rows along
+// the plan: the same numbers for both paths (the dense path adds them to its condensed g0).
+void Controller::increment_terms() noexcept {
+  const int N = p_.N;
+  const double step = p_.dl_rate_max * p_.dT;
+  for (int k = 0; k < N; ++k) {
     const Vec4 dk = ubar_[k] - (k == 0 ? u_prev_ : ubar_[k - 1]);
-    Eigen::Map<Vec4> gk(g0_.data() + kNu * k);
-    gk += R * dk;
-    // Deviation from the equilibrium control (Delta-l = 0, tau_F = 0): u_k' S u_k.
-    H.block<kNu, kNu>(kNu * k, kNu * k) += S;
-    gk += S * ubar_[k];
+    Vec4 r = R_ * dk + S_ * ubar_[k];
+    if (k + 1 < N) r.noalias() -= R_ * (ubar_[k + 1] - ubar_[k]);
     if (rows_ > 0) {
-      const double step = p_.dl_rate_max * p_.dT;
       const double prev = k == 0 ? u_prev_(0) : ubar_[k - 1](0);
       lbA_[static_cast<size_t>(k)] = -step - (ubar_[k](0) - prev);
       ubA_[static_cast<size_t>(k)] = step - (ubar_[k](0) - prev);
     }
-    if (k >= 1) {
-      Eigen::Map<Vec4> gp(g0_.data() + kNu * (k - 1));
-      gp -= R * dk;
+    const Vec4 lo = u_min_ - ubar_[k], hi = u_max_ - ubar_[k];
+    if (stagewise_) {
+      rs_[k] = r;
+      lbs_[k] = lo;
+      ubs_[k] = hi;
+    } else {
+      Eigen::Map<Vec4>(g0_.data() + kNu * k) += r;
+      Eigen::Map<Vec4>(lb_.data() + kNu * k) = lo;
+      Eigen::Map<Vec4>(ub_.data() + kNu * k) = hi;
     }
   }
-  for (int k = 0; k < N; ++k) {
-    for (int r = 0; r < kNu; ++r) {
-      lb_[static_cast<size_t>(kNu * k + r)] = u_min_(r) - ubar_[k](r);
-      ub_[static_cast<size_t>(kNu * k + r)] = u_max_(r) - ubar_[k](r);
-    }
+}
+
+// The stagewise QP needs no condensing: state gradients W_k xbar_k and the terms above.
+void Controller::stage_data() noexcept {
+  const int N = p_.N;
+  qs_[0].setZero();  // x_0 is fixed
+  for (int k = 1; k < N; ++k) qs_[k].noalias() = p_.Q * xbar_[k];
+  qs_[N].noalias() = PN_ * xbar_[N];
+  increment_terms();
+}
+
+void Controller::build_qp() noexcept {
+  if (stagewise_)
+    stage_data();
+  else
+    condense();
+}
+
+// One QP solve at the measured deviation dx0 from the linearisation point; writes dz_.
+QpStatus Controller::solve_qp(const Vec6& dx0, bool warm) noexcept {
+  if (stagewise_) {
+    sd_.x0 = dx0;
+    const QpStatus qs = sqp_.solve(sd_);
+    if (qs == QpStatus::kOptimal || qs == QpStatus::kIterationLimit)
+      for (int k = 0; k < p_.N; ++k) Eigen::Map<Vec4>(dz_.data() + kNu * k) = sqp_.u(k);
+    return qs;
   }
-  qp_.factorize(n, H_.data());
+  const int n = n_;
+  Eigen::Map<const Eigen::MatrixXd> M(M_.data(), n, kNx);
+  Eigen::Map<Eigen::VectorXd> g(g_.data(), n);
+  g = Eigen::Map<const Eigen::VectorXd>(g0_.data(), n);
+  g.noalias() += M * dx0;
+  return rows_ > 0 ? qp_.solve(rows_, g_.data(), lb_.data(), ub_.data(), Arows_.data(), lbA_.data(), ubA_.data(),
+                               dz_.data(), warm)
+                   : qp_.solve(0, g_.data(), lb_.data(), ub_.data(), nullptr, nullptr, nullptr, dz_.data(), warm);
 }
 
 Status Controller::prepare(StepInfo* info) noexcept {
@@ -321,7 +389,7 @@ Status Controller::prepare(StepInfo* info) noexcept {
     x0.head<3>() = mrp::shortest(x0.head<3>());
   }
   linearize(x0);
-  condense();
+  build_qp();
   // Without a previous measurement there is no prediction: feedback linearises at the state.
   prepared_ = have_last_;
   if (info) info->prepare_time = seconds_since(t0);
@@ -371,32 +439,25 @@ Status Controller::feedback(const Vec3& sigma, const Vec3& omega, Vec4& u, StepI
   if (!prepared_ || !((x0.head<3>() - xbar_[0].head<3>()).cwiseAbs().maxCoeff() <= p_.relinearize_threshold)) {
     // No usable prediction (first step, shadow-set switch, new tension): linearise here.
     linearize(x0);
-    condense();
+    build_qp();
     info.relinearized = true;
   }
   const int n = n_;
   Status status = Status::kOk;
   // The plan moved one stage since the last solve: so does its active set.
   const bool warm = p_.qp_warm_start;
-  if (have_last_ && warm) qp_.shift_warm_start(kNu, rows_ > 0 ? 1 : 0);
+  // (The interior point of the stagewise path starts afresh: it has no active set to shift.)
+  if (have_last_ && warm && !stagewise_) qp_.shift_warm_start(kNu, rows_ > 0 ? 1 : 0);
   for (int it = 0; it < p_.max_sqp_iter; ++it) {
-    const Vec6 dx0 = x0 - xbar_[0];
-    Eigen::Map<const Eigen::MatrixXd> M(M_.data(), n, kNx);
-    Eigen::Map<Eigen::VectorXd> g(g_.data(), n);
-    g = Eigen::Map<const Eigen::VectorXd>(g0_.data(), n);
-    g.noalias() += M * dx0;
-    const QpStatus qs =
-        rows_ > 0 ? qp_.solve(rows_, g_.data(), lb_.data(), ub_.data(), Arows_.data(), lbA_.data(),
-                              ubA_.data(), dz_.data(), warm)
-                  : qp_.solve(0, g_.data(), lb_.data(), ub_.data(), nullptr, nullptr, nullptr, dz_.data(), warm);
+    const QpStatus qs = solve_qp(x0 - xbar_[0], warm);
     info.qp_status = qs;
     info.cost = std::numeric_limits<double>::quiet_NaN();  // no prediction unless optimal
-    info.qp_iterations += qp_.iterations();
+    info.qp_iterations += stagewise_ ? sqp_.iterations() : qp_.iterations();
     if (qs == QpStatus::kInvalidInput && !info.relinearized) {
       // The prepared data went non-finite (a prediction that overflowed): linearise at the
       // measurement instead, once.
       linearize(x0);
-      condense();
+      build_qp();
       info.relinearized = true;
       --it;
       continue;
@@ -430,7 +491,7 @@ Status Controller::feedback(const Vec3& sigma, const Vec3& omega, Vec4& u, StepI
       break;
     }
     linearize(x0);
-    condense();
+    build_qp();
   }
   bool plan_ok = true;
   for (const auto& ub : ubar_) plan_ok = plan_ok && ub.allFinite();

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from typing import Any
 
 # --- compiled limits (C macros TSR_RT_*, C++ tsr_rt::k*, Python tsr_rt.schema.*) -------------
-MAX_HORIZON = 50          # longest horizon N the controller accepts [samples]
+MAX_HORIZON = 100         # longest horizon N the controller accepts [samples]
 MAX_SUBSTEPS = 1000       # most RK4 substeps m per sample
 # An explicit sigma_eq must be an equilibrium of Eq. 3 for its geometry: the residual tension
 # torque |BN0 x R(sigma_eq) T| at dl = 0 at most this fraction of |BN0| |T| (about 0.06 deg
@@ -27,12 +27,20 @@ MAX_SUBSTEPS = 1000       # most RK4 substeps m per sample
 SIGMA_EQ_RESIDUAL_TOL = 1e-3
 # A matrix counts as symmetric when |M - M'| <= this times max(1, max |M|).
 SYMMETRY_TOL = 1e-12
+# qp_path = 0 (auto) takes the stagewise QP from this horizon on, the dense condensed one below
+# it: where the two step medians cross (bench/README.md, "Long horizons").
+STAGEWISE_FROM_N = 8
+# The stagewise path's own cap on interior-point iterations (the count does not grow with N:
+# 9-16 on the controller's QPs from N = 2 to 100), whatever a larger qp_max_iter says.
+STAGEWISE_MAX_ITER = 50
 
 LIMITS: dict[str, float | int] = {
     "MAX_HORIZON": MAX_HORIZON,
     "MAX_SUBSTEPS": MAX_SUBSTEPS,
     "SIGMA_EQ_RESIDUAL_TOL": SIGMA_EQ_RESIDUAL_TOL,
     "SYMMETRY_TOL": SYMMETRY_TOL,
+    "STAGEWISE_FROM_N": STAGEWISE_FROM_N,
+    "STAGEWISE_MAX_ITER": STAGEWISE_MAX_ITER,
 }
 
 
@@ -133,7 +141,13 @@ PARAMS: tuple[Param, ...] = (
           "solver", lower=1),
     Param("sqp_tol", "real", (), 1e-10, "",
           "with max_sqp_iter > 1: stop when max |du| is below this", "solver", lower=0.0),
-    Param("qp_max_iter", "int", (), 500, "", "cap on QP active-set changes per solve", "solver", lower=1),
+    Param("qp_max_iter", "int", (), 500, "",
+          "cap per QP solve: active-set changes on the dense path; on the stagewise path the "
+          "interior-point iterations, at most STAGEWISE_MAX_ITER", "solver", lower=1),
+    Param("qp_path", "int", (), 0, "",
+          "QP of each step: 0 auto (dense below N = STAGEWISE_FROM_N, stagewise from it), 1 dense "
+          "condensed (dual active set, O(N^3)), 2 stagewise (interior point with a Riccati "
+          "recursion, O(N)); both give the same solution", "solver", lower=0, upper=2),
     Param("qp_warm_start", "bool", (), True, "",
           "start each QP from the last active set, shifted one stage; false solves every QP cold",
           "solver"),

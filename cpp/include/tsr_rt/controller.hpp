@@ -1,8 +1,13 @@
 // SQP real-time-iteration NMPC for the towed-debris error model (paper Section 3).
 //
-// Each sample: feedback(measurement) solves one condensed QP on a linearisation prepared in
-// advance and returns the control; prepare() then linearises along the shifted solution
-// for the next sample. step() does both. Nothing on this path allocates or throws.
+// Each sample: feedback(measurement) solves one QP on a linearisation prepared in advance and
+// returns the control; prepare() then linearises along the shifted solution for the next
+// sample. step() does both. Nothing on this path allocates or throws.
+//
+// The QP comes in two forms of the same OCP (Params::qp_path): condensed onto the controls
+// and solved by the dense dual active set (DenseQp: cheapest at short horizons, O(N^3)), or
+// stagewise and solved by the Riccati interior point (StagewiseQp: O(N)). Auto picks the
+// dense one below N = kStagewiseFromN; only the chosen path's buffers are laid out.
 #pragma once
 
 #include <cstddef>
@@ -12,6 +17,7 @@
 #include "tsr_rt/model.hpp"
 #include "tsr_rt/qp.hpp"
 #include "tsr_rt/span.hpp"
+#include "tsr_rt/stagewise_qp.hpp"
 #include "tsr_rt/tension_tracker.hpp"
 #include "tsr_rt/types.hpp"
 
@@ -98,7 +104,11 @@ class Controller {
   const Vec4& plan(int k) const noexcept { return ubar_[static_cast<size_t>(k)]; }
   const Vec4& previous_control() const noexcept { return u_prev_; }
 
-  // The QP solved by the last feedback(), valid until the next prepare(): minimise
+  // The QP path in use: 1 dense condensed, 2 stagewise (qp_path resolved for this N).
+  int qp_path() const noexcept { return stagewise_ ? 2 : 1; }
+
+  // Dense path only (null on the stagewise path):
+  // the QP solved by the last feedback(), valid until the next prepare(): minimise
   // 1/2 z'Hz + g'z s.t. lb <= z <= ub, z = control corrections (4N, stacked u(0..N-1)),
   // H column-major 4N x 4N. z is the solution the controller used. For benchmarks and checks.
   int qp_size() const noexcept { return n_; }
@@ -119,7 +129,11 @@ class Controller {
   Controller(const Params& p, Arena* arena);
   void layout(Arena& arena) noexcept;
   void linearize(const Vec6& x0) noexcept;
+  void build_qp() noexcept;   // condense() or stage_data(), the path's QP from the linearisation
+  void increment_terms() noexcept;  // Delta-u / S gradient terms, bounds and rate rows (both paths)
   void condense() noexcept;
+  void stage_data() noexcept;
+  QpStatus solve_qp(const Vec6& dx0, bool warm) noexcept;
   Vec4 clip(const Vec4& u) const noexcept;
   Vec4 clip_output(const Vec4& u) const noexcept;  // bounds and the TM rate limit vs u_prev
   void riccati_terminal();
@@ -136,9 +150,12 @@ class Controller {
   Mat66 P_riccati_ = Mat66::Zero();
   bool x_last_free_ = false;  // no weight on x(N): its linearisation is not needed
   int rows_ = 0;  // general QP rows: the TM rate limit, one per stage, when enabled
+  bool stagewise_ = false;  // the QP path (Params::qp_path resolved for N)
   HeapBlock owned_;              // every buffer below, unless they live in a caller's arena
   std::size_t buffer_bytes_ = 0;  // bytes of the layout below (the QP's included)
-  DenseQp qp_;
+  DenseQp qp_;         // dense path
+  StagewiseQp sqp_;    // stagewise path
+  StagewiseQpData sd_;  // the stagewise QP, pointing into the buffers below
   // Trajectory and linearisation (laid out at construction).
   Span<Vec6> xbar_;   // N+1
   Span<Vec4> ubar_;   // N
@@ -148,6 +165,8 @@ class Controller {
   Span<Mat64> Gam_, Y_;    // N+1 (one column block at a time)
   Span<double> H_, g0_, M_, g_, lb_, ub_, dz_;
   Span<double> Arows_, lbA_, ubA_;
+  Span<Vec6> qs_;          // stagewise: N+1 state gradients W_k xbar_k
+  Span<Vec4> rs_, lbs_, ubs_;  // stagewise: N control gradients and box bounds
   Vec4 u_prev_ = Vec4::Zero();
   Vec6 x_last_ = Vec6::Zero();
   bool have_last_ = false;

@@ -22,8 +22,10 @@ int main(int argc, char** argv) {
   const int N = argc > 1 ? std::atoi(argv[1]) : 2;
   const int steps = argc > 2 ? std::atoi(argv[2]) : 2000;
   const int cases = argc > 3 ? std::atoi(argv[3]) : 5;
+  const int qp_path = argc > 4 ? std::atoi(argv[4]) : 0;  // 0 auto, 1 dense, 2 stagewise
   Params cfg;  // the paper scenario
   cfg.N = N;
+  cfg.qp_path = qp_path;
   Controller ctrl(cfg);
   Model plant;  // the controller's own discrete model as plant: this bench times, it does not validate
   plant.set_params(model_params(cfg));
@@ -60,7 +62,7 @@ int main(int argc, char** argv) {
     }
   }
   std::vector<double> itd(it.begin(), it.end());
-  std::printf("N=%d samples=%zu\n", N, ts.size());
+  std::printf("N=%d samples=%zu qp_path=%d\n", N, ts.size(), ctrl.qp_path());
   std::printf("%-10s %9s %9s %9s %9s\n", "[us]", "median", "p99", "p99.9", "max");
   for (auto [name, v] : {std::pair{"prepare", &tp}, {"feedback", &tf}, {"step", &ts}}) {
     std::printf("%-10s %9.2f %9.2f %9.2f %9.2f\n", name, pct(*v, 50), pct(*v, 99), pct(*v, 99.9), pct(*v, 100));

@@ -96,9 +96,35 @@ void StagewiseQp::layout(Arena& arena) noexcept {
   ds_aff_ = Span<double>::make(arena, nc, 0.0);
   dlam_aff_ = Span<double>::make(arena, nc, 0.0);
   w_ = Span<double>::make(arena, nc, 0.0);
+  inv_s_ = Span<double>::make(arena, nc, 0.0);
+  rp_ = Span<double>::make(arena, nc, 0.0);
+  t_ = Span<double>::make(arena, nc, 0.0);
+  gx_ = Span<Vec6>::make(arena, N + 1, Vec6::Zero());
+  hu_ = Span<Vec4>::make(arena, N, Vec4::Zero());
+  gp_ = Span<Vec4>::make(arena, N, Vec4::Zero());
+  ub_best_ = Span<Vec4>::make(arena, N, Vec4::Zero());
+  xb_best_ = Span<Vec6>::make(arena, N + 1, Vec6::Zero());
+  sb_best_ = Span<double>::make(arena, nc, 0.0);
+  lb_best_ = Span<double>::make(arena, nc, 0.0);
   on_ = Span<char>::make(arena, nc, 0);
   buffer_bytes_ = arena.used() - start;
   if (on_.data() == nullptr) N_max_ = 0;  // sizing pass or exhausted arena: no capacity
+}
+
+// Copy the iterate to the best one (save) or back (restore).
+void StagewiseQp::keep_best(bool save) noexcept {
+  const size_t N = static_cast<size_t>(N_), nc = N * kC;
+  for (size_t k = 0; k < N; ++k) save ? (ub_best_[k] = u_[k]) : (u_[k] = ub_best_[k]);
+  for (size_t k = 0; k <= N; ++k) save ? (xb_best_[k] = x_[k]) : (x_[k] = xb_best_[k]);
+  for (size_t i = 0; i < nc; ++i) {
+    if (save) {
+      sb_best_[i] = s_[i];
+      lb_best_[i] = lam_[i];
+    } else {
+      s_[i] = sb_best_[i];
+      lam_[i] = lb_best_[i];
+    }
+  }
 }
 
 Vec4 StagewiseQp::box_multiplier(int k) const noexcept {
@@ -202,34 +228,29 @@ bool StagewiseQp::factor(const StagewiseQpData& d) noexcept {
 // for the gradient and a forward pass. sigma_mu: the centring target; corrector: add Mehrotra's
 // second-order term ds_aff .* dlam_aff. Writes du_, dx_, ds_, dlam_.
 void StagewiseQp::solve_direction(const StagewiseQpData& d, double sigma_mu, bool corrector) noexcept {
-  // t_j: what constraint j adds to the gradient along its normal a_j.
-  auto t = [&](size_t i) {
-    if (!on_[i]) return 0.0;
-    const double rp = g_[i] - s_[i];
+  // t_i: what constraint i adds to the gradient along its normal (0 for an absent one:
+  // its w, rp and inv_s are 0).
+  const size_t nc = static_cast<size_t>(N_) * kC;
+  for (size_t i = 0; i < nc; ++i) {
     const double corr = corrector ? ds_aff_[i] * dlam_aff_[i] : 0.0;
-    return w_[i] * rp + (corr - sigma_mu) / s_[i];
-  };
-  Vec6 vx = d.QN * x_[N_];
-  if (d.q) vx += d.q[N_];
+    t_[i] = w_[i] * rp_[i] + (corr - sigma_mu) * inv_s_[i];
+  }
+  Vec6 vx = gx_[N_];
   Vec4 vp = Vec4::Zero();
   for (int k = N_ - 1; k >= 0; --k) {
-    const size_t b = static_cast<size_t>(k) * kC;
-    const Vec4& u = u_[k];
-    const Vec4 p = k == 0 ? d.p0 : u_[k - 1];
+    const double* t = t_.data() + static_cast<size_t>(k) * kC;
     // The u-gradient is h - gp, with gp the p-gradient (the part M couples: R (u - p) and the
     // rate rows) and h the rest; kept apart so that no large rate term cancels.
-    Vec4 gp = -(d.R * (u - p));
-    gp(0) -= t(b + kRateLo) - t(b + kRateHi);
-    Vec4 h = d.S * u + vp;
-    if (d.r) h += d.r[k];
-    for (int j = 0; j < kNu; ++j) h(j) += t(b + j) - t(b + kNu + j);
+    Vec4 gp = gp_[k];
+    gp(0) -= t[kRateLo] - t[kRateHi];
+    Vec4 h = hu_[k] + vp;
+    for (int j = 0; j < kNu; ++j) h(j) += t[j] - t[kNu + j];
     h.noalias() += d.B[k].transpose() * vx;
     Vec4& l = l_[k];
     l = h - gp;
     lower_solve(L_[k], l);
     if (k == 0) break;
-    Vec6 gx = d.Q * x_[k];
-    if (d.q) gx += d.q[k];
+    Vec6 gx = gx_[k];
     gx.noalias() += d.A[k].transpose() * vx;
     gx.noalias() -= Yx_[k].transpose() * l;
     vx = gx;
@@ -257,13 +278,18 @@ void StagewiseQp::solve_direction(const StagewiseQpData& d, double sigma_mu, boo
     const size_t b = static_cast<size_t>(k) * kC;
     const Vec4& du = du_[k];
     const double dinc = du(0) - (k == 0 ? 0.0 : du_[k - 1](0));
+    double a_dz[kC];
+    for (int j = 0; j < kNu; ++j) {
+      a_dz[j] = du(j);
+      a_dz[kNu + j] = -du(j);
+    }
+    a_dz[kRateLo] = dinc;
+    a_dz[kRateHi] = -dinc;
     for (int j = 0; j < kC; ++j) {
       const size_t i = b + j;
-      if (!on_[i]) continue;
-      const double a_dz = j < kNu ? du(j) : j < 2 * kNu ? -du(j - kNu) : j == kRateLo ? dinc : -dinc;
-      ds_[i] = a_dz + g_[i] - s_[i];
+      ds_[i] = a_dz[j] + rp_[i];
       const double corr = corrector ? ds_aff_[i] * dlam_aff_[i] : 0.0;
-      dlam_[i] = -(s_[i] * lam_[i] - sigma_mu + corr + lam_[i] * ds_[i]) / s_[i];
+      dlam_[i] = on_[i] ? -(s_[i] * lam_[i] - sigma_mu + corr + lam_[i] * ds_[i]) * inv_s_[i] : 0.0;
     }
   }
 }
@@ -282,8 +308,9 @@ double StagewiseQp::max_step() const noexcept {
 // Largest |gradient of the Lagrangian| over the controls, by the adjoint of the dynamics;
 // relative to 1 + the largest |gradient of the objective|.
 double StagewiseQp::stationarity(const StagewiseQpData& d, double& gscale) noexcept {
-  Vec6 pi = d.QN * x_[N_];
-  if (d.q) pi += d.q[N_];
+  gx_[N_].noalias() = d.QN * x_[N_];
+  if (d.q) gx_[N_] += d.q[N_];
+  Vec6 pi = gx_[N_];
   Vec6 pi_obj = pi;
   double res = 0.0, scale = 0.0;
   Vec4 gp_next = Vec4::Zero(), gp_next_obj = Vec4::Zero();
@@ -292,11 +319,13 @@ double StagewiseQp::stationarity(const StagewiseQpData& d, double& gscale) noexc
     const Vec4& u = u_[k];
     const Vec4 p = k == 0 ? d.p0 : u_[k - 1];
     const Vec4 Rinc = d.R * (u - p);
-    Vec4 gobj = Rinc + d.S * u + gp_next_obj;
-    if (d.r) gobj += d.r[k];
+    gp_[k] = -Rinc;
+    Vec4& hu = hu_[k];
+    hu.noalias() = d.S * u;
+    if (d.r) hu += d.r[k];
+    Vec4 gobj = Rinc + hu + gp_next_obj;
     gobj.noalias() += d.B[k].transpose() * pi_obj;
-    Vec4 gu = Rinc + d.S * u + gp_next;
-    if (d.r) gu += d.r[k];
+    Vec4 gu = Rinc + hu + gp_next;
     gu.noalias() += d.B[k].transpose() * pi;
     Vec4 gp = -Rinc;
     for (int j = 0; j < kNu; ++j) gu(j) -= lam_[b + j] - lam_[b + kNu + j];
@@ -310,9 +339,10 @@ double StagewiseQp::stationarity(const StagewiseQpData& d, double& gscale) noexc
     gp_next = gp;
     gp_next_obj = -Rinc;
     if (k == 0) break;
-    Vec6 gx = d.Q * x_[k];
-    if (d.q) gx += d.q[k];
-    const Vec6 gx_obj = gx;
+    gx_[k].noalias() = d.Q * x_[k];
+    if (d.q) gx_[k] += d.q[k];
+    const Vec6 gx_obj = gx_[k];
+    Vec6 gx = gx_obj;
     gx.noalias() += d.A[k].transpose() * pi;
     pi = gx;
     Vec6 go = gx_obj;
@@ -382,12 +412,16 @@ QpStatus StagewiseQp::solve(const StagewiseQpData& d) noexcept {
       ++m;
       bscale = std::max(bscale, std::fabs(bound));
       const double width = hi - lo;  // +inf when the other side is open
-      const double floor = std::isfinite(width) ? std::max(0.25 * width, 1e-8) : 1.0;
+      const double floor = std::isfinite(width) ? std::max(0.25 * width, 1e-2) : 1.0;
       s_[i] = std::max(g_[i], floor);
       lam_[i] = 1.0;
     }
   }
   const double tol = settings_.tol;
+  // Iterations without a better merit, once the best is near the solution, before it is returned.
+  constexpr int kStall = 3;
+  double best = std::numeric_limits<double>::infinity();
+  int since_best = 0;
   for (;;) {
     double mu = 0.0, rp = 0.0, comp = 0.0;
     const size_t nc = static_cast<size_t>(N) * kC;
@@ -403,10 +437,32 @@ QpStatus StagewiseQp::solve(const StagewiseQpData& d) noexcept {
     if (!std::isfinite(st) || !std::isfinite(mu)) return QpStatus::kNumericalFailure;
     // Every product s_i lam_i small, not only their mean: a constraint that is clearly
     // inactive then carries no multiplier, and the point is the solution, not near it.
-    if (st <= tol && rp <= tol * (1.0 + bscale) && comp <= settings_.tol_comp * (1.0 + gscale)) return QpStatus::kOptimal;
-    if (iter_ >= settings_.max_iter) return QpStatus::kIterationLimit;
+    // merit <= tol is convergence (each residual scaled to its own tolerance).
+    const double merit = std::max({st, rp / (1.0 + bscale), comp / (1.0 + gscale) * (tol / settings_.tol_comp)});
+    if (merit <= tol) return QpStatus::kOptimal;
+    if (merit < best) {
+      best = merit;
+      since_best = 0;
+      keep_best(true);
+    } else if (++since_best >= kStall && best <= 1e3 * settings_.tol_accept) {
+      // Rounding has taken over (the barrier weights reach 1e20 near the solution and the
+      // Newton steps degrade the multipliers): return the best iterate, optimal only if it
+      // meets the acceptable tolerance.
+      keep_best(false);
+      constraint_values(d);
+      return best <= settings_.tol_accept ? QpStatus::kOptimal : QpStatus::kIterationLimit;
+    }
+    if (iter_ >= settings_.max_iter) {
+      keep_best(false);
+      constraint_values(d);
+      return best <= tol ? QpStatus::kOptimal : QpStatus::kIterationLimit;
+    }
     ++iter_;
-    for (size_t i = 0; i < nc; ++i) w_[i] = on_[i] ? lam_[i] / s_[i] : 0.0;
+    for (size_t i = 0; i < nc; ++i) {
+      inv_s_[i] = on_[i] ? 1.0 / s_[i] : 0.0;
+      w_[i] = lam_[i] * inv_s_[i];
+      rp_[i] = on_[i] ? g_[i] - s_[i] : 0.0;
+    }
     if (!factor(d)) return QpStatus::kNumericalFailure;
     // Predictor (affine scaling), then Mehrotra's centring and second-order corrector.
     solve_direction(d, 0.0, false);

@@ -65,6 +65,9 @@ struct StagewiseQpSettings {
                          // this, and
   double tol_comp = 1e-14;  // every complementarity product s_i lam_i below this (scaled): a
                             // constraint inactive by 1e-6 then carries a multiplier < 1e-8
+  double tol_accept = 1e-9;  // when rounding stalls the iteration (3 iterations without a better
+                             // scaled KKT merit), the best iterate counts as optimal if its
+                             // merit is below this; otherwise kIterationLimit
 };
 
 class StagewiseQp {
@@ -82,7 +85,7 @@ class StagewiseQp {
   int N_max() const noexcept { return N_max_; }
   StagewiseQpSettings& settings() noexcept { return settings_; }
 
-  // Solve d. Returns kOptimal, kIterationLimit (u, x: the last iterate), kInfeasible (proved
+  // Solve d. Returns kOptimal, kIterationLimit (u, x: the best iterate), kInfeasible (proved
   // before any iteration; u, x untouched), kNumericalFailure (a non-positive-definite Riccati
   // block or a non-finite iterate) or kInvalidInput (N out of capacity, missing A/B, non-finite
   // data, NaN bounds).
@@ -101,10 +104,11 @@ class StagewiseQp {
   void layout(Arena& arena) noexcept;
   bool feasible(const StagewiseQpData& d) const noexcept;
   void constraint_values(const StagewiseQpData& d) noexcept;  // g_ from u_
+  void keep_best(bool save) noexcept;
   bool factor(const StagewiseQpData& d) noexcept;              // backward Riccati with weights w_
   void solve_direction(const StagewiseQpData& d, double sigma_mu, bool corrector) noexcept;
   double max_step() const noexcept;
-  double stationarity(const StagewiseQpData& d, double& gscale) noexcept;
+  double stationarity(const StagewiseQpData& d, double& gscale) noexcept;  // also writes gx_, hu_, gp_
 
   int N_max_ = 0;
   HeapBlock owned_;
@@ -121,6 +125,15 @@ class StagewiseQp {
   // Per stage, kCons entries each: constraint values g (>= 0 at a feasible point), slacks s,
   // multipliers lam, their steps, the affine steps (corrector), the barrier weights, and a mask.
   Span<double> g_, s_, lam_, ds_, dlam_, ds_aff_, dlam_aff_, w_;
+  Span<double> inv_s_, rp_, t_;  // per iteration: 1/s, g - s, the gradient terms (0 if absent)
+  // Per iteration (stationarity() writes them): the objective's gradient pieces at the
+  // iterate, W x + q on the states, S u + r on the controls, -R (u - p) on the previous control.
+  Span<Vec6> gx_;
+  Span<Vec4> hu_, gp_;
+  // The best iterate so far (by the scaled KKT merit), returned when rounding stalls.
+  Span<Vec4> ub_best_;
+  Span<Vec6> xb_best_;
+  Span<double> sb_best_, lb_best_;
   Span<char> on_;
 };
 

@@ -256,7 +256,7 @@ INCONSISTENT = {
     "l0_zero": ({"l0": 0.0}, r"^Scenario\.l0 must be > 0"),
     "l0_negative": ({"l0": -1.7}, r"^Scenario\.l0 must be > 0"),
     "N_zero": ({"N": 0}, r"^Scenario\.N must be >= 1, got 0$"),
-    "N_51": ({"N": 51}, r"^Scenario\.N must be <= 50, got 51$"),
+    "N_101": ({"N": 101}, r"^Scenario\.N must be <= 100, got 101$"),
     "N_negative": ({"N": -3}, r"^Scenario\.N must be >= 1, got -3$"),
     "N_fractional": ({"N": 2.5}, r"^Scenario\.N must be an integer, got 2\.5"),
     "N_string": ({"N": "2"}, r"^Scenario\.N must be an integer, got '2'"),
@@ -398,7 +398,7 @@ _E6 = np.eye(6).ravel().tolist()
 MSG = r"^invalid parameters: "
 C_BAD_PARAMS = {
     "N_0": ({"N": 0}, r"N must be >= 1, got 0$"),
-    "N_51": ({"N": 51}, r"N must be <= 50, got 51$"),
+    "N_101": ({"N": 101}, r"N must be <= 100, got 101$"),
     "N_-1": ({"N": -1}, r"N must be >= 1, got -1$"),
     "m_0": ({"m": 0}, r"m must be >= 1, got 0$"),
     "m_-3": ({"m": -3}, r"m must be >= 1, got -3$"),

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import tsr_rt
-from tsr_rt import _core
+from tsr_rt import _core, schema
 from tsr_rt.sim.plant import Plant
 
 
@@ -64,7 +64,7 @@ def test_c_api_paper_defaults_are_the_paper_scenario() -> None:
 
 
 @pytest.mark.parametrize("field, value, words", [
-    ("N", 0, "N must be"), ("N", 51, "N must be"), ("l0", -1.0, "l0"),
+    ("N", 0, "N must be"), ("N", 101, "N must be"), ("l0", -1.0, "l0"),
     ("J", [1.0, 0, 0, 0, -1.0, 0, 0, 0, 1.0], "positive definite"),
     ("tau_min", [20.0, -15.0, -15.0], "u_min"), ("dT", 0.0, "dT"), ("m", 0, "m"),
 ])
@@ -114,23 +114,34 @@ def test_create_in_caller_buffer_matches_create(variant: dict) -> None:
 
 
 def test_memsize_is_zero_for_invalid_params_and_grows_with_N() -> None:
-    for bad in ({"N": 0}, {"N": 51}, {"l0": -1.0}, {"dT": 0.0}, {"m": 0}, {"tau_min": [20.0, -15.0, -15.0]},
+    for bad in ({"N": 0}, {"N": 101}, {"l0": -1.0}, {"dT": 0.0}, {"m": 0}, {"tau_min": [20.0, -15.0, -15.0]},
                 {"J": [1.0, 0, 0, 0, -1.0, 0, 0, 0, 1.0]}, {"T": [0.0, 0.0, 0.0]}):
         assert _core.capi_memsize(bad) == 0, bad
-    sizes = [_core.capi_memsize({"N": N}) for N in range(1, 51)]
-    assert all(b > a for a, b in zip(sizes, sizes[1:]))
-    assert all(n % 8 == 0 for n in sizes)
-    # The speed-limit rows add a (N x 4N) matrix and two N vectors of doubles.
-    for N in (1, 7, 50):
+    # It grows with N on each QP path (the auto path turns stagewise at STAGEWISE_FROM_N,
+    # whose memory is linear in N: it drops there).
+    switch = schema.STAGEWISE_FROM_N
+    for lo, hi in ((1, switch), (switch, schema.MAX_HORIZON + 1)):
+        sizes = [_core.capi_memsize({"N": N}) for N in range(lo, hi)]
+        assert all(b > a for a, b in zip(sizes, sizes[1:]))
+        assert all(n % 8 == 0 for n in sizes)
+    assert _core.capi_memsize({"N": switch}) < _core.capi_memsize({"N": switch - 1})
+    stage = [_core.capi_memsize({"N": N}) for N in (50, 100)]
+    assert stage[1] < 2.1 * stage[0]  # linear, not quadratic
+    # The speed-limit rows add, on the dense path, a (N x 4N) matrix and two N vectors of
+    # doubles; on the stagewise path the two vectors only.
+    for N in (1, 7):
         plain = _core.capi_memsize({"N": N, "dl_rate_max": float("inf")})
         assert _core.capi_memsize({"N": N, "dl_rate_max": 0.1}) - plain == 8 * (4 * N * N + 2 * N)
+    for N in (8, 50, 100):
+        plain = _core.capi_memsize({"N": N, "dl_rate_max": float("inf")})
+        assert _core.capi_memsize({"N": N, "dl_rate_max": 0.1}) - plain == 8 * 2 * N
 
 
 def test_memory_bytes_is_truthful() -> None:
     """Controller.memory_bytes (C++ Controller(cfg), its own heap block) and tsr_rt_memsize
     (the C instance) differ by a constant: the wrapper object, nothing that depends on N."""
     diffs = {tsr_rt.Controller(dataclasses.replace(tsr_rt.Scenario.paper(), N=N)).memory_bytes
-             - _core.capi_memsize({"N": N}) for N in (1, 2, 10, 33, 50)}
+             - _core.capi_memsize({"N": N}) for N in (1, 2, 10, 33, 50, 100)}
     assert len(diffs) == 1 and abs(diffs.pop()) <= 64
 
 
@@ -158,8 +169,8 @@ def test_create_in_rejects_a_small_buffer_and_takes_an_exact_one() -> None:
 def test_create_in_validates_before_the_size() -> None:
     """Bad parameters are reported as such whatever the buffer (a bad N must not size one)."""
     for size in (0, 10**6):
-        st, out_null, msg = _core.capi_create_in({"N": 51}, 0, size)
-        assert st == 101 and out_null and msg == "N must be <= 50, got 51"
+        st, out_null, msg = _core.capi_create_in({"N": 101}, 0, size)
+        assert st == 101 and out_null and msg == "N must be <= 100, got 101"
     st, out_null, msg = _core.capi_create_in({}, 0, 10**6, msg_len=8)
     assert st == 0 and not out_null and msg == ""
     st, out_null, msg = _core.capi_create_in({"N": 0}, 0, 10**6, msg_len=8)

@@ -303,7 +303,7 @@ def test_ipopt_rejects_bad_measurement(paper, baselines):
 
 
 BAD_FIELDS = [
-    {"N": 0}, {"N": 51}, {"N": 2.5}, {"m": 0}, {"dT": 0.0}, {"dT": np.nan}, {"dT": -0.1},
+    {"N": 0}, {"N": 101}, {"N": 2.5}, {"m": 0}, {"dT": 0.0}, {"dT": np.nan}, {"dT": -0.1},
     {"R_l": 0.0}, {"R_tau": np.diag([1e-3, 0.0, 1e-3])}, {"R_tau": np.ones((3, 3))},
     {"Q": -np.eye(6)}, {"Q": np.eye(5)}, {"J": np.array([[1.0, 2.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])},
     {"J": np.diag([1.0, -1.0, 1.0])}, {"J": np.diag([1.0, np.inf, 1.0])},
@@ -321,7 +321,7 @@ def test_bad_scenario_rejected(fields):
 
 
 @pytest.mark.parametrize("field,value", [
-    ("N", 0), ("N", 51), ("m", 0), ("dT", 0.0), ("J", np.diag([1.0, -1.0, 1.0])),
+    ("N", 0), ("N", 101), ("m", 0), ("dT", 0.0), ("J", np.diag([1.0, -1.0, 1.0])),
     ("R_l", 0.0), ("terminal_weight", -1.0), ("l0", -1.0),
 ])
 def test_controller_validates_behind_scenario(field, value):

@@ -306,7 +306,8 @@ double StagewiseQp::max_step() const noexcept {
 }
 
 // Largest |gradient of the Lagrangian| over the controls, by the adjoint of the dynamics;
-// relative to 1 + the largest |gradient of the objective|.
+// relative to 1 + the largest of |gradient of the objective| and |multiplier| (the size of the
+// terms that cancel in it, so that rounding does not count as a residual).
 double StagewiseQp::stationarity(const StagewiseQpData& d, double& gscale) noexcept {
   gx_[N_].noalias() = d.QN * x_[N_];
   if (d.q) gx_[N_] += d.q[N_];
@@ -328,11 +329,16 @@ double StagewiseQp::stationarity(const StagewiseQpData& d, double& gscale) noexc
     Vec4 gu = Rinc + hu + gp_next;
     gu.noalias() += d.B[k].transpose() * pi;
     Vec4 gp = -Rinc;
-    for (int j = 0; j < kNu; ++j) gu(j) -= lam_[b + j] - lam_[b + kNu + j];
+    for (int j = 0; j < kNu; ++j) {
+      const double y = lam_[b + j] - lam_[b + kNu + j];
+      gu(j) -= y;
+      scale = std::max(scale, std::fabs(y));
+    }
     if (rows_) {
       const double yr = lam_[b + kRateLo] - lam_[b + kRateHi];
       gu(0) -= yr;
       gp(0) += yr;
+      scale = std::max(scale, std::fabs(yr));
     }
     res = std::max(res, gu.cwiseAbs().maxCoeff());
     scale = std::max(scale, gobj.cwiseAbs().maxCoeff());
@@ -422,6 +428,7 @@ QpStatus StagewiseQp::solve(const StagewiseQpData& d) noexcept {
   constexpr int kStall = 3;
   double best = std::numeric_limits<double>::infinity();
   int since_best = 0;
+  bool best_ok = false;
   for (;;) {
     double mu = 0.0, rp = 0.0, comp = 0.0;
     const size_t nc = static_cast<size_t>(N) * kC;
@@ -442,20 +449,24 @@ QpStatus StagewiseQp::solve(const StagewiseQpData& d) noexcept {
     if (merit <= tol) return QpStatus::kOptimal;
     if (merit < best) {
       best = merit;
+      // acceptable: stationarity and primal residual to tol_accept, complementarity to
+      // 1e-2 tol_accept (a multiplier of 1e-5 on a constraint inactive by 1e-6)
+      best_ok = st <= settings_.tol_accept && rp <= settings_.tol_accept * (1.0 + bscale) &&
+                comp <= 1e-2 * settings_.tol_accept * (1.0 + gscale);
       since_best = 0;
       keep_best(true);
-    } else if (++since_best >= kStall && best <= 1e3 * settings_.tol_accept) {
+    } else if (++since_best >= kStall && best <= 1e4 * settings_.tol_accept) {
       // Rounding has taken over (the barrier weights reach 1e20 near the solution and the
       // Newton steps degrade the multipliers): return the best iterate, optimal only if it
       // meets the acceptable tolerance.
       keep_best(false);
       constraint_values(d);
-      return best <= settings_.tol_accept ? QpStatus::kOptimal : QpStatus::kIterationLimit;
+      return best_ok ? QpStatus::kOptimal : QpStatus::kIterationLimit;
     }
     if (iter_ >= settings_.max_iter) {
       keep_best(false);
       constraint_values(d);
-      return best <= tol ? QpStatus::kOptimal : QpStatus::kIterationLimit;
+      return QpStatus::kIterationLimit;
     }
     ++iter_;
     for (size_t i = 0; i < nc; ++i) {

@@ -243,7 +243,16 @@ TEST_CASE("Controller in a caller's Arena: sizing, construction and destruction 
   options.terminal_riccati = true;
   options.S_l = 1.0;
   options.S_tau = Vec3(1e-3, 1e-3, 1e-3).asDiagonal();
-  const Case cases[] = {{"N=2", paper_config(2)}, {"N=50", paper_config(50)}, {"N=10 options", options}};
+  Params stagewise_options = options;
+  stagewise_options.qp_path = 2;
+  Params dense50 = paper_config(50);
+  dense50.qp_path = 1;
+  const Case cases[] = {{"N=2", paper_config(2)},
+                        {"N=50 (auto: stagewise)", paper_config(50)},
+                        {"N=50 dense", dense50},
+                        {"N=100 (auto: stagewise)", paper_config(100)},
+                        {"N=10 options", options},
+                        {"N=10 options, stagewise", stagewise_options}};
   for (const Case& cs : cases) {
     CAPTURE(cs.name);
     // The block comes from the heap outside the counted region, as a static array would.
@@ -279,7 +288,9 @@ TEST_CASE("Controller in a caller's Arena: sizing, construction and destruction 
   std::vector<std::max_align_t> block(need / sizeof(std::max_align_t) + 1);
   Arena small(block.data(), need - 1);
   CHECK_THROWS_AS(Controller(paper_config(2), small), std::length_error);
-  CHECK_THROWS_AS(Controller::required_bytes(paper_config(51)), std::invalid_argument);
+  CHECK_THROWS_AS(Controller::required_bytes(paper_config(kMaxHorizon + 1)), std::invalid_argument);
+  // The stagewise path's memory grows linearly: N = 100 takes less than twice N = 50's.
+  CHECK(Controller::required_bytes(paper_config(100)) < 2 * Controller::required_bytes(paper_config(50)));
 }
 
 namespace {
@@ -373,8 +384,9 @@ TEST_CASE("Controller real-time path allocates nothing (paper scenario)") {
   }
   {
     Params c = paper_config(20);
+    c.qp_path = 1;
     c.qp_max_iter = 1;  // iteration-limit path (clipped iterate)
-    cases.push_back({"N=20, qp_max_iter=1", c});
+    cases.push_back({"N=20 dense, qp_max_iter=1", c});
   }
   {
     Params c = paper_config(5);
@@ -390,6 +402,32 @@ TEST_CASE("Controller real-time path allocates nothing (paper scenario)") {
     c.terminal_riccati = true;
     c.stage_from_one = true;
     cases.push_back({"N=10, dl rate rows, S, Riccati terminal, stage_from_one", c});
+  }
+  {
+    Params c = paper_config(100);  // auto: the stagewise path
+    cases.push_back({"N=100 (stagewise)", c});
+  }
+  {
+    Params c = paper_config(10);
+    c.qp_path = 2;  // stagewise below the auto switch, with every option
+    c.dl_rate_max = 0.05;
+    c.S_l = 1.0;
+    c.S_tau = Vec3(1e-3, 1e-3, 1e-3).asDiagonal();
+    c.terminal_riccati = true;
+    c.stage_from_one = true;
+    cases.push_back({"N=10 stagewise, dl rate rows, S, Riccati terminal, stage_from_one", c});
+  }
+  {
+    Params c = paper_config(20);
+    c.qp_path = 2;
+    c.qp_max_iter = 6;  // the stagewise iteration-limit path (6 interior-point iterations)
+    c.max_sqp_iter = 3;
+    cases.push_back({"N=20 stagewise, qp_max_iter=6, max_sqp_iter=3", c});
+  }
+  {
+    Params c = paper_config(30);
+    c.qp_path = 1;  // dense above the auto switch
+    cases.push_back({"N=30 dense", c});
   }
   for (const Case& cs : cases) {
     CAPTURE(cs.name);

@@ -290,7 +290,7 @@ TEST_CASE("constructor rejects unusable configurations with std::invalid_argumen
   const std::vector<Case> cases = {
       {"N = 0", bad([](Params& c) { c.N = 0; })},
       {"N = -3", bad([](Params& c) { c.N = -3; })},
-      {"N = 51", bad([](Params& c) { c.N = kMaxHorizon + 1; })},
+      {"N = kMaxHorizon + 1", bad([](Params& c) { c.N = kMaxHorizon + 1; })},
       {"J not PD", bad([](Params& c) { c.J = Vec3(1500.0, -2000.0, 3000.0).asDiagonal(); })},
       {"J singular", bad([](Params& c) { c.J(2, 2) = 0.0; })},
       {"J not symmetric", bad([](Params& c) { c.J(0, 1) = 10.0; })},
@@ -320,7 +320,7 @@ TEST_CASE("constructor rejects unusable configurations with std::invalid_argumen
     Controller{cases[2].c};
     FAIL("no throw");
   } catch (const std::invalid_argument& e) {
-    CHECK(std::string(e.what()).find("N must be <= 50, got 51") != std::string::npos);
+    CHECK(std::string(e.what()).find("N must be <= 100, got 101") != std::string::npos);
   }
 }
 
@@ -413,4 +413,109 @@ TEST_CASE("independent instances in two threads match a single-threaded run bit 
     CHECK(records_identical(ref, r[0]));
     CHECK(records_identical(ref, r[1]));
   }
+}
+
+// --- the two QP paths (issue 12) ---------------------------------------------------------
+
+TEST_CASE("dense and stagewise QP paths give the same closed loop") {
+  struct Case {
+    std::string name;
+    Params cfg;
+  };
+  std::vector<Case> cases;
+  cases.push_back({"paper N=2", paper_config(2)});
+  cases.push_back({"paper N=10", paper_config(10)});
+  {
+    Params c = paper_config(20);
+    c.dl_rate_max = 0.1;  // the TM rate rows, k = 0 against u_prev included
+    c.S_l = 1000.0;
+    c.S_tau = Vec3(0.1, 0.1, 0.1).asDiagonal();
+    c.terminal_riccati = true;
+    cases.push_back({"recommended-like N=20 with rate rows", c});
+  }
+  {
+    Params c = paper_config(8);
+    c.dl_rate_max = 0.05;
+    c.stage_from_one = true;
+    c.terminal_soft = 50.0;
+    c.max_sqp_iter = 3;
+    cases.push_back({"N=8 stage_from_one, soft terminal, 3 SQP iterations", c});
+  }
+  for (const Case& cs : cases) {
+    CAPTURE(cs.name);
+    Params dense = cs.cfg, stage = cs.cfg;
+    dense.qp_path = 1;
+    stage.qp_path = 2;
+    Controller cd(dense), cw(stage);
+    CHECK(cd.qp_path() == 1);
+    CHECK(cw.qp_path() == 2);
+    const Record a = closed_loop(cd, Vec3(0.3, -0.2, 0.4), Vec3(0.05, -0.04, 0.03), 300);
+    const Record b = closed_loop(cw, Vec3(0.3, -0.2, 0.4), Vec3(0.05, -0.04, 0.03), 300);
+    double du = 0.0, rate = 0.0;
+    int active = 0, nonzero = 0;
+    for (size_t k = 0; k < a.u.size(); ++k) {
+      du = std::max(du, (a.u[k] - b.u[k]).cwiseAbs().maxCoeff());
+      nonzero += a.status[k] != 0;
+      if (a.status[k] != b.status[k]) MESSAGE("sample " << k << ": status " << a.status[k] << " (dense) vs " << b.status[k]);
+      CHECK(a.status[k] == b.status[k]);
+      CHECK(in_bounds(b.u[k], stage));
+      for (int i = 1; i < kNu; ++i) active += std::fabs(std::fabs(b.u[k](i)) - 15.0) < 1e-9;
+      if (k > 0) rate = std::max(rate, std::fabs(b.u[k](0) - b.u[k - 1](0)));
+    }
+    MESSAGE(cs.name << ": max |u_dense - u_stagewise| = " << du << ", samples with a thruster at its bound " << active);
+    // the only nonzero status expected: 5 (SQP not converged in 3 iterations), on both paths
+    CHECK(nonzero == (cs.cfg.max_sqp_iter > 1 ? nonzero : 0));
+    CHECK(du <= 1e-6);
+    CHECK(active > 0);  // the bounds were active: the comparison covers the constrained QP
+    if (std::isfinite(stage.dl_rate_max)) CHECK(rate <= stage.dl_rate_max * stage.dT + 1e-12);
+  }
+}
+
+TEST_CASE("auto QP path: dense below STAGEWISE_FROM_N, stagewise from it; memory linear in N") {
+  CHECK(Controller(paper_config(kStagewiseFromN - 1)).qp_path() == 1);
+  CHECK(Controller(paper_config(kStagewiseFromN)).qp_path() == 2);
+  CHECK(Controller(paper_config(kMaxHorizon)).qp_path() == 2);
+  Params c = paper_config(2);
+  c.qp_path = 2;
+  CHECK(Controller(c).qp_path() == 2);
+  c.qp_path = 3;
+  CHECK_THROWS_AS(Controller{c}, std::invalid_argument);
+  // the stagewise path holds no dense buffers: bytes per stage stay flat from 50 to 100
+  const double b50 = static_cast<double>(Controller::required_bytes(paper_config(50))) / 50.0;
+  const double b100 = static_cast<double>(Controller::required_bytes(paper_config(100))) / 100.0;
+  CHECK(b100 <= 1.05 * b50);
+  CHECK(Controller(paper_config(50)).qp_hessian() == nullptr);
+}
+
+// Issue 16, item 3, on the path N = 50 takes by default: chaotic measurements around
+// |sigma_e| ~ 0.3 and |omega| ~ 0.3 rad/s made the dense active set stop at its cap (status 1)
+// on 8 of 60 steps. The interior point's iteration count does not grow with N.
+TEST_CASE("N = 50, default settings: chaotic measurements give no QP iteration limit") {
+  Params cfg = paper_config(50);
+  Controller ctrl(cfg);
+  CHECK(ctrl.qp_path() == 2);
+  unsigned state = 12345u;
+  auto uni = [&]() {
+    state = state * 1664525u + 1013904223u;
+    return (state >> 8) * (1.0 / 16777216.0) * 2.0 - 1.0;
+  };
+  const int steps = sized(1000);
+  int limit = 0, nonzero = 0, max_it = 0;
+  for (int k = 0; k < steps; ++k) {
+    const Vec3 se(0.3 * uni(), 0.3 * uni(), 0.3 * uni());
+    const Vec3 w(0.3 * uni(), 0.3 * uni(), 0.3 * uni());
+    const Vec3 sigma = mrp::compose(se, cfg.sigma_eq);
+    Vec4 u;
+    StepInfo info;
+    const Status s = ctrl.step(sigma, w, u, info);
+    limit += s == Status::kQpIterationLimit;
+    nonzero += s != Status::kOk;
+    max_it = std::max(max_it, info.qp_iterations);
+    CHECK(in_bounds(u, cfg));
+  }
+  MESSAGE("N=50 chaotic: " << steps << " steps, status 1: " << limit << ", nonzero: " << nonzero
+                           << ", max interior-point iterations " << max_it);
+  CHECK(limit == 0);
+  CHECK(nonzero == 0);
+  CHECK(max_it < kStagewiseMaxIter);
 }

@@ -112,10 +112,10 @@ class Controller {
   // 1/2 z'Hz + g'z s.t. lb <= z <= ub, z = control corrections (4N, stacked u(0..N-1)),
   // H column-major 4N x 4N. z is the solution the controller used. For benchmarks and checks.
   int qp_size() const noexcept { return n_; }
-  const double* qp_hessian() const noexcept { return H_.data(); }
-  const double* qp_gradient() const noexcept { return g_.data(); }
-  const double* qp_lower() const noexcept { return lb_.data(); }
-  const double* qp_upper() const noexcept { return ub_.data(); }
+  const double* qp_hessian() const noexcept { return stagewise_ ? nullptr : H_.data(); }
+  const double* qp_gradient() const noexcept { return stagewise_ ? nullptr : g_.data(); }
+  const double* qp_lower() const noexcept { return stagewise_ ? nullptr : lb_.data(); }
+  const double* qp_upper() const noexcept { return stagewise_ ? nullptr : ub_.data(); }
   const double* qp_solution() const noexcept { return dz_.data(); }
 
   // Terminal weight from the discrete Riccati equation (zero unless terminal_riccati).

@@ -67,7 +67,8 @@ struct StagewiseQpSettings {
                             // constraint inactive by 1e-6 then carries a multiplier < 1e-8
   double tol_accept = 1e-9;  // when rounding stalls the iteration (3 iterations without a better
                              // scaled KKT merit), the best iterate counts as optimal if its
-                             // merit is below this; otherwise kIterationLimit
+                             // stationarity and primal residual are below this and every
+                             // s_i lam_i below 1e-2 times it; otherwise kIterationLimit
 };
 
 class StagewiseQp {

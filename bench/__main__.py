@@ -75,6 +75,18 @@ def targets(res: dict[str, Any]) -> list[list[Any]]:
     if 50 in cpp:
         v = cpp[50]["step"]["median"]
         row("whole step median, N = 50", "<= 1000 us", f"{v:.0f} us", v <= 1000, f"cpp bench ({cpp[50]['samples']} samples)")
+        row("whole step median, N = 50 (issue 12)", "<= 450 us", f"{v:.0f} us", v <= 450,
+            f"cpp bench ({cpp[50]['samples']} samples)")
+    # issue 12: >= 3x acados' faster QP option at every horizon it was run at
+    by_n: dict[int, list[dict[str, Any]]] = {}
+    for r in ac.get("rows", []):
+        if "skipped" not in r:
+            by_n.setdefault(r["N"], []).append(r)
+    for N in sorted(by_n):
+        best = min(by_n[N], key=lambda r: r["ratio_step"]["median"])
+        v = best["ratio_step"]["median"]
+        row(f"faster than acados' faster QP option, N = {N} (issue 12)", ">= 3x", f"{v:.2f}x", v >= 3,
+            f"peers, {best['qp_solver']}, median of pairs")
     return rows
 
 
@@ -99,6 +111,14 @@ def render(res: dict[str, Any]) -> str:
     return "\n\n".join(parts) + "\n"
 
 
+def _paths(text: str) -> tuple[int, ...]:
+    names = {"auto": 0, "dense": 1, "stagewise": 2}
+    try:
+        return tuple(names[t.strip()] for t in text.split(",") if t.strip())
+    except KeyError as e:
+        raise argparse.ArgumentTypeError(f"unknown QP path {e} (auto, dense, stagewise)") from None
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m bench", description=__doc__.splitlines()[0])
     common = argparse.ArgumentParser(add_help=False)
@@ -107,7 +127,7 @@ def main(argv: list[str] | None = None) -> int:
     sub = ap.add_subparsers(dest="cmd")
 
     def add_latency_args(p, budget=30.0):
-        p.add_argument("--horizons", type=_ints, default=(2, 5, 10, 20, 50), help="comma list")
+        p.add_argument("--horizons", type=_ints, default=(2, 5, 10, 20, 50, 100), help="comma list")
         p.add_argument("--steps", type=int, default=2000, help="samples per initial condition (2000 = 200 s)")
         p.add_argument("--cases", type=int, default=5, help="initial conditions (<= 5)")
         p.add_argument("--budget", type=float, default=budget,
@@ -118,6 +138,8 @@ def main(argv: list[str] | None = None) -> int:
     add_latency_args(p_lat)
     p_cpp = sub.add_parser("cpp", parents=[common], help="pure C++ bench")
     add_latency_args(p_cpp, 20.0)
+    p_cpp.add_argument("--qp-paths", type=_paths, default=(0,),
+                       help="QP paths to run per N: comma list of auto, dense, stagewise (default auto)")
     p_rt = sub.add_parser("realtime", parents=[common], help="10 Hz absolute-clock loop with CPU load")
     p_rt.add_argument("--duration", type=float, default=60.0)
     p_rt.add_argument("--load", type=int, default=1, help="busy threads on the other core(s)")
@@ -159,7 +181,8 @@ def main(argv: list[str] | None = None) -> int:
     if cmd in ("cpp", "all"):
         _log("cpp ...")
         res["cpp"] = latency.run_cpp(args.horizons, args.steps, args.cases,
-                                     args.budget if cmd == "cpp" else 20.0, _log)
+                                     args.budget if cmd == "cpp" else 20.0, _log,
+                                     qp_paths=getattr(args, "qp_paths", (0,)))
     if cmd in ("realtime", "all"):
         _log("realtime ...")
         res["realtime"] = latency.run_realtime(args.duration, args.load, args.cpu,

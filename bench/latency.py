@@ -33,7 +33,7 @@ import numpy as np
 
 from . import report
 
-HORIZONS = (2, 5, 10, 20, 50)
+HORIZONS = (2, 5, 10, 20, 50, 100)
 BUILD_DIR = report.ROOT / "build" / "bench"
 
 
@@ -233,9 +233,11 @@ def parse_cpp_bench(text: str) -> dict[str, Any]:
         m = _ROW.match(line.strip())
         if m:
             out[m.group(1)] = dict(zip(("median", "p99", "p99.9", "max"), (float(g) for g in m.groups()[1:])))
-        m2 = re.match(r"N=(\d+) samples=(\d+)", line)
+        m2 = re.match(r"N=(\d+) samples=(\d+)(?: qp_path=(\d))?", line)
         if m2:
             out["N"], out["samples"] = int(m2.group(1)), int(m2.group(2))
+            if m2.group(3):
+                out["qp_path"] = int(m2.group(3))
         m3 = re.match(r"qp_iterations median (\S+) max (\S+)", line)
         if m3:
             out["qp_iterations"] = {"median": float(m3.group(1)), "max": float(m3.group(2))}
@@ -243,40 +245,48 @@ def parse_cpp_bench(text: str) -> dict[str, Any]:
 
 
 def run_cpp(horizons: tuple[int, ...] = HORIZONS, steps_per_case: int = 2000, cases: int = 5,
-            budget_s: float = 20.0, log=print) -> dict[str, Any]:
-    """``tsr_rt_bench N steps cases`` per horizon; N > 2 shortened to about ``budget_s`` s each,
-    from a 20-sample probe run."""
+            budget_s: float = 20.0, log=print, qp_paths: tuple[int, ...] = (0,)) -> dict[str, Any]:
+    """``tsr_rt_bench N steps cases qp_path`` per horizon and QP path (0 auto, 1 dense,
+    2 stagewise); N > 2 shortened to about ``budget_s`` s each, from a 20-sample probe run."""
     exe = build(log) / "tsr_rt_bench"
     res: dict[str, Any] = {"exe": str(exe), "per_N": []}
     for N in horizons:
-        steps = steps_per_case
-        if N != 2:
-            probe = parse_cpp_bench(subprocess.run([str(exe), str(N), "20", "1"], capture_output=True, text=True,
-                                                   check=True).stdout)
-            per = probe["step"]["median"] * 1e-6
-            steps = int(max(20, min(steps_per_case, budget_s / max(per * cases, 1e-9))))
-        t0 = time.perf_counter()
-        p = subprocess.run([str(exe), str(N), str(steps), str(cases)], capture_output=True, text=True, check=True)
-        r = parse_cpp_bench(p.stdout)
-        r.update({"steps_per_case": steps, "cases": cases, "stdout": p.stdout, "wall_s": time.perf_counter() - t0,
-                  "reduced_by_budget": steps < steps_per_case})
-        res["per_N"].append(r)
-        log(f"  tsr_rt_bench N={N}: {r.get('samples')} samples in {r['wall_s']:.1f} s")
+        for path in qp_paths:
+            steps = steps_per_case
+            if N != 2:
+                probe = parse_cpp_bench(subprocess.run([str(exe), str(N), "20", "1", str(path)], capture_output=True,
+                                                       text=True, check=True).stdout)
+                per = probe["step"]["median"] * 1e-6
+                steps = int(max(20, min(steps_per_case, budget_s / max(per * cases, 1e-9))))
+            t0 = time.perf_counter()
+            p = subprocess.run([str(exe), str(N), str(steps), str(cases), str(path)], capture_output=True, text=True,
+                               check=True)
+            r = parse_cpp_bench(p.stdout)
+            r.update({"steps_per_case": steps, "cases": cases, "stdout": p.stdout,
+                      "wall_s": time.perf_counter() - t0, "reduced_by_budget": steps < steps_per_case})
+            res["per_N"].append(r)
+            log(f"  tsr_rt_bench N={N} qp_path={r.get('qp_path')}: {r.get('samples')} samples in {r['wall_s']:.1f} s")
     return res
 
 
 def cpp_markdown(res: dict[str, Any]) -> str:
     rows = []
+    path_name = {1: "dense", 2: "stagewise"}
     for r in res["per_N"]:
         for name in ("prepare", "feedback", "step"):
             st = r[name]
-            rows.append([r["N"] if name == "prepare" else "", r["samples"] if name == "prepare" else "", name,
-                         st["median"], st["p99"], st["p99.9"], st["max"]])
-        rows.append(["", "", "QP iterations median / max",
+            first = name == "prepare"
+            rows.append([r["N"] if first else "", path_name.get(r.get("qp_path"), "?") if first else "",
+                         r["samples"] if first else "", name, st["median"], st["p99"], st["p99.9"], st["max"]])
+        rows.append(["", "", "", "QP iterations median / max",
                      f"{r['qp_iterations']['median']:.0f} / {r['qp_iterations']['max']:.0f}", "", "", ""])
-    return ("Pure C++ (`tsr_rt_bench N steps cases`; its plant is the controller's own discrete model, "
-            "initial rates of up to 0.05 rad/s):\n\n"
-            + report.md_table(["N", "samples", "[us]", "median", "p99", "p99.9", "max"], rows))
+    summary = [[r["N"], path_name.get(r.get("qp_path"), "?"), r["samples"], r["step"]["median"],
+                r["prepare"]["median"], r["feedback"]["median"]] for r in res["per_N"]]
+    return ("Pure C++ (`tsr_rt_bench N steps cases qp_path`; its plant is the controller's own discrete model, "
+            "initial rates of up to 0.05 rad/s). Step medians per N and QP path:\n\n"
+            + report.md_table(["N", "QP path", "samples", "step median [us]", "prepare median [us]",
+                               "feedback median [us]"], summary)
+            + "\n\n" + report.md_table(["N", "QP path", "samples", "[us]", "median", "p99", "p99.9", "max"], rows))
 
 
 def run_realtime(duration: float = 60.0, load: int = 1, cpu: int = 0, N: int = 2, log=print) -> dict[str, Any]:

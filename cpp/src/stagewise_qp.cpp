@@ -429,6 +429,7 @@ QpStatus StagewiseQp::solve(const StagewiseQpData& d) noexcept {
   double best = std::numeric_limits<double>::infinity();
   int since_best = 0;
   bool best_ok = false;
+  bool safe = false;  // no second-order corrector, centring at least 0.1
   for (;;) {
     double mu = 0.0, rp = 0.0, comp = 0.0;
     const size_t nc = static_cast<size_t>(N) * kC;
@@ -455,7 +456,12 @@ QpStatus StagewiseQp::solve(const StagewiseQpData& d) noexcept {
                 comp <= 1e-2 * settings_.tol_accept * (1.0 + gscale);
       since_best = 0;
       keep_best(true);
-    } else if (++since_best >= kStall && best <= 1e4 * settings_.tol_accept) {
+    } else if (++since_best >= kStall && best > 1e4 * settings_.tol_accept) {
+      // Far from the solution and not improving: Mehrotra's corrector can cycle between the
+      // two sides of a narrow rate-row slab. Go on with plain centred Newton steps.
+      safe = true;
+    }
+    if (since_best >= kStall && best <= 1e4 * settings_.tol_accept) {
       // Rounding has taken over (the barrier weights reach 1e20 near the solution and the
       // Newton steps degrade the multipliers): return the best iterate, optimal only if it
       // meets the acceptable tolerance.
@@ -486,8 +492,8 @@ QpStatus StagewiseQp::solve(const StagewiseQpData& d) noexcept {
     }
     mu_aff = m > 0 ? mu_aff / m : 0.0;
     const double ratio = mu > 0.0 ? mu_aff / mu : 0.0;
-    const double sigma = std::min(1.0, ratio * ratio * ratio);
-    if (m > 0) solve_direction(d, sigma * mu, true);
+    const double sigma = safe ? std::max(0.1, std::min(1.0, ratio * ratio * ratio)) : std::min(1.0, ratio * ratio * ratio);
+    if (m > 0) solve_direction(d, sigma * mu, !safe);
     const double a = m > 0 ? std::min(1.0, 0.995 * max_step()) : 1.0;
     for (int k = 0; k < N; ++k) {
       u_[k] += a * du_[k];

@@ -412,8 +412,9 @@ def test_feedback_prepare_equals_step(paper):
 
 def test_cold_qp_gives_the_warm_controls_with_more_iterations(paper) -> None:
     """qp_warm_start = false solves every QP from an empty active set: the controls are those
-    of the warm-started solver (same optimum), and the warm start saves active-set changes."""
-    s = dataclasses.replace(Scenario.recommended(), N=10)
+    of the warm-started solver (same optimum), and the warm start saves active-set changes.
+    The dense path's option (the stagewise interior point has no active set to carry over)."""
+    s = dataclasses.replace(Scenario.recommended(), N=10, qp_path=1)
     warm, cold = Controller(s), Controller(s, qp_warm_start=False)
     plant = Plant(s)
     sig, w = np.array([0.2, -0.1, 0.15]), np.array([0.05, -0.04, 0.03])

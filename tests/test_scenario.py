@@ -248,7 +248,7 @@ def test_from_toml_invalid_value(tmp_path):
     (dict(l0=-1.7), "l0"),
     (dict(T=np.zeros(3)), "T"),
     (dict(N=0), "N"),
-    (dict(N=51), "N"),
+    (dict(N=101), "N"),
     (dict(N=-3), "N"),
     (dict(m=0), "m"),
     (dict(m=-2), "m"),

@@ -7,7 +7,7 @@
 #define TSR_RT_MAX_SUBSTEPS 1000
 #define TSR_RT_SIGMA_EQ_RESIDUAL_TOL 0.001
 #define TSR_RT_SYMMETRY_TOL 1e-12
-#define TSR_RT_STAGEWISE_FROM_N 8
+#define TSR_RT_STAGEWISE_FROM_N 16
 #define TSR_RT_STAGEWISE_MAX_ITER 50
 /* Fingerprint of the field list below: tsr_rt_params_init writes it into `layout`, and
  * tsr_rt_create refuses parameters whose layout or struct_size differ from the library's. */

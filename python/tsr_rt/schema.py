@@ -29,7 +29,7 @@ SIGMA_EQ_RESIDUAL_TOL = 1e-3
 SYMMETRY_TOL = 1e-12
 # qp_path = 0 (auto) takes the stagewise QP from this horizon on, the dense condensed one below
 # it: where the two step medians cross (bench/README.md, "Long horizons").
-STAGEWISE_FROM_N = 8
+STAGEWISE_FROM_N = 16
 # The stagewise path's own cap on interior-point iterations (the count does not grow with N:
 # 9-16 on the controller's QPs from N = 2 to 100), whatever a larger qp_max_iter says.
 STAGEWISE_MAX_ITER = 50

@@ -129,10 +129,10 @@ def test_memsize_is_zero_for_invalid_params_and_grows_with_N() -> None:
     assert stage[1] < 2.1 * stage[0]  # linear, not quadratic
     # The speed-limit rows add, on the dense path, a (N x 4N) matrix and two N vectors of
     # doubles; on the stagewise path the two vectors only.
-    for N in (1, 7):
+    for N in (1, 7, switch - 1):
         plain = _core.capi_memsize({"N": N, "dl_rate_max": float("inf")})
         assert _core.capi_memsize({"N": N, "dl_rate_max": 0.1}) - plain == 8 * (4 * N * N + 2 * N)
-    for N in (8, 50, 100):
+    for N in (switch, 50, schema.MAX_HORIZON):
         plain = _core.capi_memsize({"N": N, "dl_rate_max": float("inf")})
         assert _core.capi_memsize({"N": N, "dl_rate_max": 0.1}) - plain == 8 * 2 * N
 

@@ -32,7 +32,14 @@ def targets(res: dict[str, Any]) -> list[list[Any]]:
     """The issue's targets against what this run measured."""
     rows: list[list[Any]] = []
     lat = {r["N"]: r for r in res.get("latency", {}).get("per_N", [])}
-    cpp = {r["N"]: r for r in res.get("cpp", {}).get("per_N", [])}
+    # per N, the run of the path that auto takes there (when several paths were run)
+    from tsr_rt import schema
+
+    cpp: dict[int, dict[str, Any]] = {}
+    for r in res.get("cpp", {}).get("per_N", []):
+        auto = 2 if r["N"] >= schema.STAGEWISE_FROM_N else 1
+        if r["N"] not in cpp or r.get("qp_path") == auto:
+            cpp[r["N"]] = r
 
     def row(name, target, value, ok, src):
         rows.append([name, target, value, "yes" if ok else "NO", src])

@@ -311,8 +311,7 @@ double StagewiseQp::max_step() const noexcept {
 double StagewiseQp::stationarity(const StagewiseQpData& d, double& gscale) noexcept {
   gx_[N_].noalias() = d.QN * x_[N_];
   if (d.q) gx_[N_] += d.q[N_];
-  Vec6 pi = gx_[N_];
-  Vec6 pi_obj = pi;
+  Vec6 pi = gx_[N_];  // the adjoint of the dynamics (no multiplier acts on a state)
   double res = 0.0, scale = 0.0;
   Vec4 gp_next = Vec4::Zero(), gp_next_obj = Vec4::Zero();
   for (int k = N_ - 1; k >= 0; --k) {
@@ -324,10 +323,10 @@ double StagewiseQp::stationarity(const StagewiseQpData& d, double& gscale) noexc
     Vec4& hu = hu_[k];
     hu.noalias() = d.S * u;
     if (d.r) hu += d.r[k];
-    Vec4 gobj = Rinc + hu + gp_next_obj;
-    gobj.noalias() += d.B[k].transpose() * pi_obj;
-    Vec4 gu = Rinc + hu + gp_next;
-    gu.noalias() += d.B[k].transpose() * pi;
+    Vec4 gobj = Rinc + hu;
+    gobj.noalias() += d.B[k].transpose() * pi;
+    Vec4 gu = gobj + gp_next;
+    gobj += gp_next_obj;
     Vec4 gp = -Rinc;
     for (int j = 0; j < kNu; ++j) {
       const double y = lam_[b + j] - lam_[b + kNu + j];
@@ -347,13 +346,9 @@ double StagewiseQp::stationarity(const StagewiseQpData& d, double& gscale) noexc
     if (k == 0) break;
     gx_[k].noalias() = d.Q * x_[k];
     if (d.q) gx_[k] += d.q[k];
-    const Vec6 gx_obj = gx_[k];
-    Vec6 gx = gx_obj;
+    Vec6 gx = gx_[k];
     gx.noalias() += d.A[k].transpose() * pi;
     pi = gx;
-    Vec6 go = gx_obj;
-    go.noalias() += d.A[k].transpose() * pi_obj;
-    pi_obj = go;
   }
   gscale = scale;
   return res / (1.0 + scale);

@@ -233,3 +233,35 @@ def test_iteration_cap_and_bad_input():
     p.Q = np.zeros((NX, NX))
     p.QN = np.zeros((NX, NX))
     assert p.solve()["status"] == NUMERICAL
+
+
+def test_controller_paths_from_python():
+    """The Python face: qp_path picks the path (auto by N), both give the same controls, and
+    last_qp exists on the dense path only."""
+    import dataclasses
+
+    import tsr_rt
+    from tsr_rt import schema
+    from tsr_rt.sim.plant import Plant
+
+    s = dataclasses.replace(tsr_rt.Scenario.recommended(), N=12)
+    assert tsr_rt.Controller(s).qp_path == 1
+    assert tsr_rt.Controller(dataclasses.replace(s, N=schema.STAGEWISE_FROM_N)).qp_path == 2
+    dense = tsr_rt.Controller(dataclasses.replace(s, qp_path=1))
+    stage = tsr_rt.Controller(dataclasses.replace(s, qp_path=2))
+    assert (dense.qp_path, stage.qp_path) == (1, 2)
+    plant = Plant(s)
+    sig, w = np.array([0.3, -0.2, 0.25]), np.array([0.05, -0.06, 0.04])
+    worst = 0.0
+    for _ in range(200):
+        u, info = dense.step(sig, w)
+        u2, info2 = stage.step(sig, w)
+        assert info.status == info2.status == 0
+        worst = max(worst, float(np.max(np.abs(u - u2))))
+        sig, w = plant.advance(sig, w, u)
+    assert worst <= 1e-6, worst
+    dense.feedback(sig, w)
+    assert dense.last_qp()[0].shape == (4 * s.N, 4 * s.N)
+    stage.feedback(sig, w)
+    with pytest.raises(RuntimeError, match="dense path only"):
+        stage.last_qp()

@@ -113,9 +113,15 @@ class Controller:
         """Eq. 4's error state [sigma_e, omega_e] with |sigma_e| <= 1."""
         return np.array(self._c.error_state(_vec("sigma", sigma, 3), _vec("omega", omega, 3)))
 
+    @property
+    def qp_path(self) -> int:
+        """The QP path in use: 1 dense condensed, 2 stagewise (``qp_path`` resolved for N)."""
+        return int(self._c.qp_path)
+
     def last_qp(self) -> tuple[Arr, Arr, Arr, Arr, Arr]:
         """(H, g, lb, ub, z) of the QP solved by the last feedback (valid until prepare):
-        min 1/2 z'Hz + g'z s.t. lb <= z <= ub over the stacked control corrections."""
+        min 1/2 z'Hz + g'z s.t. lb <= z <= ub over the stacked control corrections. Dense path
+        only (RuntimeError on the stagewise one)."""
         return tuple(np.array(a) for a in self._c.last_qp())  # type: ignore[return-value]
 
     @property

@@ -25,7 +25,8 @@ namespace tsr_rt {
 
 enum class Status : int {
   kOk = 0,
-  kQpIterationLimit = 1,    // QP stopped at its cap; the output is the clipped iterate
+  kQpIterationLimit = 1,    // QP stopped at its cap (stagewise path: or stalled short of its
+                            // tolerances); the output is the clipped (best) iterate
   kQpInfeasible = 2,        // cannot happen with box bounds only; output is the held plan
   kQpNumericalFailure = 3,  // output is the held plan, clipped to the bounds
   kInvalidMeasurement = 4,  // non-finite sigma/omega; output is the safe control (see below)

@@ -37,7 +37,8 @@ extern "C" {
 
 typedef enum tsr_rt_status {
   TSR_RT_OK = 0,                    /* control computed, QP optimal */
-  TSR_RT_QP_ITERATION_LIMIT = 1,    /* QP stopped at its cap; u is the in-bounds clipped iterate */
+  TSR_RT_QP_ITERATION_LIMIT = 1,    /* QP stopped at its cap (stagewise path: or stalled short of its
+                                        tolerances); u is the in-bounds clipped (best) iterate */
   TSR_RT_QP_INFEASIBLE = 2,         /* QP infeasible (not expected with box bounds); u = held plan */
   TSR_RT_QP_NUMERICAL_FAILURE = 3,  /* QP failed numerically; u = held plan, in bounds */
   TSR_RT_INVALID_MEASUREMENT = 4,   /* non-finite sigma/omega or |omega| > p.max_measured_rate; u = hold dl,

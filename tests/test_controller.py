@@ -303,7 +303,7 @@ def test_ipopt_rejects_bad_measurement(paper, baselines):
 
 
 BAD_FIELDS = [
-    {"N": 0}, {"N": 51}, {"N": 2.5}, {"m": 0}, {"dT": 0.0}, {"dT": np.nan}, {"dT": -0.1},
+    {"N": 0}, {"N": 101}, {"N": 2.5}, {"m": 0}, {"dT": 0.0}, {"dT": np.nan}, {"dT": -0.1},
     {"R_l": 0.0}, {"R_tau": np.diag([1e-3, 0.0, 1e-3])}, {"R_tau": np.ones((3, 3))},
     {"Q": -np.eye(6)}, {"Q": np.eye(5)}, {"J": np.array([[1.0, 2.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])},
     {"J": np.diag([1.0, -1.0, 1.0])}, {"J": np.diag([1.0, np.inf, 1.0])},
@@ -321,7 +321,7 @@ def test_bad_scenario_rejected(fields):
 
 
 @pytest.mark.parametrize("field,value", [
-    ("N", 0), ("N", 51), ("m", 0), ("dT", 0.0), ("J", np.diag([1.0, -1.0, 1.0])),
+    ("N", 0), ("N", 101), ("m", 0), ("dT", 0.0), ("J", np.diag([1.0, -1.0, 1.0])),
     ("R_l", 0.0), ("terminal_weight", -1.0), ("l0", -1.0),
 ])
 def test_controller_validates_behind_scenario(field, value):
@@ -412,8 +412,9 @@ def test_feedback_prepare_equals_step(paper):
 
 def test_cold_qp_gives_the_warm_controls_with_more_iterations(paper) -> None:
     """qp_warm_start = false solves every QP from an empty active set: the controls are those
-    of the warm-started solver (same optimum), and the warm start saves active-set changes."""
-    s = dataclasses.replace(Scenario.recommended(), N=10)
+    of the warm-started solver (same optimum), and the warm start saves active-set changes.
+    The dense path's option (the stagewise interior point has no active set to carry over)."""
+    s = dataclasses.replace(Scenario.recommended(), N=10, qp_path=1)
     warm, cold = Controller(s), Controller(s, qp_warm_start=False)
     plant = Plant(s)
     sig, w = np.array([0.2, -0.1, 0.15]), np.array([0.05, -0.04, 0.03])

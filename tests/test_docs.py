@@ -59,11 +59,13 @@ def test_readme_stands_alone_and_matches_the_code() -> None:
     _, info = c.step([0, 0, 0], [0, 11.0, 0])
     assert info.status == 4
     # The memory table is tsr_rt_memsize on this code.
-    rows = re.findall(r"^\| (\d+)(?: \(paper\))? \| (\d+) \| (\d+) \|$", readme, re.M)
-    assert len(rows) == 3, rows
-    for n, plain, rate in rows:
+    rows = re.findall(r"^\| (\d+)(?: \(paper\))? \| (dense|stagewise) \| (\d+) \| (\d+) \| (\d+) \|$",
+                      readme, re.M)
+    assert len(rows) == 5, rows
+    for n, _, plain, rate, dense in rows:
         assert _core.capi_memsize({"N": int(n)}) == int(plain)
         assert _core.capi_memsize({"N": int(n), "dl_rate_max": 0.1}) == int(rate)
+        assert _core.capi_memsize({"N": int(n), "qp_path": 1}) == int(dense)
     # The C header's call sequence calls tsr_rt_create with its four arguments.
     header = (REPO / "cpp" / "include" / "tsr_rt" / "tsr_rt.h").read_text()
     for call in re.findall(r"tsr_rt_create\(([^;]*)\);", header.split("#ifndef")[0]):

@@ -471,13 +471,20 @@ int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (cs != TSR_RT_OK) {
     CHECK(cs == TSR_RT_INVALID_PARAMS || cs == TSR_RT_OUT_OF_MEMORY, "create returned %d", (int)cs);
     /* An out-of-range horizon is a parameter error, whatever its size (not OUT_OF_MEMORY). */
-    CHECK(e.p.N >= 1 && e.p.N <= 50 ? 1 : cs == TSR_RT_INVALID_PARAMS, "N = %d gave status %d", e.p.N, (int)cs);
+    CHECK(e.p.N >= 1 && e.p.N <= TSR_RT_MAX_HORIZON ? 1 : cs == TSR_RT_INVALID_PARAMS, "N = %d gave status %d",
+          e.p.N, (int)cs);
     CHECK(c == NULL, "create failed but *out != NULL");
     CHECK(msg_len < 2 || msg[0] != '\0', "create failed without a message");
     CHECK(cs != TSR_RT_INVALID_PARAMS || tsr_rt_memsize(&e.p) == 0, "memsize of rejected parameters is not 0");
-    /* Parameters drawn from the valid ranges must be accepted. One known exception: the
-     * terminal Riccati fixed-point iteration can fail to converge (its own message). */
-    CHECK(garbage || (e.p.terminal_riccati && strstr(msg, "Riccati") != NULL) || msg_len < 40,
+    /* Parameters drawn from the valid ranges must pass the field rules. The exceptions are
+     * the rules on the model's numerics at the equilibrium (tsr_rt_validate's check_numerics,
+     * refusing what can never work: tests/test_envelope.py) and a terminal Riccati equation
+     * without a usable solution, each with its own message. */
+    CHECK(garbage || (e.p.terminal_riccati && strstr(msg, "Riccati") != NULL) || msg_len < 40 ||
+              strstr(msg, "for this inertia and tension") != NULL ||
+              strstr(msg, "one sample of full control") != NULL ||
+              strstr(msg, "at the equilibrium is not finite") != NULL ||
+              strstr(msg, "prediction over N") != NULL || strstr(msg, "Hessian of one stage") != NULL,
           "valid-range parameters rejected: %.95s", msg);
     return 0;
   }

@@ -480,12 +480,18 @@ int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
      * the rules on the model's numerics at the equilibrium (tsr_rt_validate's check_numerics,
      * refusing what can never work: tests/test_envelope.py) and a terminal Riccati equation
      * without a usable solution, each with its own message. */
-    CHECK(garbage || (e.p.terminal_riccati && strstr(msg, "Riccati") != NULL) || msg_len < 40 ||
-              strstr(msg, "for this inertia and tension") != NULL ||
-              strstr(msg, "one sample of full control") != NULL ||
-              strstr(msg, "at the equilibrium is not finite") != NULL ||
-              strstr(msg, "prediction over N") != NULL || strstr(msg, "Hessian of one stage") != NULL,
-          "valid-range parameters rejected: %.95s", msg);
+    {
+      /* The whole message (msg may be truncated to the drawn msg_len): the reason for refusal. */
+      char why[512];
+      tsr_rt_controller* again = NULL;
+      CHECK(tsr_rt_create(&e.p, &again, why, (int)sizeof why) == cs && again == NULL, "create not repeatable");
+      CHECK(garbage || (e.p.terminal_riccati && strstr(why, "Riccati") != NULL) ||
+                strstr(why, "for this inertia and tension") != NULL ||
+                strstr(why, "one sample of full control") != NULL ||
+                strstr(why, "at the equilibrium is not finite") != NULL ||
+                strstr(why, "prediction over N") != NULL || strstr(why, "Hessian of one stage") != NULL,
+            "valid-range parameters rejected: %.200s", why);
+    }
     return 0;
   }
   CHECK(c != NULL, "create OK but *out == NULL");

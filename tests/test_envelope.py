@@ -319,3 +319,34 @@ def test_the_equilibrium_after_a_loop_of_the_tension_is_turned_by_its_solid_angl
     assert abs(turn - np.degrees(2 * np.pi * (1 - np.cos(cone)))) < 0.3
     assert abs(axis @ arm) / np.linalg.norm(axis) / np.linalg.norm(arm) > 1.0 - 1e-6
     np.testing.assert_allclose(np.cross(arm, mrp_dcm(s1) @ T0), 0.0, atol=1e-9 * np.linalg.norm(arm) * 75.0)
+
+
+# Set #4532 of the 1e4-set campaign (seed 10016): weights over sixteen decades (Q from 1e-8 to
+# 5e7, R_tau 1e-8), a 3e4-m lever arm, N = 16 (the stagewise path). From unit multipliers the
+# interior point's Newton steps overshot the thrust box by ~1e3 and its step lengths collapsed
+# to ~1e-3: every one of 120 steps stopped at the cap (status 1). The restart centred on the
+# gradient's scale (StagewiseQp::initial_point) solves each QP.
+_SET_4532 = {
+    "J": [4.442756903341715, -0.5812139586940761, -0.3557230440262498, -0.5812139586940761, 4.591895949464143,
+          -0.9973437478676392, -0.3557230440262498, -0.9973437478676392, 8.529521596344779],
+    "C": [-17114.78530283024, -14232.814486098578, 16540.25427914435], "l0": 99.79263371609203,
+    "alpha": -2.2757197080900036, "beta": -0.4789593332533273,
+    "T": [0.014786724050988074, -0.1188066005731705, -0.04062619044452811], "dT": 0.01222074396199972, "m": 7,
+    "N": 16, "Q": np.diag([72579.40072693194, 0.0003438449789690875, 0.0006686794445324917, 1.227577614978062e-07,
+                           46033910.22474411, 1.1480723468551303e-08]).ravel().tolist(),
+    "R_l": 1.2543886669096669,
+    "R_tau": np.diag([3.598556918743064e-08, 1.1541352815857643e-08, 0.002298016189563592]).ravel().tolist(),
+    "stage_from_one": 1, "dl_rate_max": 0.6822373816504275,
+}
+
+
+@pytest.mark.parametrize("qp_path", [1, 2], ids=["dense", "stagewise"])
+def test_a_set_with_weights_over_sixteen_decades_works_on_both_paths(qp_path) -> None:
+    p = _params({**_SET_4532, "qp_path": qp_path})
+    arm = np.asarray(p.C) + p.l0 * np.array([np.cos(p.beta) * np.sin(p.alpha),
+                                             np.cos(p.beta) * np.cos(p.alpha), np.sin(p.beta)])
+    p.sigma_eq = np.array(_core.equilibrium(arm, np.asarray(p.T), np.zeros(3), 0.0))
+    assert _core.validate(p) == ""
+    run = Run(p, np.random.default_rng(0))
+    st, valid = run.loop(STEPS, np.random.default_rng(1).normal(size=3) * run.perturbation())
+    assert all(valid) and collections.Counter(st) == {0: STEPS}

@@ -354,23 +354,16 @@ double StagewiseQp::stationarity(const StagewiseQpData& d, double& gscale) noexc
   return res / (1.0 + scale);
 }
 
-QpStatus StagewiseQp::solve(const StagewiseQpData& d) noexcept {
-  iter_ = 0;
-  const int N = d.N;
-  if (N < 1 || N > N_max_ || d.A == nullptr || d.B == nullptr) return QpStatus::kInvalidInput;
-  if (!finite_vec(d.A, N) || !finite_vec(d.B, N) || !finite_vec(d.c, N) || !finite_vec(d.q, N + 1) ||
-      !finite_vec(d.r, N) || !no_nan(d.lb, N) || !no_nan(d.ub, N) || !d.Q.allFinite() || !d.QN.allFinite() ||
-      !d.R.allFinite() || !d.S.allFinite() || !d.x0.allFinite() || !d.p0.allFinite())
-    return QpStatus::kInvalidInput;
-  rows_ = d.lo != nullptr && d.hi != nullptr;
-  if (rows_)
-    for (int k = 0; k < N; ++k)
-      if (std::isnan(d.lo[k]) || std::isnan(d.hi[k])) return QpStatus::kInvalidInput;
-  N_ = N;
-  if (!feasible(d)) return QpStatus::kInfeasible;
-
-  // Start: u inside its box where it can be, x simulated, slacks at least a fraction of each
-  // constraint's width (the rate rows are narrow), multipliers 1.
+// The starting point: u inside its box where it can be, x simulated, slacks at least a fraction
+// of each constraint's width (the rate rows are narrow). Multipliers 1, or (scaled) perfectly
+// centred on the objective's gradient scale G at that point, lam_i = max(1, G) / s_i: where the
+// weights span many decades a unit multiplier is far too small against the gradient, the Newton
+// steps overshoot the box by orders of magnitude and the step lengths collapse to ~1e-3.
+// Unit multipliers are the better start on well-scaled problems (fewer iterations), so the scaled
+// start is the restart after the first stall. Writes m (the number of finite constraints) and
+// bscale (the largest |bound|).
+void StagewiseQp::initial_point(const StagewiseQpData& d, bool scaled, int& m, double& bscale) noexcept {
+  const int N = N_;
   constexpr double kInf = std::numeric_limits<double>::infinity();
   x_[0] = d.x0;
   for (int k = 0; k < N; ++k) {
@@ -386,8 +379,8 @@ QpStatus StagewiseQp::solve(const StagewiseQpData& d) noexcept {
     if (d.c) x_[k + 1] += d.c[k];
   }
   constraint_values(d);
-  int m = 0;
-  double bscale = 0.0;
+  m = 0;
+  bscale = 0.0;
   for (int k = 0; k < N; ++k) {
     const size_t b = static_cast<size_t>(k) * kC;
     for (int j = 0; j < kC; ++j) {
@@ -415,9 +408,37 @@ QpStatus StagewiseQp::solve(const StagewiseQpData& d) noexcept {
       const double width = hi - lo;  // +inf when the other side is open
       const double floor = std::isfinite(width) ? std::max(0.25 * width, 1e-2) : 1.0;
       s_[i] = std::max(g_[i], floor);
-      lam_[i] = 1.0;
+      lam_[i] = scaled ? 0.0 : 1.0;
     }
   }
+  if (!scaled) return;
+  double G = 0.0;
+  stationarity(d, G);  // with lam = 0: G is the largest |gradient of the objective|
+  const double mu0 = std::max(1.0, G);
+  const size_t nc = static_cast<size_t>(N) * kC;
+  for (size_t i = 0; i < nc; ++i)
+    if (on_[i]) lam_[i] = mu0 / s_[i];
+}
+
+QpStatus StagewiseQp::solve(const StagewiseQpData& d) noexcept {
+  iter_ = 0;
+  const int N = d.N;
+  if (N < 1 || N > N_max_ || d.A == nullptr || d.B == nullptr) return QpStatus::kInvalidInput;
+  if (!finite_vec(d.A, N) || !finite_vec(d.B, N) || !finite_vec(d.c, N) || !finite_vec(d.q, N + 1) ||
+      !finite_vec(d.r, N) || !no_nan(d.lb, N) || !no_nan(d.ub, N) || !d.Q.allFinite() || !d.QN.allFinite() ||
+      !d.R.allFinite() || !d.S.allFinite() || !d.x0.allFinite() || !d.p0.allFinite())
+    return QpStatus::kInvalidInput;
+  rows_ = d.lo != nullptr && d.hi != nullptr;
+  if (rows_)
+    for (int k = 0; k < N; ++k)
+      if (std::isnan(d.lo[k]) || std::isnan(d.hi[k])) return QpStatus::kInvalidInput;
+  N_ = N;
+  if (!feasible(d)) return QpStatus::kInfeasible;
+
+  int m = 0;
+  double bscale = 0.0;
+  initial_point(d, false, m, bscale);
+  bool restarted = false;
   const double tol = settings_.tol;
   // Iterations without a better merit, once the best is near the solution, before it is returned.
   constexpr int kStall = 3;
@@ -452,8 +473,18 @@ QpStatus StagewiseQp::solve(const StagewiseQpData& d) noexcept {
       since_best = 0;
       keep_best(true);
     } else if (++since_best >= kStall && best > 1e4 * settings_.tol_accept) {
-      // Far from the solution and not improving: Mehrotra's corrector can cycle between the
-      // two sides of a narrow rate-row slab. Go on with plain centred Newton steps.
+      if (!restarted) {
+        // Far from the solution and not improving from unit multipliers: start again from the
+        // point centred on the gradient's scale (initial_point), once; the cap counts both.
+        restarted = true;
+        initial_point(d, true, m, bscale);
+        best = std::numeric_limits<double>::infinity();
+        since_best = 0;
+        best_ok = false;
+        continue;
+      }
+      // Mehrotra's corrector can cycle between the two sides of a narrow rate-row slab. Go on
+      // with plain centred Newton steps.
       safe = true;
     }
     if (since_best >= kStall && best <= 1e4 * settings_.tol_accept) {

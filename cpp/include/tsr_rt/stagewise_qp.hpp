@@ -104,6 +104,9 @@ class StagewiseQp {
  private:
   void layout(Arena& arena) noexcept;
   bool feasible(const StagewiseQpData& d) const noexcept;
+  // The starting iterate (u_, x_, s_, lam_, on_); scaled: multipliers centred on the gradient's
+  // scale (the restart). m (out): finite constraints; bscale (out): largest |bound|.
+  void initial_point(const StagewiseQpData& d, bool scaled, int& m, double& bscale) noexcept;
   void constraint_values(const StagewiseQpData& d) noexcept;  // g_ from u_
   void keep_best(bool save) noexcept;
   bool factor(const StagewiseQpData& d) noexcept;              // backward Riccati with weights w_

@@ -475,12 +475,11 @@ QpStatus StagewiseQp::solve(const StagewiseQpData& d) noexcept {
     } else if (++since_best >= kStall && best > 1e4 * settings_.tol_accept) {
       if (!restarted) {
         // Far from the solution and not improving from unit multipliers: start again from the
-        // point centred on the gradient's scale (initial_point), once; the cap counts both.
+        // point centred on the gradient's scale (initial_point), once; the cap counts both, and
+        // the best iterate of either is what a capped solve returns.
         restarted = true;
         initial_point(d, true, m, bscale);
-        best = std::numeric_limits<double>::infinity();
         since_best = 0;
-        best_ok = false;
         continue;
       }
       // Mehrotra's corrector can cycle between the two sides of a narrow rate-row slab. Go on

@@ -213,6 +213,7 @@ def test_standard_presets(rec):
         assert {k for k, v in s.to_dict().items() if v != paper[k]} == {field}
         assert s.to_dict()[field] == rec.to_dict()[field]
     assert {s.N for n, s in ps.items() if n.startswith("recommended N")} == {2, 10, 50} - {rec.N}
+    assert ps["recommended + track_equilibrium_set"] == dataclasses.replace(rec, track_equilibrium_set=True)
 
 
 def test_compare_cli_writes_outputs(tmp_path, rec, capsys):

@@ -13,7 +13,7 @@
 #define TSR_RT_STAGEWISE_MAX_ITER 50
 /* Fingerprint of the field list below: tsr_rt_params_init writes it into `layout`, and
  * tsr_rt_create refuses parameters whose layout or struct_size differ from the library's. */
-#define TSR_RT_PARAMS_LAYOUT 0x5cee5a8eu
+#define TSR_RT_PARAMS_LAYOUT 0x0fbcd066u
 
 /* Every parameter of the problem, SI units and radians; matrices are row-major.
  * Fill it with tsr_rt_params_init (the paper's scenario), then change what differs. */
@@ -47,6 +47,8 @@ typedef struct tsr_rt_params {
   double terminal_soft;  /* soft terminal condition x(N) = 0: adds terminal_soft * I on x(N); >= 0 */
   int terminal_riccati;  /* adds the discrete Riccati solution at the equilibrium on x(N) */
   int stage_from_one;    /* stage cost on x(1..N) instead of Eq. 9's x(0..N-1) */
+  int track_equilibrium_set; /* regulate to the nearest point of the equilibrium circle (any twist about the tether line), re-chosen every sample from the predicted attitude, instead of the fixed sigma_eq; Q's weight on the twist is scaled by set_twist_weight */
+  double set_twist_weight; /* with track_equilibrium_set: the fraction of Q's attitude weight kept on the twist about the lever arm (0 free, 1 as Q); >= 0, <= 1 */
   /* solver */
   int max_sqp_iter;      /* SQP iterations per step; 1 = real-time iteration; >= 1 */
   double sqp_tol;        /* with max_sqp_iter > 1: stop when max |du| is below this; >= 0 */

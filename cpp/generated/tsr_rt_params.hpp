@@ -68,6 +68,10 @@ struct Params {
   bool terminal_riccati = false;
   // stage cost on x(1..N) instead of Eq. 9's x(0..N-1)
   bool stage_from_one = false;
+  // regulate to the nearest point of the equilibrium circle (any twist about the tether line), re-chosen every sample from the predicted attitude, instead of the fixed sigma_eq; Q's weight on the twist is scaled by set_twist_weight
+  bool track_equilibrium_set = false;
+  // with track_equilibrium_set: the fraction of Q's attitude weight kept on the twist about the lever arm (0 free, 1 as Q)
+  double set_twist_weight = 0.0;
   // SQP iterations per step; 1 = real-time iteration
   int max_sqp_iter = 1;
   // with max_sqp_iter > 1: stop when max |du| is below this
@@ -128,6 +132,8 @@ inline constexpr ParamSpec kParamSpecs[] = {
     {"terminal_soft", "", ParamKind::kReal, 1, 1, 0.0, false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
     {"terminal_riccati", "", ParamKind::kBool, 1, 1, -std::numeric_limits<double>::infinity(), false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
     {"stage_from_one", "", ParamKind::kBool, 1, 1, -std::numeric_limits<double>::infinity(), false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
+    {"track_equilibrium_set", "", ParamKind::kBool, 1, 1, -std::numeric_limits<double>::infinity(), false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
+    {"set_twist_weight", "", ParamKind::kReal, 1, 1, 0.0, false, 1.0, false, MatrixRule::kNone},
     {"max_sqp_iter", "", ParamKind::kInt, 1, 1, 1.0, false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
     {"sqp_tol", "", ParamKind::kReal, 1, 1, 0.0, false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
     {"qp_max_iter", "", ParamKind::kInt, 1, 1, 1.0, false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
@@ -138,7 +144,7 @@ inline constexpr ParamSpec kParamSpecs[] = {
     {"follow_tension", "", ParamKind::kBool, 1, 1, -std::numeric_limits<double>::infinity(), false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
     {"max_measured_rate", "rad/s", ParamKind::kReal, 1, 1, 0.0, true, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
 };
-inline constexpr int kNumParams = 32;
+inline constexpr int kNumParams = 34;
 
 }  // namespace tsr_rt
 
@@ -167,12 +173,14 @@ inline constexpr int kNumParams = 32;
   X(terminal_soft, 20) \
   X(terminal_riccati, 21) \
   X(stage_from_one, 22) \
-  X(max_sqp_iter, 23) \
-  X(sqp_tol, 24) \
-  X(qp_max_iter, 25) \
-  X(qp_path, 26) \
-  X(qp_warm_start, 27) \
-  X(relinearize_threshold, 28) \
-  X(slack_tension, 29) \
-  X(follow_tension, 30) \
-  X(max_measured_rate, 31)
+  X(track_equilibrium_set, 23) \
+  X(set_twist_weight, 24) \
+  X(max_sqp_iter, 25) \
+  X(sqp_tol, 26) \
+  X(qp_max_iter, 27) \
+  X(qp_path, 28) \
+  X(qp_warm_start, 29) \
+  X(relinearize_threshold, 30) \
+  X(slack_tension, 31) \
+  X(follow_tension, 32) \
+  X(max_measured_rate, 33)

@@ -10,6 +10,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "tsr_rt/equilibrium.hpp"
 #include "tsr_rt/mrp.hpp"
 #include "tsr_rt/validate.hpp"
 
@@ -81,9 +82,18 @@ Controller::Controller(const Params& p, Arena* arena) : p_(checked(p)), n_(kNu *
   model_.set_params(mp);
   const Vec3 arm = mp.C + mp.l0 * tm_axis(mp.alpha, mp.beta);
   tension_.reset(arm, mp.T, mp.sigma_eq, p.slack_tension, p.follow_tension);
+  Q_ = p.Q;
+  if (p.track_equilibrium_set) {
+    // A twist about the lever arm b is sigma_e = tan(phi/4) b: scale Q along b on the attitude
+    // block (T Q T' keeps it positive semidefinite and the sigma-omega cross terms consistent).
+    const Vec3 b = unit_direction(arm);
+    Mat66 T = Mat66::Identity();
+    T.topLeftCorner<3, 3>() = Mat3::Identity() - (1.0 - std::sqrt(p.set_twist_weight)) * b * b.transpose();
+    Q_ = T * p.Q * T.transpose();
+  }
   if (p.terminal_riccati) riccati_terminal();
-  P_ = p.terminal_weight * p.Q + p.terminal_soft * Mat66::Identity() + P_riccati_;
-  PN_ = P_ + (p.stage_from_one ? p.Q : Mat66::Zero());
+  P_ = p.terminal_weight * Q_ + p.terminal_soft * Mat66::Identity() + P_riccati_;
+  PN_ = P_ + (p.stage_from_one ? Q_ : Mat66::Zero());
   x_last_free_ = PN_.isZero(0.0);
   // Validated: only now is anything sized by the parameters laid out.
   rows_ = std::isfinite(p.dl_rate_max) ? p.N : 0;  // the TM rate limit rows, when enabled
@@ -112,7 +122,7 @@ Controller::Controller(const Params& p, Arena* arena) : p_(checked(p)), n_(kNu *
   sd_.N = p.N;
   sd_.A = A_.data();
   sd_.B = B_.data();
-  sd_.Q = p.Q;
+  sd_.Q = Q_;
   sd_.QN = PN_;
   sd_.R = R_;
   sd_.S = S_;
@@ -187,7 +197,7 @@ void Controller::riccati_terminal() {
   Vec6 xn;
   model_.step_jac(Vec6::Zero(), Vec4::Zero(), xn, A, B);
   const Mat44 Rd = R_ + S_;
-  Mat66 Ak = A, Gk = B * Rd.llt().solve(B.transpose()), Hk = p_.Q;
+  Mat66 Ak = A, Gk = B * Rd.llt().solve(B.transpose()), Hk = Q_;
   bool converged = false;
   for (int it = 0; it < 100 && !converged; ++it) {
     const Eigen::PartialPivLU<Mat66> W(Mat66::Identity() + Gk * Hk);
@@ -200,7 +210,7 @@ void Controller::riccati_terminal() {
   }
   const Mat66& P = Hk;
   const Mat44 G = Rd + B.transpose() * P * B;
-  const Mat66 res = p_.Q + A.transpose() * P * A -
+  const Mat66 res = Q_ + A.transpose() * P * A -
                     A.transpose() * P * B * G.llt().solve(B.transpose() * P * A) - P;
   require(converged && P.allFinite() && res.cwiseAbs().maxCoeff() <= 1e-8 * std::max(1.0, P.cwiseAbs().maxCoeff()),
           "terminal Riccati equation has no usable solution (is the linearised model stabilisable?)");
@@ -220,6 +230,12 @@ void Controller::reset(const Vec4& u_prev) noexcept {
   qp_.clear_warm_start();  // a reset instance must behave exactly like a fresh one
   have_last_ = false;
   prepared_ = false;
+}
+
+void Controller::retarget(const Vec3& sigma) noexcept {
+  if (!tension_.nearest(mrp::shortest(sigma))) return;
+  p_.sigma_eq = tension_.sigma_eq();
+  model_.set_params(model_params(p_));
 }
 
 bool Controller::set_tension(const Vec3& T) noexcept {
@@ -268,7 +284,7 @@ void Controller::linearize(const Vec6& x0) noexcept {
 void Controller::condense() noexcept {
   const int N = p_.N;
   const int n = n_;
-  const Mat66& Q = p_.Q;
+  const Mat66& Q = Q_;
   const Mat44& R = R_;
   auto W = [&](int k) -> const Mat66& { return k == N ? PN_ : Q; };
   const Mat44& S = S_;
@@ -350,7 +366,7 @@ void Controller::increment_terms() noexcept {
 void Controller::stage_data() noexcept {
   const int N = p_.N;
   qs_[0].setZero();  // x_0 is fixed
-  for (int k = 1; k < N; ++k) qs_[k].noalias() = p_.Q * xbar_[k];
+  for (int k = 1; k < N; ++k) qs_[k].noalias() = Q_ * xbar_[k];
   qs_[N].noalias() = PN_ * xbar_[N];
   increment_terms();
 }
@@ -387,6 +403,14 @@ Status Controller::prepare(StepInfo* info) noexcept {
   if (have_last_) {
     model_.step(x_last_, u_prev_, x0);
     x0.head<3>() = mrp::shortest(x0.head<3>());
+    if (p_.track_equilibrium_set) {
+      // Re-choose the target from the predicted attitude, and re-express the prediction and
+      // the last measurement (predicted_states) relative to it.
+      const Vec3 old_eq = p_.sigma_eq;
+      retarget(mrp::compose(x0.head<3>(), old_eq));
+      x0 = tsr_rt::error_state(mrp::compose(x0.head<3>(), old_eq), x0.tail<3>(), p_.sigma_eq);
+      x_last_ = tsr_rt::error_state(mrp::compose(x_last_.head<3>(), old_eq), x_last_.tail<3>(), p_.sigma_eq);
+    }
   }
   linearize(x0);
   build_qp();
@@ -400,7 +424,7 @@ Status Controller::prepare(StepInfo* info) noexcept {
 // quantity the QP minimised. Call right after a QP solve, before the plan is updated.
 double Controller::predicted_cost(const Vec6& x0) noexcept {
   const int N = p_.N;
-  double J = p_.stage_from_one ? 0.0 : x0.dot(p_.Q * x0);
+  double J = p_.stage_from_one ? 0.0 : x0.dot(Q_ * x0);
   Vec6 dx = x0 - xbar_[0];
   Vec4 up = u_prev_;
   for (int k = 0; k < N; ++k) {
@@ -410,7 +434,7 @@ double Controller::predicted_cost(const Vec6& x0) noexcept {
     J += inc.dot(R_ * inc) + uk.dot(S_ * uk);
     dx = (A_[k] * dx + B_[k] * du).eval();
     const Vec6 x = xbar_[k + 1] + dx;
-    J += x.dot((k + 1 == N ? PN_ : p_.Q) * x);
+    J += x.dot((k + 1 == N ? PN_ : Q_) * x);
     up = uk;
   }
   return J;
@@ -433,15 +457,20 @@ Status Controller::feedback(const Vec3& sigma, const Vec3& omega, Vec4& u, StepI
     prepared_ = false;
     return info.status;
   }
-  const Vec6 x0 = error_state(sigma, omega);
-  info.x = x0;
+  Vec6 x0 = error_state(sigma, omega);
   // Written as !(d <= threshold) so that a non-finite prediction also re-linearises.
   if (!prepared_ || !((x0.head<3>() - xbar_[0].head<3>()).cwiseAbs().maxCoeff() <= p_.relinearize_threshold)) {
-    // No usable prediction (first step, shadow-set switch, new tension): linearise here.
+    // No usable prediction (first step, shadow-set switch, new tension): linearise here, and
+    // (set tracking) about the point of the circle nearest to the measured attitude.
+    if (p_.track_equilibrium_set) {
+      retarget(sigma);
+      x0 = error_state(sigma, omega);
+    }
     linearize(x0);
     build_qp();
     info.relinearized = true;
   }
+  info.x = x0;
   const int n = n_;
   Status status = Status::kOk;
   // The plan moved one stage since the last solve: so does its active set.

@@ -31,4 +31,12 @@ bool TensionTracker::update(const Vec3& T) noexcept {
   return true;
 }
 
+bool TensionTracker::nearest(const Vec3& sigma) noexcept {
+  // direction_ (unit) keeps the last taut direction through a slack spell.
+  Vec3 s;
+  if (!equilibrium(arm_, direction_, sigma, 0.0, s) || !s.allFinite()) return false;
+  sigma_eq_ = s;
+  return true;
+}
+
 }  // namespace tsr_rt

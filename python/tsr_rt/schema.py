@@ -145,6 +145,13 @@ PARAMS: tuple[Param, ...] = (
           "adds the discrete Riccati solution at the equilibrium on x(N)", "cost", recommended=True),
     Param("stage_from_one", "bool", (), False, "",
           "stage cost on x(1..N) instead of Eq. 9's x(0..N-1)", "cost"),
+    Param("track_equilibrium_set", "bool", (), False, "",
+          "regulate to the nearest point of the equilibrium circle (any twist about the tether "
+          "line), re-chosen every sample from the predicted attitude, instead of the fixed "
+          "sigma_eq; Q's weight on the twist is scaled by set_twist_weight", "cost"),
+    Param("set_twist_weight", "real", (), 0.0, "",
+          "with track_equilibrium_set: the fraction of Q's attitude weight kept on the twist "
+          "about the lever arm (0 free, 1 as Q)", "cost", lower=0.0, upper=1.0),
     # --- solver -------------------------------------------------------------------------------
     Param("max_sqp_iter", "int", (), 1, "", "SQP iterations per step; 1 = real-time iteration",
           "solver", lower=1),

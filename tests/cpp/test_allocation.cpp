@@ -436,6 +436,15 @@ TEST_CASE("Controller real-time path allocates nothing (paper scenario)") {
     c.qp_path = 1;  // dense above the auto switch
     cases.push_back({"N=30 dense", c});
   }
+  {
+    Params c = paper_config(10);
+    c.track_equilibrium_set = true;  // the target re-chosen in every prepare
+    c.terminal_riccati = true;
+    cases.push_back({"N=10, track_equilibrium_set", c});
+    c.N = 20;  // the stagewise path
+    c.set_twist_weight = 0.01;
+    cases.push_back({"N=20, track_equilibrium_set", c});
+  }
   for (const Case& cs : cases) {
     CAPTURE(cs.name);
     LoopStats st;

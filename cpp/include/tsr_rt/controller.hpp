@@ -8,6 +8,12 @@
 // and solved by the dense dual active set (DenseQp: cheapest at short horizons, O(N^3)), or
 // stagewise and solved by the Riccati interior point (StagewiseQp: O(N)). Auto picks the
 // dense one below N = kStagewiseFromN; only the chosen path's buffers are laid out.
+//
+// The target is sigma_eq (Eq. 3), moved by each new tension direction (TensionTracker). With
+// Params::track_equilibrium_set it is instead the point of the equilibrium circle (any twist
+// about the tether line) nearest to the attitude, re-chosen in every prepare() from the
+// predicted attitude (and in a feedback() that linearises afresh, from the measured one): the
+// twist costs no thrust to hold, and Q weighs it by set_twist_weight only.
 #pragma once
 
 #include <cstddef>
@@ -147,6 +153,11 @@ class Controller {
   Vec4 clip(const Vec4& u) const noexcept;
   Vec4 clip_output(const Vec4& u) const noexcept;  // bounds and the TM rate limit vs u_prev
   void riccati_terminal();
+  // track_equilibrium_set: move sigma_eq to the point of the circle nearest to the attitude
+  // sigma (MRP LVLH -> body), and the model with it. The error model is the same at every
+  // point of the circle (it sees the tension only through R(sigma_eq) T, which they share), so
+  // a prepared linearisation stays valid once its states are re-expressed.
+  void retarget(const Vec3& sigma) noexcept;
   Vec4 safe_control() const noexcept;
   double predicted_cost(const Vec6& x0) noexcept;
 
@@ -155,6 +166,8 @@ class Controller {
   Vec4 u_min_, u_max_;  // [0, tau_min] and [dl_max, tau_max]
   Model model_;
   int n_;  // QP size 4N
+  Mat66 Q_;   // the stage weight in use: Q, or with track_equilibrium_set Q with its twist
+              // direction scaled by set_twist_weight
   Mat66 P_;   // terminal weight on x(N) (terminal options)
   Mat66 PN_;  // everything weighting x(N): P_, plus Q when stage_from_one
   Mat66 P_riccati_ = Mat66::Zero();

@@ -26,6 +26,13 @@ class TensionTracker {
   // the lever arm by the loop's solid angle (still an equilibrium; tests/test_envelope.py).
   bool update(const Vec3& T) noexcept;
 
+  // sigma (in): an attitude, MRP LVLH -> body. Moves sigma_eq to the point of the equilibrium
+  // circle of the current tension direction nearest to sigma (smallest rotation), the rule of
+  // Params::track_equilibrium_set: a function of the tension direction and the attitude, so no
+  // path dependence. Returns false, changing nothing, if sigma is not finite or no taut
+  // direction was ever measured.
+  bool nearest(const Vec3& sigma) noexcept;
+
   const Vec3& sigma_eq() const noexcept { return sigma_eq_; }
   const Vec3& tension() const noexcept { return T_; }  // the last accepted measurement [N]
   bool slack() const noexcept { return slack_; }

@@ -13,7 +13,8 @@ with P = terminal_weight * Q + terminal_soft * I (+ Q with stage_from_one, which
 x_0 term), R = blockdiag(R_l, R_tau) and S = blockdiag(S_l, S_tau). The x_0 term is a constant;
 it is kept so that ``info.cost`` is the same quantity the C++ controller reports. Every option
 of the scenario's OCP is implemented except ``terminal_riccati``, which is refused (ValueError):
-its weight would have to come from the controller under test.
+its weight would have to come from the controller under test; and ``track_equilibrium_set``,
+also refused: the baseline regulates to the fixed equilibrium of the tension rule.
 
 It is slow (milliseconds per step) and allocates; it exists only as a converged reference.
 casadi is an optional dependency (the ``test`` extra: ``pip install -e .[test]``).
@@ -95,6 +96,9 @@ class IpoptController:
             raise ValueError("IpoptController does not implement terminal_riccati (the DARE weight "
                              "would come from the controller under test); use terminal_weight or "
                              "terminal_soft for a terminal cost")
+        if scenario.track_equilibrium_set:
+            raise ValueError("IpoptController does not implement track_equilibrium_set (it regulates "
+                             "to the fixed sigma_eq of the tension rule)")
         self.scenario = s = scenario
         self.tol = float(tol)
         N, m = s.N, s.m

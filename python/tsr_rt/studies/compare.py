@@ -122,7 +122,8 @@ def recommended() -> Scenario:
 def standard_presets(rec: Scenario | None = None) -> dict[str, Scenario]:
     """The presets of ``tsr-rt compare``: paper, recommended, each field in which the
     recommended preset differs from the paper (other than N) alone on the paper preset
-    ("paper + <field>"), and the recommended preset at the other horizons of N = 2, 10, 50.
+    ("paper + <field>"), the recommended preset at the other horizons of N = 2, 10, 50, and the
+    recommended preset with equilibrium-set tracking.
 
     ``rec`` defaults to :func:`recommended`."""
     p = Scenario.paper()
@@ -136,6 +137,8 @@ def standard_presets(rec: Scenario | None = None) -> dict[str, Scenario]:
     for n in (2, 10, 50):
         if n != r.N:
             out[f"recommended N = {n}"] = rep(r, N=n)
+    # Beyond the paper, off in both presets: the target is any point of the equilibrium circle.
+    out["recommended + track_equilibrium_set"] = rep(r, track_equilibrium_set=True)
     return out
 
 

@@ -178,6 +178,27 @@ def test_equal_bounds():
     assert np.max(np.abs(res["u"][:, 2] - 0.1)) <= 1e-9
 
 
+@pytest.mark.parametrize("fixed", [(1, 2, 3), (0,), (0, 2)], ids=["thrust", "dl", "dl+tau_y"])
+def test_fixed_components_are_eliminated(fixed):
+    """lb == ub on whole channels at every stage (tether-only control: thrust bounds 0; dl_max = 0
+    fixes dl under its rate rows): against daqp, KKT to 1e-9 with the multipliers the solver
+    reports for the fixed components, and no more iterations than the free problems take."""
+    rng = np.random.default_rng(40 + len(fixed))
+    failures, its = [], []
+    for case in range(12):
+        N = int(rng.choice([2, 10, 30, 60]))
+        p = random_problem(rng, N, rows=case % 2 == 0, defects=case % 3 == 0)
+        for j in fixed:
+            v = 0.0 if j == 0 else float(rng.uniform(-0.05, 0.05))
+            p.lb[:, j] = p.ub[:, j] = v
+        p.p0[list(fixed)] = p.lb[0, list(fixed)]
+        res, _ = check(p, f"case {case} N={N}", failures)
+        its.append(res["iterations"])
+        assert np.max(np.abs(res["u"][:, list(fixed)] - p.lb[:, list(fixed)])) == 0.0
+    assert not failures, "\n".join(failures)
+    assert max(its) <= 30, its
+
+
 def test_degenerate_hessian_direction():
     """Q = Q_N = 0 and S = 0, R almost singular (1e-8 in one direction), no bounds on that
     direction: the reduced Hessian is barely definite, the solution still exact."""

@@ -107,6 +107,7 @@ void StagewiseQp::layout(Arena& arena) noexcept {
   sb_best_ = Span<double>::make(arena, nc, 0.0);
   lb_best_ = Span<double>::make(arena, nc, 0.0);
   on_ = Span<char>::make(arena, nc, 0);
+  fixed_ = Span<char>::make(arena, N * kNu, 0);
   buffer_bytes_ = arena.used() - start;
   if (on_.data() == nullptr) N_max_ = 0;  // sizing pass or exhausted arena: no capacity
 }
@@ -202,12 +203,26 @@ bool StagewiseQp::factor(const StagewiseQpData& d) noexcept {
     Mat44 M = d.R;
     M(0, 0) += wr;
     Mat44& L = L_[k];
-    if (!cholesky4(M + E, L)) return false;
     Mat46& Yx = Yx_[k];
     Yx.noalias() = F * A;
-    lower_solve(L, Yx);
     Mat44& Yp = Yp_[k];
     Yp = -M;
+    const bool any_fixed = has_fixed(k);
+    Mat44 H = M + E;
+    if (any_fixed) {
+      // Fixed components take no step: their rows and columns of the u-block become the
+      // identity and their rows of H_ux and H_up zero, so the recursion runs over the rest.
+      for (int j = 0; j < kNu; ++j) {
+        if (!fixed_[static_cast<size_t>(k) * kNu + j]) continue;
+        H.row(j).setZero();
+        H.col(j).setZero();
+        H(j, j) = 1.0;
+        Yx.row(j).setZero();
+        Yp.row(j).setZero();
+      }
+    }
+    if (!cholesky4(H, L)) return false;
+    lower_solve(L, Yx);
     lower_solve(L, Yp);
     if (k == 0) break;
     const Mat66 PA = Pxx * A;
@@ -216,9 +231,26 @@ bool StagewiseQp::factor(const StagewiseQpData& d) noexcept {
     Pxx.noalias() -= Yx.transpose() * Yx;
     Ppx.noalias() = -Yp.transpose() * Yx;
     // P_pp = M - M H_uu^-1 M = M H_uu^-1 E: no cancellation when a rate row's weight is large.
-    Mat44 Z = E;
-    lower_solve(L, Z);
-    const Mat44 P = -Yp.transpose() * Z;
+    // With fixed components (F free, X fixed, H_f = M_FF + E_FF) the same identity on the free
+    // rows, E_FF H_f^-1 M_F., and M_X. - M_XF H_f^-1 M_F. on the fixed ones.
+    Mat44 P;
+    if (any_fixed) {
+      Mat44 Pf = Mat44::Zero();
+      for (int j = 0; j < kNu; ++j) Pf(j, j) = fixed_[static_cast<size_t>(k) * kNu + j] ? 0.0 : 1.0;
+      const Mat44 Px = Mat44::Identity() - Pf;
+      Mat44 Z = Pf * M;  // H_f^-1 M_F. (zero rows X), column by column
+      for (int c = 0; c < kNu; ++c) {
+        Vec4 z = Z.col(c);
+        lower_solve(L, z);
+        upper_solve_t(L, z);
+        Z.col(c) = Pf * z;
+      }
+      P = (Pf * E * Pf - Px * M * Pf) * Z + Px * M;
+    } else {
+      Mat44 Z = E;
+      lower_solve(L, Z);
+      P = -Yp.transpose() * Z;
+    }
     Ppp = 0.5 * (P + P.transpose());
   }
   return true;
@@ -248,13 +280,28 @@ void StagewiseQp::solve_direction(const StagewiseQpData& d, double sigma_mu, boo
     h.noalias() += d.B[k].transpose() * vx;
     Vec4& l = l_[k];
     l = h - gp;
+    const bool any_fixed = has_fixed(k);
+    if (any_fixed)
+      for (int j = 0; j < kNu; ++j)
+        if (fixed_[static_cast<size_t>(k) * kNu + j]) l(j) = 0.0;
     lower_solve(L_[k], l);
     if (k == 0) break;
     Vec6 gx = gx_[k];
     gx.noalias() += d.A[k].transpose() * vx;
     gx.noalias() -= Yx_[k].transpose() * l;
     vx = gx;
-    // v_p = gp - M H_uu^-1 (h - gp) = E H_uu^-1 gp - M H_uu^-1 h (no cancellation either).
+    if (any_fixed) {
+      // v_p = gp + M H_f^-1 (h - gp) over the free components (l holds L^-1 of it).
+      Vec4 a = l;
+      upper_solve_t(L_[k], a);
+      Mat44 M = d.R;
+      const double* w = w_.data() + static_cast<size_t>(k) * kC;
+      M(0, 0) += w[kRateLo] + w[kRateHi];
+      vp = gp;
+      vp.noalias() += M * a;
+      continue;
+    }
+    // v_p = gp + M H_uu^-1 (h - gp) = E H_uu^-1 gp + M H_uu^-1 h (no cancellation either).
     Vec4 a = gp, c = h;
     lower_solve(L_[k], a);
     upper_solve_t(L_[k], a);
@@ -329,6 +376,14 @@ double StagewiseQp::stationarity(const StagewiseQpData& d, double& gscale) noexc
     gobj += gp_next_obj;
     Vec4 gp = -Rinc;
     for (int j = 0; j < kNu; ++j) {
+      if (fixed_[static_cast<size_t>(k) * kNu + j]) {
+        // The multiplier of a fixed component is whatever balances its gradient (what the
+        // rate row takes included: it is subtracted below, so added back here).
+        double y = gu(j);
+        if (j == 0 && rows_) y -= lam_[b + kRateLo] - lam_[b + kRateHi];
+        lam_[b + j] = std::max(y, 0.0);
+        lam_[b + kNu + j] = std::max(-y, 0.0);
+      }
       const double y = lam_[b + j] - lam_[b + kNu + j];
       gu(j) -= y;
       scale = std::max(scale, std::fabs(y));
@@ -370,7 +425,11 @@ void StagewiseQp::initial_point(const StagewiseQpData& d, bool scaled, int& m, d
     Vec4 u = Vec4::Zero();
     for (int j = 0; j < kNu; ++j) {
       const double lo = d.lb ? d.lb[k](j) : -kInf, hi = d.ub ? d.ub[k](j) : kInf;
-      if (std::isfinite(lo) && std::isfinite(hi)) u(j) = std::min(std::max(0.0, lo + 0.1 * (hi - lo)), hi - 0.1 * (hi - lo));
+      // A box of no width (feasible() admits a rounding crossover) fixes the component.
+      const bool fixed = std::isfinite(lo) && std::isfinite(hi) && hi - lo <= 1e-12 * (1.0 + std::fabs(lo) + std::fabs(hi));
+      fixed_[static_cast<size_t>(k) * kNu + j] = fixed ? 1 : 0;
+      if (fixed) u(j) = 0.5 * (lo + hi);
+      else if (std::isfinite(lo) && std::isfinite(hi)) u(j) = std::min(std::max(0.0, lo + 0.1 * (hi - lo)), hi - 0.1 * (hi - lo));
       else u(j) = std::min(std::max(0.0, lo), hi);
     }
     u_[k] = u;
@@ -396,7 +455,8 @@ void StagewiseQp::initial_point(const StagewiseQpData& d, bool scaled, int& m, d
       }
       const bool lower = j < kNu || j == kRateLo;
       const double bound = lower ? lo : hi;
-      on_[i] = std::isfinite(bound) ? 1 : 0;
+      // A fixed component's bounds are not barrier constraints: its step is 0 (factor()).
+      on_[i] = std::isfinite(bound) && !(j < 2 * kNu && fixed_[static_cast<size_t>(k) * kNu + j % kNu]) ? 1 : 0;
       if (!on_[i]) {
         s_[i] = 1.0;
         lam_[i] = 0.0;

@@ -20,6 +20,10 @@
 // median 49, max 272, changes at N = 50). Partial condensing gains nothing here: the stage has
 // 10 states and 4 controls, so blocks of b stages cost (10 + 4b)^3 against b * 14^3.
 //
+// A component whose box has no width (lb = ub, e.g. thrust bounds 0 for tether-only control)
+// is fixed there and eliminated from its stage's Newton system: an interior point has no
+// interior to approach it from, and needed tens of extra iterations for it.
+//
 // Feasibility is decided exactly before the iterations: the box is separable and the rate rows
 // couple only the u[0] chain, so an interval sweep along that chain proves infeasibility.
 //
@@ -139,6 +143,11 @@ class StagewiseQp {
   Span<Vec6> xb_best_;
   Span<double> sb_best_, lb_best_;
   Span<char> on_;
+  Span<char> fixed_;  // N x kNu: the component's box has no width (lb = ub), its step is 0
+  bool has_fixed(int k) const noexcept {
+    const char* f = fixed_.data() + static_cast<size_t>(k) * kNu;
+    return f[0] || f[1] || f[2] || f[3];
+  }
 };
 
 }  // namespace tsr_rt

@@ -55,15 +55,15 @@ def test_one_parallelism_flag(capsys) -> None:
 
 
 def test_one_preset_vocabulary(tmp_path, capsys) -> None:
-    """Every subcommand takes --scenario paper|recommended|FILE; an unknown name says so."""
+    """Every subcommand takes --scenario paper|recommended|tether_only|FILE; an unknown name says so."""
     from tsr_rt import cli_args
 
-    assert set(cli_args.PRESETS) == {"paper", "recommended"}
+    assert set(cli_args.PRESETS) == {"paper", "recommended", "tether_only"}
     for cmd in ("simulate", "scenario", "montecarlo"):
         assert _exit([cmd, "--scenario", "nosuch", "--out", str(tmp_path)] if cmd != "scenario"
                      else [cmd, "--scenario", "nosuch"]) == 2
         err = _err(capsys)
-        assert len(err.splitlines()) == 1 and "neither a preset (paper, recommended)" in err, err
+        assert len(err.splitlines()) == 1 and "neither a preset (paper, recommended, tether_only)" in err, err
     out = tmp_path / "mc"
     rc = _exit(["montecarlo", "--scenario", "recommended", "--cases", "1", "--duration", "150",
                 "--workers", "1", "--rate-max-deg", "0", "--random-attitude", "no", "--quiet", "--out", str(out)])

@@ -21,10 +21,11 @@ from .scenario import Scenario
 PRESETS: dict[str, Callable[[], Scenario]] = {
     "paper": Scenario.paper,
     "recommended": Scenario.recommended,
+    "tether_only": Scenario.tether_only,
 }
 
-SCENARIO_HELP = ("'paper', 'recommended' (docs/parameters.md) or the path of a scenario TOML "
-                 "file (default: paper)")
+SCENARIO_HELP = ("'paper', 'recommended' (docs/parameters.md), 'tether_only' (no thrust) or the path "
+                 "of a scenario TOML file (default: paper)")
 
 
 class Parser(argparse.ArgumentParser):

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from . import rotations
 
 Arr = NDArray[np.float64]
 
@@ -96,3 +97,24 @@ def step_times_us(prepare_time: ArrayLike, feedback_time: ArrayLike, p99: bool =
     if p99:
         out["p99_step_time_us"] = float(np.percentile(step, 99) * 1e6)
     return out
+
+
+def swing_deg(sigma: ArrayLike, arm: ArrayLike, T: ArrayLike) -> Arr:
+    """Per sample, the angle between the lever arm BN0 (body) and the tension line R(sigma) T:
+    0 on the equilibrium circle (Eq. 3) [deg]. ``sigma`` (K, 3) MRP LVLH -> body, ``arm`` (3,)
+    [m], ``T`` (3,) or (K, 3) LVLH [N]."""
+    sigma = np.asarray(sigma, dtype=float)
+    Tb = rotations.rotate_rows(sigma, np.broadcast_to(np.asarray(T, dtype=float), sigma.shape))
+    b = np.asarray(arm, dtype=float)
+    c = Tb @ b / (np.linalg.norm(Tb, axis=1) * np.linalg.norm(b))
+    return np.degrees(np.arccos(np.clip(c, -1.0, 1.0)))
+
+
+def momentum_along_tension(sigma: ArrayLike, omega: ArrayLike, J: ArrayLike, T: ArrayLike) -> Arr:
+    """Per sample, the debris' angular momentum about its centre of mass along the tension
+    line, (J omega) . R(sigma) T / |T| [N m s]: the tension can change every other component,
+    not this one. Shapes as :func:`swing_deg`, ``omega`` (K, 3) [rad/s], ``J`` (3, 3) [kg m^2]."""
+    sigma = np.asarray(sigma, dtype=float)
+    Tb = rotations.rotate_rows(sigma, np.broadcast_to(np.asarray(T, dtype=float), sigma.shape))
+    h = np.asarray(omega, dtype=float) @ np.asarray(J, dtype=float).T
+    return (h * Tb).sum(1) / np.linalg.norm(Tb, axis=1)

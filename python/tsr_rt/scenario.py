@@ -18,7 +18,7 @@ import numpy as np
 import tomli_w
 from numpy.typing import NDArray
 
-from .schema import BY_NAME, PARAMS, Param
+from .schema import BY_NAME, PARAMS, TETHER_ONLY, Param
 
 Arr = NDArray[np.float64]
 
@@ -95,6 +95,16 @@ class _ScenarioMethods:
         changes = {p.name: (None if p.recommended == "computed" else _value(p, p.recommended))
                    for p in PARAMS if p.recommended is not None}
         return dataclasses.replace(cls.paper(), **changes)
+
+    @classmethod
+    def tether_only(cls) -> "Scenario":
+        """Detumbling with the tether alone: the recommended preset with the thrust bounds 0
+        (tau_F = 0 at every sample), damping with dl only (``schema.TETHER_ONLY``: horizon 60,
+        equilibrium-set tracking, no Riccati terminal weight). Tension gives no torque about the
+        tension line: the angular momentum along it is conserved, and no controller of this
+        preset can remove it (README, "Tether-only detumbling")."""
+        changes = {k: _value(BY_NAME[k], v) for k, v in TETHER_ONLY.items()}
+        return dataclasses.replace(cls.recommended(), **changes)
 
     # --- derived --------------------------------------------------------------------
     def equilibrium_mrp(self) -> Arr:

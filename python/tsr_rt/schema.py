@@ -184,6 +184,24 @@ PARAMS: tuple[Param, ...] = (
 
 BY_NAME: dict[str, Param] = {p.name: p for p in PARAMS}
 
+# Scenario.tether_only(): the recommended preset with the thrusters off, damping with dl alone
+# (the paper's open problem). The TM stroke dl_max and speed limit dl_rate_max stay the
+# recommended ones. Chosen by measurement (README, "Tether-only detumbling"): the swing is slow
+# (period ~75 s), so a 6-s horizon, a light dl increment weight and no weight on dl itself;
+# the twist about the tether line and the angular momentum along it are out of reach of the
+# tension, so the target is the equilibrium circle and there is no Riccati terminal weight (the
+# linearisation is not stabilisable).
+TETHER_ONLY: dict[str, Any] = {
+    "tau_min": [0.0, 0.0, 0.0],
+    "tau_max": [0.0, 0.0, 0.0],
+    "S_tau": _diag(0.0, 0.0, 0.0),
+    "S_l": 0.0,
+    "R_l": 0.1,
+    "N": 60,
+    "terminal_riccati": False,
+    "track_equilibrium_set": True,
+}
+
 
 def layout_string() -> str:
     """Names, kinds and sizes in order: what a caller's tsr_rt_params layout depends on."""

@@ -164,10 +164,10 @@ class Run:
 
 
 def campaign(n_sets: int, seed: int) -> dict:
-    rng = np.random.default_rng(seed)
     out = {"sets": n_sets, "refused": 0, "accepted": 0, "diverged": 0, "dead": [], "unrecoverable": [],
            "kinds": collections.Counter()}
     for i in range(n_sets):
+        rng = np.random.default_rng([seed, i])  # per set: any set reproduces by (seed, i) alone
         fields = draw(rng)
         p = _params(fields)
         # sigma_eq: the drawn geometry's equilibrium (a stale one is refused: tested elsewhere).
@@ -212,7 +212,7 @@ def _report(r: dict) -> str:
              "refusals by kind:"]
     lines += [f"  {n:5d}  {k}" for k, n in r["kinds"].most_common()]
     for name in ("dead", "unrecoverable"):
-        for i, fields, counts in r[name][:5]:
+        for i, fields, counts in r[name][:20]:
             lines.append(f"{name} #{i}: statuses {dict(counts)} fields {fields}")
     return "\n".join(lines)
 

@@ -58,3 +58,19 @@ def with_equilibrium(s, sigma_eq, **changes):
     s = dataclasses.replace(s, sigma_eq=None, **changes)
     T = tension_for(s.C, s.alpha, s.beta, s.l0, sigma_eq, float(np.linalg.norm(s.T)))
     return dataclasses.replace(s, T=T, sigma_eq=np.asarray(sigma_eq, dtype=float))
+
+
+def cone_loop(T0, cone_deg, n_out, n_around):
+    """Unit tension directions: from T0 out to a cone of half-angle cone_deg about it
+    (n_out steps), once around the cone (n_around), and back (n_out): a closed loop enclosing
+    the solid angle 2 pi (1 - cos cone)."""
+    e3 = np.asarray(T0, dtype=float) / np.linalg.norm(T0)
+    e1 = np.cross(e3, [1.0, 0.0, 0.0])
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(e3, e1)
+    cone = np.radians(cone_deg)
+    path = [np.cos(a) * e3 + np.sin(a) * e1 for a in np.linspace(0.0, cone, n_out)]
+    path += [np.cos(cone) * e3 + np.sin(cone) * (np.cos(p) * e1 + np.sin(p) * e2)
+             for p in np.linspace(0.0, 2 * np.pi, n_around)]
+    path += [np.cos(a) * e3 + np.sin(a) * e1 for a in np.linspace(cone, 0.0, n_out)]
+    return path

@@ -292,22 +292,14 @@ def test_the_equilibrium_after_a_loop_of_the_tension_is_turned_by_its_solid_angl
     transport): 2 pi (1 - cos 40 deg) = 84.25 deg for a 40-deg cone. Still an equilibrium."""
     from tsr_rt import Scenario
     from tsr_rt.equilibria import tension_tracker
-    from rotations import lever_arm, mrp_dcm
+    from rotations import cone_loop, lever_arm, mrp_dcm
 
     s = Scenario.recommended()
     tracker = tension_tracker(s)
     s0 = np.array(tracker.sigma_eq)
     T0 = np.asarray(s.T)
-    e3 = T0 / np.linalg.norm(T0)
-    e1 = np.cross(e3, [1.0, 0.0, 0.0])
-    e1 /= np.linalg.norm(e1)
-    e2 = np.cross(e3, e1)
     cone = np.radians(40.0)
-    path = [np.cos(a) * e3 + np.sin(a) * e1 for a in np.linspace(0.0, cone, 200)]
-    path += [np.cos(cone) * e3 + np.sin(cone) * (np.cos(p) * e1 + np.sin(p) * e2)
-             for p in np.linspace(0.0, 2 * np.pi, 4000)]
-    path += [np.cos(a) * e3 + np.sin(a) * e1 for a in np.linspace(cone, 0.0, 200)]
-    for d in path:
+    for d in cone_loop(T0, 40.0, 200, 4000):
         tracker.update(75.0 * d)
     s1 = np.array(tracker.sigma_eq)
     R = mrp_dcm(s1) @ mrp_dcm(s0).T  # body(after) from body(before)

@@ -14,7 +14,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from rotations import lever_arm, mrp_dcm, skew
+from rotations import cone_loop, lever_arm, mrp_dcm, skew
 from tsr_rt import Controller, Scenario
 from tsr_rt.sim import simulate
 from tsr_rt.studies import compare
@@ -117,16 +117,7 @@ def test_a_loop_of_the_tension_leaves_no_twist_when_tracking() -> None:
     same 40-deg cone loop, measured at the same attitude, it is where it started."""
     r = Scenario.recommended()
     sigma0 = _twisted(r, 25.0)
-    T0 = np.asarray(r.T)
-    e3 = T0 / np.linalg.norm(T0)
-    e1 = np.cross(e3, [1.0, 0.0, 0.0])
-    e1 /= np.linalg.norm(e1)
-    e2 = np.cross(e3, e1)
-    cone = np.radians(40.0)
-    path = [np.cos(a) * e3 + np.sin(a) * e1 for a in np.linspace(0.0, cone, 50)]
-    path += [np.cos(cone) * e3 + np.sin(cone) * (np.cos(p) * e1 + np.sin(p) * e2)
-             for p in np.linspace(0.0, 2 * np.pi, 400)]
-    path += [np.cos(a) * e3 + np.sin(a) * e1 for a in np.linspace(cone, 0.0, 50)]
+    path = cone_loop(r.T, 40.0, 50, 400)
     out = {}
     for name, s in (("fixed", r), ("set", _tracking(r))):
         ctrl = Controller(s)

@@ -38,6 +38,7 @@ add_library(tsr_rt
   cpp/src/validate.cpp
   cpp/src/equilibrium.cpp
   cpp/src/tension_tracker.cpp
+  cpp/src/inertia_estimator.cpp
   cpp/src/plant.cpp
   cpp/src/closed_loop.cpp
   $<TARGET_OBJECTS:tsr_model_c>)

@@ -186,6 +186,12 @@ PYBIND11_MODULE(_core, mod) {
              if (!t.update(T)) throw py::value_error("tension must be finite");
              return t.sigma_eq();
            }, py::arg("T"), "New tension measurement (LVLH, N); returns sigma_eq.")
+      .def("set_arm", [](TensionTracker& t, const Vec3& arm) {
+             if (!t.set_arm(arm)) throw py::value_error("arm must be finite and nonzero");
+             return t.sigma_eq();
+           }, py::arg("arm"), "New lever arm BN0 (body, m): sigma_eq moves to the nearest equilibrium of it; "
+                              "returns sigma_eq.")
+      .def_property_readonly("arm", [](const TensionTracker& t) { return Vec3(t.arm()); })
       .def_property_readonly("sigma_eq", [](const TensionTracker& t) { return Vec3(t.sigma_eq()); })
       .def_property_readonly("tension", [](const TensionTracker& t) { return Vec3(t.tension()); })
       .def_property_readonly("slack", &TensionTracker::slack);
@@ -476,6 +482,26 @@ PYBIND11_MODULE(_core, mod) {
                               V(Eigen::Map<const V>(c.qp_gradient(), n)), V(Eigen::Map<const V>(c.qp_lower(), n)),
                               V(Eigen::Map<const V>(c.qp_upper(), n)), V(Eigen::Map<const V>(c.qp_solution(), n)));
       }, "(H, g, lb, ub, z) of the QP solved by the last feedback; valid until the next prepare.")
+      .def_property_readonly("inertia_estimate", [](const Controller& c) { return Mat3(c.inertia_estimate()); },
+                             "J the model uses [kg m^2]: Params.J, or with adaptive the guarded estimate.")
+      .def_property_readonly("capture_point_estimate", [](const Controller& c) { return Vec3(c.capture_point_estimate()); },
+                             "C the model uses [m, body frame]: Params.C, or with adaptive the guarded estimate.")
+      .def_property_readonly("least_squares_estimate", [](const Controller& c) {
+        return py::make_tuple(c.estimator().ls_inertia(), c.estimator().ls_capture_point());
+      }, "(J [kg m^2], C [m]) of the estimator's least-squares state, before its guards (diagnostics).")
+      .def_property_readonly("estimator_covariance", [](const Controller& c) {
+        return Eigen::Matrix<double, 9, 9>(c.estimator().covariance());
+      }, "9 x 9 covariance of the least-squares estimate in scaled units (J entries over the nominal "
+         "J's largest principal moment, then C [m]).")
+      .def_property_readonly("estimator_counts", [](const Controller& c) {
+        const EstimatorCounts& n = c.estimator().counts();
+        py::dict d;
+        d["updates"] = n.updates;
+        d["not_excited"] = n.not_excited;
+        d["rejected"] = n.rejected;
+        d["fallbacks"] = n.fallbacks;
+        return d;
+      }, "Windows that updated, were not excited, were rejected, and guard fallbacks so far.")
       .def_property_readonly("memory_bytes", &Controller::memory_bytes)
       .def_property_readonly("riccati_weight", [](const Controller& c) { return Mat66(c.riccati_weight()); })
       .def_property_readonly("previous_control", [](const Controller& c) { return Vec4(c.previous_control()); });

@@ -13,7 +13,7 @@
 #define TSR_RT_STAGEWISE_MAX_ITER 50
 /* Fingerprint of the field list below: tsr_rt_params_init writes it into `layout`, and
  * tsr_rt_create refuses parameters whose layout or struct_size differ from the library's. */
-#define TSR_RT_PARAMS_LAYOUT 0x5cee5a8eu
+#define TSR_RT_PARAMS_LAYOUT 0xf223b420u
 
 /* Every parameter of the problem, SI units and radians; matrices are row-major.
  * Fill it with tsr_rt_params_init (the paper's scenario), then change what differs. */
@@ -58,6 +58,16 @@ typedef struct tsr_rt_params {
   double slack_tension;  /* [N] below this |T| the tether counts as slack: the equilibrium is held, thrusters only; >= 0 */
   int follow_tension;    /* a new tension direction moves sigma_eq to the nearest equilibrium of that direction */
   double max_measured_rate; /* [rad/s] a measured |omega| above this is invalid (status 4, safe control); > 0 */
+  /* adaptive */
+  int adaptive;          /* estimate J (all six entries) and C online by recursive least squares on Euler's equation, from the measured sigma, omega and tension and the applied control, and give the model the estimate and the equilibrium of its lever arm (on the prepared path) */
+  int adapt_window;      /* [samples] Euler's equation is integrated (trapezoid per sample) over this many sample intervals; one estimator update per window; >= 1 */
+  double adapt_forgetting; /* forgetting factor per update (memory about 1/(1 - this) windows); the covariance trace never exceeds the prior's, so a still debris cannot wind it up; > 0, <= 1 */
+  double adapt_residual_std; /* [N m s] standard deviation of the residual of Euler's equation integrated over one window, besides the rate noise: integration error and the tension and attitude measurement errors; > 0 */
+  double adapt_rate_noise; /* [rad/s] standard deviation of the measured body rate, per axis: the window's weight counts the noise it puts on J (omega_end - omega_start), and adapt_excitation gates on it; 0 = noise-free; >= 0 */
+  double adapt_excitation; /* a window updates the estimate only if its rate regressor (Frobenius norm of the J columns, rad/s) is at least this times adapt_rate_noise: no update and no forgetting while the debris is too still to show J; >= 0 */
+  double adapt_J_range;  /* trust region: every entry of the J the model uses stays within +/- this times the largest principal moment of the nominal J; the prior standard deviation is half of it; > 0, <= 1 */
+  double adapt_C_range;  /* [m] trust region: every axis of the C the model uses stays within +/- this of the nominal C; the prior standard deviation is half of it; > 0 */
+  double adapt_max_step; /* largest change per update of any entry of the J and C the model uses, as a fraction of its trust region (the least-squares estimate itself is not held back); > 0, <= 1 */
 } tsr_rt_params;
 
 #endif

@@ -86,6 +86,24 @@ struct Params {
   bool follow_tension = true;
   // [rad/s] a measured |omega| above this is invalid (status 4, safe control)
   double max_measured_rate = 10.0;
+  // estimate J (all six entries) and C online by recursive least squares on Euler's equation, from the measured sigma, omega and tension and the applied control, and give the model the estimate and the equilibrium of its lever arm (on the prepared path)
+  bool adaptive = false;
+  // [samples] Euler's equation is integrated (trapezoid per sample) over this many sample intervals; one estimator update per window
+  int adapt_window = 10;
+  // forgetting factor per update (memory about 1/(1 - this) windows); the covariance trace never exceeds the prior's, so a still debris cannot wind it up
+  double adapt_forgetting = 0.99;
+  // [N m s] standard deviation of the residual of Euler's equation integrated over one window, besides the rate noise: integration error and the tension and attitude measurement errors
+  double adapt_residual_std = 0.3;
+  // [rad/s] standard deviation of the measured body rate, per axis: the window's weight counts the noise it puts on J (omega_end - omega_start), and adapt_excitation gates on it; 0 = noise-free
+  double adapt_rate_noise = 0.0001;
+  // a window updates the estimate only if its rate regressor (Frobenius norm of the J columns, rad/s) is at least this times adapt_rate_noise: no update and no forgetting while the debris is too still to show J
+  double adapt_excitation = 10.0;
+  // trust region: every entry of the J the model uses stays within +/- this times the largest principal moment of the nominal J; the prior standard deviation is half of it
+  double adapt_J_range = 0.5;
+  // [m] trust region: every axis of the C the model uses stays within +/- this of the nominal C; the prior standard deviation is half of it
+  double adapt_C_range = 0.5;
+  // largest change per update of any entry of the J and C the model uses, as a fraction of its trust region (the least-squares estimate itself is not held back)
+  double adapt_max_step = 0.2;
 };
 
 enum class ParamKind { kReal, kInt, kBool };
@@ -137,8 +155,17 @@ inline constexpr ParamSpec kParamSpecs[] = {
     {"slack_tension", "N", ParamKind::kReal, 1, 1, 0.0, false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
     {"follow_tension", "", ParamKind::kBool, 1, 1, -std::numeric_limits<double>::infinity(), false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
     {"max_measured_rate", "rad/s", ParamKind::kReal, 1, 1, 0.0, true, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
+    {"adaptive", "", ParamKind::kBool, 1, 1, -std::numeric_limits<double>::infinity(), false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
+    {"adapt_window", "samples", ParamKind::kInt, 1, 1, 1.0, false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
+    {"adapt_forgetting", "", ParamKind::kReal, 1, 1, 0.0, true, 1.0, false, MatrixRule::kNone},
+    {"adapt_residual_std", "N m s", ParamKind::kReal, 1, 1, 0.0, true, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
+    {"adapt_rate_noise", "rad/s", ParamKind::kReal, 1, 1, 0.0, false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
+    {"adapt_excitation", "", ParamKind::kReal, 1, 1, 0.0, false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
+    {"adapt_J_range", "", ParamKind::kReal, 1, 1, 0.0, true, 1.0, false, MatrixRule::kNone},
+    {"adapt_C_range", "m", ParamKind::kReal, 1, 1, 0.0, true, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
+    {"adapt_max_step", "", ParamKind::kReal, 1, 1, 0.0, true, 1.0, false, MatrixRule::kNone},
 };
-inline constexpr int kNumParams = 32;
+inline constexpr int kNumParams = 41;
 
 }  // namespace tsr_rt
 
@@ -175,4 +202,13 @@ inline constexpr int kNumParams = 32;
   X(relinearize_threshold, 28) \
   X(slack_tension, 29) \
   X(follow_tension, 30) \
-  X(max_measured_rate, 31)
+  X(max_measured_rate, 31) \
+  X(adaptive, 32) \
+  X(adapt_window, 33) \
+  X(adapt_forgetting, 34) \
+  X(adapt_residual_std, 35) \
+  X(adapt_rate_noise, 36) \
+  X(adapt_excitation, 37) \
+  X(adapt_J_range, 38) \
+  X(adapt_C_range, 39) \
+  X(adapt_max_step, 40)

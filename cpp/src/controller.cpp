@@ -81,10 +81,9 @@ Controller::Controller(const Params& p, Arena* arena) : p_(checked(p)), n_(kNu *
   model_.set_params(mp);
   const Vec3 arm = mp.C + mp.l0 * tm_axis(mp.alpha, mp.beta);
   tension_.reset(arm, mp.T, mp.sigma_eq, p.slack_tension, p.follow_tension);
+  estimator_.reset(p);
   if (p.terminal_riccati) riccati_terminal();
-  P_ = p.terminal_weight * p.Q + p.terminal_soft * Mat66::Identity() + P_riccati_;
-  PN_ = P_ + (p.stage_from_one ? p.Q : Mat66::Zero());
-  x_last_free_ = PN_.isZero(0.0);
+  terminal_weights();
   // Validated: only now is anything sized by the parameters laid out.
   rows_ = std::isfinite(p.dl_rate_max) ? p.N : 0;  // the TM rate limit rows, when enabled
   stagewise_ = p.qp_path == 2 || (p.qp_path == 0 && p.N >= kStagewiseFromN);
@@ -113,7 +112,6 @@ Controller::Controller(const Params& p, Arena* arena) : p_(checked(p)), n_(kNu *
   sd_.A = A_.data();
   sd_.B = B_.data();
   sd_.Q = p.Q;
-  sd_.QN = PN_;
   sd_.R = R_;
   sd_.S = S_;
   sd_.q = qs_.data();
@@ -177,11 +175,11 @@ Vec4 Controller::clip_output(const Vec4& u) const noexcept {
 }
 
 // P = Q + A'PA - A'PB (Rd + B'PB)^-1 B'PA for the model linearised at x = 0, u = 0, with
-// Rd = R + S (at a standstill the increment weight acts on the control). Solved at
-// construction by the structured doubling algorithm (quadratic convergence, where the plain
-// fixed-point iteration crawls for slow modes); throws if it fails or the result does not
-// satisfy the equation.
-void Controller::riccati_terminal() {
+// Rd = R + S (at a standstill the increment weight acts on the control). Solved by the
+// structured doubling algorithm (quadratic convergence, where the plain fixed-point iteration
+// crawls for slow modes). P (out): the solution; returns false, P untouched, if it does not
+// converge or the result does not satisfy the equation. Fixed-size: allocates nothing.
+bool Controller::solve_riccati(Mat66& P_out) noexcept {
   Mat66 A;
   Mat64 B;
   Vec6 xn;
@@ -202,9 +200,24 @@ void Controller::riccati_terminal() {
   const Mat44 G = Rd + B.transpose() * P * B;
   const Mat66 res = p_.Q + A.transpose() * P * A -
                     A.transpose() * P * B * G.llt().solve(B.transpose() * P * A) - P;
-  require(converged && P.allFinite() && res.cwiseAbs().maxCoeff() <= 1e-8 * std::max(1.0, P.cwiseAbs().maxCoeff()),
+  if (!(converged && P.allFinite() && res.cwiseAbs().maxCoeff() <= 1e-8 * std::max(1.0, P.cwiseAbs().maxCoeff())))
+    return false;
+  P_out = P;
+  return true;
+}
+
+// At construction: throws if the equation has no usable solution.
+void Controller::riccati_terminal() {
+  require(solve_riccati(P_riccati_),
           "terminal Riccati equation has no usable solution (is the linearised model stabilisable?)");
-  P_riccati_ = P;
+}
+
+// Everything weighting x(N), from the terminal options and P_riccati_.
+void Controller::terminal_weights() noexcept {
+  P_ = p_.terminal_weight * p_.Q + p_.terminal_soft * Mat66::Identity() + P_riccati_;
+  PN_ = P_ + (p_.stage_from_one ? p_.Q : Mat66::Zero());
+  x_last_free_ = PN_.isZero(0.0);
+  sd_.QN = PN_;
 }
 
 // Policy on a bad measurement: hold the TM length, no thrust (both clipped into the bounds).
@@ -215,6 +228,12 @@ Vec4 Controller::safe_control() const noexcept {
 }
 
 void Controller::reset(const Vec4& u_prev) noexcept {
+  if (p_.adaptive) {
+    interval_pending_ = false;
+    const bool adapted = estimator_.adapted();
+    estimator_.restore_nominal();
+    if (adapted) apply_estimate();
+  }
   u_prev_ = u_prev.allFinite() ? clip(u_prev) : clip(Vec4::Zero());
   for (auto& u : ubar_) u = u_prev_;
   qp_.clear_warm_start();  // a reset instance must behave exactly like a fresh one
@@ -226,9 +245,29 @@ bool Controller::set_tension(const Vec3& T) noexcept {
   if (!tension_.update(T)) return false;  // non-finite: nothing changes
   p_.sigma_eq = tension_.sigma_eq();
   p_.T = T;
-  model_.set_params(model_params(p_));
+  model_.set_params(model_params_now());
   prepared_ = false;
   return true;
+}
+
+ModelParams Controller::model_params_now() const noexcept {
+  ModelParams mp = model_params(p_);
+  if (p_.adaptive) {
+    mp.J = estimator_.inertia();
+    mp.C = estimator_.capture_point();
+  }
+  return mp;
+}
+
+void Controller::apply_estimate() noexcept {
+  tension_.set_arm(estimator_.capture_point() + p_.l0 * tm_axis(p_.alpha, p_.beta));
+  p_.sigma_eq = tension_.sigma_eq();
+  model_.set_params(model_params_now());
+  // The terminal weight of the model as it now is (kept as it was if the equation fails).
+  if (p_.terminal_riccati && solve_riccati(P_riccati_)) terminal_weights();
+  // The last measurement's error state is relative to the equilibrium, which has just moved.
+  if (have_last_) x_last_ = tsr_rt::error_state(meas_sigma_, meas_omega_, p_.sigma_eq);
+  prepared_ = false;
 }
 
 Vec6 error_state(const Vec3& sigma, const Vec3& omega, const Vec3& sigma_eq) noexcept {
@@ -383,6 +422,11 @@ QpStatus Controller::solve_qp(const Vec6& dx0, bool warm) noexcept {
 
 Status Controller::prepare(StepInfo* info) noexcept {
   const auto t0 = Clock::now();
+  if (interval_pending_) {
+    interval_pending_ = false;
+    const EstimatorEvent e = estimator_.add_interval(interval_, p_);
+    if (e == EstimatorEvent::kUpdated || e == EstimatorEvent::kFallback) apply_estimate();
+  }
   Vec6 x0 = Vec6::Zero();
   if (have_last_) {
     model_.step(x_last_, u_prev_, x0);
@@ -507,6 +551,16 @@ Status Controller::feedback(const Vec3& sigma, const Vec3& omega, Vec4& u, StepI
   info.feedback_time = seconds_since(t0);
   // Shift the plan for the next sample; the last move is repeated.
   for (int k = 0; k + 1 < p_.N; ++k) ubar_[k] = ubar_[k + 1];
+  if (p_.adaptive) {
+    // The interval since the last good measurement, under the control applied over it.
+    if (have_last_) {
+      interval_ = IntervalData{meas_sigma_, meas_omega_, meas_T_, u_prev_, sigma, omega, p_.T};
+      interval_pending_ = true;
+    }
+    meas_sigma_ = sigma;
+    meas_omega_ = omega;
+    meas_T_ = p_.T;
+  }
   u_prev_ = u;
   x_last_ = x0;
   have_last_ = true;

@@ -31,4 +31,14 @@ bool TensionTracker::update(const Vec3& T) noexcept {
   return true;
 }
 
+bool TensionTracker::set_arm(const Vec3& arm) noexcept {
+  if (!arm.allFinite()) return false;
+  if (arm == arm_) return true;
+  Vec3 s;
+  if (!equilibrium(arm, direction_, sigma_eq_, 0.0, s) || !s.allFinite()) return false;
+  arm_ = arm;
+  sigma_eq_ = s;
+  return true;
+}
+
 }  // namespace tsr_rt

@@ -86,10 +86,12 @@ bool check_field(const ParamSpec&, bool, char*, std::size_t) noexcept { return t
 
 Vec3 lever_arm(const Params& p) noexcept { return p.C + p.l0 * tm_axis(p.alpha, p.beta); }
 
+}  // namespace
+
 // The rules no single field shows: the model linearised once at the equilibrium (x = 0,
 // u = 0) must give finite Jacobians, a substep RK4 integrates stably, a finite one-sample
 // prediction that stays finite over the horizon, and a finite positive definite stage Hessian.
-bool check_numerics(const Params& p, char* msg, std::size_t len) noexcept {
+bool validate_numerics(const Params& p, char* msg, std::size_t len) noexcept {
   Model model;
   model.set_params(model_params(p));
   const Vec6 x0 = Vec6::Zero();
@@ -148,8 +150,6 @@ bool check_numerics(const Params& p, char* msg, std::size_t len) noexcept {
   return true;
 }
 
-}  // namespace
-
 double sigma_eq_residual(const Params& p) noexcept {
   return lever_arm(p).cross(mrp::dcm(p.sigma_eq) * p.T).norm();
 }
@@ -179,11 +179,11 @@ bool validate(const Params& p, char* msg, std::size_t len, bool check_equilibriu
                   Num(p.sigma_eq(0)).text, Num(p.sigma_eq(1)).text, Num(p.sigma_eq(2)).text, residual, limit,
                   kSigmaEqResidualTol);
   }
-  if (check_equilibrium) return check_numerics(p, msg, len);
+  if (check_equilibrium) return validate_numerics(p, msg, len);
   Params computed = p;  // the numerics at the equilibrium the caller is going to compute
   if (!equilibrium(lever_arm(p), p.T, Vec3::Zero(), 0.0, computed.sigma_eq))
     return fail(msg, len, "the equilibrium of this geometry is undefined (lever arm or tension too small)");
-  return check_numerics(computed, msg, len);
+  return validate_numerics(computed, msg, len);
 }
 
 }  // namespace tsr_rt

@@ -173,6 +173,41 @@ PARAMS: tuple[Param, ...] = (
     Param("max_measured_rate", "real", (), 10.0, "rad/s",
           "a measured |omega| above this is invalid (status 4, safe control)", "measurements",
           lower=0.0, lower_open=True),
+    # --- uncertain dynamics: the online estimate of J and C (inertia_estimator.hpp) -----------
+    Param("adaptive", "bool", (), False, "",
+          "estimate J (all six entries) and C online by recursive least squares on Euler's equation, "
+          "from the measured sigma, omega and tension and the applied control, and give the model the "
+          "estimate and the equilibrium of its lever arm (on the prepared path)", "adaptive"),
+    Param("adapt_window", "int", (), 10, "samples",
+          "Euler's equation is integrated (trapezoid per sample) over this many sample intervals; one "
+          "estimator update per window", "adaptive", lower=1),
+    Param("adapt_forgetting", "real", (), 0.99, "",
+          "forgetting factor per update (memory about 1/(1 - this) windows); the covariance trace "
+          "never exceeds the prior's, so a still debris cannot wind it up", "adaptive",
+          lower=0.0, lower_open=True, upper=1.0),
+    Param("adapt_residual_std", "real", (), 0.3, "N m s",
+          "standard deviation of the residual of Euler's equation integrated over one window, besides "
+          "the rate noise: integration error and the tension and attitude measurement errors", "adaptive",
+          lower=0.0, lower_open=True),
+    Param("adapt_rate_noise", "real", (), 1e-4, "rad/s",
+          "standard deviation of the measured body rate, per axis: the window's weight counts the noise "
+          "it puts on J (omega_end - omega_start), and adapt_excitation gates on it; 0 = noise-free",
+          "adaptive", lower=0.0),
+    Param("adapt_excitation", "real", (), 10.0, "",
+          "a window updates the estimate only if its rate regressor (Frobenius norm of the J columns, "
+          "rad/s) is at least this times adapt_rate_noise: no update and no forgetting while the "
+          "debris is too still to show J", "adaptive", lower=0.0),
+    Param("adapt_J_range", "real", (), 0.5, "",
+          "trust region: every entry of the J the model uses stays within +/- this times the largest "
+          "principal moment of the nominal J; the prior standard deviation is half of it", "adaptive",
+          lower=0.0, lower_open=True, upper=1.0),
+    Param("adapt_C_range", "real", (), 0.5, "m",
+          "trust region: every axis of the C the model uses stays within +/- this of the nominal C; "
+          "the prior standard deviation is half of it", "adaptive", lower=0.0, lower_open=True),
+    Param("adapt_max_step", "real", (), 0.2, "",
+          "largest change per update of any entry of the J and C the model uses, as a fraction of its "
+          "trust region (the least-squares estimate itself is not held back)", "adaptive",
+          lower=0.0, lower_open=True, upper=1.0),
 )
 
 BY_NAME: dict[str, Param] = {p.name: p for p in PARAMS}

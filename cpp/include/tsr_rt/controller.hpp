@@ -8,12 +8,20 @@
 // and solved by the dense dual active set (DenseQp: cheapest at short horizons, O(N^3)), or
 // stagewise and solved by the Riccati interior point (StagewiseQp: O(N)). Auto picks the
 // dense one below N = kStagewiseFromN; only the chosen path's buffers are laid out.
+//
+// With Params::adaptive, prepare() first gives the estimator (inertia_estimator.hpp) the
+// sample interval the last feedback closed, and when the estimate of J and C changes, the
+// model takes it and sigma_eq moves to the nearest equilibrium of its lever arm
+// (TensionTracker::set_arm); with terminal_riccati the terminal weight is solved again for
+// the new model (kept as it was if that fails). The numerical envelope of validate() is
+// checked on each new estimate before it is taken (inertia_estimator.hpp).
 #pragma once
 
 #include <cstddef>
 
 #include "tsr_rt/arena.hpp"
 #include "tsr_rt/heap_block.hpp"
+#include "tsr_rt/inertia_estimator.hpp"
 #include "tsr_rt/model.hpp"
 #include "tsr_rt/qp.hpp"
 #include "tsr_rt/span.hpp"
@@ -76,13 +84,27 @@ class Controller {
   // constructor does (throws std::invalid_argument); allocates nothing.
   static std::size_t required_bytes(const Params& p);
 
-  // The parameters in use: as given, with T and sigma_eq as the last set_tension left them.
+  // The parameters in use: as given, with T and sigma_eq as the last set_tension (and, with
+  // adaptive, the estimator) left them. J and C stay the nominal ones given: the model's are
+  // inertia_estimate() and capture_point_estimate().
   const Params& params() const noexcept { return p_; }
 
+  // The inertia [kg m^2, body frame, about the CoM] and the capture point [m, body frame] the
+  // model uses: Params::J and C, or with adaptive the estimator's guarded estimate.
+  const Mat3& inertia_estimate() const noexcept { return p_.adaptive ? estimator_.inertia() : p_.J; }
+  const Vec3& capture_point_estimate() const noexcept { return p_.adaptive ? estimator_.capture_point() : p_.C; }
+  // The estimator itself (counts, covariance, the unguarded least-squares estimate); it stays
+  // at the nominal values unless adaptive.
+  const InertiaEstimator& estimator() const noexcept { return estimator_; }
+
   // Forget the plan; u_prev is the control applied before the first step (clipped to bounds).
+  // With adaptive, the estimate returns to the nominal J and C (and sigma_eq to the nearest
+  // equilibrium of the nominal lever arm).
   void reset(const Vec4& u_prev = Vec4::Zero()) noexcept;
 
-  // Linearise and condense along the shifted plan. Needs no measurement.
+  // Linearise and condense along the shifted plan. Needs no measurement. With adaptive, first
+  // the estimator update of the interval the last feedback closed (its time is counted in
+  // info->prepare_time); an interval whose prepare() is skipped is not used.
   Status prepare(StepInfo* info = nullptr) noexcept;
 
   // sigma: MRP of the body relative to LVLH; omega: body rate [rad/s]. Writes u (in bounds).
@@ -147,6 +169,10 @@ class Controller {
   Vec4 clip(const Vec4& u) const noexcept;
   Vec4 clip_output(const Vec4& u) const noexcept;  // bounds and the TM rate limit vs u_prev
   void riccati_terminal();
+  bool solve_riccati(Mat66& P) noexcept;  // the terminal Riccati equation on the model as it is
+  void terminal_weights() noexcept;       // P_, PN_, x_last_free_ and sd_.QN from the options
+  ModelParams model_params_now() const noexcept;  // p_ with the estimate's J and C
+  void apply_estimate() noexcept;  // the model, the tracker's arm and sigma_eq follow the estimate
   Vec4 safe_control() const noexcept;
   double predicted_cost(const Vec6& x0) noexcept;
 
@@ -181,6 +207,10 @@ class Controller {
   Vec6 x_last_ = Vec6::Zero();
   bool have_last_ = false;
   TensionTracker tension_;   // the equilibrium and slack state as the tension changes
+  InertiaEstimator estimator_;  // adaptive: the estimate of J and C
+  IntervalData interval_;       // adaptive: the interval the last feedback closed
+  bool interval_pending_ = false;
+  Vec3 meas_sigma_ = Vec3::Zero(), meas_omega_ = Vec3::Zero(), meas_T_ = Vec3::Zero();  // last good measurement
   bool prepared_ = false;
 };
 

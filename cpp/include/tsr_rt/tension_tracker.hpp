@@ -26,7 +26,15 @@ class TensionTracker {
   // the lever arm by the loop's solid angle (still an equilibrium; tests/test_envelope.py).
   bool update(const Vec3& T) noexcept;
 
+  // arm (in): a new lever arm BN0, body frame [m] (the adaptive estimate of C moves it).
+  // sigma_eq moves to the nearest equilibrium of the new arm for the tension direction it
+  // belongs to (smallest rotation from the current sigma_eq), slack or not: the equilibrium
+  // is a property of the geometry. Returns false, changing nothing, if arm is not finite or
+  // the equilibrium is undefined (|arm| below 1e-12).
+  bool set_arm(const Vec3& arm) noexcept;
+
   const Vec3& sigma_eq() const noexcept { return sigma_eq_; }
+  const Vec3& arm() const noexcept { return arm_; }
   const Vec3& tension() const noexcept { return T_; }  // the last accepted measurement [N]
   bool slack() const noexcept { return slack_; }
 

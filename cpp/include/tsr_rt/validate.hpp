@@ -23,6 +23,14 @@ namespace tsr_rt {
 // and a finite positive definite stage Hessian B'QB + R. Does not allocate, does not throw.
 bool validate(const Params& p, char* msg, std::size_t len, bool check_equilibrium = true) noexcept;
 
+// The numerical rules of validate() alone, for parameters whose fields already passed it:
+// the model linearised at sigma_eq (x = 0, u = 0) with finite Jacobians, no aliasing of its
+// fastest mode by dT, an RK4 substep within kRk4StepLimit of it, one sample of full control
+// within max_measured_rate, a finite prediction over N samples and a finite positive definite
+// stage Hessian. p (in), msg (out, may be null), len (in): as validate(). The adaptive estimator
+// checks each new J and C with it (inertia_estimator.hpp). Does not allocate, does not throw.
+bool validate_numerics(const Params& p, char* msg, std::size_t len) noexcept;
+
 // Residual tension torque |BN0 x R(sigma_eq) T| [N m] at dl = 0 of p's geometry (zero at an
 // equilibrium of Eq. 3), and the largest one validate() accepts, kSigmaEqResidualTol |BN0||T|.
 double sigma_eq_residual(const Params& p) noexcept;

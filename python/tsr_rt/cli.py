@@ -1,7 +1,8 @@
 """tsr-rt: the paper's detumbling NMPC from the command line.
 
 simulate runs the closed loop and writes figures, data and a summary; scenario prints a
-scenario and its equilibria, or writes it as TOML; compare and montecarlo run the studies.
+scenario and its equilibria, or writes it as TOML; compare, montecarlo and adaptive run the
+studies.
 Every subcommand takes the same --scenario (paper, recommended or a TOML file), --workers,
 --out and --quiet, and writes scenario.toml and manifest.json beside its results.
 Exit status: 0 success, 1 a run failed (or nothing succeeded), 2 bad input.
@@ -108,8 +109,14 @@ def _cmd_montecarlo(a: argparse.Namespace, argv: list[str]) -> int:
     return run_montecarlo_cli(a, argv=argv)
 
 
+def _cmd_adaptive(a: argparse.Namespace, argv: list[str]) -> int:
+    from .studies.adaptive import run_adaptive_cli
+
+    return run_adaptive_cli(a, argv=argv)
+
+
 def build_parser() -> argparse.ArgumentParser:
-    """The ``tsr-rt`` parser with its four subcommands."""
+    """The ``tsr-rt`` parser with its subcommands."""
     from . import __version__
 
     p = ca.Parser(prog="tsr-rt", description=DESCRIPTION,
@@ -149,6 +156,11 @@ def build_parser() -> argparse.ArgumentParser:
     pk = sub.add_parser("compare", help="paper, recommended and variants on the same initial conditions; table, JSON, figure")
     _compare_parser(pk)
     pk.set_defaults(func=_cmd_compare)
+    from .studies.adaptive import build_parser as _adaptive_parser
+
+    pa = sub.add_parser("adaptive", help="the adaptive option on plants off in J and C, adaptation off and on; table, JSON, figure")
+    _adaptive_parser(pa)
+    pa.set_defaults(func=_cmd_adaptive)
     return p
 
 

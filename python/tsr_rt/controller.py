@@ -147,6 +147,27 @@ class Controller:
         """The equilibrium the controller regulates to (moves with the tension direction)."""
         return np.array(self._c.sigma_eq)
 
+    @property
+    def inertia_estimate(self) -> Arr:
+        """The inertia the controller's model uses, (3, 3) [kg m^2] about the debris CoM in body
+        axes: the scenario's ``J``, or with ``adaptive`` the online estimate as the estimator's
+        guards let it through (a new array at each access)."""
+        return np.array(self._c.inertia_estimate)
+
+    @property
+    def capture_point_estimate(self) -> Arr:
+        """The capture point the controller's model uses, (3,) [m] in body axes: the scenario's
+        ``C``, or with ``adaptive`` the online estimate (a new array at each access)."""
+        return np.array(self._c.capture_point_estimate)
+
+    @property
+    def estimator_counts(self) -> dict[str, int]:
+        """What the ``adaptive`` estimator did so far: ``updates`` (windows that updated the
+        estimate), ``not_excited`` (windows too still to show J, skipped), ``rejected``
+        (non-finite data), ``fallbacks`` (a guard failed: back to the nominal J and C). All 0
+        when ``adaptive`` is off."""
+        return {k: int(v) for k, v in self._c.estimator_counts.items()}
+
     def predicted_states(self) -> Arr | None:
         """The state trajectory x(0..N) of the last feedback's solution, shape (N+1, 6): the
         error states [sigma_e, omega_e] (Eq. 4), x(0) the measured one, then the controller's

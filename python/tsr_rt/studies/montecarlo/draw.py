@@ -33,7 +33,10 @@ class Perturbations:
         return dataclasses.asdict(self)
 
 
-def _draw_inertia(rng: np.random.Generator, J0: np.ndarray, a: float, p: float) -> np.ndarray:
+def draw_inertia(rng: np.random.Generator, J0: np.ndarray, a: float, p: float) -> np.ndarray:
+    """A physical inertia [kg m^2] near ``J0``: principal moments scaled by U(1 - a, 1 + a),
+    products of inertia J_ij += U(-p, p) sqrt(J_ii J_jj), redrawn until positive definite with
+    I_max <= I_mid + I_min (at most 1000 draws, else ValueError)."""
     for _ in range(1000):
         s = np.sqrt(rng.uniform(1.0 - a, 1.0 + a, 3))
         J = J0 * np.outer(s, s)  # principal (diagonal) moments scaled by s_i^2 in U(1 -/+ a)
@@ -50,7 +53,7 @@ def draw_case(base: Scenario, seed: int, index: int, pert: Perturbations) -> dic
     """The random draw of case ``index``: the plant scenario, the initial state and the seed of
     the per-step noise. Pure: depends only on its arguments."""
     rng = np.random.default_rng([int(seed), int(index)])
-    J = _draw_inertia(rng, np.array(base.J), pert.inertia_rel, pert.inertia_products_rel)
+    J = draw_inertia(rng, np.array(base.J), pert.inertia_rel, pert.inertia_products_rel)
     C = np.array(base.C) + rng.uniform(-1.0, 1.0, 3) * pert.capture_point_m
     T0 = np.array(base.T, dtype=float)
     mag = rng.uniform(1.0 - pert.tension_magnitude_rel, 1.0 + pert.tension_magnitude_rel)

@@ -4,7 +4,7 @@ find_package(Threads REQUIRED)
 
 # One executable per test file: test_allocation replaces the global operator new/delete (and,
 # on glibc, malloc), which must not leak into the other tests.
-set(_tsr_tests test_allocation test_qp test_controller)
+set(_tsr_tests test_allocation test_qp test_controller test_inertia_estimator)
 foreach(_t IN LISTS _tsr_tests)
   add_executable(${_t} ${_t}.cpp doctest_main.cpp)
   target_link_libraries(${_t} PRIVATE tsr_rt::tsr_rt doctest::doctest Threads::Threads)

@@ -1,5 +1,5 @@
 // The real-time path allocates nothing: Controller::step/prepare/feedback/reset/set_tension
-// and DenseQp::factorize/solve are run with every heap allocation counted.
+// (adaptive on and off) and DenseQp::factorize/solve are run with every heap allocation counted.
 //
 // Counting covers the global operator new/delete (all replaceable forms) and, on glibc
 // without a sanitizer, malloc/calloc/realloc/aligned_alloc/posix_memalign/memalign too
@@ -22,6 +22,7 @@
 
 #include "scenario.hpp"
 #include "tsr_rt/closed_loop.hpp"
+#include "tsr_rt/inertia_estimator.hpp"
 #include "tsr_rt/plant.hpp"
 #include "tsr_rt/qp.hpp"
 
@@ -312,11 +313,13 @@ struct LoopStats {
   int invalid = 0;
   int relinearized = 0;
   bool all_in_bounds = true;
+  int estimator_updates = 0;   // adaptive: windows that moved the estimate
 };
 
-Counts run_counted_loop(const Params& cfg, LoopStats& st) {
+// plant (in): the debris the loop integrates; default the controller's own model.
+Counts run_counted_loop(const Params& cfg, LoopStats& st, const ModelParams* plant_model = nullptr) {
   Controller ctrl(cfg);
-  tsr_test::Plant plant(model_params(cfg), Vec3(0.4, -0.3, 0.5), Vec3(0.2, -0.3, 0.25));
+  tsr_test::Plant plant(plant_model ? *plant_model : model_params(cfg), Vec3(0.4, -0.3, 0.5), Vec3(0.2, -0.3, 0.25));
   const Vec3 nan3 = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
   const Vec3 inf3(0.0, std::numeric_limits<double>::infinity(), 0.0);
   Vec4 u = Vec4::Zero();
@@ -371,6 +374,7 @@ Counts run_counted_loop(const Params& cfg, LoopStats& st) {
     }
     result = counts();
   }
+  st.estimator_updates = ctrl.estimator().counts().updates;
   return result;
 }
 
@@ -436,10 +440,41 @@ TEST_CASE("Controller real-time path allocates nothing (paper scenario)") {
     c.qp_path = 1;  // dense above the auto switch
     cases.push_back({"N=30 dense", c});
   }
-  for (const Case& cs : cases) {
+  // adaptive on, with a plant off in J and C, so that the estimate moves the model, sigma_eq
+  // and (terminal_riccati) the re-solved terminal weight during the counted loop.
+  ModelParams off = model_params(paper_config());
+  off.J = 1.3 * off.J;
+  off.J(0, 1) = off.J(1, 0) = 120.0;
+  off.C += Vec3(0.2, 0.2, 0.2);
+  const std::size_t first_adaptive = cases.size();
+  {
+    Params c = paper_config(2);
+    c.adaptive = true;
+    cases.push_back({"N=2, adaptive", c});
+  }
+  {
+    Params c = paper_config(10);
+    c.adaptive = true;
+    c.adapt_rate_noise = 0.0;  // no excitation gate: an update every window
+    c.adapt_window = 3;
+    c.dl_rate_max = 0.1;
+    c.S_l = 1000.0;
+    c.S_tau = Vec3(0.1, 0.1, 0.1).asDiagonal();
+    c.terminal_riccati = true;
+    cases.push_back({"N=10 (recommended options), adaptive, window 3, no gate", c});
+  }
+  {
+    Params c = paper_config(20);
+    c.qp_path = 2;
+    c.adaptive = true;
+    c.terminal_riccati = true;
+    cases.push_back({"N=20 stagewise, adaptive, Riccati terminal", c});
+  }
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    const Case& cs = cases[i];
     CAPTURE(cs.name);
     LoopStats st;
-    const Counts n = run_counted_loop(cs.cfg, st);
+    const Counts n = run_counted_loop(cs.cfg, st, i >= first_adaptive ? &off : nullptr);
     MESSAGE(cs.name << ": operator new " << n.news << ", delete " << n.deletes << ", malloc "
                     << n.mallocs << " over " << st.steps << " samples; QP iterations total "
                     << st.qp_iter_total << " (max " << st.max_qp_iter << "), torque-saturated samples "
@@ -454,6 +489,7 @@ TEST_CASE("Controller real-time path allocates nothing (paper scenario)") {
     CHECK(st.torque_saturated > 0);
     CHECK(st.active_set_changes > 0);
     CHECK(st.qp_iter_total > 0);
+    if (cs.cfg.adaptive) CHECK(st.estimator_updates > 0);  // the estimate did move the model
   }
 }
 
@@ -486,8 +522,11 @@ TEST_CASE("Plant::advance and run_closed_loop allocate nothing (tension per subs
   in.sigma_noise = sn.data();
   in.omega_noise = wn.data();
   Controller ctrl(cfg);
+  Params adaptive_cfg = cfg;
+  adaptive_cfg.adaptive = true;
+  Controller adaptive_ctrl(adaptive_cfg);
   Plant plant(pp);
-  int done = 0;
+  int done = 0, done_adaptive = 0;
   Counts n{};
   {
     Counting c;
@@ -495,9 +534,12 @@ TEST_CASE("Plant::advance and run_closed_loop allocate nothing (tension per subs
     plant.advance(s, w, Vec4(0.1, 1.0, 0.0, 0.0), nullptr, 0.05);
     plant.advance(s, w, Vec4(0.1, 1.0, 0.0, 0.0), plant_T.data());
     done = run_closed_loop(ctrl, plant, in, out);
+    done_adaptive = run_closed_loop(adaptive_ctrl, plant, in, out);
     n = counts();
   }
   CHECK(done == K);
+  CHECK(done_adaptive == K);
+  CHECK(adaptive_ctrl.estimator().counts().updates > 0);  // the estimator did run
   CHECK(n.total() == 0);
   double dl_max = 0.0;
   for (int k = 0; k < K; ++k) dl_max = std::max(dl_max, store.u[4 * k]);
@@ -556,4 +598,42 @@ TEST_CASE("DenseQp factorize/solve allocate nothing") {
   CHECK(cnt.total() == 0);
   CHECK(optimal > 0);
   CHECK(iters > 0);
+}
+
+TEST_CASE("InertiaEstimator updates, rejections and guard fallbacks allocate nothing") {
+  Params p;
+  p.adaptive = true;
+  p.adapt_rate_noise = 0.0;
+  p.adapt_J_range = 0.9;
+  PlantParams fake;  // data of a J with a negative entry: the guard has to fall back
+  fake.J(0, 0) = -800.0;
+  Plant plant(fake);
+  std::vector<IntervalData> data(300);
+  Vec3 s(0.1, 0.0, 0.2), w(0.01, 0.0, 0.0);
+  for (int k = 0; k < 300; ++k) {
+    IntervalData& d = data[static_cast<std::size_t>(k)];
+    d.sigma_a = s;
+    d.omega_a = w;
+    d.T_a = d.T_b = fake.T;
+    d.u = Vec4(0.5 + 0.45 * std::sin(0.37 * k), 12.0 * std::sin(0.11 * k), 12.0 * std::sin(0.07 * k + 1.1),
+               12.0 * std::cos(0.05 * k));
+    plant.advance(s, w, d.u);
+    d.sigma_b = s;
+    d.omega_b = w;
+  }
+  data[7].omega_b(0) = std::numeric_limits<double>::quiet_NaN();  // one rejected interval
+  InertiaEstimator est;
+  Counts n{};
+  {
+    Counting c;
+    est.reset(p);
+    for (const IntervalData& d : data) est.add_interval(d, p);
+    n = counts();
+  }
+  MESSAGE("estimator: updates " << est.counts().updates << ", fallbacks " << est.counts().fallbacks << ", rejected "
+                                << est.counts().rejected);
+  CHECK(est.counts().updates > 0);
+  CHECK(est.counts().fallbacks > 0);
+  CHECK(est.counts().rejected == 1);
+  CHECK(n.total() == 0);
 }

@@ -45,7 +45,7 @@ void InertiaEstimator::reset(const Params& p) noexcept {
   const double j_scale = Eigen::SelfAdjointEigenSolver<Mat3>(p.J, Eigen::EigenvaluesOnly).eigenvalues()(2);
   scale_ << Vec3::Constant(j_scale), Vec3::Constant(j_scale), Vec3::Ones();
   range_ << Vec3::Constant(p.adapt_J_range), Vec3::Constant(p.adapt_J_range), Vec3::Constant(p.adapt_C_range);
-  P0_ = (0.5 * range_).cwiseAbs2().asDiagonal();
+  p0_ = (0.5 * range_).cwiseAbs2();
   axis_ = tm_axis(p.alpha, p.beta);
   l0_ = p.l0;
   dT_ = p.dT;
@@ -60,7 +60,7 @@ void InertiaEstimator::reset(const Params& p) noexcept {
 }
 
 void InertiaEstimator::restore_nominal() noexcept {
-  P_ = P0_;
+  P_ = p0_.asDiagonal();
   delta_ls_.setZero();
   delta_used_.setZero();
   J_used_ = inertia_of(theta_nom_);
@@ -138,7 +138,7 @@ EstimatorEvent InertiaEstimator::update(const Params& now) noexcept {
   Mat9 P = P_ - K * (H * P_);
   P = (0.5 * (P + P.transpose())).eval();
   // Forget, but never beyond the prior's trace: no wind-up when the excitation fades.
-  const double tr = P.trace(), tr0 = P0_.trace();
+  const double tr = P.trace(), tr0 = p0_.sum();
   if (tr > 0.0) P *= std::max(1.0, std::min(1.0 / forgetting_, tr0 / tr));
   if (!delta_ls.allFinite() || !P.allFinite() || !(P.diagonal().minCoeff() >= 0.0)) return fallback();
   // What the model uses: towards delta_ls by at most max_step of the trust region, inside it.

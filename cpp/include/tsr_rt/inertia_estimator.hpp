@@ -96,7 +96,7 @@ class InertiaEstimator {
   Vec9 theta_nom_ = Vec9::Zero();  // nominal [J entries, C]
   Vec9 scale_ = Vec9::Ones();      // theta = theta_nom + scale .* delta
   Vec9 range_ = Vec9::Ones();      // trust region half-widths of delta
-  Mat9 P0_ = Mat9::Identity();     // prior covariance of delta: diag((range / 2)^2)
+  Vec9 p0_ = Vec9::Ones();         // prior covariance of delta, diagonal: (range / 2)^2
   Mat9 P_ = Mat9::Identity();      // covariance of delta_ls
   Vec9 delta_ls_ = Vec9::Zero();
   Vec9 delta_used_ = Vec9::Zero();

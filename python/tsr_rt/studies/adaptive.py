@@ -23,6 +23,12 @@ succeeds when it settles with status 0 at every step. Per set and option the tab
 success rate, settling p50/p90, impulse p50/p90 (the integral of ||tau_F||_1 dt), the median
 final estimation error (adaptive: the estimate the model uses) and the estimator's fallbacks.
 
+``--navigation-noise``: the controller sees the Monte Carlo campaign's navigation noise
+(:class:`~tsr_rt.studies.montecarlo.draw.Navigation` with the default
+:class:`~tsr_rt.studies.montecarlo.draw.Perturbations`: attitude, rate and tension noise, a
+stream per run); the plant keeps the truth. Off by default: the done-when of issue 14 is stated
+without noise.
+
 The figure follows the first case of the first set (paper initial condition) sample by sample:
 the error of the J and C the model uses, and |x| against the true equilibrium with and without
 adaptation.
@@ -46,7 +52,7 @@ from ..geometry import lever_arm
 from ..equilibria import tension_tracker
 from ..scenario import Scenario
 from .compare import DEFAULT_SEED, MAX_RATE_DEG_S, standard_initial_conditions
-from .montecarlo.draw import draw_inertia
+from .montecarlo.draw import Navigation, Perturbations, draw_inertia
 from .pool import run_jobs
 
 Arr = NDArray[np.float64]
@@ -84,9 +90,16 @@ def true_target(nominal: Scenario, plant: Scenario) -> Arr:
     return np.array(tracker.set_arm(lever_arm(plant.C, plant.alpha, plant.beta, plant.l0)))
 
 
+def noise_seed(seed: int, index: int) -> int:
+    """The navigation-noise stream of initial condition ``index`` (the same with adaptive off
+    and on)."""
+    return int(np.random.SeedSequence([int(seed), int(index), 1]).generate_state(1, np.uint64)[0])
+
+
 def _run_one(which: str, index: int, adaptive: bool, nominal: Scenario, plant: Scenario, sigma0: Arr,
-             omega0: Arr, duration: float, record: bool) -> dict[str, Any]:
-    """One closed loop and its metrics; ``record``: also the per-sample estimation errors."""
+             omega0: Arr, duration: float, record: bool, noise: int | None = None) -> dict[str, Any]:
+    """One closed loop and its metrics; ``record``: also the per-sample estimation errors;
+    ``noise``: the seed of the navigation noise (None: none)."""
     from ..controller import Controller
     from ..sim.simulate import simulate
 
@@ -100,8 +113,9 @@ def _run_one(which: str, index: int, adaptive: bool, nominal: Scenario, plant: S
         series["J_error_rel"].append(float(np.abs(ctrl.inertia_estimate - J_true).max() / j_ref))
         series["C_error_m"].append(float(np.linalg.norm(ctrl.capture_point_estimate - C_true)))
 
+    nav = None if noise is None else Navigation(noise, Perturbations())
     res = simulate(scen, duration, sigma0, omega0, controller=ctrl, plant_scenario=plant,
-                   on_step=note if record else None)
+                   measurement=nav, on_step=note if record else None)
     target = true_target(nominal, plant)
     se = rotations.relative_rows(res.sigma, np.broadcast_to(target, res.sigma.shape))
     xn = metrics.x_norm(se, res.omega)
@@ -116,6 +130,7 @@ def _run_one(which: str, index: int, adaptive: bool, nominal: Scenario, plant: S
         "impulse_Nms": metrics.impulse(res.u, res.dT),
         "standing_thrust_Nm": metrics.standing_thrust(res.u, res.dT),
         "final_x_norm": float(xn[-1]),
+        "max_x_norm_last_10pct": float(xn[int(0.9 * xn.size):].max()),
         "nonzero_status_steps": metrics.count(res.status),
         "final_J_error_rel": float(np.abs(ctrl.inertia_estimate - J_true).max() / j_ref),
         "final_C_error_m": float(np.linalg.norm(ctrl.capture_point_estimate - C_true)),
@@ -142,6 +157,7 @@ def aggregate(runs: Sequence[dict[str, Any]]) -> dict[str, Any]:
         "settling_p90_s": float(np.percentile(st, 90)),
         "impulse_p50_Nms": float(np.percentile(imp, 50)),
         "impulse_p90_Nms": float(np.percentile(imp, 90)),
+        "standing_thrust_p50_Nm": float(np.median([r["standing_thrust_Nm"] for r in runs])),
         "final_J_error_rel_p50": float(np.median([r["final_J_error_rel"] for r in runs])),
         "final_C_error_m_p50": float(np.median([r["final_C_error_m"] for r in runs])),
         "fallbacks": int(sum(r["estimator"]["fallbacks"] for r in runs)),
@@ -150,8 +166,8 @@ def aggregate(runs: Sequence[dict[str, Any]]) -> dict[str, Any]:
 
 
 def run(nominal: Scenario, initial_conditions: Sequence[tuple[Arr, Arr]], duration: float = DEFAULT_DURATION,
-        *, seed: int = DEFAULT_SEED, sets: Sequence[str] = SETS, workers: int = 2, progress: Any = None
-        ) -> dict[str, Any]:
+        *, seed: int = DEFAULT_SEED, sets: Sequence[str] = SETS, workers: int = 2, progress: Any = None,
+        navigation_noise: bool = False) -> dict[str, Any]:
     """Every set x initial condition x {adaptive off, on}. Returns ``runs`` (per-run metrics),
     ``summary`` ({set: {"off": ..., "on": ...}} of :func:`aggregate`) and ``figure_runs`` (the
     recorded pair of the first case of the first set)."""
@@ -165,7 +181,8 @@ def run(nominal: Scenario, initial_conditions: Sequence[tuple[Arr, Arr]], durati
         for i, (s0, w0) in enumerate(ics):
             plant = plant_for(nominal, which, i, seed)
             for ad in (False, True):
-                jobs.append((which, i, ad, nominal, plant, s0, w0, float(duration), which == sets[0] and i == 0))
+                jobs.append((which, i, ad, nominal, plant, s0, w0, float(duration), which == sets[0] and i == 0,
+                             noise_seed(seed, i) if navigation_noise else None))
 
     def done(_i: int, _r: Any) -> None:
         if progress is not None:
@@ -182,13 +199,15 @@ def run(nominal: Scenario, initial_conditions: Sequence[tuple[Arr, Arr]], durati
 def format_table(summary: dict[str, dict[str, dict[str, Any]]], fmt: str = "markdown") -> str:
     """The summary as a markdown or plain-text table, one row per set and option."""
     header = ["plant", "adaptive", "success", "settling p50 [s]", "settling p90 [s]", "impulse p50 [N m s]",
-              "impulse p90 [N m s]", "final J error p50 [% of I_max]", "final C error p50 [m]", "fallbacks"]
+              "impulse p90 [N m s]", "standing thrust p50 [N m]", "final J error p50 [% of I_max]",
+              "final C error p50 [m]", "fallbacks"]
     body = []
     for which, by in summary.items():
         for key in ("off", "on"):
             a = by[key]
             body.append([which, key, f"{a['success']}/{a['runs']}", f"{a['settling_p50_s']:.1f}",
                          f"{a['settling_p90_s']:.1f}", f"{a['impulse_p50_Nms']:.0f}", f"{a['impulse_p90_Nms']:.0f}",
+                         f"{a['standing_thrust_p50_Nm']:.3g}",
                          f"{100 * a['final_J_error_rel_p50']:.3g}", f"{a['final_C_error_m_p50']:.3g}",
                          str(a["fallbacks"])])
     if fmt == "markdown":
@@ -249,6 +268,9 @@ def build_parser(p: argparse.ArgumentParser | None = None) -> argparse.ArgumentP
                    help="random initial conditions besides the paper's, 0 <= K (default 20)")
     p.add_argument("--seed", type=ca.integer(0, 2**63 - 1), default=DEFAULT_SEED,
                    help=f"of the random initial conditions and plants, >= 0 (default {DEFAULT_SEED})")
+    p.add_argument("--navigation-noise", type=ca.boolean, default=False, metavar="BOOL",
+                   help="the Monte Carlo campaign's navigation noise on the controller's measurements "
+                        "(attitude, rate, tension), true/false (default false)")
     ca.add_workers(p, min(2, ca.default_workers()), "worker processes")
     ca.add_out(p, "adaptive_out")
     ca.add_quiet(p)
@@ -257,8 +279,8 @@ def build_parser(p: argparse.ArgumentParser | None = None) -> argparse.ArgumentP
 
 def run_adaptive_cli(args: argparse.Namespace | Sequence[str] | None = None,
                      argv: Sequence[str] | None = None) -> int:
-    """``tsr-rt adaptive [--scenario S] [--duration S] [--cases K] [--seed S] [--workers N]
-    [--out DIR] [--quiet]``: both mismatch sets from the paper's initial condition plus K random
+    """``tsr-rt adaptive [--scenario S] [--duration S] [--cases K] [--seed S]
+    [--navigation-noise BOOL] [--workers N] [--out DIR] [--quiet]``: both mismatch sets from the paper's initial condition plus K random
     ones, adaptive off and on; prints the table and writes adaptive.md, adaptive.json,
     adaptive_estimation.png, scenario.toml (the nominal model) and manifest.json in DIR. Exit
     status 1 when no run succeeded."""
@@ -279,7 +301,8 @@ def run_adaptive_cli(args: argparse.Namespace | Sequence[str] | None = None,
         f"{args.duration:g} s, {args.workers} worker process(es)")
     t0 = time.perf_counter()
     with bar(n_runs, "adaptive", enabled=not args.quiet, unit="run") as pb:
-        out_data = run(nominal, ics, args.duration, seed=args.seed, workers=args.workers, progress=pb)
+        out_data = run(nominal, ics, args.duration, seed=args.seed, workers=args.workers, progress=pb,
+                       navigation_noise=args.navigation_noise)
     wall = time.perf_counter() - t0
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -287,12 +310,13 @@ def run_adaptive_cli(args: argparse.Namespace | Sequence[str] | None = None,
                                  f"Plant {NAMED}, paper initial condition: error of the model's J and C")
     head = (f"tsr-rt adaptive: nominal model '{args.scenario}', {len(ics)} initial conditions (paper's + "
             f"{args.cases} random, seed {args.seed}, rates <= {MAX_RATE_DEG_S:g} deg/s), {args.duration:g} s "
-            f"runs; settling (|x| < {metrics.SETTLE_TOL:g}) against the true plant's equilibrium, an unsettled "
+            f"runs, {'the Monte Carlo navigation noise' if args.navigation_noise else 'no measurement noise'}; settling (|x| < {metrics.SETTLE_TOL:g}) against the true plant's equilibrium, an unsettled "
             f"run counted as {args.duration:g} s. tsr_rt {__version__}, wall {wall:.0f} s.")
     table_md = format_table(out_data["summary"], "markdown")
     (out / "adaptive.md").write_text(f"# Uncertain dynamics: adaptive off and on\n\n{head}\n\n{table_md}\n\n"
                                      f"Figure: `{fig.name}`\n")
     write_json(out / "adaptive.json", {"duration_s": args.duration, "seed": args.seed, "cases": args.cases,
+                                       "navigation_noise": args.navigation_noise,
                                        "wall_s": wall, "summary": out_data["summary"], "runs": out_data["runs"]})
     success = sum(r["success"] for r in out_data["runs"])
     record = write_run_record(out, nominal, argv, kind="adaptive",

@@ -88,9 +88,12 @@ class InertiaEstimator {
   bool adapted() const noexcept { return adapted_; }
 
  private:
+  // The RLS step on the completed window (Y_, z_) and the guards; now (in): as add_interval.
   EstimatorEvent update(const Params& now) noexcept;
+  // restore_nominal() and count it: what every failed guard does.
   EstimatorEvent fallback() noexcept;
   void clear_window() noexcept;
+  // theta (in): [Jxx, Jyy, Jzz, Jxy, Jxz, Jyz, C] in SI units. Returns the symmetric J [kg m^2].
   Mat3 inertia_of(const Vec9& theta) const noexcept;
 
   Vec9 theta_nom_ = Vec9::Zero();  // nominal [J entries, C]

@@ -452,8 +452,6 @@ PYBIND11_MODULE(_core, mod) {
       }, py::arg("T"), "A tension measurement (float64 array of 3, LVLH [N]; else TypeError): set_tension "
                        "when it differs from the current T; non-finite raises ValueError.")
       .def_property_readonly("sigma_eq", [](const Controller& c) { return Vec3(c.sigma_eq()); })
-      .def_property_readonly("tension", [](const Controller& c) { return Vec3(c.params().T); },
-                             "The last tension set (LVLH, N): the scenario's T until set_tension.")
       .def("error_state", &Controller::error_state)
       .def("plan", [](const Controller& c) {
         Eigen::MatrixXd P(c.params().N, kNu);

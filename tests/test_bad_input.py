@@ -422,7 +422,8 @@ C_BAD_PARAMS = {
     "sigma_eq_nan": ({"sigma_eq": [NAN, 0.0, 0.0]}, r"sigma_eq\[0\] must be finite, got nan$"),
     "sigma_eq_huge": ({"sigma_eq": [1e154, 0.0, 0.0]}, r"sigma_eq \[1e\+154, 0, 0\] is not an equilibrium"),
     "sigma_eq_off": ({"sigma_eq": [0.0, 0.0, 0.0]}, r"sigma_eq \[0, 0, 0\] is not an equilibrium of this geometry: "
-                     r"residual tension torque \|BN0 x R\(sigma_eq\) T\| = \d+(\.\d+)? N m, above "),
+                     r"residual tension torque \|BN0 x R\(sigma_eq\) T\| = \d+(\.\d+)? N m, above .*; use the "
+                     r"computed equilibrium \(sigma_eq = \"computed\", or tsr_rt_equilibrium in C\)$"),
     "alpha_inf": ({"alpha": INF}, r"alpha must be finite, got inf$"),
     "beta_nan": ({"beta": NAN}, r"beta must be finite, got nan$"),
     "Q_nan": ({"Q": [NAN] + [0.0] * 35}, r"Q\[0\] must be finite, got nan$"),

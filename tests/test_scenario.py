@@ -11,7 +11,8 @@ import tomllib
 import numpy as np
 import pytest
 
-from tsr_rt import rotations as rot
+from tsr_rt import _core, rotations as rot
+from tsr_rt.core_params import to_params
 from tsr_rt.equilibria import equilibrium
 from tsr_rt.scenario import Scenario
 
@@ -182,8 +183,13 @@ def test_explicit_sigma_eq_that_is_not_an_equilibrium_is_refused_naming_the_resi
     p.write_text(CUSTOM_GEOMETRY + f"sigma_eq = {paper.sigma_eq.tolist()}\n")
     with pytest.raises(ValueError, match=r"residual tension torque .* = 6\d\.\d+ N m"):
         Scenario.from_toml(p)
-    with pytest.raises(ValueError, match="not an equilibrium"):
+    with pytest.raises(ValueError, match="not an equilibrium") as refused:
         replace(paper, C=[1.5, 0.2, 0.8], sigma_eq=[0.1, 0.2, 0.3])
+    # The way out comes from the C++ rule itself (every face gives it); Python passes the
+    # validator's message through, under its own prefix.
+    reason = _core.validate(to_params(paper, C=np.array([1.5, 0.2, 0.8]), sigma_eq=np.array([0.1, 0.2, 0.3])))
+    assert reason.endswith('; use the computed equilibrium (sigma_eq = "computed", or tsr_rt_equilibrium in C)')
+    assert str(refused.value) == "Scenario." + reason
     with pytest.raises(ValueError, match=r"must be an MRP \(3 numbers\) or \"computed\", got 'computd'"):
         Scenario.from_dict({"sigma_eq": "computd"})
     # The paper's reported value is kept: its residual (3.25e-3 N m) is within the tolerance.

@@ -173,9 +173,12 @@ bool validate(const Params& p, char* msg, std::size_t len, bool check_equilibriu
   if (check_equilibrium) {
     const double residual = sigma_eq_residual(p), limit = sigma_eq_residual_limit(p);
     if (!(residual <= limit))
+      // The way out is named with the rule, so that every face (C, C++, Python, TOML) gives
+      // the same one: "computed" is the Scenario's and the TOML file's word for it.
       return fail(msg, len,
                 "sigma_eq [%s, %s, %s] is not an equilibrium of this geometry: residual tension "
-                "torque |BN0 x R(sigma_eq) T| = %.4g N m, above %.3g N m (%g |BN0||T|)",
+                "torque |BN0 x R(sigma_eq) T| = %.4g N m, above %.3g N m (%g |BN0||T|); use the computed "
+                "equilibrium (sigma_eq = \"computed\", or tsr_rt_equilibrium in C)",
                   Num(p.sigma_eq(0)).text, Num(p.sigma_eq(1)).text, Num(p.sigma_eq(2)).text, residual, limit,
                   kSigmaEqResidualTol);
   }

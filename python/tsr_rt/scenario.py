@@ -53,8 +53,6 @@ class _ScenarioMethods:
 
         message = validate(self)
         if message:
-            if message.startswith("sigma_eq") and "not an equilibrium" in message:
-                message += '; use sigma_eq = "computed" for the computed equilibrium'
             first = message.split(" ")[0].split("[")[0]
             raise ValueError(f"Scenario.{message}" if first in BY_NAME else f"Scenario: {message}")
 

@@ -7,7 +7,9 @@
  *   - tsr_rt_create: OK, or INVALID_PARAMS / OUT_OF_MEMORY with out == NULL and a
  *     NUL-terminated message inside msg_len; tsr_rt_memsize is 0 for rejected parameters
  *     and equals tsr_rt_footprint for accepted ones (the instance's block is exactly that
- *     size, so ASan sees any write past the layout);
+ *     size, so ASan sees any write past the layout); tsr_rt_validate refuses what create
+ *     refuses, with the same message, and of valid-range parameters only by the numerical
+ *     envelope (its kind, not its text);
  *   - step/feedback: a status in 0..5, u finite and inside [0, dl_max] x [tau_min, tau_max]
  *     exactly, the TM rate limit kept; status 4 exactly when the measurement is invalid
  *     (non-finite sigma/omega or a rate norm |omega| > 10 rad/s) and then u is the safe
@@ -376,6 +378,40 @@ static void contract_checks(void) {
     CHECK(tsr_rt_create(&other, &c, msg, sizeof msg) == TSR_RT_INVALID_PARAMS && c == NULL,
           "create(zeroed params)");
   }
+  /* tsr_rt_validate: the kind of each rule, the message create gives, "" when accepted. */
+  {
+    tsr_rt_params kinds[5];
+    const tsr_rt_refusal expected[5] = {TSR_RT_REFUSAL_NONE, TSR_RT_REFUSAL_FIELD, TSR_RT_REFUSAL_CROSS_FIELD,
+                                        TSR_RT_REFUSAL_EQUILIBRIUM, TSR_RT_REFUSAL_NUMERICAL};
+    for (int i = 0; i < 5; ++i) kinds[i] = p;
+    kinds[1].N = 0;
+    kinds[2].tau_min[0] = kinds[2].tau_max[0] + 1.0;
+    kinds[3].sigma_eq[0] += 0.5;
+    kinds[4].dT = 8.0; /* m = 1 is too few RK4 substeps for the swing at 8 s */
+    kinds[4].m = 1;
+    for (int i = 0; i < 5; ++i) {
+      char said[sizeof msg]; /* the same size: both messages are truncated alike */
+      memset(msg, 'x', sizeof msg);
+      const tsr_rt_refusal kind = tsr_rt_validate(&kinds[i], said, (int)sizeof said);
+      const tsr_rt_status st = tsr_rt_create(&kinds[i], &c, msg, sizeof msg);
+      CHECK(kind == expected[i], "validate case %d: kind %d, expected %d: %.100s", i, (int)kind, (int)expected[i],
+            said);
+      CHECK((kind == TSR_RT_REFUSAL_NONE) == (st == TSR_RT_OK) && strcmp(said, msg) == 0,
+            "validate case %d: \"%.100s\", create %d \"%.100s\"", i, said, (int)st, msg);
+      if (st == TSR_RT_OK) tsr_rt_destroy(c);
+    }
+    tsr_rt_params other = p;
+    other.layout ^= 1u;
+    CHECK(tsr_rt_validate(NULL, msg, sizeof msg) == TSR_RT_REFUSAL_STRUCT && strcmp(msg, "p is NULL") == 0,
+          "validate(NULL): %.100s", msg);
+    CHECK(tsr_rt_validate(&other, msg, sizeof msg) == TSR_RT_REFUSAL_STRUCT && strstr(msg, "layout") != NULL,
+          "validate(another layout): %.100s", msg);
+    memset(msg, 'x', sizeof msg);
+    CHECK(tsr_rt_validate(&bad, msg, 8) == TSR_RT_REFUSAL_FIELD && strlen(msg) == 7 && msg[8] == 'x',
+          "validate: message truncated to msg_len = 8");
+    CHECK(tsr_rt_validate(&bad, NULL, 64) == TSR_RT_REFUSAL_FIELD && tsr_rt_validate(&bad, msg, -1) == TSR_RT_REFUSAL_FIELD,
+          "validate: NULL msg, negative msg_len");
+  }
   memset(msg, 'x', sizeof msg);
   CHECK(tsr_rt_create(&bad, &c, msg, 0) == TSR_RT_INVALID_PARAMS && msg[0] == 'x', "msg_len 0 writes nothing");
   CHECK(tsr_rt_create(&bad, &c, NULL, 64) == TSR_RT_INVALID_PARAMS && c == NULL, "NULL msg");
@@ -476,21 +512,27 @@ int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     CHECK(c == NULL, "create failed but *out != NULL");
     CHECK(msg_len < 2 || msg[0] != '\0', "create failed without a message");
     CHECK(cs != TSR_RT_INVALID_PARAMS || tsr_rt_memsize(&e.p) == 0, "memsize of rejected parameters is not 0");
-    /* Parameters drawn from the valid ranges must pass the field rules. The exceptions are
-     * the rules on the model's numerics at the equilibrium (tsr_rt_validate's check_numerics,
-     * refusing what can never work: tests/test_envelope.py) and a terminal Riccati equation
-     * without a usable solution, each with its own message. */
     {
       /* The whole message (msg may be truncated to the drawn msg_len): the reason for refusal. */
-      char why[512];
+      char why[512], said[512];
       tsr_rt_controller* again = NULL;
       CHECK(tsr_rt_create(&e.p, &again, why, (int)sizeof why) == cs && again == NULL, "create not repeatable");
-      CHECK(garbage || (e.p.terminal_riccati && strstr(why, "Riccati") != NULL) ||
-                strstr(why, "for this inertia and tension") != NULL ||
-                strstr(why, "one sample of full control") != NULL ||
-                strstr(why, "at the equilibrium is not finite") != NULL ||
-                strstr(why, "prediction over N") != NULL || strstr(why, "Hessian of one stage") != NULL,
-            "valid-range parameters rejected: %.200s", why);
+      /* The validator on its own refuses what create refuses, with the same message; what it
+       * accepts, create refuses only for the heap or a terminal Riccati equation without a
+       * usable solution (solved when the instance is built). */
+      const tsr_rt_refusal kind = tsr_rt_validate(&e.p, said, (int)sizeof said);
+      CHECK((int)kind >= TSR_RT_REFUSAL_NONE && (int)kind <= TSR_RT_REFUSAL_NUMERICAL, "validate gave kind %d", (int)kind);
+      if (kind != TSR_RT_REFUSAL_NONE)
+        CHECK(cs == TSR_RT_INVALID_PARAMS && strcmp(why, said) == 0, "validate (kind %d) says \"%.200s\", create %d "
+              "\"%.200s\"", (int)kind, said, (int)cs, why);
+      else
+        CHECK(said[0] == '\0' && (cs == TSR_RT_OUT_OF_MEMORY || e.p.terminal_riccati),
+              "validate accepted what create refused (%d): %.200s", (int)cs, why);
+      /* Parameters drawn from the valid ranges pass every rule but the numerical envelope (on
+       * the model linearised at the equilibrium, refusing what can never work:
+       * tests/test_envelope.py); a terminal_riccati set may still fail its Riccati equation. */
+      CHECK(garbage || kind == TSR_RT_REFUSAL_NUMERICAL || (kind == TSR_RT_REFUSAL_NONE && e.p.terminal_riccati),
+            "valid-range parameters rejected (kind %d): %.200s", (int)kind, why);
     }
     return 0;
   }

@@ -467,6 +467,39 @@ def test_c_api_create_rejects_bad_params_with_a_message(case) -> None:
         _core.CApiController(fields)
 
 
+# The kind tsr_rt_validate reports: a field's own rule for every case above but these, and
+# cases of the other kinds.
+_REFUSAL = _core.Refusal
+_C_KIND = {
+    **{case: (fields, _REFUSAL.FIELD) for case, (fields, _) in C_BAD_PARAMS.items()},
+    "lever_arm_zero": (C_BAD_PARAMS["lever_arm_zero"][0], _REFUSAL.CROSS_FIELD),
+    "tau_crossed": (C_BAD_PARAMS["tau_crossed"][0], _REFUSAL.CROSS_FIELD),
+    "T_zero": ({"T": [0.0, 0.0, 0.0]}, _REFUSAL.CROSS_FIELD),
+    "sigma_eq_huge": (C_BAD_PARAMS["sigma_eq_huge"][0], _REFUSAL.EQUILIBRIUM),
+    "sigma_eq_off": (C_BAD_PARAMS["sigma_eq_off"][0], _REFUSAL.EQUILIBRIUM),
+    "m_too_few": ({"dT": 8.0, "m": 1}, _REFUSAL.NUMERICAL),
+    "authority": ({"J": np.eye(3).ravel().tolist(), "tau_max": [20.0] * 3, "tau_min": [-20.0] * 3},
+                  _REFUSAL.NUMERICAL),
+    "paper": ({}, _REFUSAL.NONE),
+}
+
+
+@pytest.mark.parametrize("case", list(_C_KIND))
+def test_c_api_validate_gives_the_kind_and_the_message_of_create(case) -> None:
+    """tsr_rt_validate: the kind of refusal (its C code is the C++ Refusal's value) and
+    exactly the message tsr_rt_create gives; "" for an accepted set."""
+    fields, kind = _C_KIND[case]
+    code, reason = _core.capi_validate(fields)
+    assert code == int(kind)
+    if kind == _REFUSAL.NONE:
+        assert reason == ""
+        _core.CApiController(fields)
+        return
+    with pytest.raises(ValueError) as refused:
+        _core.CApiController(fields)
+    assert str(refused.value) == "invalid parameters: " + reason
+
+
 def test_c_api_accepts_its_documented_edge_values() -> None:
     """Edges the C API allows on purpose: dl_max = 0 (0 <= dl <= 0), tau_min == tau_max,
     dl_rate_max = +inf (no limit). Each runs with outputs exactly on the bounds."""

@@ -98,9 +98,9 @@ def _params(fields: dict) -> "_core.Params":
     return p
 
 
-def _kind(message: str) -> str:
-    """A refusal message without its numbers: the kind of refusal."""
-    return re.sub(r"-?\d[\d.e+-]*", "#", message)[:90]
+def _kind(code: str, message: str) -> str:
+    """The validator's refusal kind (code), then its message without the numbers."""
+    return f"{code:<11}  " + re.sub(r"-?\d[\d.e+-]*", "#", message)[:90]
 
 
 class Run:
@@ -177,10 +177,10 @@ def campaign(n_sets: int, seed: int) -> dict:
             p.sigma_eq = np.array(_core.equilibrium(arm, np.asarray(p.T), np.zeros(3), 0.0))
         except ValueError:
             pass  # no equilibrium: the validator must refuse the set
-        message = _core.validate(p)
-        if message:
+        kind, message = _core.validate(p)
+        if kind != _core.Refusal.NONE:
             out["refused"] += 1
-            out["kinds"][_kind(message)] += 1
+            out["kinds"][_kind(kind.name, message)] += 1
             with pytest.raises(ValueError, match=re.escape(message[:40])):
                 _core.Controller(p)  # the controller refuses it with the same message
             continue
@@ -188,7 +188,7 @@ def campaign(n_sets: int, seed: int) -> dict:
             run = Run(p, rng)
         except ValueError as e:  # refused at construction, after validation: the DARE has no solution
             out["refused"] += 1
-            out["kinds"][_kind(str(e).removeprefix("tsr_rt::Controller: "))] += 1
+            out["kinds"][_kind("(build)", str(e).removeprefix("tsr_rt::Controller: "))] += 1
             continue
         out["accepted"] += 1
         st, valid = run.loop(STEPS, rng.normal(size=3) * run.perturbation())
@@ -248,8 +248,9 @@ def _paper_with(**kw):
 def test_dead_on_arrival_sets_are_refused_with_a_message(change, message) -> None:
     """Each set the review found accepted but dead (every step status 3 with u = 0) is now
     refused at create, and the message names the quantity and the change it needs."""
-    with pytest.raises(ValueError, match=message):
+    with pytest.raises(ValueError, match=message) as refused:
         _paper_with(**change)
+    assert refused.value.kind == _core.Refusal.NUMERICAL
 
 
 def test_huge_inertia_is_accepted_and_works() -> None:
@@ -338,7 +339,7 @@ def test_a_set_with_weights_over_sixteen_decades_works_on_both_paths(qp_path) ->
     arm = np.asarray(p.C) + p.l0 * np.array([np.cos(p.beta) * np.sin(p.alpha),
                                              np.cos(p.beta) * np.cos(p.alpha), np.sin(p.beta)])
     p.sigma_eq = np.array(_core.equilibrium(arm, np.asarray(p.T), np.zeros(3), 0.0))
-    assert _core.validate(p) == ""
+    assert _core.validate(p) == (_core.Refusal.NONE, "")
     run = Run(p, np.random.default_rng(0))
     st, valid = run.loop(STEPS, np.random.default_rng(1).normal(size=3) * run.perturbation())
     assert all(valid) and collections.Counter(st) == {0: STEPS}

@@ -32,7 +32,6 @@ them fixed.
 from __future__ import annotations
 
 import dataclasses
-import re
 import math
 import time
 from collections import Counter
@@ -48,6 +47,7 @@ from tsr_rt import Controller, Scenario, _core
 from tsr_rt import rotations as rot
 from tsr_rt.core_params import param_vector, to_params
 from tsr_rt.geometry import lever_arm
+from tsr_rt.scenario import ParameterRefusal
 
 from rotations import tension_for, with_equilibrium
 from tiers import tiers
@@ -74,12 +74,6 @@ def _unit(rng: np.random.Generator) -> np.ndarray:
 
 def _rotation(rng: np.random.Generator) -> np.ndarray:
     return rot.dcm(rot.random_attitude(rng))
-
-
-# What the validator's numerical rules say (tsr_rt::validate, check_numerics): these draws are
-# redrawn; every other refusal of a draw is a failure of the generator or the validator.
-_NUMERICAL_REFUSAL = re.compile(r"too long for this inertia and tension|too few RK4 substeps|"
-                                r"one sample of full control")
 
 
 def random_scenario(rng: np.random.Generator, n_max: int = 50) -> Scenario:
@@ -138,8 +132,10 @@ def random_scenario(rng: np.random.Generator, n_max: int = 50) -> Scenario:
         )
         try:
             return dataclasses.replace(base, **kw)
-        except ValueError as e:  # the numerical envelope (tests/test_envelope.py) refuses some draws
-            if not _NUMERICAL_REFUSAL.search(str(e)):
+        except ParameterRefusal as e:
+            # The numerical envelope (tests/test_envelope.py) refuses some draws: they are drawn
+            # again. Any other refusal is a failure of the generator or of the validator.
+            if e.kind != _core.Refusal.NUMERICAL:
                 raise
 
 

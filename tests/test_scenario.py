@@ -6,6 +6,7 @@ Reference values are the numbers of NOTES.md typed in here. Fixed seeds througho
 from __future__ import annotations
 
 import dataclasses
+import pickle
 import tomllib
 
 import numpy as np
@@ -14,7 +15,7 @@ import pytest
 from tsr_rt import _core, rotations as rot
 from tsr_rt.core_params import to_params
 from tsr_rt.equilibria import equilibrium
-from tsr_rt.scenario import Scenario
+from tsr_rt.scenario import ParameterRefusal, Scenario
 
 import tsr_rt
 
@@ -187,13 +188,23 @@ def test_explicit_sigma_eq_that_is_not_an_equilibrium_is_refused_naming_the_resi
         replace(paper, C=[1.5, 0.2, 0.8], sigma_eq=[0.1, 0.2, 0.3])
     # The way out comes from the C++ rule itself (every face gives it); Python passes the
     # validator's message through, under its own prefix.
-    reason = _core.validate(to_params(paper, C=np.array([1.5, 0.2, 0.8]), sigma_eq=np.array([0.1, 0.2, 0.3])))
+    kind, reason = _core.validate(to_params(paper, C=np.array([1.5, 0.2, 0.8]), sigma_eq=np.array([0.1, 0.2, 0.3])))
     assert reason.endswith('; use the computed equilibrium (sigma_eq = "computed", or tsr_rt_equilibrium in C)')
     assert str(refused.value) == "Scenario." + reason
+    assert kind == refused.value.kind == _core.Refusal.EQUILIBRIUM
     with pytest.raises(ValueError, match=r"must be an MRP \(3 numbers\) or \"computed\", got 'computd'"):
         Scenario.from_dict({"sigma_eq": "computd"})
     # The paper's reported value is kept: its residual (3.25e-3 N m) is within the tolerance.
     assert abs(_residual(paper, paper.sigma_eq) - 3.25e-3) < 5e-5
+
+
+def test_a_refusal_is_a_value_error_with_the_kind_and_pickles(paper):
+    """Scenario refusals carry the validator's kind (a process pool sends them back pickled)."""
+    with pytest.raises(ParameterRefusal, match=r"^Scenario\.N must be >= 1, got 0$") as refused:
+        replace(paper, N=0)
+    assert isinstance(refused.value, ValueError) and refused.value.kind == _core.Refusal.FIELD
+    again = pickle.loads(pickle.dumps(refused.value))
+    assert (type(again), str(again), again.kind) == (ParameterRefusal, str(refused.value), _core.Refusal.FIELD)
 
 
 def test_cli_refuses_a_stale_sigma_eq_in_one_line(tmp_path, paper, capsys):

@@ -419,11 +419,21 @@ PYBIND11_MODULE(_core, mod) {
   mod.attr("PARAM_FIELDS") = py::tuple(names);
   mod.attr("PARAMS_LAYOUT") = TSR_RT_PARAMS_LAYOUT;
 
+  py::enum_<Refusal>(mod, "Refusal", "tsr_rt::Refusal: the kind of rule validate() refused a parameter "
+                                     "set by (the C API's tsr_rt_refusal).")
+      .value("NONE", Refusal::kNone, "accepted")
+      .value("FIELD", Refusal::kField, "one field's own rule (docs/parameters.md)")
+      .value("CROSS_FIELD", Refusal::kCrossField, "a rule across fields: nonzero T and lever arm, tau_min <= tau_max")
+      .value("EQUILIBRIUM", Refusal::kEquilibrium, "sigma_eq is not an equilibrium of the geometry")
+      .value("NUMERICAL", Refusal::kNumerical, "the numerical envelope at the equilibrium");
   mod.def("validate", [](const Params& p, bool check_equilibrium) {
     char msg[512];
-    return validate(p, msg, sizeof msg, check_equilibrium) ? std::string() : std::string(msg);
+    Refusal kind = Refusal::kNone;
+    validate(p, msg, sizeof msg, check_equilibrium, &kind);
+    return py::make_tuple(kind, std::string(msg));
   }, py::arg("params"), py::arg("check_equilibrium") = true,
-     "tsr_rt::validate: '' if a controller can be built from params, else the reason.");
+     "tsr_rt::validate: (Refusal.NONE, '') if a controller can be built from params, else the kind of "
+     "the rule that refuses it and the reason.");
   mod.def("sigma_eq_residual", [](const Params& p) {
     return py::make_tuple(sigma_eq_residual(p), sigma_eq_residual_limit(p));
   }, py::arg("params"), "(|BN0 x R(sigma_eq) T| [N m], the largest validate() accepts).");
@@ -489,7 +499,7 @@ PYBIND11_MODULE(_core, mod) {
       .def(py::init([](const py::dict& fields, bool caller_buffer) {
              const tsr_rt_params p = capi_params(fields);
              auto h = std::make_unique<CApi>();
-             char msg[256];
+             char msg[512];  // the longest refusals (sigma_eq, control authority) pass 256
              tsr_rt_status st;
              if (caller_buffer) {
                const std::size_t need = tsr_rt_memsize(&p);
@@ -521,6 +531,12 @@ PYBIND11_MODULE(_core, mod) {
     const tsr_rt_params p = capi_params(fields);
     return tsr_rt_memsize(&p);
   }, py::arg("fields") = py::dict(), "tsr_rt_memsize of tsr_rt_params fields (0: invalid).");
+  mod.def("capi_validate", [](const py::dict& fields) {
+    const tsr_rt_params p = capi_params(fields);
+    char msg[512];
+    const int kind = tsr_rt_validate(&p, msg, static_cast<int>(sizeof msg));
+    return py::make_tuple(kind, std::string(msg));
+  }, py::arg("fields") = py::dict(), "tsr_rt_validate of tsr_rt_params fields: (tsr_rt_refusal code, message).");
   mod.def("capi_create_in", [](const py::dict& fields, std::size_t offset, std::size_t size, int msg_len) {
     // tsr_rt_create_in at buffer + offset with `size` bytes; the instance, if made, is destroyed
     // again. Returns (status, out is NULL after the call, message).

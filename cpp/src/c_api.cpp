@@ -37,6 +37,12 @@ static_assert(static_cast<int>(tsr_rt::QpStatus::kIterationLimit) == 1, "qp_stat
 static_assert(static_cast<int>(tsr_rt::QpStatus::kInfeasible) == 2, "qp_status 2 infeasible");
 static_assert(static_cast<int>(tsr_rt::QpStatus::kNumericalFailure) == 3, "qp_status 3 numerical");
 static_assert(static_cast<int>(tsr_rt::QpStatus::kInvalidInput) == 4, "qp_status 4 invalid input");
+// tsr_rt_refusal codes are the C++ validator's, cast across the boundary (STRUCT is the C API's own).
+static_assert(TSR_RT_REFUSAL_NONE == static_cast<int>(tsr_rt::Refusal::kNone), "refusal code");
+static_assert(TSR_RT_REFUSAL_FIELD == static_cast<int>(tsr_rt::Refusal::kField), "refusal code");
+static_assert(TSR_RT_REFUSAL_CROSS_FIELD == static_cast<int>(tsr_rt::Refusal::kCrossField), "refusal code");
+static_assert(TSR_RT_REFUSAL_EQUILIBRIUM == static_cast<int>(tsr_rt::Refusal::kEquilibrium), "refusal code");
+static_assert(TSR_RT_REFUSAL_NUMERICAL == static_cast<int>(tsr_rt::Refusal::kNumerical), "refusal code");
 // The buffer alignment the header promises is the one the layout needs, and malloc gives it.
 static_assert(TSR_RT_BUFFER_ALIGNMENT == tsr_rt::Arena::kAlignment, "buffer alignment");
 static_assert(alignof(tsr_rt_controller) <= tsr_rt::Arena::kAlignment, "instance alignment");
@@ -102,19 +108,26 @@ void to_c_params(const Params& p, tsr_rt_params* c) noexcept {
 
 namespace {
 
-// *p as C++ parameters, if it was made by this library's tsr_rt_params_init (its struct_size
-// and layout) and passes the validator; else false with the reason in msg. Allocates nothing.
-bool checked_params(const tsr_rt_params& c, char* msg, int msg_len, Params& out) noexcept {
+// *p as C++ parameters (out), if it was made by this library's tsr_rt_params_init (its
+// struct_size and layout) and passes the validator; the kind of refusal, with the reason in
+// msg, otherwise. The caller has checked p for NULL. Allocates nothing.
+tsr_rt_refusal check_params(const tsr_rt_params& c, char* msg, int msg_len, Params& out) noexcept {
   if (c.struct_size != sizeof(tsr_rt_params) || c.layout != TSR_RT_PARAMS_LAYOUT) {
     if (msg != nullptr && msg_len > 0)
       std::snprintf(msg, static_cast<size_t>(msg_len),
                     "tsr_rt_params was not made by this library's tsr_rt_params_init (struct_size %u, "
                     "layout 0x%08x; this library has %u, 0x%08x): rebuild against its tsr_rt_params.h",
                     c.struct_size, c.layout, static_cast<unsigned>(sizeof(tsr_rt_params)), TSR_RT_PARAMS_LAYOUT);
-    return false;
+    return TSR_RT_REFUSAL_STRUCT;
   }
   out = from_c_params(c);
-  return validate(out, msg, msg_len > 0 ? static_cast<size_t>(msg_len) : 0);
+  Refusal kind = Refusal::kNone;
+  validate(out, msg, msg_len > 0 ? static_cast<size_t>(msg_len) : 0, true, &kind);
+  return static_cast<tsr_rt_refusal>(kind);
+}
+
+bool checked_params(const tsr_rt_params& c, char* msg, int msg_len, Params& out) noexcept {
+  return check_params(c, msg, msg_len, out) == TSR_RT_REFUSAL_NONE;
 }
 
 // Bytes of one instance: the tsr_rt_controller, then the controller's buffers, in the order
@@ -166,6 +179,15 @@ extern "C" {
 
 void tsr_rt_params_init(tsr_rt_params* p) {
   if (p != nullptr) to_c_params(Params{}, p);
+}
+
+tsr_rt_refusal tsr_rt_validate(const tsr_rt_params* p, char* msg, int msg_len) {
+  if (p == nullptr) {
+    write_msg(msg, msg_len, "p is NULL");
+    return TSR_RT_REFUSAL_STRUCT;
+  }
+  Params params;
+  return check_params(*p, msg, msg_len, params);
 }
 
 size_t tsr_rt_memsize(const tsr_rt_params* p) {

@@ -17,14 +17,24 @@ namespace tsr_rt {
 
 namespace {
 
+void vwrite(char* msg, std::size_t len, const char* fmt, va_list args) noexcept {
+  if (msg != nullptr && len > 0) std::vsnprintf(msg, len, fmt, args);
+}
+
 bool fail(char* msg, std::size_t len, const char* fmt, ...) noexcept {
-  if (msg != nullptr && len > 0) {
-    va_list args;
-    va_start(args, fmt);
-    std::vsnprintf(msg, len, fmt, args);
-    va_end(args);
-  }
+  va_list args;
+  va_start(args, fmt);
+  vwrite(msg, len, fmt, args);
+  va_end(args);
   return false;
+}
+
+Refusal refuse(Refusal kind, char* msg, std::size_t len, const char* fmt, ...) noexcept {
+  va_list args;
+  va_start(args, fmt);
+  vwrite(msg, len, fmt, args);
+  va_end(args);
+  return kind;
 }
 
 const char* bound_word(bool open) noexcept { return open ? ">" : ">="; }
@@ -158,35 +168,49 @@ double sigma_eq_residual_limit(const Params& p) noexcept {
   return kSigmaEqResidualTol * lever_arm(p).norm() * p.T.norm();
 }
 
-bool validate(const Params& p, char* msg, std::size_t len, bool check_equilibrium) noexcept {
+namespace {
+
+// validate() without the out-parameter: every rule, in order; the kind of the first broken.
+Refusal check(const Params& p, char* msg, std::size_t len, bool check_equilibrium) noexcept {
   if (msg != nullptr && len > 0) msg[0] = '\0';
 #define TSR_RT_CHECK_FIELD(name, index) \
-  if (!check_field(kParamSpecs[index], p.name, msg, len)) return false;
+  if (!check_field(kParamSpecs[index], p.name, msg, len)) return Refusal::kField;
   TSR_RT_PARAMS_FIELDS(TSR_RT_CHECK_FIELD)
 #undef TSR_RT_CHECK_FIELD
-  if (!(p.T.norm() > 0.0)) return fail(msg, len, "T must be nonzero (its direction defines the equilibrium)");
-  if (!(lever_arm(p).norm() > 1e-9)) return fail(msg, len, "the lever arm BN0 = C + l0 a is zero");
+  if (!(p.T.norm() > 0.0))
+    return refuse(Refusal::kCrossField, msg, len, "T must be nonzero (its direction defines the equilibrium)");
+  if (!(lever_arm(p).norm() > 1e-9))
+    return refuse(Refusal::kCrossField, msg, len, "the lever arm BN0 = C + l0 a is zero");
   for (int i = 0; i < 3; ++i)
     if (!(p.tau_min(i) <= p.tau_max(i)))
-      return fail(msg, len, "tau_min[%d] = %s must be <= tau_max[%d] = %s", i, Num(p.tau_min(i)).text, i,
-                  Num(p.tau_max(i)).text);
+      return refuse(Refusal::kCrossField, msg, len, "tau_min[%d] = %s must be <= tau_max[%d] = %s", i,
+                    Num(p.tau_min(i)).text, i, Num(p.tau_max(i)).text);
   if (check_equilibrium) {
     const double residual = sigma_eq_residual(p), limit = sigma_eq_residual_limit(p);
     if (!(residual <= limit))
       // The way out is named with the rule, so that every face (C, C++, Python, TOML) gives
       // the same one: "computed" is the Scenario's and the TOML file's word for it.
-      return fail(msg, len,
-                "sigma_eq [%s, %s, %s] is not an equilibrium of this geometry: residual tension "
-                "torque |BN0 x R(sigma_eq) T| = %.4g N m, above %.3g N m (%g |BN0||T|); use the computed "
-                "equilibrium (sigma_eq = \"computed\", or tsr_rt_equilibrium in C)",
-                  Num(p.sigma_eq(0)).text, Num(p.sigma_eq(1)).text, Num(p.sigma_eq(2)).text, residual, limit,
-                  kSigmaEqResidualTol);
+      return refuse(Refusal::kEquilibrium, msg, len,
+                    "sigma_eq [%s, %s, %s] is not an equilibrium of this geometry: residual tension "
+                    "torque |BN0 x R(sigma_eq) T| = %.4g N m, above %.3g N m (%g |BN0||T|); use the computed "
+                    "equilibrium (sigma_eq = \"computed\", or tsr_rt_equilibrium in C)",
+                    Num(p.sigma_eq(0)).text, Num(p.sigma_eq(1)).text, Num(p.sigma_eq(2)).text, residual, limit,
+                    kSigmaEqResidualTol);
+    return check_numerics(p, msg, len) ? Refusal::kNone : Refusal::kNumerical;
   }
-  if (check_equilibrium) return check_numerics(p, msg, len);
   Params computed = p;  // the numerics at the equilibrium the caller is going to compute
   if (!equilibrium(lever_arm(p), p.T, Vec3::Zero(), 0.0, computed.sigma_eq))
-    return fail(msg, len, "the equilibrium of this geometry is undefined (lever arm or tension too small)");
-  return check_numerics(computed, msg, len);
+    return refuse(Refusal::kEquilibrium, msg, len,
+                  "the equilibrium of this geometry is undefined (lever arm or tension too small)");
+  return check_numerics(computed, msg, len) ? Refusal::kNone : Refusal::kNumerical;
+}
+
+}  // namespace
+
+bool validate(const Params& p, char* msg, std::size_t len, bool check_equilibrium, Refusal* kind) noexcept {
+  const Refusal r = check(p, msg, len, check_equilibrium);
+  if (kind != nullptr) *kind = r;
+  return r == Refusal::kNone;
 }
 
 }  // namespace tsr_rt

@@ -34,9 +34,10 @@ def to_params(scenario: "Scenario", *, T: ArrayLike | None = None, sigma_eq: Arr
     return out
 
 
-def validate(scenario: "Scenario") -> str:
-    """tsr_rt::validate on a scenario: '' when a controller can be built, else the reason.
-    A computed equilibrium (sigma_eq None) is not computed for this: its rule is skipped."""
+def validate(scenario: "Scenario") -> "tuple[_core.Refusal, str]":
+    """tsr_rt::validate on a scenario: (Refusal.NONE, '') when a controller can be built, else
+    the kind of the rule that refuses it and the reason. A computed equilibrium (sigma_eq None)
+    is not computed for this: its rule is skipped."""
     params = _core.Params()
     for p in PARAMS:
         v = getattr(scenario, p.name)

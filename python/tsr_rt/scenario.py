@@ -12,7 +12,7 @@ import dataclasses
 import tomllib
 from dataclasses import field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import tomli_w
@@ -20,7 +20,25 @@ from numpy.typing import NDArray
 
 from .schema import BY_NAME, PARAMS, TETHER_ONLY, Param
 
+if TYPE_CHECKING:
+    from . import _core
+
 Arr = NDArray[np.float64]
+
+
+class ParameterRefusal(ValueError):
+    """A parameter set the C++ validator (``tsr_rt::validate``) refuses. The message names the
+    field, the value and what to change; ``kind`` is the rule broken, a ``tsr_rt._core.Refusal``
+    (FIELD, CROSS_FIELD, EQUILIBRIUM or NUMERICAL), for callers that act on the kind of refusal
+    rather than on its text."""
+
+    def __init__(self, message: str, kind: "_core.Refusal") -> None:
+        super().__init__(message)
+        self.kind = kind
+
+    def __reduce__(self) -> tuple:
+        # Exceptions pickle as cls(*args): kind is not among the args (it would show in str()).
+        return type(self), (str(self), self.kind)
 
 
 class _ScenarioMethods:
@@ -48,13 +66,14 @@ class _ScenarioMethods:
                            normalize(self.tension_profile, self.T, self.slack_tension))
 
     def _validate(self) -> None:
-        """The C++ validator on these values; ValueError naming the field and the value."""
+        """The C++ validator on these values; ParameterRefusal (a ValueError) naming the field
+        and the value, with the kind of rule broken."""
         from .core_params import validate
 
-        message = validate(self)
+        kind, message = validate(self)
         if message:
             first = message.split(" ")[0].split("[")[0]
-            raise ValueError(f"Scenario.{message}" if first in BY_NAME else f"Scenario: {message}")
+            raise ParameterRefusal(f"Scenario.{message}" if first in BY_NAME else f"Scenario: {message}", kind)
 
     def _geometry_bytes(self) -> bytes:
         """What the equilibrium depends on: C, alpha, beta, l0 and the direction of T."""

@@ -4,10 +4,11 @@
  * itself (forwarding to glibc's __libc_* functions), so every heap call in the process is seen:
  * the library's, and libstdc++'s (operator new, exceptions) too. It then checks, in one process:
  *
- *   1. static buffer: tsr_rt_params_init + tsr_rt_memsize + tsr_rt_create_in in a static
- *      array + a closed loop of STEPS samples on a plant of its own + tsr_rt_destroy make ZERO
- *      heap calls; so do the rejected create_in calls (misaligned, too small buffer) and the
- *      memsize of a rejected parameter set (the validator writes its message in place);
+ *   1. static buffer: tsr_rt_params_init + tsr_rt_validate + tsr_rt_memsize + tsr_rt_create_in
+ *      in a static array + a closed loop of STEPS samples on a plant of its own + tsr_rt_destroy
+ *      make ZERO heap calls; so do the rejected create_in calls (misaligned, too small buffer)
+ *      and tsr_rt_validate and tsr_rt_memsize of a rejected parameter set (the validator writes
+ *      its message in place);
  *   2. the hook counts: the same loop through tsr_rt_create makes exactly one malloc and one
  *      free.
  *
@@ -210,6 +211,7 @@ int main(int argc, char** argv) {
   char msg[160];
   size_t need;
   tsr_rt_status st, st_misaligned, st_small;
+  tsr_rt_refusal kind;
   tsr_rt_controller *c_misaligned = (tsr_rt_controller*)g_buffer, *c_small = (tsr_rt_controller*)g_buffer;
   unsigned long footprint;
   loop_t loop;
@@ -235,6 +237,7 @@ int main(int argc, char** argv) {
   count_start();
   tsr_rt_params_init(&p);
   p.N = N;
+  kind = tsr_rt_validate(&p, msg, (int)sizeof msg);
   need = tsr_rt_memsize(&p);
   if (need == 0 || need > sizeof g_buffer) {
     count_stop();
@@ -255,6 +258,7 @@ int main(int argc, char** argv) {
          (void*)g_buffer);
   CHECK(st == TSR_RT_OK, "tsr_rt_create_in: %s: %s", tsr_rt_status_string(st), msg);
   if (st != TSR_RT_OK) return 1;
+  CHECK(kind == TSR_RT_REFUSAL_NONE, "tsr_rt_validate refused the parameters create_in accepts: kind %d", (int)kind);
   CHECK(footprint == need, "footprint %lu != memsize %zu", footprint, need);
   CHECK(st_misaligned == TSR_RT_BUFFER_MISALIGNED && c_misaligned == NULL, "misaligned: %s",
         tsr_rt_status_string(st_misaligned));
@@ -262,7 +266,8 @@ int main(int argc, char** argv) {
   report_loop("static buffer closed loop", &loop);
   CHECK(loop.not_ok == 0 && loop.out_of_bounds == 0, "statuses and bounds");
   CHECK(loop.x_end_norm < 0.5 * loop.x0_norm, "the loop must bring the error state down");
-  print_counts("static buffer (params_init + memsize + 2 rejected create_in + create_in + loop + destroy)", &n);
+  print_counts("static buffer (params_init + validate + memsize + 2 rejected create_in + create_in + loop + destroy)",
+               &n);
   CHECK(total(&n) == 0, "the static-buffer path must make no heap call");
 
   /* 2. The hook counts: the same through tsr_rt_create (one malloc, one free) ... */
@@ -285,12 +290,15 @@ int main(int argc, char** argv) {
   {
     size_t bad;
     tsr_rt_controller* none = NULL;
+    char why[sizeof msg];
     p.N = 0;
     count_start();
+    kind = tsr_rt_validate(&p, why, (int)sizeof why);
     bad = tsr_rt_memsize(&p);
     st = tsr_rt_create_in(&p, g_buffer, sizeof g_buffer, &none, msg, (int)sizeof msg);
     n = count_stop();
-    print_counts("rejected params (N = 0; memsize and create_in)", &n);
+    print_counts("rejected params (N = 0; validate, memsize and create_in)", &n);
+    CHECK(kind == TSR_RT_REFUSAL_FIELD && strcmp(why, msg) == 0, "validate(N = 0): kind %d, %s", (int)kind, why);
     CHECK(bad == 0, "memsize of N = 0 is 0");
     CHECK(st == TSR_RT_INVALID_PARAMS && none == NULL && strstr(msg, "N must be >= 1") != NULL,
           "create_in(N = 0): %s", msg);

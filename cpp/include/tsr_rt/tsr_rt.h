@@ -28,7 +28,8 @@
  *   substep integrates it (dT/m |lambda| <= TSR_RT_RK4_STEP_LIMIT), the prediction and the
  *   stage Hessian are finite (and positive definite), and one sample of full control cannot
  *   take the debris from rest past max_measured_rate. A refusal is one message naming the
- *   quantity and the change it needs (for example the m or dT to use).
+ *   quantity and the change it needs (for example the m or dT to use); tsr_rt_validate gives
+ *   its kind as well (tsr_rt_refusal).
  *   What each status means for u: u is always finite and within the bounds and the TM rate
  *   limit. 0: the QP's optimum. 1: the QP's iterate at its cap, clipped. 2, 3: the plan held
  *   from the last good solve, clipped. 4: the safe control (hold dl, zero thrust, clipped).
@@ -96,6 +97,37 @@ typedef struct tsr_rt_controller tsr_rt_controller;
  *   p: out; every field is written. NULL: nothing happens.
  * Allocates nothing; thread-safe. */
 void tsr_rt_params_init(tsr_rt_params* p);
+
+/* The kind of rule a parameter set breaks (tsr_rt_validate), so that a caller can act on the
+ * kind, e.g. draw again after a numerical-envelope refusal, without reading the message (the
+ * message says what to change). */
+typedef enum tsr_rt_refusal {
+  TSR_RT_REFUSAL_NONE = 0,         /* accepted: every rule holds */
+  TSR_RT_REFUSAL_FIELD = 1,        /* one field outside its own rule (docs/parameters.md): finite,
+                                      bounds, integer range, matrix definiteness */
+  TSR_RT_REFUSAL_CROSS_FIELD = 2,  /* a rule across fields: T nonzero, lever arm BN0 nonzero,
+                                      tau_min <= tau_max */
+  TSR_RT_REFUSAL_EQUILIBRIUM = 3,  /* sigma_eq is not an equilibrium of the geometry (residual torque
+                                      above TSR_RT_SIGMA_EQ_RESIDUAL_TOL |BN0||T|) */
+  TSR_RT_REFUSAL_NUMERICAL = 4,    /* the numerical envelope, on the model linearised at the
+                                      equilibrium: sample time, RK4 substeps, control authority,
+                                      finite prediction, stage Hessian (see "The contract") */
+  TSR_RT_REFUSAL_STRUCT = 5        /* p is NULL, or not made by this library's tsr_rt_params_init
+                                      (another struct_size or layout) */
+} tsr_rt_refusal;
+
+/* The validator tsr_rt_create and tsr_rt_create_in run, on its own: builds nothing.
+ *   p:       in, the parameters, or NULL (TSR_RT_REFUSAL_STRUCT).
+ *   msg:     out, may be NULL; on return "" if p is accepted, else the message tsr_rt_create_in
+ *            gives for it, at most msg_len bytes including the terminating NUL (msg_len <= 0:
+ *            not written).
+ *   msg_len: in, size of msg in bytes.
+ * Returns the kind of the first rule p breaks, in the order STRUCT, FIELD, CROSS_FIELD,
+ * EQUILIBRIUM, NUMERICAL, or TSR_RT_REFUSAL_NONE if p breaks none: then tsr_rt_memsize(p) > 0,
+ * and create accepts p unless terminal_riccati is set and its Riccati equation has no usable
+ * solution (that equation is solved only when the instance is built: TSR_RT_INVALID_PARAMS).
+ * Allocates nothing; thread-safe. */
+tsr_rt_refusal tsr_rt_validate(const tsr_rt_params* p, char* msg, int msg_len);
 
 /* Bytes an instance with parameters *p needs in tsr_rt_create_in (the instance object and
  * every buffer, alignment padding included; it grows about as 560 N^2 bytes).

@@ -7,6 +7,17 @@
 
 namespace tsr_rt {
 
+// The kind of rule a refused parameter set breaks, reported beside validate()'s message so
+// that a caller can act on the kind without reading the text (which says what to change).
+// The values are the C API's tsr_rt_refusal (tsr_rt.h), cast across the boundary.
+enum class Refusal : int {
+  kNone = 0,         // accepted
+  kField = 1,        // one field's own rule from the schema: finite, bounds, integer range, definiteness
+  kCrossField = 2,   // a rule across fields: nonzero tension and lever arm, tau_min <= tau_max
+  kEquilibrium = 3,  // sigma_eq is not an equilibrium of the geometry, or the geometry has none
+  kNumerical = 4,    // the numerical envelope: the model linearised once at the equilibrium
+};
+
 // p (in): the parameters to check.
 // msg (out, may be null): on failure a one-line reason naming the field and the value,
 //   NUL-terminated and truncated to len bytes; on success an empty string.
@@ -14,14 +25,17 @@ namespace tsr_rt {
 // check_equilibrium (in): false for a caller that has yet to compute sigma_eq from p's geometry
 //   (Python's sigma_eq = None): the sigma_eq rule is skipped and the numerical rules are checked
 //   at the equilibrium tsr_rt::equilibrium gives from the LVLH attitude.
+// kind (out, may be null): the kind of the rule that refused p, Refusal::kNone if none did.
 // Returns true if a controller can be built from p. Checks, in order: every field's element
-// rules from the schema (finite, bounds, integer ranges, matrix definiteness); the rules across
-// fields (nonzero tension and lever arm, tau_min <= tau_max, sigma_eq an equilibrium of the
-// geometry within kSigmaEqResidualTol); then the numerics of the model linearised once at the
-// equilibrium: finite Jacobians, an RK4 substep within kRk4StepLimit of the fastest mode (the
-// message gives the m needed), a finite one-sample prediction that stays finite over N samples,
-// and a finite positive definite stage Hessian B'QB + R. Does not allocate, does not throw.
-bool validate(const Params& p, char* msg, std::size_t len, bool check_equilibrium = true) noexcept;
+// rules from the schema (finite, bounds, integer ranges, matrix definiteness; kField); the rules
+// across fields (nonzero tension and lever arm, tau_min <= tau_max; kCrossField); sigma_eq an
+// equilibrium of the geometry within kSigmaEqResidualTol (kEquilibrium); then the numerics of the
+// model linearised once at the equilibrium (kNumerical): finite Jacobians, an RK4 substep within
+// kRk4StepLimit of the fastest mode (the message gives the m needed), a finite one-sample
+// prediction that stays finite over N samples, and a finite positive definite stage Hessian
+// B'QB + R. The first rule broken is the one reported. Does not allocate, does not throw.
+bool validate(const Params& p, char* msg, std::size_t len, bool check_equilibrium = true,
+              Refusal* kind = nullptr) noexcept;
 
 // Residual tension torque |BN0 x R(sigma_eq) T| [N m] at dl = 0 of p's geometry (zero at an
 // equilibrium of Eq. 3), and the largest one validate() accepts, kSigmaEqResidualTol |BN0||T|.

@@ -5,8 +5,8 @@
  * arbitrary doubles, NULL pointers now and then). Every output is checked against the
  * header's contract and the harness aborts (a libFuzzer finding) on any violation:
  *   - tsr_rt_create: OK, or INVALID_PARAMS / OUT_OF_MEMORY with out == NULL and a
- *     NUL-terminated message inside msg_len; tsr_rt_memsize is 0 for rejected parameters
- *     and equals tsr_rt_footprint for accepted ones (the instance's block is exactly that
+ *     NUL-terminated message inside msg_len; tsr_rt_memsize is 0 for parameters the
+ *     validator refuses and equals tsr_rt_footprint for accepted ones (the instance's block is exactly that
  *     size, so ASan sees any write past the layout); tsr_rt_validate refuses what create
  *     refuses, with the same message, and of valid-range parameters only by the numerical
  *     envelope (its kind, not its text);
@@ -511,7 +511,6 @@ int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
           e.p.N, (int)cs);
     CHECK(c == NULL, "create failed but *out != NULL");
     CHECK(msg_len < 2 || msg[0] != '\0', "create failed without a message");
-    CHECK(cs != TSR_RT_INVALID_PARAMS || tsr_rt_memsize(&e.p) == 0, "memsize of rejected parameters is not 0");
     {
       /* The whole message (msg may be truncated to the drawn msg_len): the reason for refusal. */
       char why[512], said[512];
@@ -522,6 +521,9 @@ int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
        * usable solution (solved when the instance is built). */
       const tsr_rt_refusal kind = tsr_rt_validate(&e.p, said, (int)sizeof said);
       CHECK((int)kind >= TSR_RT_REFUSAL_NONE && (int)kind <= TSR_RT_REFUSAL_NUMERICAL, "validate gave kind %d", (int)kind);
+      /* memsize is 0 exactly for what the validator refuses: the Riccati equation sizes nothing. */
+      CHECK((tsr_rt_memsize(&e.p) == 0) == (kind != TSR_RT_REFUSAL_NONE), "memsize %zu for validate kind %d",
+            tsr_rt_memsize(&e.p), (int)kind);
       if (kind != TSR_RT_REFUSAL_NONE)
         CHECK(cs == TSR_RT_INVALID_PARAMS && strcmp(why, said) == 0, "validate (kind %d) says \"%.200s\", create %d "
               "\"%.200s\"", (int)kind, said, (int)cs, why);

@@ -177,6 +177,28 @@ def test_create_in_validates_before_the_size() -> None:
     assert st == 101 and out_null and msg == "N must "  # truncated to msg_len - 1 characters
 
 
+def test_a_set_whose_riccati_equation_fails_has_a_size_and_create_refuses_it() -> None:
+    """Creation validates once and the sizing pass solves no Riccati equation (the weight
+    sizes nothing): a terminal_riccati set without a usable solution (a huge tension torque
+    against the paper's R_l) passes tsr_rt_validate and has the size of its twin without the
+    terminal weight; tsr_rt_create and tsr_rt_create_in, which solve it, refuse it."""
+    paper = tsr_rt.Scenario.paper()
+    T = np.array([0.0, 1e9, 0.0])
+    st, sigma_eq = _core.capi_equilibrium(paper.C, paper.alpha, paper.beta, paper.l0, T)
+    assert st == 0
+    twin = {"J": (np.eye(3) * 1e9).ravel().tolist(), "T": T.tolist(), "sigma_eq": sigma_eq.tolist()}
+    fields = {**twin, "terminal_riccati": 1}
+    _core.CApiController(twin)
+    assert _core.capi_validate(fields) == (0, "")
+    need = _core.capi_memsize(fields)
+    assert need == _core.capi_memsize(twin) > 0
+    refusal = "tsr_rt::Controller: terminal Riccati equation has no usable solution"
+    with pytest.raises(ValueError, match="^invalid parameters: " + refusal):
+        _core.CApiController(fields)
+    st, out_null, msg = _core.capi_create_in(fields, 0, need)
+    assert st == 101 and out_null and msg.startswith(refusal)
+
+
 # --------------------------------------------------------------------------------------
 # tsr_rt_equilibrium for a geometry of the caller's own
 # --------------------------------------------------------------------------------------

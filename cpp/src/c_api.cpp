@@ -7,6 +7,7 @@
 #include <cstring>
 #include <exception>
 #include <new>
+#include <optional>
 #include <stdexcept>
 
 #include "tsr_rt/arena.hpp"
@@ -19,7 +20,7 @@
 // One instance: this object at the start of its block, then every buffer of the controller
 // (tsr_rt::Controller laid out in the same Arena).
 struct tsr_rt_controller {
-  tsr_rt_controller(const tsr_rt::Params& p, tsr_rt::Arena& arena) : ctrl(p, arena) {}
+  tsr_rt_controller(const tsr_rt::ValidParams& p, tsr_rt::Arena& arena) : ctrl(p, arena) {}
   tsr_rt::Controller ctrl;
   bool owns_block = false;  // made by tsr_rt_create: tsr_rt_destroy frees the block (this object)
 };
@@ -108,10 +109,11 @@ void to_c_params(const Params& p, tsr_rt_params* c) noexcept {
 
 namespace {
 
-// *p as C++ parameters (out), if it was made by this library's tsr_rt_params_init (its
-// struct_size and layout) and passes the validator; the kind of refusal, with the reason in
-// msg, otherwise. The caller has checked p for NULL. Allocates nothing.
-tsr_rt_refusal check_params(const tsr_rt_params& c, char* msg, int msg_len, Params& out) noexcept {
+// *p as validated C++ parameters (out), if it was made by this library's tsr_rt_params_init
+// (its struct_size and layout) and passes the validator; else the kind of refusal, with the
+// reason in msg (out is then empty). This is the one validation of a create: the sizing pass
+// and the instance take `out` as it is. The caller has checked p for NULL. Allocates nothing.
+tsr_rt_refusal check_params(const tsr_rt_params& c, char* msg, int msg_len, std::optional<ValidParams>& out) noexcept {
   if (c.struct_size != sizeof(tsr_rt_params) || c.layout != TSR_RT_PARAMS_LAYOUT) {
     if (msg != nullptr && msg_len > 0)
       std::snprintf(msg, static_cast<size_t>(msg_len),
@@ -120,19 +122,14 @@ tsr_rt_refusal check_params(const tsr_rt_params& c, char* msg, int msg_len, Para
                     c.struct_size, c.layout, static_cast<unsigned>(sizeof(tsr_rt_params)), TSR_RT_PARAMS_LAYOUT);
     return TSR_RT_REFUSAL_STRUCT;
   }
-  out = from_c_params(c);
   Refusal kind = Refusal::kNone;
-  validate(out, msg, msg_len > 0 ? static_cast<size_t>(msg_len) : 0, true, &kind);
+  out = ValidParams::make(from_c_params(c), msg, msg_len > 0 ? static_cast<size_t>(msg_len) : 0, &kind);
   return static_cast<tsr_rt_refusal>(kind);
 }
 
-bool checked_params(const tsr_rt_params& c, char* msg, int msg_len, Params& out) noexcept {
-  return check_params(c, msg, msg_len, out) == TSR_RT_REFUSAL_NONE;
-}
-
 // Bytes of one instance: the tsr_rt_controller, then the controller's buffers, in the order
-// tsr_rt_create_in lays them out. p must be valid (checked_params); allocates nothing.
-std::size_t instance_bytes(const Params& p) {
+// build_in lays them out. Allocates nothing, solves no Riccati equation.
+std::size_t instance_bytes(const ValidParams& p) {
   Arena sizing;
   sizing.take(sizeof(tsr_rt_controller), alignof(tsr_rt_controller));
   const std::size_t own = sizing.used();
@@ -156,6 +153,26 @@ tsr_rt_status guarded(char* msg, int msg_len, F&& f) noexcept {
     write_msg(msg, msg_len, "unknown error");
     return TSR_RT_INVALID_PARAMS;
   }
+}
+
+// The instance laid out in buffer (size bytes, aligned), need = instance_bytes(p) as the
+// caller computed it; *out (out) the instance, or untouched on failure, when msg says why.
+tsr_rt_status build_in(const ValidParams& p, std::size_t need, void* buffer, size_t size, tsr_rt_controller** out,
+                       char* msg, int msg_len) noexcept {
+  if (size < need) {
+    char text[128];
+    std::snprintf(text, sizeof text, "buffer too small: %zu bytes needed (tsr_rt_memsize), %zu given", need, size);
+    write_msg(msg, msg_len, text);
+    return TSR_RT_BUFFER_TOO_SMALL;
+  }
+  const tsr_rt_status s = guarded(msg, msg_len, [&] {
+    Arena arena(buffer, size);
+    void* slot = arena.take(sizeof(tsr_rt_controller), alignof(tsr_rt_controller));
+    *out = ::new (slot) tsr_rt_controller(p, arena);
+    return TSR_RT_OK;
+  });
+  if (s == TSR_RT_OK) write_msg(msg, msg_len, "");
+  return s;
 }
 
 void to_info(const StepInfo& s, tsr_rt_info* out) {
@@ -186,16 +203,16 @@ tsr_rt_refusal tsr_rt_validate(const tsr_rt_params* p, char* msg, int msg_len) {
     write_msg(msg, msg_len, "p is NULL");
     return TSR_RT_REFUSAL_STRUCT;
   }
-  Params params;
-  return check_params(*p, msg, msg_len, params);
+  std::optional<ValidParams> valid;
+  return check_params(*p, msg, msg_len, valid);
 }
 
 size_t tsr_rt_memsize(const tsr_rt_params* p) {
   if (p == nullptr) return 0;
-  Params params;
-  if (!checked_params(*p, nullptr, 0, params)) return 0;
+  std::optional<ValidParams> valid;
+  if (check_params(*p, nullptr, 0, valid) != TSR_RT_REFUSAL_NONE) return 0;
   try {
-    return instance_bytes(params);
+    return instance_bytes(*valid);
   } catch (...) {
     return 0;
   }
@@ -216,36 +233,26 @@ tsr_rt_status tsr_rt_create_in(const tsr_rt_params* p, void* buffer, size_t size
     write_msg(msg, msg_len, text);
     return TSR_RT_BUFFER_MISALIGNED;
   }
-  Params params;
-  if (!checked_params(*p, msg, msg_len, params)) return TSR_RT_INVALID_PARAMS;  // before any layout
-  const tsr_rt_status s = guarded(msg, msg_len, [&] {
-    const std::size_t need = instance_bytes(params);
-    if (size < need) {
-      char text[128];
-      std::snprintf(text, sizeof text, "buffer too small: %zu bytes needed (tsr_rt_memsize), %zu given",
-                    need, size);
-      write_msg(msg, msg_len, text);
-      return TSR_RT_BUFFER_TOO_SMALL;
-    }
-    Arena arena(buffer, size);
-    void* slot = arena.take(sizeof(tsr_rt_controller), alignof(tsr_rt_controller));
-    *out = ::new (slot) tsr_rt_controller(params, arena);
+  std::optional<ValidParams> valid;
+  if (check_params(*p, msg, msg_len, valid) != TSR_RT_REFUSAL_NONE) return TSR_RT_INVALID_PARAMS;  // before any layout
+  std::size_t need = 0;
+  const tsr_rt_status sized = guarded(msg, msg_len, [&] {
+    need = instance_bytes(*valid);
     return TSR_RT_OK;
   });
-  if (s != TSR_RT_OK) return s;
-  write_msg(msg, msg_len, "");
-  return TSR_RT_OK;
+  if (sized != TSR_RT_OK) return sized;
+  return build_in(*valid, need, buffer, size, out, msg, msg_len);
 }
 
 tsr_rt_status tsr_rt_create(const tsr_rt_params* p, tsr_rt_controller** out, char* msg, int msg_len) {
   if (out == nullptr) return TSR_RT_INVALID_ARGUMENT;
   *out = nullptr;
   if (p == nullptr) return TSR_RT_INVALID_ARGUMENT;
-  Params params;
-  if (!checked_params(*p, msg, msg_len, params)) return TSR_RT_INVALID_PARAMS;
+  std::optional<ValidParams> valid;
+  if (check_params(*p, msg, msg_len, valid) != TSR_RT_REFUSAL_NONE) return TSR_RT_INVALID_PARAMS;
   std::size_t need = 0;
   const tsr_rt_status sized = guarded(msg, msg_len, [&] {
-    need = instance_bytes(params);
+    need = instance_bytes(*valid);
     return TSR_RT_OK;
   });
   if (sized != TSR_RT_OK) return sized;
@@ -254,7 +261,7 @@ tsr_rt_status tsr_rt_create(const tsr_rt_params* p, tsr_rt_controller** out, cha
     write_msg(msg, msg_len, "out of memory");
     return TSR_RT_OUT_OF_MEMORY;
   }
-  const tsr_rt_status s = tsr_rt_create_in(p, block, need, out, msg, msg_len);
+  const tsr_rt_status s = build_in(*valid, need, block, need, out, msg, msg_len);
   if (s != TSR_RT_OK) {
     std::free(block);
     return s;

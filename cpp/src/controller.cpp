@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -48,10 +49,11 @@ const char* to_string(Status s) noexcept {
 namespace {
 // Validated before anything is sized by it; the message is built only on failure, so a
 // valid configuration allocates nothing here (tsr_rt_create_in promises no allocation).
-const Params& checked(const Params& p) {
+ValidParams checked(const Params& p) {
   char msg[512];
-  if (!validate(p, msg, sizeof msg)) throw std::invalid_argument(std::string("tsr_rt::Controller: ") + msg);
-  return p;
+  std::optional<ValidParams> valid = ValidParams::make(p, msg, sizeof msg);
+  if (!valid) throw std::invalid_argument(std::string("tsr_rt::Controller: ") + msg);
+  return *valid;
 }
 Mat44 blockdiag(double a, const Mat3& B) noexcept {
   Mat44 M = Mat44::Zero();
@@ -61,19 +63,24 @@ Mat44 blockdiag(double a, const Mat3& B) noexcept {
 }
 }  // namespace
 
-Controller::Controller(const Params& p) : Controller(p, nullptr) {}
+Controller::Controller(const Params& p) : Controller(checked(p), nullptr) {}
 
-Controller::Controller(const Params& p, Arena& arena) : Controller(p, &arena) {}
+Controller::Controller(const Params& p, Arena& arena) : Controller(checked(p), &arena) {}
 
-std::size_t Controller::required_bytes(const Params& p) {
+Controller::Controller(const ValidParams& p, Arena& arena) : Controller(p, &arena) {}
+
+std::size_t Controller::required_bytes(const Params& p) { return required_bytes(checked(p)); }
+
+std::size_t Controller::required_bytes(const ValidParams& p) {
   Arena sizing;
   const Controller probe(p, sizing);
   return sizing.used();
 }
 
-// arena == nullptr: lay out in a heap block of our own. A sizing arena: validate and count
-// the bytes only (required_bytes); the instance is then not usable.
-Controller::Controller(const Params& p, Arena* arena) : p_(checked(p)), n_(kNu * p.N) {
+// arena == nullptr: lay out in a heap block of our own. A sizing arena: count the bytes only
+// (required_bytes); the instance is then not usable.
+Controller::Controller(const ValidParams& valid, Arena* arena) : p_(valid.params()), n_(kNu * valid.params().N) {
+  const Params& p = valid.params();
   R_ = blockdiag(p.R_l, p.R_tau);
   S_ = blockdiag(p.S_l, p.S_tau);
   u_min_ << 0.0, p.tau_min;
@@ -91,7 +98,10 @@ Controller::Controller(const Params& p, Arena* arena) : p_(checked(p)), n_(kNu *
     T.topLeftCorner<3, 3>() = Mat3::Identity() - (1.0 - std::sqrt(p.set_twist_weight)) * b * b.transpose();
     Q_ = T * p.Q * T.transpose();
   }
-  if (p.terminal_riccati) riccati_terminal();
+  // The Riccati weight sizes nothing (layout() depends on N, the path and the rows only): a
+  // sizing pass skips the solve, and the instance built afterwards solves it (or refuses p).
+  const bool sizing_pass = arena != nullptr && arena->sizing();
+  if (p.terminal_riccati && !sizing_pass) riccati_terminal();
   P_ = p.terminal_weight * Q_ + p.terminal_soft * Mat66::Identity() + P_riccati_;
   PN_ = P_ + (p.stage_from_one ? Q_ : Mat66::Zero());
   x_last_free_ = PN_.isZero(0.0);

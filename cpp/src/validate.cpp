@@ -213,4 +213,9 @@ bool validate(const Params& p, char* msg, std::size_t len, bool check_equilibriu
   return r == Refusal::kNone;
 }
 
+std::optional<ValidParams> ValidParams::make(const Params& p, char* msg, std::size_t len, Refusal* kind) noexcept {
+  if (!validate(p, msg, len, true, kind)) return std::nullopt;
+  return ValidParams(p);
+}
+
 }  // namespace tsr_rt

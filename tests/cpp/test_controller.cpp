@@ -3,13 +3,17 @@
 
 #include <atomic>
 #include <cmath>
+#include <cstddef>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "scenario.hpp"
+#include "tsr_rt/equilibrium.hpp"
+#include "tsr_rt/validate.hpp"
 
 using namespace tsr_rt;
 using tsr_test::closed_loop;
@@ -334,6 +338,35 @@ TEST_CASE("constructor: a huge N is rejected with std::invalid_argument, not bad
     c.N = N;
     CHECK_THROWS_AS(Controller{c}, std::invalid_argument);
   }
+}
+
+// Sizing counts bytes only: it neither validates again (ValidParams) nor solves the terminal
+// Riccati equation, which sizes nothing. A set whose equation has no usable solution (a huge
+// tension torque against the paper's R_l) therefore has the size of its twin without the
+// terminal weight, and only the constructor refuses it (was: required_bytes threw).
+TEST_CASE("required_bytes does not solve the terminal Riccati equation; the constructor does") {
+  Params p = paper_config(2);
+  p.J = Mat3::Identity() * 1e9;
+  p.T = Vec3(0.0, 1e9, 0.0);
+  REQUIRE(equilibrium(p.C + p.l0 * tm_axis(p.alpha, p.beta), p.T, Vec3::Zero(), 0.0, p.sigma_eq));
+  Params twin = p;
+  p.terminal_riccati = true;
+  REQUIRE(validate(p, nullptr, 0));
+  CHECK_NOTHROW(Controller{twin});
+  const std::size_t need = Controller::required_bytes(twin);
+  CHECK(Controller::required_bytes(p) == need);
+  const std::optional<ValidParams> valid = ValidParams::make(p, nullptr, 0);
+  REQUIRE(valid.has_value());
+  CHECK(Controller::required_bytes(*valid) == need);
+  std::vector<std::max_align_t> block(need / sizeof(std::max_align_t) + 1);
+  Arena arena(block.data(), need);
+  try {
+    Controller{p, arena};
+    FAIL("no throw");
+  } catch (const std::invalid_argument& e) {
+    CHECK(std::string(e.what()).find("terminal Riccati equation has no usable solution") != std::string::npos);
+  }
+  CHECK_THROWS_AS(Controller{p}, std::invalid_argument);
 }
 
 // Regression (was: linearize() propagated the MRP open-loop without the shadow switch, so a

@@ -26,6 +26,7 @@
 #include "tsr_rt/stagewise_qp.hpp"
 #include "tsr_rt/tension_tracker.hpp"
 #include "tsr_rt/types.hpp"
+#include "tsr_rt/validate.hpp"
 
 namespace tsr_rt {
 
@@ -67,20 +68,27 @@ class Controller {
   // scenario). Throws std::invalid_argument with validate()'s message when p is unusable,
   // std::bad_alloc if its one heap block (every buffer, see memory_bytes) cannot be allocated.
   explicit Controller(const Params& p);
-  // The same controller with every buffer laid out in `arena`, which must outlive it: no
-  // allocation. p is validated before anything is laid out. Throws std::invalid_argument for
-  // unusable parameters, std::length_error if the arena is too small (use required_bytes). In
-  // a sizing Arena it validates and counts the bytes only; that instance must not be used
-  // (required_bytes is built on this).
+  // The same controller with every buffer laid out in `arena` (in/out: advanced past them),
+  // which must outlive it: no allocation. p is validated before anything is laid out. Throws
+  // std::invalid_argument for unusable parameters, std::length_error if the arena is too small
+  // (use required_bytes). In a sizing Arena it validates and counts the bytes only, without
+  // solving the terminal Riccati equation; that instance must not be used (required_bytes is
+  // built on this).
   Controller(const Params& p, Arena& arena);
+  // As above from parameters validated once already (p, in), which are not checked again: for
+  // a caller that sizes and then builds from the same parameters (the C API).
+  Controller(const ValidParams& p, Arena& arena);
   // The buffers point into one block: an instance is neither copied nor moved.
   Controller(const Controller&) = delete;
   Controller& operator=(const Controller&) = delete;
 
   // Bytes Controller(p, arena) takes from an arena whose use so far is a multiple of
-  // Arena::kAlignment, padding included (the object itself not included). Validates p as the
-  // constructor does (throws std::invalid_argument); allocates nothing.
+  // Arena::kAlignment, padding included (the object itself not included). p (in): validated
+  // as the constructor does (throws std::invalid_argument), or already (ValidParams). The
+  // terminal Riccati equation sizes nothing and is not solved here: a terminal_riccati set
+  // without a usable solution has a size, and the constructor refuses it. Allocates nothing.
   static std::size_t required_bytes(const Params& p);
+  static std::size_t required_bytes(const ValidParams& p);
 
   // The parameters in use: as given, with T and sigma_eq as the last set_tension left them.
   const Params& params() const noexcept { return p_; }
@@ -142,7 +150,7 @@ class Controller {
   std::size_t memory_bytes() const noexcept;
 
  private:
-  Controller(const Params& p, Arena* arena);
+  Controller(const ValidParams& p, Arena* arena);
   void layout(Arena& arena) noexcept;
   void linearize(const Vec6& x0) noexcept;
   void build_qp() noexcept;   // condense() or stage_data(), the path's QP from the linearisation

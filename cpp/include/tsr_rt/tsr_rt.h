@@ -132,8 +132,10 @@ tsr_rt_refusal tsr_rt_validate(const tsr_rt_params* p, char* msg, int msg_len);
 /* Bytes an instance with parameters *p needs in tsr_rt_create_in (the instance object and
  * every buffer, alignment padding included; it grows about as 560 N^2 bytes).
  *   p: in, the parameters; validated exactly as tsr_rt_create_in validates them.
- * Returns 0 if p is NULL or the parameters are invalid (tsr_rt_create_in then says why).
- * Allocates nothing for valid parameters; thread-safe. */
+ * Returns 0 if p is NULL or the parameters are invalid (tsr_rt_validate refuses them and
+ * says why). The terminal Riccati equation sizes nothing and is not solved here: a
+ * terminal_riccati set without a usable solution has a size, and create refuses it.
+ * Allocates nothing; thread-safe. */
 size_t tsr_rt_memsize(const tsr_rt_params* p);
 
 /* Validate *p and lay a whole instance out in the caller's buffer: no malloc, no new.

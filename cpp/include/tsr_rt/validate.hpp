@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstddef>
+#include <optional>
 
 #include "tsr_rt/types.hpp"
 
@@ -41,5 +42,21 @@ bool validate(const Params& p, char* msg, std::size_t len, bool check_equilibriu
 // equilibrium of Eq. 3), and the largest one validate() accepts, kSigmaEqResidualTol |BN0||T|.
 double sigma_eq_residual(const Params& p) noexcept;
 double sigma_eq_residual_limit(const Params& p) noexcept;
+
+// Parameters validate() accepted (with check_equilibrium), as a type: made only by
+// ValidParams::make, so that whoever holds one builds from it without checking again (the
+// C API validates once, then sizes and lays out a Controller from the same ValidParams).
+class ValidParams {
+ public:
+  // p (in), msg (out), len (in), kind (out, may be null): as for validate(). Returns p, copied,
+  // if validate() accepts it, else nothing. Does not allocate, does not throw.
+  static std::optional<ValidParams> make(const Params& p, char* msg, std::size_t len,
+                                         Refusal* kind = nullptr) noexcept;
+  const Params& params() const noexcept { return p_; }
+
+ private:
+  explicit ValidParams(const Params& p) noexcept : p_(p) {}
+  Params p_;
+};
 
 }  // namespace tsr_rt

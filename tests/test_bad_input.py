@@ -422,7 +422,8 @@ C_BAD_PARAMS = {
     "sigma_eq_nan": ({"sigma_eq": [NAN, 0.0, 0.0]}, r"sigma_eq\[0\] must be finite, got nan$"),
     "sigma_eq_huge": ({"sigma_eq": [1e154, 0.0, 0.0]}, r"sigma_eq \[1e\+154, 0, 0\] is not an equilibrium"),
     "sigma_eq_off": ({"sigma_eq": [0.0, 0.0, 0.0]}, r"sigma_eq \[0, 0, 0\] is not an equilibrium of this geometry: "
-                     r"residual tension torque \|BN0 x R\(sigma_eq\) T\| = \d+(\.\d+)? N m, above "),
+                     r"residual tension torque \|BN0 x R\(sigma_eq\) T\| = \d+(\.\d+)? N m, above .*; use the "
+                     r"computed equilibrium \(sigma_eq = \"computed\", or tsr_rt_equilibrium in C\)$"),
     "alpha_inf": ({"alpha": INF}, r"alpha must be finite, got inf$"),
     "beta_nan": ({"beta": NAN}, r"beta must be finite, got nan$"),
     "Q_nan": ({"Q": [NAN] + [0.0] * 35}, r"Q\[0\] must be finite, got nan$"),
@@ -464,6 +465,39 @@ def test_c_api_create_rejects_bad_params_with_a_message(case) -> None:
     fields, message = C_BAD_PARAMS[case]
     with pytest.raises(ValueError, match=MSG + message):
         _core.CApiController(fields)
+
+
+# The kind tsr_rt_validate reports: a field's own rule for every case above but these, and
+# cases of the other kinds.
+_REFUSAL = _core.Refusal
+_C_KIND = {
+    **{case: (fields, _REFUSAL.FIELD) for case, (fields, _) in C_BAD_PARAMS.items()},
+    "lever_arm_zero": (C_BAD_PARAMS["lever_arm_zero"][0], _REFUSAL.CROSS_FIELD),
+    "tau_crossed": (C_BAD_PARAMS["tau_crossed"][0], _REFUSAL.CROSS_FIELD),
+    "T_zero": ({"T": [0.0, 0.0, 0.0]}, _REFUSAL.CROSS_FIELD),
+    "sigma_eq_huge": (C_BAD_PARAMS["sigma_eq_huge"][0], _REFUSAL.EQUILIBRIUM),
+    "sigma_eq_off": (C_BAD_PARAMS["sigma_eq_off"][0], _REFUSAL.EQUILIBRIUM),
+    "m_too_few": ({"dT": 8.0, "m": 1}, _REFUSAL.NUMERICAL),
+    "authority": ({"J": np.eye(3).ravel().tolist(), "tau_max": [20.0] * 3, "tau_min": [-20.0] * 3},
+                  _REFUSAL.NUMERICAL),
+    "paper": ({}, _REFUSAL.NONE),
+}
+
+
+@pytest.mark.parametrize("case", list(_C_KIND))
+def test_c_api_validate_gives_the_kind_and_the_message_of_create(case) -> None:
+    """tsr_rt_validate: the kind of refusal (its C code is the C++ Refusal's value) and
+    exactly the message tsr_rt_create gives; "" for an accepted set."""
+    fields, kind = _C_KIND[case]
+    code, reason = _core.capi_validate(fields)
+    assert code == int(kind)
+    if kind == _REFUSAL.NONE:
+        assert reason == ""
+        _core.CApiController(fields)
+        return
+    with pytest.raises(ValueError) as refused:
+        _core.CApiController(fields)
+    assert str(refused.value) == "invalid parameters: " + reason
 
 
 def test_c_api_accepts_its_documented_edge_values() -> None:

@@ -7,6 +7,7 @@
 #include <cstring>
 #include <exception>
 #include <new>
+#include <optional>
 #include <stdexcept>
 
 #include "tsr_rt/arena.hpp"
@@ -19,7 +20,7 @@
 // One instance: this object at the start of its block, then every buffer of the controller
 // (tsr_rt::Controller laid out in the same Arena).
 struct tsr_rt_controller {
-  tsr_rt_controller(const tsr_rt::Params& p, tsr_rt::Arena& arena) : ctrl(p, arena) {}
+  tsr_rt_controller(const tsr_rt::ValidParams& p, tsr_rt::Arena& arena) : ctrl(p, arena) {}
   tsr_rt::Controller ctrl;
   bool owns_block = false;  // made by tsr_rt_create: tsr_rt_destroy frees the block (this object)
 };
@@ -37,6 +38,12 @@ static_assert(static_cast<int>(tsr_rt::QpStatus::kIterationLimit) == 1, "qp_stat
 static_assert(static_cast<int>(tsr_rt::QpStatus::kInfeasible) == 2, "qp_status 2 infeasible");
 static_assert(static_cast<int>(tsr_rt::QpStatus::kNumericalFailure) == 3, "qp_status 3 numerical");
 static_assert(static_cast<int>(tsr_rt::QpStatus::kInvalidInput) == 4, "qp_status 4 invalid input");
+// tsr_rt_refusal codes are the C++ validator's, cast across the boundary (STRUCT is the C API's own).
+static_assert(TSR_RT_REFUSAL_NONE == static_cast<int>(tsr_rt::Refusal::kNone), "refusal code");
+static_assert(TSR_RT_REFUSAL_FIELD == static_cast<int>(tsr_rt::Refusal::kField), "refusal code");
+static_assert(TSR_RT_REFUSAL_CROSS_FIELD == static_cast<int>(tsr_rt::Refusal::kCrossField), "refusal code");
+static_assert(TSR_RT_REFUSAL_EQUILIBRIUM == static_cast<int>(tsr_rt::Refusal::kEquilibrium), "refusal code");
+static_assert(TSR_RT_REFUSAL_NUMERICAL == static_cast<int>(tsr_rt::Refusal::kNumerical), "refusal code");
 // The buffer alignment the header promises is the one the layout needs, and malloc gives it.
 static_assert(TSR_RT_BUFFER_ALIGNMENT == tsr_rt::Arena::kAlignment, "buffer alignment");
 static_assert(alignof(tsr_rt_controller) <= tsr_rt::Arena::kAlignment, "instance alignment");
@@ -102,24 +109,27 @@ void to_c_params(const Params& p, tsr_rt_params* c) noexcept {
 
 namespace {
 
-// *p as C++ parameters, if it was made by this library's tsr_rt_params_init (its struct_size
-// and layout) and passes the validator; else false with the reason in msg. Allocates nothing.
-bool checked_params(const tsr_rt_params& c, char* msg, int msg_len, Params& out) noexcept {
+// *p as validated C++ parameters (out), if it was made by this library's tsr_rt_params_init
+// (its struct_size and layout) and passes the validator; else the kind of refusal, with the
+// reason in msg (out is then empty). This is the one validation of a create: the sizing pass
+// and the instance take `out` as it is. The caller has checked p for NULL. Allocates nothing.
+tsr_rt_refusal check_params(const tsr_rt_params& c, char* msg, int msg_len, std::optional<ValidParams>& out) noexcept {
   if (c.struct_size != sizeof(tsr_rt_params) || c.layout != TSR_RT_PARAMS_LAYOUT) {
     if (msg != nullptr && msg_len > 0)
       std::snprintf(msg, static_cast<size_t>(msg_len),
                     "tsr_rt_params was not made by this library's tsr_rt_params_init (struct_size %u, "
                     "layout 0x%08x; this library has %u, 0x%08x): rebuild against its tsr_rt_params.h",
                     c.struct_size, c.layout, static_cast<unsigned>(sizeof(tsr_rt_params)), TSR_RT_PARAMS_LAYOUT);
-    return false;
+    return TSR_RT_REFUSAL_STRUCT;
   }
-  out = from_c_params(c);
-  return validate(out, msg, msg_len > 0 ? static_cast<size_t>(msg_len) : 0);
+  Refusal kind = Refusal::kNone;
+  out = ValidParams::make(from_c_params(c), msg, msg_len > 0 ? static_cast<size_t>(msg_len) : 0, &kind);
+  return static_cast<tsr_rt_refusal>(kind);
 }
 
 // Bytes of one instance: the tsr_rt_controller, then the controller's buffers, in the order
-// tsr_rt_create_in lays them out. p must be valid (checked_params); allocates nothing.
-std::size_t instance_bytes(const Params& p) {
+// build_in lays them out. Allocates nothing, solves no Riccati equation.
+std::size_t instance_bytes(const ValidParams& p) {
   Arena sizing;
   sizing.take(sizeof(tsr_rt_controller), alignof(tsr_rt_controller));
   const std::size_t own = sizing.used();
@@ -145,6 +155,26 @@ tsr_rt_status guarded(char* msg, int msg_len, F&& f) noexcept {
   }
 }
 
+// The instance laid out in buffer (size bytes, aligned), need = instance_bytes(p) as the
+// caller computed it; *out (out) the instance, or untouched on failure, when msg says why.
+tsr_rt_status build_in(const ValidParams& p, std::size_t need, void* buffer, size_t size, tsr_rt_controller** out,
+                       char* msg, int msg_len) noexcept {
+  if (size < need) {
+    char text[128];
+    std::snprintf(text, sizeof text, "buffer too small: %zu bytes needed (tsr_rt_memsize), %zu given", need, size);
+    write_msg(msg, msg_len, text);
+    return TSR_RT_BUFFER_TOO_SMALL;
+  }
+  const tsr_rt_status s = guarded(msg, msg_len, [&] {
+    Arena arena(buffer, size);
+    void* slot = arena.take(sizeof(tsr_rt_controller), alignof(tsr_rt_controller));
+    *out = ::new (slot) tsr_rt_controller(p, arena);
+    return TSR_RT_OK;
+  });
+  if (s == TSR_RT_OK) write_msg(msg, msg_len, "");
+  return s;
+}
+
 void to_info(const StepInfo& s, tsr_rt_info* out) {
   if (out == nullptr) return;
   out->status = static_cast<int>(s.status);
@@ -168,12 +198,21 @@ void tsr_rt_params_init(tsr_rt_params* p) {
   if (p != nullptr) to_c_params(Params{}, p);
 }
 
+tsr_rt_refusal tsr_rt_validate(const tsr_rt_params* p, char* msg, int msg_len) {
+  if (p == nullptr) {
+    write_msg(msg, msg_len, "p is NULL");
+    return TSR_RT_REFUSAL_STRUCT;
+  }
+  std::optional<ValidParams> valid;
+  return check_params(*p, msg, msg_len, valid);
+}
+
 size_t tsr_rt_memsize(const tsr_rt_params* p) {
   if (p == nullptr) return 0;
-  Params params;
-  if (!checked_params(*p, nullptr, 0, params)) return 0;
+  std::optional<ValidParams> valid;
+  if (check_params(*p, nullptr, 0, valid) != TSR_RT_REFUSAL_NONE) return 0;
   try {
-    return instance_bytes(params);
+    return instance_bytes(*valid);
   } catch (...) {
     return 0;
   }
@@ -194,36 +233,26 @@ tsr_rt_status tsr_rt_create_in(const tsr_rt_params* p, void* buffer, size_t size
     write_msg(msg, msg_len, text);
     return TSR_RT_BUFFER_MISALIGNED;
   }
-  Params params;
-  if (!checked_params(*p, msg, msg_len, params)) return TSR_RT_INVALID_PARAMS;  // before any layout
-  const tsr_rt_status s = guarded(msg, msg_len, [&] {
-    const std::size_t need = instance_bytes(params);
-    if (size < need) {
-      char text[128];
-      std::snprintf(text, sizeof text, "buffer too small: %zu bytes needed (tsr_rt_memsize), %zu given",
-                    need, size);
-      write_msg(msg, msg_len, text);
-      return TSR_RT_BUFFER_TOO_SMALL;
-    }
-    Arena arena(buffer, size);
-    void* slot = arena.take(sizeof(tsr_rt_controller), alignof(tsr_rt_controller));
-    *out = ::new (slot) tsr_rt_controller(params, arena);
+  std::optional<ValidParams> valid;
+  if (check_params(*p, msg, msg_len, valid) != TSR_RT_REFUSAL_NONE) return TSR_RT_INVALID_PARAMS;  // before any layout
+  std::size_t need = 0;
+  const tsr_rt_status sized = guarded(msg, msg_len, [&] {
+    need = instance_bytes(*valid);
     return TSR_RT_OK;
   });
-  if (s != TSR_RT_OK) return s;
-  write_msg(msg, msg_len, "");
-  return TSR_RT_OK;
+  if (sized != TSR_RT_OK) return sized;
+  return build_in(*valid, need, buffer, size, out, msg, msg_len);
 }
 
 tsr_rt_status tsr_rt_create(const tsr_rt_params* p, tsr_rt_controller** out, char* msg, int msg_len) {
   if (out == nullptr) return TSR_RT_INVALID_ARGUMENT;
   *out = nullptr;
   if (p == nullptr) return TSR_RT_INVALID_ARGUMENT;
-  Params params;
-  if (!checked_params(*p, msg, msg_len, params)) return TSR_RT_INVALID_PARAMS;
+  std::optional<ValidParams> valid;
+  if (check_params(*p, msg, msg_len, valid) != TSR_RT_REFUSAL_NONE) return TSR_RT_INVALID_PARAMS;
   std::size_t need = 0;
   const tsr_rt_status sized = guarded(msg, msg_len, [&] {
-    need = instance_bytes(params);
+    need = instance_bytes(*valid);
     return TSR_RT_OK;
   });
   if (sized != TSR_RT_OK) return sized;
@@ -232,7 +261,7 @@ tsr_rt_status tsr_rt_create(const tsr_rt_params* p, tsr_rt_controller** out, cha
     write_msg(msg, msg_len, "out of memory");
     return TSR_RT_OUT_OF_MEMORY;
   }
-  const tsr_rt_status s = tsr_rt_create_in(p, block, need, out, msg, msg_len);
+  const tsr_rt_status s = build_in(*valid, need, block, need, out, msg, msg_len);
   if (s != TSR_RT_OK) {
     std::free(block);
     return s;

@@ -1,12 +1,17 @@
 // Pure C++ latency bench: closed loop on the paper scenario, prepare / feedback / step times.
-// Usage: tsr_rt_bench [N] [steps_per_case] [cases]
+// Usage: tsr_rt_bench [N] [steps_per_case] [cases] [qp_path] [preset]
+//   qp_path: 0 auto, 1 dense, 2 stagewise; preset: paper (default) or recommended (the schema's
+//   recommended column: TM speed limit 0.1 m/s, S_l = 1000, S_tau = 0.1 I, Riccati terminal weight,
+//   computed equilibrium; N as given).
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <vector>
 
 #include "tsr_rt/controller.hpp"
+#include "tsr_rt/equilibrium.hpp"
 #include "tsr_rt/mrp.hpp"
 
 using namespace tsr_rt;
@@ -23,9 +28,22 @@ int main(int argc, char** argv) {
   const int steps = argc > 2 ? std::atoi(argv[2]) : 2000;
   const int cases = argc > 3 ? std::atoi(argv[3]) : 5;
   const int qp_path = argc > 4 ? std::atoi(argv[4]) : 0;  // 0 auto, 1 dense, 2 stagewise
+  const bool recommended = argc > 5 && std::strcmp(argv[5], "recommended") == 0;
+  if (argc > 5 && !recommended && std::strcmp(argv[5], "paper") != 0) {
+    std::fprintf(stderr, "tsr_rt_bench: preset must be paper or recommended\n");
+    return 2;
+  }
   Params cfg;  // the paper scenario
   cfg.N = N;
   cfg.qp_path = qp_path;
+  if (recommended) {  // Scenario.recommended() (python/tsr_rt/schema.py, "recommended")
+    cfg.dl_rate_max = 0.1;
+    cfg.S_l = 1000.0;
+    cfg.S_tau = 0.1 * Mat3::Identity();
+    cfg.terminal_riccati = true;
+    const Vec3 arm = cfg.C + cfg.l0 * tm_axis(cfg.alpha, cfg.beta);
+    if (!equilibrium(arm, cfg.T, Vec3::Zero(), 0.0, cfg.sigma_eq)) return 2;
+  }
   Controller ctrl(cfg);
   Model plant;  // the controller's own discrete model as plant: this bench times, it does not validate
   plant.set_params(model_params(cfg));
@@ -62,7 +80,8 @@ int main(int argc, char** argv) {
     }
   }
   std::vector<double> itd(it.begin(), it.end());
-  std::printf("N=%d samples=%zu qp_path=%d\n", N, ts.size(), ctrl.qp_path());
+  std::printf("N=%d samples=%zu qp_path=%d preset=%s\n", N, ts.size(), ctrl.qp_path(),
+              recommended ? "recommended" : "paper");
   std::printf("%-10s %9s %9s %9s %9s\n", "[us]", "median", "p99", "p99.9", "max");
   for (auto [name, v] : {std::pair{"prepare", &tp}, {"feedback", &tf}, {"step", &ts}}) {
     std::printf("%-10s %9.2f %9.2f %9.2f %9.2f\n", name, pct(*v, 50), pct(*v, 99), pct(*v, 99.9), pct(*v, 100));

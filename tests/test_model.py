@@ -226,6 +226,33 @@ def test_jacobians_match_casadi(data):
     _worst(errs, "B (scaled) vs CasADi", TOL_EXACT)
 
 
+def test_exported_functions_equal_plain_expressions_bit_for_bit(data):
+    """codegen exports every model function through ca.cse (common subexpressions once): the
+    same operations on the same operands, so the outputs must equal the plain expressions' bit
+    for bit, not only to a tolerance."""
+    from tsr_rt.baselines.model import NQ, ode_derived, rk4_substep_derived
+
+    x, u, _p = cgm.symbols()
+    q = ca.SX.sym("q", NQ)
+    xdot = ode_derived(x, u, q)
+    plain = {
+        "tsr_ode": [xdot],
+        "tsr_ode_jac": [xdot, ca.densify(ca.jacobian(xdot, x)), ca.densify(ca.jacobian(xdot, u))],
+        "tsr_substep": [rk4_substep_derived(x, u, q)],
+    }
+    exported = {f.name(): f for f in cgm.exported_functions()}
+    derived = exported["tsr_derived"]
+    Q = np.column_stack([np.asarray(derived(p)).ravel() for p in data["P"]])
+    for name, outs in plain.items():
+        f = exported[name].map(N_POINTS)
+        g = ca.Function("plain", [x, u, q], outs).map(N_POINTS)
+        a = f(data["X"].T, data["U"].T, Q)
+        b = g(data["X"].T, data["U"].T, Q)
+        a, b = (a, b) if isinstance(a, (list, tuple)) else ([a], [b])
+        for ai, bi in zip(a, b):
+            np.testing.assert_array_equal(np.asarray(ai), np.asarray(bi), err_msg=name)
+
+
 # --------------------------------------------------------------------------------------
 # generated C vs the numpy reference
 # --------------------------------------------------------------------------------------

@@ -78,47 +78,84 @@ void Model::step(const Vec6& x, const Vec4& u, Vec6& xn) noexcept {
   }
 }
 
-// Forward sensitivities through each RK4 stage: S = d(state)/d[x0, u] (6 x 10).
+// Forward sensitivities through each RK4 stage: S = d(state)/d[x0, u] (6 x 10). Stage i of a
+// substep evaluates f and its Jacobians at the stage point ys and the stage's sensitivity
+// D = fx Ss + [0 fu]; RK4 accumulates acc = D1 + 2 D2 + 2 D3 + D4 and S += h/6 acc.
+// Column c of D needs only column c of Ss, so one pass per column computes D's column and at
+// once adds it into acc and forms the next stage's Ss column (no D stored, no copies of S);
+// every entry is computed by the same operations in the same order as the matrix form
+// (fx Ss summed over j = 0..5, then + fu), so the result is the same bit for bit. In the first
+// substep S = [I 0] and the first stage's D is [fx fu] exactly: that product is skipped.
 void Model::step_jac(const Vec6& x, const Vec4& u, Vec6& xn, Mat66& A, Mat64& B) noexcept {
   using Mat6x10 = Eigen::Matrix<double, kNx, kNx + kNu>;
   const double h = q_[TSR_NQ - 1];  // dT / m
-  Vec6 y = x, ys, k;
+  const double h2 = 0.5 * h, h6 = h / 6.0;
+  Vec6 y = x, ys, k, ksum;
   Mat66 fx;
   Mat64 fu;
-  Mat6x10 S, Ss, D, acc;
+  Mat6x10 S, Ss, acc;
   S.setZero();
   S.leftCols<kNx>().setIdentity();
-  const double* arg[TSR_SZ_ARG] = {ys.data(), u.data(), q_.data()};
+  const double* arg[TSR_SZ_ARG] = {nullptr, u.data(), q_.data()};
   double* res[TSR_SZ_RES] = {k.data(), fx.data(), fu.data()};
-  // One stage: k = f(ys), D = fx Ss + [0 fu].
-  auto stage = [&]() {
+  auto jacobians_at = [&](const Vec6& at) {
+    arg[0] = at.data();
     tsr_ode_jac(arg, res, iw_.data(), w_.data(), 0);
-    D.noalias() = fx * Ss;
-    D.rightCols<kNu>() += fu;
+  };
+  // Column c of this stage's D, from column c of `from` (Ss, or S in a first stage). Written
+  // as the left fold over j that Eigen's lazy product computes (f_r0 v_0 + f_r1 v_1 + ...), in
+  // a loop over rows the compiler vectorises: about a fifth fewer instructions than the Eigen
+  // expression per column, the same bits.
+  auto d_col = [&](const Mat6x10& from, int c) -> Vec6 {
+    Vec6 d;
+    const double* v = from.data() + kNx * c;
+    const double* f = fx.data();
+    for (int r = 0; r < kNx; ++r) d[r] = f[r] * v[0];
+    for (int j = 1; j < kNx; ++j)
+      for (int r = 0; r < kNx; ++r) d[r] = f[r + kNx * j] * v[j] + d[r];
+    if (c >= kNx) d += fu.col(c - kNx);
+    return d;
   };
   for (int s = 0; s < m_; ++s) {
-    ys = y;
-    Ss = S;
-    stage();
-    Vec6 ksum = k;
-    acc = D;
-    ys = y + 0.5 * h * k;
-    Ss = S + 0.5 * h * D;
-    stage();
+    // Stage 1 at (y, S): acc = D, Ss = S + h/2 D.
+    jacobians_at(y);
+    ksum = k;
+    if (s == 0) {
+      acc << fx, fu;
+      Ss = S + h2 * acc;
+    } else {
+      for (int c = 0; c < kNx + kNu; ++c) {
+        const Vec6 d = d_col(S, c);
+        acc.col(c) = d;
+        Ss.col(c) = S.col(c) + h2 * d;
+      }
+    }
+    // Stages 2 and 3: acc += 2 D, Ss = S + (h/2, then h) D.
+    ys = y + h2 * k;
+    jacobians_at(ys);
     ksum += 2.0 * k;
-    acc += 2.0 * D;
-    ys = y + 0.5 * h * k;
-    Ss = S + 0.5 * h * D;
-    stage();
+    for (int c = 0; c < kNx + kNu; ++c) {
+      const Vec6 d = d_col(Ss, c);
+      acc.col(c) += 2.0 * d;
+      Ss.col(c) = S.col(c) + h2 * d;
+    }
+    ys = y + h2 * k;
+    jacobians_at(ys);
     ksum += 2.0 * k;
-    acc += 2.0 * D;
+    for (int c = 0; c < kNx + kNu; ++c) {
+      const Vec6 d = d_col(Ss, c);
+      acc.col(c) += 2.0 * d;
+      Ss.col(c) = S.col(c) + h * d;
+    }
+    // Stage 4: acc += D, then the substep's update of S.
     ys = y + h * k;
-    Ss = S + h * D;
-    stage();
+    jacobians_at(ys);
     ksum += k;
-    acc += D;
-    y += (h / 6.0) * ksum;
-    S += (h / 6.0) * acc;
+    for (int c = 0; c < kNx + kNu; ++c) {
+      acc.col(c) += d_col(Ss, c);
+      S.col(c) += h6 * acc.col(c);
+    }
+    y += h6 * ksum;
   }
   xn = y;
   A = S.leftCols<kNx>();

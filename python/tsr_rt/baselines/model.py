@@ -158,21 +158,26 @@ class Model:
         The model functions take the derived vector q = tsr_derived(p), which the C++ Model
         computes once per parameter change, so no call repeats the sin/cos, the inverse inertia
         or R(sigma_eq) T.
+
+        Every output goes through ``ca.cse`` (common subexpressions computed once): the same
+        operations on the same operands, so the same bits, in fewer instructions (the ODE
+        Jacobian 733 -> 646 CasADi instructions, the substep 904 -> 790; tests/test_model.py
+        checks the outputs against the plain expressions bit for bit).
         """
         x, u, p = self.symbols()
         q = ca.SX.sym("q", NQ)
         xdot = ode_derived(x, u, q)
         return [
-            ca.Function("tsr_derived", [p], [self.derived(p)], ["p"], ["q"]),
-            ca.Function("tsr_ode", [x, u, q], [xdot], ["x", "u", "q"], ["xdot"]),
+            ca.Function("tsr_derived", [p], ca.cse([self.derived(p)]), ["p"], ["q"]),
+            ca.Function("tsr_ode", [x, u, q], ca.cse([xdot]), ["x", "u", "q"], ["xdot"]),
             ca.Function(
                 "tsr_ode_jac",
                 [x, u, q],
-                [xdot, ca.densify(ca.jacobian(xdot, x)), ca.densify(ca.jacobian(xdot, u))],
+                ca.cse([xdot, ca.densify(ca.jacobian(xdot, x)), ca.densify(ca.jacobian(xdot, u))]),
                 ["x", "u", "q"],
                 ["xdot", "fx", "fu"],
             ),
-            ca.Function("tsr_substep", [x, u, q], [rk4_substep_derived(x, u, q)], ["x", "u", "q"], ["xn"]),
+            ca.Function("tsr_substep", [x, u, q], ca.cse([rk4_substep_derived(x, u, q)]), ["x", "u", "q"], ["xn"]),
         ]
 
     def discrete_step(self, m: int) -> ca.Function:

@@ -286,6 +286,28 @@ def run_peers(duration: float = 200.0, cases: int = 3, qp_reps: int = 5, acados_
 
 
 # ------------------------------------------------------------------------------------------
+def side_by_side(ac: dict[str, Any]) -> list[list[Any]]:
+    """One row per horizon: tsr_rt's step median, acados' full and partial condensing step
+    medians, and the ratio to the faster of the two (the one with the lower step median)."""
+    us = 1e6
+    by_n: dict[int, dict[str, dict[str, Any]]] = {}
+    for r in ac.get("rows", []):
+        if "skipped" not in r:
+            by_n.setdefault(r["N"], {})[r["qp_solver"]] = r
+    rows = []
+    for N in sorted(by_n):
+        opts = by_n[N]
+        best = min(opts.values(), key=lambda r: r["peer_step"]["median"])
+        full, part = opts.get("FULL_CONDENSING_HPIPM"), opts.get("PARTIAL_CONDENSING_HPIPM")
+        rt = best["ratio_step"]
+        rows.append([N, best["tsr_step"]["median"] * us,
+                     full["peer_step"]["median"] * us if full else "-",
+                     part["peer_step"]["median"] * us if part else "-",
+                     "full" if best["qp_solver"].startswith("FULL") else "partial",
+                     f"{rt['median']:.2f}x ({rt['p10']:.2f}-{rt['p90']:.2f})", "yes" if rt["median"] >= 3 else "NO"])
+    return rows
+
+
 def _costs(c_peer: list[float], c_tsr: list[float]) -> str:
     return " / ".join(f"{a:.5g} vs {b:.5g}" for a, b in zip(c_peer, c_tsr))
 
@@ -329,6 +351,13 @@ def peers_markdown(res: dict[str, Any]) -> str:
     if "skipped" in ac:
         text.append(f"\nacados skipped: {ac['skipped']}")
     else:
+        side = side_by_side(ac)
+        if side:
+            text.append("\nSide by side (issue 12): step medians per horizon; the ratio is that of acados' faster "
+                        "QP option at this N (lower step median), median of the per-sample ratios, and tsr_rt's "
+                        "median is from the same paired run.\n\n" + report.md_table(
+                            ["N", "tsr_rt step median [us]", "acados full cond. [us]", "acados partial cond. [us]",
+                             "faster acados option", "ratio (median of pairs, p10-p90)", ">= 3x"], side))
         text.append("\nacados: " + ac["note"] + ". Times are acados' own `time_tot` of the two phases "
                     "(C clock), against tsr_rt's C++ clock.")
         ar = [r for r in ac["rows"] if "skipped" not in r]

@@ -519,3 +519,87 @@ TEST_CASE("N = 50, default settings: chaotic measurements give no QP iteration l
   CHECK(nonzero == 0);
   CHECK(max_it < kStagewiseMaxIter);
 }
+
+namespace {
+// The matrix form of the forward sensitivities through RK4 (what Model::step_jac computed
+// before it was fused column by column): D = fx Ss + [0 fu] per stage, S += h/6 (D1 + 2 D2 +
+// 2 D3 + D4) per substep.
+void step_jac_matrix_form(Model& model, const Vec6& x, const Vec4& u, Vec6& xn, Mat66& A, Mat64& B) {
+  using Mat6x10 = Eigen::Matrix<double, kNx, kNx + kNu>;
+  const double h = model.params()(TSR_P_DT) / model.substeps();
+  Vec6 y = x, ys, k;
+  Mat66 fx;
+  Mat64 fu;
+  Mat6x10 S, Ss, D, acc;
+  S.setZero();
+  S.leftCols<kNx>().setIdentity();
+  auto stage = [&]() {
+    model.ode_jac(ys, u, k, fx, fu);
+    D.noalias() = fx * Ss;
+    D.rightCols<kNu>() += fu;
+  };
+  for (int s = 0; s < model.substeps(); ++s) {
+    ys = y;
+    Ss = S;
+    stage();
+    Vec6 ksum = k;
+    acc = D;
+    ys = y + 0.5 * h * k;
+    Ss = S + 0.5 * h * D;
+    stage();
+    ksum += 2.0 * k;
+    acc += 2.0 * D;
+    ys = y + 0.5 * h * k;
+    Ss = S + 0.5 * h * D;
+    stage();
+    ksum += 2.0 * k;
+    acc += 2.0 * D;
+    ys = y + h * k;
+    Ss = S + h * D;
+    stage();
+    ksum += k;
+    acc += D;
+    y += (h / 6.0) * ksum;
+    S += (h / 6.0) * acc;
+  }
+  xn = y;
+  A = S.leftCols<kNx>();
+  B = S.rightCols<kNu>();
+}
+
+template <int R, int C>
+bool equal_entries(const Eigen::Matrix<double, R, C>& a, const Eigen::Matrix<double, R, C>& b) {
+  for (int j = 0; j < C; ++j)
+    for (int i = 0; i < R; ++i)
+      if (!(a(i, j) == b(i, j))) return false;  // equal values (a zero's sign may differ)
+  return true;
+}
+}  // namespace
+
+TEST_CASE("Model::step_jac (fused column by column) equals the matrix form bit for bit") {
+  // The prepare's linearisation was restructured for speed (issue 12); it must compute the
+  // same numbers, not only close ones, so that closed loops stay bit-identical.
+  Params cfg = paper_config();
+  std::srand(12);
+  auto r = [] { return 2.0 * std::rand() / RAND_MAX - 1.0; };
+  for (int m : {1, 2, 5, 8}) {
+    cfg.m = m;
+    Model model;
+    model.set_params(model_params(cfg));
+    REQUIRE(model.substeps() == m);
+    for (int i = 0; i < 200; ++i) {
+      Vec6 x;
+      x << 0.9 * r(), 0.9 * r(), 0.9 * r(), 0.3 * r(), 0.3 * r(), 0.3 * r();
+      Vec4 u;
+      u << 1.5 * r(), 20.0 * r(), 20.0 * r(), 20.0 * r();
+      Vec6 xn, xr;
+      Mat66 A, Ar;
+      Mat64 B, Br;
+      model.step_jac(x, u, xn, A, B);
+      step_jac_matrix_form(model, x, u, xr, Ar, Br);
+      CHECK(equal_entries(xn, xr));
+      CHECK(equal_entries(A, Ar));
+      CHECK(equal_entries(B, Br));
+    }
+  }
+}

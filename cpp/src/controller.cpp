@@ -123,7 +123,6 @@ Controller::Controller(const ValidParams& valid, Arena* arena) : p_(valid.params
   sd_.N = p.N;
   sd_.A = A_.data();
   sd_.B = B_.data();
-  sd_.Q = Q_;
   sd_.R = R_;
   sd_.S = S_;
   sd_.q = qs_.data();
@@ -296,12 +295,10 @@ void Controller::apply_estimate() noexcept {
   tension_.set_arm(estimator_.capture_point() + p_.l0 * tm_axis(p_.alpha, p_.beta));
   p_.sigma_eq = tension_.sigma_eq();
   model_.set_params(model_params_now());
-  if (p_.track_equilibrium_set) {  // the twist direction moved with the arm
-    stage_weight();
-    terminal_weights();
-  }
+  if (p_.track_equilibrium_set) stage_weight();  // the twist direction moved with the arm
   // The terminal weight of the model as it now is (kept as it was if the equation fails).
-  if (p_.terminal_riccati && solve_riccati(P_riccati_)) terminal_weights();
+  if (p_.terminal_riccati) solve_riccati(P_riccati_);
+  terminal_weights();
   // The last measurement's error state is relative to the equilibrium, which has just moved.
   if (have_last_) x_last_ = tsr_rt::error_state(meas_sigma_, meas_omega_, p_.sigma_eq);
   prepared_ = false;
@@ -472,8 +469,9 @@ Status Controller::prepare(StepInfo* info) noexcept {
       // Re-choose the target from the predicted attitude, and re-express the prediction and
       // the last measurement (predicted_states) relative to it.
       const Vec3 old_eq = p_.sigma_eq;
-      retarget(mrp::compose(x0.head<3>(), old_eq));
-      x0 = tsr_rt::error_state(mrp::compose(x0.head<3>(), old_eq), x0.tail<3>(), p_.sigma_eq);
+      const Vec3 predicted = mrp::compose(x0.head<3>(), old_eq);  // the attitude, LVLH -> body
+      retarget(predicted);
+      x0 = tsr_rt::error_state(predicted, x0.tail<3>(), p_.sigma_eq);
       x_last_ = tsr_rt::error_state(mrp::compose(x_last_.head<3>(), old_eq), x_last_.tail<3>(), p_.sigma_eq);
     }
   }

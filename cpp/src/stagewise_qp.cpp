@@ -179,6 +179,14 @@ void StagewiseQp::constraint_values(const StagewiseQpData& d) noexcept {
   }
 }
 
+// M = R + (rate-row barrier weights) e0 e0' at stage k: what couples u_k to p_k.
+Mat44 StagewiseQp::coupling(const StagewiseQpData& d, int k) const noexcept {
+  const double* w = w_.data() + static_cast<size_t>(k) * kC;
+  Mat44 M = d.R;
+  M(0, 0) += w[kRateLo] + w[kRateHi];
+  return M;
+}
+
 // Backward Riccati recursion of the Newton system, value function in [x_k; p_k]:
 //   V = 1/2 [x;p]' [Pxx Ppx'; Ppx Ppp] [x;p]. The barrier weights w_ enter the u-block
 // (box) and the (u[0], p[0]) pair (rate rows). Stores per stage L (Cholesky of H_uu),
@@ -193,15 +201,13 @@ bool StagewiseQp::factor(const StagewiseQpData& d) noexcept {
     const double* w = w_.data() + static_cast<size_t>(k) * kC;
     // H_uu = M + E with M = R + wr e0 e0' (what couples u to p: H_up = -M, H_pp = M) and
     // E = S + box weights + [B; I]' P_{k+1} [B; I], both positive semidefinite.
-    const double wr = w[kRateLo] + w[kRateHi];
     const Mat46 F = B.transpose() * Pxx + Ppx;
     Mat44& E = E_[k];
     E = d.S + Ppp;
     E.noalias() += F * B;
     E.noalias() += (Ppx * B).transpose();
     for (int j = 0; j < kNu; ++j) E(j, j) += w[j] + w[kNu + j];
-    Mat44 M = d.R;
-    M(0, 0) += wr;
+    const Mat44 M = coupling(d, k);
     Mat44& L = L_[k];
     Mat46& Yx = Yx_[k];
     Yx.noalias() = F * A;
@@ -294,11 +300,8 @@ void StagewiseQp::solve_direction(const StagewiseQpData& d, double sigma_mu, boo
       // v_p = gp + M H_f^-1 (h - gp) over the free components (l holds L^-1 of it).
       Vec4 a = l;
       upper_solve_t(L_[k], a);
-      Mat44 M = d.R;
-      const double* w = w_.data() + static_cast<size_t>(k) * kC;
-      M(0, 0) += w[kRateLo] + w[kRateHi];
       vp = gp;
-      vp.noalias() += M * a;
+      vp.noalias() += coupling(d, k) * a;
       continue;
     }
     // v_p = gp + M H_uu^-1 (h - gp) = E H_uu^-1 gp + M H_uu^-1 h (no cancellation either).

@@ -113,6 +113,7 @@ class StagewiseQp {
   void initial_point(const StagewiseQpData& d, bool scaled, int& m, double& bscale) noexcept;
   void constraint_values(const StagewiseQpData& d) noexcept;  // g_ from u_
   void keep_best(bool save) noexcept;
+  Mat44 coupling(const StagewiseQpData& d, int k) const noexcept;  // R + rate weights e0 e0'
   bool factor(const StagewiseQpData& d) noexcept;              // backward Riccati with weights w_
   void solve_direction(const StagewiseQpData& d, double sigma_mu, bool corrector) noexcept;
   double max_step() const noexcept;

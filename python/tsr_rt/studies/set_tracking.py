@@ -10,7 +10,6 @@ case) and ``set_tracking.json``.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 from collections.abc import Sequence
 from pathlib import Path
@@ -18,8 +17,6 @@ from typing import Any
 
 import numpy as np
 
-from ..scenario import Scenario
-from ..sim import simulate
 from . import compare
 
 PRESETS = ("recommended", "recommended + track_equilibrium_set")
@@ -27,11 +24,10 @@ PRESETS = ("recommended", "recommended + track_equilibrium_set")
 
 def run(cases: int = 20, duration: float = 200.0, seed: int = compare.DEFAULT_SEED) -> dict[str, list[dict[str, Any]]]:
     """Per preset, the compare metrics (compare.case_metrics) of every initial condition."""
-    r = Scenario.recommended()
-    scen = {PRESETS[0]: r, PRESETS[1]: dataclasses.replace(r, track_equilibrium_set=True)}
+    presets = compare.standard_presets()
+    scen = {name: presets[name] for name in PRESETS}
     ics = compare.standard_initial_conditions(cases, seed)
-    return {name: [compare.case_metrics(simulate(s, duration, *ic), duration) for ic in ics]
-            for name, s in scen.items()}
+    return compare.run(scen, ics, duration, keep_case=None).metrics
 
 
 def summary(per_case: dict[str, list[dict[str, Any]]]) -> dict[str, dict[str, float]]:

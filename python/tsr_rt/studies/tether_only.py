@@ -58,11 +58,6 @@ def spin_start(s: Scenario, deg_s: float) -> tuple[Arr, Arr]:
     return np.asarray(s.equilibrium_mrp(), dtype=float), np.radians(deg_s) * b / np.linalg.norm(b)
 
 
-def settle_below(t: Arr, swing: Arr, tol: float = SWING_TOL_DEG) -> float:
-    """The first time after which the swing stays below ``tol`` [s]; nan if it never does."""
-    return metrics.settling_time(t, swing, tol)
-
-
 def summarise(s: Scenario, res: SimResult) -> dict[str, Any]:
     arm = lever_arm(s.C, s.alpha, s.beta, s.l0)
     sw = metrics.swing_deg(res.sigma, arm, s.T)
@@ -72,7 +67,7 @@ def summarise(s: Scenario, res: SimResult) -> dict[str, Any]:
     return {
         "swing_start_deg": float(sw[0]),
         **at,
-        "below_1_deg_from_s": settle_below(res.t, sw),
+        "below_1_deg_from_s": metrics.settling_time(res.t, sw, SWING_TOL_DEG),
         "max_abs_thrust_Nm": metrics.peak_thrust(res.u),
         "dl_range_m": [float(res.u[:, 0].min()), float(res.u[:, 0].max())],
         "nonzero_status_steps": metrics.count(res.status),

@@ -2,7 +2,10 @@
 adaptive = false against tests/data/adaptive_off_reference.npz, recorded by this module on the
 build before the adaptive option was merged (main at 6187738, gcc 12.2 x86-64, the pip wheel;
 first recorded at 2136e2f, re-recorded after the stagewise QP's restart moved its controls by
-2e-9, inside its tolerance):
+2e-9, inside its tolerance; re-recorded again on 6187738 with only the stagewise QP's active-set
+polish and warm start applied to it, cpp/src/stagewise_qp.cpp and its header copied and the
+controller's one line `sd_.warm = have_last_ && warm;`, which moved the stagewise loop by
+1.7e-9):
 
     python tests/adaptive_reference.py --record     # on that commit's build only
 

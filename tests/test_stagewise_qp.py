@@ -107,8 +107,8 @@ def random_problem(rng, N, rows=True, defects=True, tight=1.0):
     return Stagewise(A, B, c, Q, QN, R, S, q, r, lb, ub, lo, hi, x0, p0)
 
 
-def check(p: Stagewise, label, failures):
-    res = p.solve()
+def check(p: Stagewise, label, failures, **solve_options):
+    res = p.solve(**solve_options)
     dense = p.condensed()
     flag, z_ref = dense.daqp()
     assert flag == 1, f"{label}: daqp exitflag {flag}"
@@ -130,14 +130,21 @@ def check(p: Stagewise, label, failures):
     return res, k
 
 
+# The solver's three ways to the solution: the interior point alone (no polish), with the
+# active-set polish near the solution (the default), and first from the zero step's active set
+# (warm; on a random problem that guess is arbitrary, so this is the wrong-guess path).
+WAYS = {"interior point": dict(polish_rounds=0), "polish": {}, "warm": dict(warm=True)}
+
+
+@pytest.mark.parametrize("way", WAYS)
 @pytest.mark.parametrize("rows", [True, False])
-def test_random_stagewise_against_daqp(rows):
+def test_random_stagewise_against_daqp(rows, way):
     rng = np.random.default_rng(12 + rows)
     failures, active, its = [], 0, []
     for case in range(60):
         N = int(rng.choice([1, 2, 5, 10, 30, 60]))
         p = random_problem(rng, N, rows=rows, defects=case % 2 == 0, tight=rng.choice([0.1, 0.5, 2.0]))
-        res, _ = check(p, f"case {case} N={N}", failures)
+        res, _ = check(p, f"case {case} N={N}", failures, **WAYS[way])
         its.append(res["iterations"])
         yb = np.abs(res["y_box"]) > 1e-6
         active += int(yb.any())
@@ -147,6 +154,48 @@ def test_random_stagewise_against_daqp(rows):
     assert active >= 40, f"too few problems with active constraints ({active}): the test would be weak"
     # the iteration count does not grow with N (the point of the method)
     assert max(its) <= 40, its
+
+
+def shifted_to(p: Stagewise, res) -> Stagewise:
+    """The same QP in the variables v = u - u*, xi = x - x* around its solution (u*, x*), as the
+    controller's QP is posed around its plan: v = 0 is its solution, and the constraints active at
+    the solution are those that v = 0 meets with equality."""
+    N, us, xs = p.N, res["u"], res["x"]
+    prev = np.vstack([p.p0, us[:-1]])
+    inc = us - prev  # the increments u*_k - u*_{k-1}
+    r = p.r + us @ p.S.T + inc @ p.R.T
+    r[:-1] -= inc[1:] @ p.R.T  # u_k is also the previous control of stage k+1
+    q = p.q + np.vstack([np.zeros(NX)] + [xs[k] @ p.Q.T for k in range(1, N)] + [xs[N] @ p.QN.T])
+    lo = hi = None
+    if p.lo is not None:
+        lo, hi = p.lo - inc[:, 0], p.hi - inc[:, 0]
+    return Stagewise(p.A, p.B, None, p.Q, p.QN, p.R, p.S, q, r, p.lb - us, p.ub - us, lo, hi,
+                     np.zeros(NX), np.zeros(NU))
+
+
+@pytest.mark.parametrize("rows", [True, False])
+def test_warm_start_from_the_solutions_active_set(rows):
+    """Posed around its own solution (the controller's situation after a perfect prediction),
+    a QP with active bounds and rate rows is solved by the warm start in one factorisation, to
+    daqp's solution; with the initial state moved (the active set changes), warm and cold agree
+    with daqp as well."""
+    rng = np.random.default_rng(30 + rows)
+    failures, its, moved_its = [], [], []
+    for case in range(20):
+        N = int(rng.choice([2, 10, 30, 60]))
+        p = random_problem(rng, N, rows=rows, defects=True, tight=0.5)
+        res, _ = check(p, f"case {case} N={N}", failures)
+        sp = shifted_to(p, res)
+        warm, _ = check(sp, f"case {case} N={N} shifted, warm", failures, warm=True)
+        assert np.max(np.abs(warm["u"])) <= 1e-9 * max(1.0, np.max(np.abs(res["u"])))
+        its.append(warm["iterations"])
+        sp.x0 = 0.05 * rng.standard_normal(NX)
+        moved, _ = check(sp, f"case {case} N={N} shifted and moved, warm", failures, warm=True)
+        check(sp, f"case {case} N={N} shifted and moved, cold", failures)
+        moved_its.append(moved["iterations"])
+    assert not failures, "\n".join(failures)
+    assert its == [1] * len(its), its
+    assert np.median(moved_its) < 9, moved_its  # the cold interior point's median on these is 9-13
 
 
 def test_all_bounds_active():

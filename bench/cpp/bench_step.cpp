@@ -1,8 +1,8 @@
 // Pure C++ latency bench: closed loop on the paper scenario, prepare / feedback / step times.
-// Usage: tsr_rt_bench [N] [steps_per_case] [cases] [qp_path] [preset]
+// Usage: tsr_rt_bench [N] [steps_per_case] [cases] [qp_path] [preset] [cold]
 //   qp_path: 0 auto, 1 dense, 2 stagewise; preset: paper (default) or recommended (the schema's
 //   recommended column: TM speed limit 0.1 m/s, S_l = 1000, S_tau = 0.1 I, Riccati terminal weight,
-//   computed equilibrium; N as given).
+//   computed equilibrium; N as given); cold: qp_warm_start = false (every QP solved from scratch).
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -29,6 +29,7 @@ int main(int argc, char** argv) {
   const int cases = argc > 3 ? std::atoi(argv[3]) : 5;
   const int qp_path = argc > 4 ? std::atoi(argv[4]) : 0;  // 0 auto, 1 dense, 2 stagewise
   const bool recommended = argc > 5 && std::strcmp(argv[5], "recommended") == 0;
+  const bool cold = argc > 6 && std::strcmp(argv[6], "cold") == 0;  // qp_warm_start = false
   if (argc > 5 && !recommended && std::strcmp(argv[5], "paper") != 0) {
     std::fprintf(stderr, "tsr_rt_bench: preset must be paper or recommended\n");
     return 2;
@@ -36,6 +37,7 @@ int main(int argc, char** argv) {
   Params cfg;  // the paper scenario
   cfg.N = N;
   cfg.qp_path = qp_path;
+  cfg.qp_warm_start = !cold;
   if (recommended) {  // Scenario.recommended() (python/tsr_rt/schema.py, "recommended")
     cfg.dl_rate_max = 0.1;
     cfg.S_l = 1000.0;
@@ -86,6 +88,7 @@ int main(int argc, char** argv) {
   for (auto [name, v] : {std::pair{"prepare", &tp}, {"feedback", &tf}, {"step", &ts}}) {
     std::printf("%-10s %9.2f %9.2f %9.2f %9.2f\n", name, pct(*v, 50), pct(*v, 99), pct(*v, 99.9), pct(*v, 100));
   }
-  std::printf("qp_iterations median %.0f max %.0f\n", pct(itd, 50), pct(itd, 100));
+  std::printf("qp_iterations median %.0f max %.0f p90 %.0f p99 %.0f\n", pct(itd, 50), pct(itd, 100), pct(itd, 90),
+              pct(itd, 99));
   return 0;
 }

@@ -224,7 +224,7 @@ PYBIND11_MODULE(_core, mod) {
                                    const RowMat& R, const RowMat& S, const RowMat& q, const RowMat& r,
                                    const RowMat& lb, const RowMat& ub, const Vec6& x0, const Vec4& p0,
                                    std::optional<Eigen::VectorXd> lo, std::optional<Eigen::VectorXd> hi,
-                                   std::optional<RowMat> c, int max_iter, double tol) {
+                                   std::optional<RowMat> c, int max_iter, double tol, bool warm, int polish_rounds) {
         const int N = static_cast<int>(A.rows() / kNx);
         auto need = [](bool ok) { if (!ok) throw std::invalid_argument("stagewise_qp_solve: inconsistent sizes"); };
         need(N >= 1 && A.rows() == N * kNx && A.cols() == kNx && B.rows() == N * kNx && B.cols() == kNu);
@@ -264,9 +264,11 @@ PYBIND11_MODULE(_core, mod) {
         d.hi = hi ? hi->data() : nullptr;
         d.x0 = x0;
         d.p0 = p0;
+        d.warm = warm;
         StagewiseQp s(N);
         s.settings().max_iter = max_iter;
         s.settings().tol = tol;
+        s.settings().polish_rounds = polish_rounds;
         const QpStatus st = s.solve(d);
         RowMat u(N, kNu), x(N + 1, kNx), yb(N, kNu);
         Eigen::VectorXd yr(N);
@@ -287,9 +289,10 @@ PYBIND11_MODULE(_core, mod) {
       }, py::arg("A"), py::arg("B"), py::arg("Q"), py::arg("QN"), py::arg("R"), py::arg("S"), py::arg("q"),
          py::arg("r"), py::arg("lb"), py::arg("ub"), py::arg("x0"), py::arg("p0"), py::arg("lo") = py::none(),
          py::arg("hi") = py::none(), py::arg("c") = py::none(), py::arg("max_iter") = 100,
-         py::arg("tol") = 1e-10,
+         py::arg("tol") = 1e-10, py::arg("warm") = false, py::arg("polish_rounds") = StagewiseQpSettings{}.polish_rounds,
          "The stagewise QP of stagewise_qp.hpp (A, B stacked (6N, 6), (6N, 4); q (N+1, 6); r, lb, ub "
-         "(N, 4); lo, hi (N) or None). Returns a dict: status, iterations, u, x, y_box, y_rate.");
+         "(N, 4); lo, hi (N) or None); warm: try the zero step's active set first; polish_rounds: "
+         "0 turns the active-set polish off. Returns a dict: status, iterations, u, x, y_box, y_rate.");
   mod.def("qp_status_text", [](int s) { return to_string(static_cast<QpStatus>(s)); });
 
   // --- what one step did: tsr_rt::StepInfo as it is (no tuple, no dataclass per step) ---

@@ -538,8 +538,9 @@ Status Controller::feedback(const Vec3& sigma, const Vec3& omega, Vec4& u, StepI
   Status status = Status::kOk;
   // The plan moved one stage since the last solve: so does its active set.
   const bool warm = p_.qp_warm_start;
-  // (The interior point of the stagewise path starts afresh: it has no active set to shift.)
+  // (The stagewise path finds it in the shifted plan itself: the bounds the zero step meets.)
   if (have_last_ && warm && !stagewise_) qp_.shift_warm_start(kNu, rows_ > 0 ? 1 : 0);
+  sd_.warm = have_last_ && warm;
   for (int it = 0; it < p_.max_sqp_iter; ++it) {
     const QpStatus qs = solve_qp(x0 - xbar_[0], warm);
     info.qp_status = qs;

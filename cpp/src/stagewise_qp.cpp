@@ -8,6 +8,8 @@ namespace tsr_rt {
 
 namespace {
 constexpr int kC = StagewiseQp::kCons;
+constexpr double kPolishWeight = 1e12;  // a polish penalty over the gradient scale (polish())
+constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr int kRateLo = 8, kRateHi = 9;
 
 // Cholesky of a 4x4 symmetric matrix (lower triangle written into L). False unless positive definite.
@@ -142,7 +144,6 @@ double StagewiseQp::rate_multiplier(int k) const noexcept {
 
 // Exact: the box is separable, and the rate rows only chain u_k[0] to u_{k-1}[0].
 bool StagewiseQp::feasible(const StagewiseQpData& d) const noexcept {
-  constexpr double kInf = std::numeric_limits<double>::infinity();
   auto slop = [](double a, double b) { return 1e-12 * (1.0 + std::fabs(a) + std::fabs(b)); };
   for (int k = 0; k < d.N; ++k)
     for (int j = 0; j < kNu; ++j) {
@@ -358,12 +359,13 @@ double StagewiseQp::max_step() const noexcept {
 // Largest |gradient of the Lagrangian| over the controls, by the adjoint of the dynamics;
 // relative to 1 + the largest of |gradient of the objective| and |multiplier| (the size of the
 // terms that cancel in it, so that rounding does not count as a residual).
-double StagewiseQp::stationarity(const StagewiseQpData& d, double& gscale) noexcept {
+double StagewiseQp::stationarity(const StagewiseQpData& d, double& gscale, bool assign) noexcept {
   gx_[N_].noalias() = d.QN * x_[N_];
   if (d.q) gx_[N_] += d.q[N_];
   Vec6 pi = gx_[N_];  // the adjoint of the dynamics (no multiplier acts on a state)
   double res = 0.0, scale = 0.0;
   Vec4 gp_next = Vec4::Zero(), gp_next_obj = Vec4::Zero();
+  U0Chain chain;
   for (int k = N_ - 1; k >= 0; --k) {
     const size_t b = static_cast<size_t>(k) * kC;
     const Vec4& u = u_[k];
@@ -378,8 +380,11 @@ double StagewiseQp::stationarity(const StagewiseQpData& d, double& gscale) noexc
     Vec4 gu = gobj + gp_next;
     gobj += gp_next_obj;
     Vec4 gp = -Rinc;
+    if (assign) assign_u0(k, gu, chain, scale);
+    const double* w = w_.data() + b;
     for (int j = 0; j < kNu; ++j) {
-      if (fixed_[static_cast<size_t>(k) * kNu + j]) {
+      if (assign ? j > 0 && (fixed_[static_cast<size_t>(k) * kNu + j] || w[j] > 0.0 || w[kNu + j] > 0.0)
+                 : fixed_[static_cast<size_t>(k) * kNu + j] != 0) {
         // The multiplier of a fixed component is whatever balances its gradient (what the
         // rate row takes included: it is subtracted below, so added back here).
         double y = gu(j);
@@ -408,8 +413,77 @@ double StagewiseQp::stationarity(const StagewiseQpData& d, double& gscale) noexc
     gx.noalias() += d.A[k].transpose() * pi;
     pi = gx;
   }
+  if (assign && chain.start >= 0) resolve_u0(chain, chain.pick(), 0, scale);
   gscale = scale;
   return res / (1.0 + scale);
+}
+
+// The polish's multipliers of u[0] at stage k (stationarity(), assign). The box of u_k[0] and
+// the rate row k share u_k[0]'s gradient, and rate row k also enters u_{k-1}[0]'s: the multiplier
+// of a stage where both are active is not fixed there, but by the stages before it (back to one
+// where neither is active) and by the signs. So it is carried backwards as y = v + c t in one
+// parameter t: introduced where both are active, passed on through stages where only the rate
+// row is, and fixed where neither is (the equation), where only the box is, at stage 0, or at the
+// next doubly active stage (at a value its signs admit; if none is left, the merit refuses the
+// polish). gu (in/out): u_k's gradient; u[0]'s multipliers are subtracted by the caller.
+void StagewiseQp::assign_u0(int k, Vec4& gu, U0Chain& chain, double& scale) noexcept {
+  const size_t b = static_cast<size_t>(k) * kC;
+  const double* w = w_.data() + b;
+  const bool fixed = fixed_[static_cast<size_t>(k) * kNu] != 0;
+  const bool box_lo = fixed || w[0] > 0.0, box_hi = fixed || w[kNu] > 0.0;
+  const bool rate_lo = rows_ && w[kRateLo] > 0.0, rate_hi = rows_ && w[kRateHi] > 0.0;
+  const bool box = box_lo || box_hi, rate = rate_lo || rate_hi;
+  double v = gu(0);  // u_k[0]'s gradient with rate row k+1's v; its t coefficient is chain.c
+  double vb = 0.0, cb = 0.0, vr = 0.0, cr = 0.0;  // box: vb + cb t, rate row: vr + cr t
+  if (!box && !rate) {
+    if (chain.start >= 0) {
+      resolve_u0(chain, -v / chain.c, k + 1, scale);
+      gu(0) = 0.0;  // what t was chosen for
+    }
+  } else if (!rate) {
+    vb = v;
+    cb = chain.c;
+  } else if (!box) {
+    vr = v;
+    cr = chain.c;
+  } else {
+    if (chain.start >= 0) {
+      const double t = chain.pick();
+      resolve_u0(chain, t, k + 1, scale);
+      v += chain.c * t;
+    }
+    chain = U0Chain{};
+    chain.start = k;
+    vb = v;
+    cb = -1.0;
+    cr = 1.0;
+  }
+  chain.bound(vb, cb, box_lo, box_hi);
+  chain.bound(vr, cr, rate_lo, rate_hi);
+  ds_aff_[b] = vb;
+  dlam_aff_[b] = cb;
+  ds_aff_[b + kRateLo] = vr;
+  dlam_aff_[b + kRateLo] = cr;
+  lam_[b] = std::max(vb, 0.0);
+  lam_[b + kNu] = std::max(-vb, 0.0);
+  lam_[b + kRateLo] = std::max(vr, 0.0);
+  lam_[b + kRateHi] = std::max(-vr, 0.0);
+  chain.c = cr;
+  if (chain.start >= 0 && !rate) resolve_u0(chain, chain.pick(), k, scale);  // the box took t over
+}
+
+// t is fixed: the multipliers of u[0] at stages from..chain.start; the chain ends.
+void StagewiseQp::resolve_u0(U0Chain& chain, double t, int from, double& scale) noexcept {
+  for (int k = from; k <= chain.start; ++k) {
+    const size_t b = static_cast<size_t>(k) * kC;
+    const double yb = ds_aff_[b] + dlam_aff_[b] * t, yr = ds_aff_[b + kRateLo] + dlam_aff_[b + kRateLo] * t;
+    lam_[b] = std::max(yb, 0.0);
+    lam_[b + kNu] = std::max(-yb, 0.0);
+    lam_[b + kRateLo] = std::max(yr, 0.0);
+    lam_[b + kRateHi] = std::max(-yr, 0.0);
+    scale = std::max({scale, std::fabs(yb), std::fabs(yr)});
+  }
+  chain = U0Chain{};
 }
 
 // The starting point: u inside its box where it can be, x simulated, slacks at least a fraction
@@ -422,7 +496,6 @@ double StagewiseQp::stationarity(const StagewiseQpData& d, double& gscale) noexc
 // bscale (the largest |bound|).
 void StagewiseQp::initial_point(const StagewiseQpData& d, bool scaled, int& m, double& bscale) noexcept {
   const int N = N_;
-  constexpr double kInf = std::numeric_limits<double>::infinity();
   x_[0] = d.x0;
   for (int k = 0; k < N; ++k) {
     Vec4 u = Vec4::Zero();
@@ -483,6 +556,111 @@ void StagewiseQp::initial_point(const StagewiseQpData& d, bool scaled, int& m, d
     if (on_[i]) lam_[i] = mu0 / s_[i];
 }
 
+// The KKT residuals of the iterate and the merit that decides convergence: every product
+// s_i lam_i small, not only their mean (a constraint that is clearly inactive then carries no
+// multiplier, and the point is the solution, not near it); merit <= tol is convergence, each
+// residual scaled to its own tolerance. assign: stationarity() assigns the polish's multipliers.
+StagewiseQp::Kkt StagewiseQp::kkt(const StagewiseQpData& d, int m, double bscale, bool assign) noexcept {
+  Kkt r;
+  r.st = stationarity(d, r.gscale, assign);  // first: assign writes lam_
+  const size_t nc = static_cast<size_t>(N_) * kC;
+  for (size_t i = 0; i < nc; ++i) {
+    if (!on_[i]) {
+      // A multiplier on a constraint that does not exist (an infinite bound; the polish's
+      // assignment can put one there): dual infeasible. A fixed component's are its own.
+      const size_t j = i % kC;
+      if (lam_[i] > 0.0 && !(j < 2 * kNu && fixed_[i / kC * kNu + j % kNu])) r.merit = kInf;
+      continue;
+    }
+    r.mu += s_[i] * lam_[i];
+    r.comp = std::max(r.comp, s_[i] * lam_[i]);
+    r.rp = std::max(r.rp, std::fabs(g_[i] - s_[i]));
+  }
+  r.mu = m > 0 ? r.mu / m : 0.0;
+  const double tol = settings_.tol;
+  r.merit = std::max({r.merit, r.st, r.rp / (1.0 + bscale), r.comp / (1.0 + r.gscale) * (tol / settings_.tol_comp)});
+  return r;
+}
+
+// The active-set polish: take the constraints marked active (w_ > 0) as equalities, drop the
+// others, and solve that equality-constrained QP with one factorisation, each active constraint
+// as a penalty of weight w_ (at least 1e12 times the gradient scale: its residual is its
+// multiplier over that weight, far below the tolerance); the multipliers come from stationarity.
+// A guess is corrected as an active-set method would, up to settings_.polish_rounds
+// factorisations in all: a violated constraint joins, an active one whose multiplier came out
+// on the other side of its component leaves. The result is accepted only if it meets the
+// convergence merit, so the polished point is then a KKT point of the QP, its unique solution,
+// whatever the guess was; otherwise the caller restores its iterate. Each factorisation counts
+// as an iteration. Why (bench/README.md, "Long horizons"): near the solution the interior point
+// reduces mu only about 7-fold an iteration (weakly active bounds, s and lam both going to 0,
+// where an MPC plan rests on a bound), and the tolerance of 1e-14 on every product then costs
+// 8-10 iterations after the active set is known; and the plan's own active set is most often
+// the solution's, which no interior point can start from.
+bool StagewiseQp::polish(const StagewiseQpData& d, int m, double bscale, double weight) noexcept {
+  const size_t nc = static_cast<size_t>(N_) * kC;
+  for (size_t i = 0; i < nc; ++i) inv_s_[i] = 0.0;
+  for (int round = 1;; ++round) {
+    ++iter_;
+    for (size_t i = 0; i < nc; ++i) rp_[i] = w_[i] > 0.0 ? g_[i] : 0.0;  // the step to g_i + a_i'dz = 0
+    if (!factor(d)) return false;
+    solve_direction(d, 0.0, false);
+    for (int k = 0; k < N_; ++k) {
+      u_[k] += du_[k];
+      x_[k + 1] += dx_[k + 1];
+    }
+    constraint_values(d);
+    for (size_t i = 0; i < nc; ++i) {
+      if (!on_[i]) continue;
+      s_[i] = std::max(g_[i], 0.0);  // a violation stays in the primal residual
+      lam_[i] = 0.0;
+    }
+    const Kkt r = kkt(d, m, bscale, true);
+    if (r.merit <= settings_.tol) return true;
+    if (round >= settings_.polish_rounds || iter_ >= settings_.max_iter) return false;
+    bool changed = false;
+    for (size_t i = 0; i < nc; ++i) {
+      if (on_[i] && w_[i] == 0.0 && g_[i] < -settings_.tol * (1.0 + bscale)) {
+        w_[i] = weight;
+        changed = true;
+      }
+    }
+    for (size_t i = 0; i < nc; ++i) {
+      if (w_[i] > 0.0 || lam_[i] <= 0.0 || (i % kC < 2 * kNu && fixed_[i / kC * kNu + i % kC % kNu])) continue;
+      const size_t j = i % kC;  // the other side of the same component or rate row
+      const size_t other = j < kNu ? i + kNu : j < 2 * kNu ? i - kNu : j == kRateLo ? i + 1 : i - 1;
+      if (w_[other] > 0.0) {
+        w_[other] = 0.0;
+        changed = true;
+      }
+    }
+    if (!changed) return false;
+  }
+}
+
+// The warm start (d.warm): the polish from the zero step, with the constraints that the plan
+// itself meets with equality as the guess (the previous solution's active set, shifted with the
+// plan). False: the iterate is back at initial_point's.
+bool StagewiseQp::warm_polish(const StagewiseQpData& d, int& m, double& bscale) noexcept {
+  for (int k = 0; k < N_; ++k) {
+    Vec4 u = Vec4::Zero();
+    for (int j = 0; j < kNu; ++j)
+      if (fixed_[static_cast<size_t>(k) * kNu + j]) u(j) = u_[k](j);  // initial_point's value
+    u_[k] = u;
+    x_[k + 1].noalias() = d.A[k] * x_[k];
+    x_[k + 1].noalias() += d.B[k] * u;
+    if (d.c) x_[k + 1] += d.c[k];
+  }
+  constraint_values(d);
+  double gscale = 0.0;
+  stationarity(d, gscale);  // the objective's gradient pieces at the zero step
+  const double weight = kPolishWeight * (1.0 + gscale);
+  const size_t nc = static_cast<size_t>(N_) * kC;
+  for (size_t i = 0; i < nc; ++i) w_[i] = on_[i] && g_[i] <= 1e-9 * (1.0 + bscale) ? weight : 0.0;
+  if (polish(d, m, bscale, weight)) return true;
+  initial_point(d, false, m, bscale);
+  return false;
+}
+
 QpStatus StagewiseQp::solve(const StagewiseQpData& d) noexcept {
   iter_ = 0;
   const int N = d.N;
@@ -501,6 +679,7 @@ QpStatus StagewiseQp::solve(const StagewiseQpData& d) noexcept {
   int m = 0;
   double bscale = 0.0;
   initial_point(d, false, m, bscale);
+  if (d.warm && settings_.polish_rounds > 0 && warm_polish(d, m, bscale)) return QpStatus::kOptimal;
   bool restarted = false;
   const double tol = settings_.tol;
   // Iterations without a better merit, once the best is near the solution, before it is returned.
@@ -509,23 +688,12 @@ QpStatus StagewiseQp::solve(const StagewiseQpData& d) noexcept {
   int since_best = 0;
   bool best_ok = false;
   bool safe = false;  // no second-order corrector, centring at least 0.1
+  double polish_next = std::numeric_limits<double>::infinity();  // mu below which to polish again
   for (;;) {
-    double mu = 0.0, rp = 0.0, comp = 0.0;
-    const size_t nc = static_cast<size_t>(N) * kC;
-    for (size_t i = 0; i < nc; ++i) {
-      if (!on_[i]) continue;
-      mu += s_[i] * lam_[i];
-      comp = std::max(comp, s_[i] * lam_[i]);
-      rp = std::max(rp, std::fabs(g_[i] - s_[i]));
-    }
-    mu = m > 0 ? mu / m : 0.0;
-    double gscale = 0.0;
-    const double st = stationarity(d, gscale);
+    const Kkt r = kkt(d, m, bscale, false);
+    const double mu = r.mu, st = r.st, rp = r.rp, comp = r.comp, gscale = r.gscale, merit = r.merit;
     if (!std::isfinite(st) || !std::isfinite(mu)) return QpStatus::kNumericalFailure;
-    // Every product s_i lam_i small, not only their mean: a constraint that is clearly
-    // inactive then carries no multiplier, and the point is the solution, not near it.
-    // merit <= tol is convergence (each residual scaled to its own tolerance).
-    const double merit = std::max({st, rp / (1.0 + bscale), comp / (1.0 + gscale) * (tol / settings_.tol_comp)});
+    const size_t nc = static_cast<size_t>(N) * kC;
     if (merit <= tol) return QpStatus::kOptimal;
     if (merit < best) {
       best = merit;
@@ -556,6 +724,18 @@ QpStatus StagewiseQp::solve(const StagewiseQpData& d) noexcept {
       keep_best(false);
       constraint_values(d);
       return best_ok ? QpStatus::kOptimal : QpStatus::kIterationLimit;
+    }
+    // The polish once mu is small (the active set is then mostly settled), at the best iterate
+    // (just saved: a failed polish restores it exactly), and again only after mu fell 100-fold.
+    if (settings_.polish_rounds > 0 && since_best == 0 && mu <= settings_.polish_mu * (1.0 + gscale) &&
+        mu <= polish_next && iter_ < settings_.max_iter) {
+      polish_next = 1e-2 * mu;
+      const double weight = kPolishWeight * (1.0 + gscale);
+      for (size_t i = 0; i < nc; ++i) w_[i] = on_[i] && s_[i] < lam_[i] ? weight : 0.0;
+      if (polish(d, m, bscale, weight)) return QpStatus::kOptimal;
+      keep_best(false);
+      constraint_values(d);
+      kkt(d, m, bscale, false);  // the gradient pieces of the restored iterate
     }
     if (iter_ >= settings_.max_iter) {
       keep_best(false);

@@ -20,6 +20,16 @@
 // median 49, max 272, changes at N = 50). Partial condensing gains nothing here: the stage has
 // 10 states and 4 controls, so blocks of b stages cost (10 + 4b)^3 against b * 14^3.
 //
+// Two active-set steps around the interior point (polish(), measured in bench/README.md "Long
+// horizons"): a warm start (StagewiseQpData::warm) first tries the constraints that the zero
+// step, i.e. the controller's shifted plan, meets with equality, and the interior point, once
+// mu is small, tries the constraints its iterate has settled on. Either guess is solved as an
+// equality-constrained QP by the same Riccati factorisation, corrected a few times as an active
+// set method would, and kept only if it meets the convergence test: then it is the solution, to
+// rounding. On the controller's QPs the warm start alone solves the median step in one
+// factorisation; the polish cuts the interior point's tail of linear convergence (weakly active
+// bounds), about 19 -> 11 iterations at N = 50.
+//
 // A component whose box has no width (lb = ub, e.g. thrust bounds 0 for tether-only control)
 // is fixed there and eliminated from its stage's Newton system: an interior point has no
 // interior to approach it from, and needed tens of extra iterations for it.
@@ -31,7 +41,10 @@
 // solve() never allocates and never throws.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <cstddef>
+#include <limits>
 
 #include "tsr_rt/arena.hpp"
 #include "tsr_rt/heap_block.hpp"
@@ -61,6 +74,9 @@ struct StagewiseQpData {
   const double* hi = nullptr;
   Vec6 x0 = Vec6::Zero();
   Vec4 p0 = Vec4::Zero();
+  // Warm start: first try the active set that the zero step (u = 0, the plan itself) meets with
+  // equality, then the interior point if that guess does not polish to the solution.
+  bool warm = false;
 };
 
 struct StagewiseQpSettings {
@@ -73,6 +89,10 @@ struct StagewiseQpSettings {
                              // scaled KKT merit), the best iterate counts as optimal if its
                              // stationarity and primal residual are below this and every
                              // s_i lam_i below 1e-2 times it; otherwise kIterationLimit
+  double polish_mu = 1e-7;  // the active-set polish is tried once the mean s_i lam_i is below
+                            // this (times 1 + the gradient scale), again after each 100-fold fall
+  int polish_rounds = 4;    // factorisations per polish (the guess and its corrections); 0: no
+                            // polish, and no warm start (StagewiseQpData::warm)
 };
 
 class StagewiseQp {
@@ -90,7 +110,8 @@ class StagewiseQp {
   int N_max() const noexcept { return N_max_; }
   StagewiseQpSettings& settings() noexcept { return settings_; }
 
-  // Solve d. Returns kOptimal, kIterationLimit (u, x: the best iterate), kInfeasible (proved
+  // Solve d. iterations() counts every factorisation (interior-point steps and polish rounds).
+  // Returns kOptimal, kIterationLimit (u, x: the best iterate), kInfeasible (proved
   // before any iteration; u, x untouched), kNumericalFailure (a non-positive-definite Riccati
   // block or a non-finite iterate) or kInvalidInput (N out of capacity, missing A/B, non-finite
   // data, NaN bounds).
@@ -117,7 +138,33 @@ class StagewiseQp {
   bool factor(const StagewiseQpData& d) noexcept;              // backward Riccati with weights w_
   void solve_direction(const StagewiseQpData& d, double sigma_mu, bool corrector) noexcept;
   double max_step() const noexcept;
-  double stationarity(const StagewiseQpData& d, double& gscale) noexcept;  // also writes gx_, hu_, gp_
+  // assign: the polish's multipliers, those of the constraints with w_ > 0, from the gradient
+  double stationarity(const StagewiseQpData& d, double& gscale, bool assign = false) noexcept;  // also writes gx_, hu_, gp_
+  struct Kkt {
+    double mu = 0.0, st = 0.0, rp = 0.0, comp = 0.0, gscale = 0.0, merit = 0.0;
+  };
+  Kkt kkt(const StagewiseQpData& d, int m, double bscale, bool assign) noexcept;
+  bool polish(const StagewiseQpData& d, int m, double bscale, double weight) noexcept;
+  // The polish's u[0] multipliers, y = v + c t in one parameter t (stationarity(), assign).
+  struct U0Chain {
+    int start = -1;  // the stage that introduced t; -1: no t
+    double c = 0.0;  // t's coefficient in the rate row k+1's multiplier
+    double lo = -std::numeric_limits<double>::infinity(), hi = std::numeric_limits<double>::infinity();
+    // y = v + c t must be >= 0 (a lower side only active) or <= 0 (an upper side only).
+    void bound(double v, double coef, bool lower, bool upper) noexcept {
+      if (start < 0 || coef == 0.0 || lower == upper) return;
+      const double t0 = -v / coef;
+      if (lower == (coef > 0.0)) lo = std::max(lo, t0);
+      else hi = std::min(hi, t0);
+    }
+    double pick() const noexcept {  // a value the signs admit (the middle, or the one finite end)
+      if (std::isfinite(lo) && std::isfinite(hi)) return 0.5 * (lo + hi);
+      return std::isfinite(lo) ? lo : std::isfinite(hi) ? hi : 0.0;
+    }
+  };
+  void assign_u0(int k, Vec4& gu, U0Chain& chain, double& scale) noexcept;
+  void resolve_u0(U0Chain& chain, double t, int from, double& scale) noexcept;
+  bool warm_polish(const StagewiseQpData& d, int& m, double& bscale) noexcept;
 
   int N_max_ = 0;
   HeapBlock owned_;

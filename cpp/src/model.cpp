@@ -68,12 +68,20 @@ void Model::ode_jac(const Vec6& x, const Vec4& u, Vec6& xdot, Mat66& fx, Mat64& 
   tsr_ode_jac(arg, res, iw_.data(), w_.data(), 0);
 }
 
+namespace {
+// |sigma|^2 = 3 (a turn of 240 deg): the kinematics' gain (1 + |sigma|^2) / 4 is twice its
+// value at |sigma| = 1 there, still far from the singularity, and the attitudes the controller
+// predicts over one ordinary sample never get there (so those samples keep their bits).
+bool past_shadow_switch(const Vec6& y) noexcept { return y.head<3>().squaredNorm() > kSubstepShadowSwitch; }
+}  // namespace
+
 void Model::step(const Vec6& x, const Vec4& u, Vec6& xn) noexcept {
   Vec6 cur = x;
   const double* arg[TSR_SZ_ARG] = {cur.data(), u.data(), q_.data()};
   double* res[TSR_SZ_RES] = {xn.data()};
   for (int k = 0; k < m_; ++k) {
     tsr_substep(arg, res, iw_.data(), w_.data(), 0);
+    if (past_shadow_switch(xn)) xn.head<3>() = (-xn.head<3>() / xn.head<3>().squaredNorm()).eval();
     cur = xn;
   }
 }
@@ -156,6 +164,13 @@ void Model::step_jac(const Vec6& x, const Vec4& u, Vec6& xn, Mat66& A, Mat64& B)
       S.col(c) += h6 * acc.col(c);
     }
     y += h6 * ksum;
+    if (past_shadow_switch(y)) {  // as step(), with the map's Jacobian composed into S
+      const Vec3 sg = y.head<3>();
+      const double s2 = sg.squaredNorm();
+      const Mat3 D = (2.0 * sg * sg.transpose() - s2 * Mat3::Identity()) / (s2 * s2);
+      S.topRows<3>() = (D * S.topRows<3>()).eval();
+      y.head<3>() = -sg / s2;
+    }
   }
   xn = y;
   A = S.leftCols<kNx>();

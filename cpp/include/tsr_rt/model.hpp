@@ -34,6 +34,13 @@ ParamVec pack_params(const ModelParams& mp) noexcept;
 Vec3 tm_axis(double alpha, double beta) noexcept;
 
 // Discrete model x+ = F(x, u) over one sample (m RK4 substeps), and its Jacobians.
+// A substep that ends with |sigma_e|^2 > kSubstepShadowSwitch continues from the shadow set
+// (the same attitude, |sigma_e| < 1): a sample may turn the debris by more than a full turn
+// (a long dT at a valid rate), and without the switch its substeps run into the MRP
+// singularity at 360 deg, where the prediction overflows. Below the threshold the sample is
+// Eqs. 7-8 as written, the same bits as before and as the references (reference.rk4_step and
+// the CasADi model).
+inline constexpr double kSubstepShadowSwitch = 3.0;
 // The work arrays of the generated code live in the object: no allocation, not re-entrant
 // across threads for one instance.
 class Model {

@@ -115,13 +115,19 @@ class Run:
         self.lo = np.concatenate([[0.0], np.asarray(p.tau_min)])
         self.hi = np.concatenate([[p.dl_max], np.asarray(p.tau_max)])
 
-    def perturbation(self) -> float:
-        """The attitude perturbation [MRP]: 0.03, or less when the swing it starts would exceed
-        the valid measured rate (a fast swing: rate ~ amplitude x frequency)."""
+    def perturbation(self, direction: np.ndarray) -> np.ndarray:
+        """The initial attitude error [MRP]: 0.03 direction (a normal draw), shorter when the
+        free swing it starts would come near the valid measured rate. That swing's rate
+        amplitude is its angle, 4 |sigma| for an MRP, times the fastest mode's frequency: it is
+        kept to 0.1 max_measured_rate. (Set #5320 of seed 10016 was started at 0.0073 direction
+        with |direction| = 2.5 and a 137-rad/s mode: its free swing alone reached 10.4 rad/s, past
+        the 10 the controller accepts, and the set was counted as a failing controller.)"""
         _, A, _ = _core.step_jac(np.zeros(6), np.zeros(4), self.pvec)
         mu = np.linalg.eigvals(np.asarray(A))
         fastest = float(np.max(np.abs(np.log(mu.astype(complex))))) / self.p.dT
-        return min(0.03, 0.1 * self.p.max_measured_rate / max(fastest, 1e-300))
+        length = float(np.linalg.norm(direction))
+        cap = 0.1 * self.p.max_measured_rate / max(4.0 * fastest, 1e-300)
+        return direction * (min(0.03 * length, cap) / max(length, 1e-300))
 
     def loop(self, steps: int, sigma_e0: np.ndarray) -> tuple[list[int], list[bool]]:
         """Statuses of a closed loop, and whether each step's measurement was valid."""
@@ -193,7 +199,7 @@ def campaign(n_sets: int, seed: int) -> dict:
             out["kinds"][_kind("(build)", str(e).removeprefix("tsr_rt::Controller: "))] += 1
             continue
         out["accepted"] += 1
-        st, valid = run.loop(STEPS, rng.normal(size=3) * run.perturbation())
+        st, valid = run.loop(STEPS, run.perturbation(rng.normal(size=3)))
         st, valid = np.array(st), np.array(valid)
         if not valid.all():
             out["diverged"] += 1
@@ -343,5 +349,101 @@ def test_a_set_with_weights_over_sixteen_decades_works_on_both_paths(qp_path) ->
     p.sigma_eq = np.array(_core.equilibrium(arm, np.asarray(p.T), np.zeros(3), 0.0))
     assert _core.validate(p) == (_core.Refusal.NONE, "")
     run = Run(p, np.random.default_rng(0))
-    st, valid = run.loop(STEPS, np.random.default_rng(1).normal(size=3) * run.perturbation())
+    st, valid = run.loop(STEPS, run.perturbation(np.random.default_rng(1).normal(size=3)))
     assert all(valid) and collections.Counter(st) == {0: STEPS}
+
+
+# --- issue 16's accepted-but-failing sets of the 1e4 run (seed 10016) ----------------------------
+
+def _with_equilibrium(fields: dict) -> "_core.Params":
+    p = _params(fields)
+    arm = np.asarray(p.C) + p.l0 * np.array([np.cos(p.beta) * np.sin(p.alpha),
+                                             np.cos(p.beta) * np.cos(p.alpha), np.sin(p.beta)])
+    p.sigma_eq = np.array(_core.equilibrium(arm, np.asarray(p.T), np.zeros(3), 0.0))
+    return p
+
+
+# Set #5558: dT = 14.6 s, J ~ 1e5 kg m^2, thrust below 1 N m. The loop swings up to
+# |omega| ~ 0.4 rad/s (a valid rate), a turn of 5.5 rad a sample: the prediction's substeps ran
+# into the MRP singularity at 360 deg and overflowed, and 8 steps returned status 3 on finite,
+# valid measurements before the (model) plant itself gave NaN. The model now continues each
+# substep from the shadow set past |sigma|^2 = 3 (model.hpp).
+_SET_5558 = {
+    "J": [178911.59831585755, 16164.595633504772, -17579.58525958637, 16164.595633504772, 67392.78992338391,
+          -3691.840390641895, -17579.58525958637, -3691.840390641895, 51190.41592135771],
+    "dT": 14.562994482636658, "m": 21, "N": 17,
+    "Q": np.diag([35675.86827982031, 911457.0885403479, 6.429091955230952e-07, 316.35154111430364,
+                  935.8908988396117, 1.9466349482373313e-06]).ravel().tolist(),
+    "R_l": 6.921215990582005e-07,
+    "R_tau": np.diag([6.044608954192911e-08, 66132.21483654053, 61738.16851118327]).ravel().tolist(),
+    "dl_max": 21.13099241306453,
+    "tau_max": [0.006685482370615061, 0.525274049907355, 0.12975365524771013],
+    "tau_min": [-0.0060163326524854625, -0.7323748795659905, -0.19235468519811988],
+}
+
+
+def test_a_set_that_turns_more_than_a_full_turn_a_sample_runs_without_numerical_failure() -> None:
+    p = _with_equilibrium(_SET_5558)
+    assert _core.validate(p) == (_core.Refusal.NONE, "")
+    run = Run(p, np.random.default_rng(0))
+    st, valid = run.loop(STEPS, run.perturbation(np.array([-1.292846214808013, -1.438681963016062,
+                                                           -1.056609319073146])))
+    print(collections.Counter(st))
+    assert all(valid) and 3 not in st and np.mean(np.array(st) == 0) >= MIN_OK
+
+
+def test_a_sample_of_more_than_a_full_turn_matches_the_plant() -> None:
+    """The model's step across the MRP singularity against the simulator's plant (its own RK4,
+    written apart, shadow set at |sigma| > 1): the paper's debris spun at 70 rad/s turns 7 rad
+    in a sample of 0.1 s. Compared as attitudes (the two may end in either MRP set). The
+    Jacobians of the step, with the shadow map composed in, against central differences."""
+    from tsr_rt import Scenario
+    from rotations import mrp_dcm
+
+    s = Scenario.paper()
+    p = _with_equilibrium({"m": 400})
+    pvec = np.array(_core.pack_params(p))
+    seq = np.asarray(p.sigma_eq)
+    sigma_e, omega = np.array([0.01, 0.0, 0.05]), np.array([0.0, 1.0, 70.0])  # about the major axis
+    x = np.array(_core.step(np.concatenate([sigma_e, omega]), np.zeros(4), pvec))
+    assert np.all(np.isfinite(x))
+    plant = _core.Plant(np.asarray(s.J, dtype=float), np.asarray(s.C, dtype=float), float(s.alpha), float(s.beta),
+                        float(s.l0), np.asarray(s.T, dtype=float), float(s.dT), 400)
+    body = rotations.compose(sigma_e, seq)  # LVLH -> body
+    s1, w1 = plant.advance(body, omega, np.zeros(4))
+    np.testing.assert_allclose(mrp_dcm(rotations.compose(x[:3], seq)), mrp_dcm(np.asarray(s1)), atol=1e-8)
+    np.testing.assert_allclose(x[3:], np.asarray(w1), rtol=1e-8)
+    x0, u0 = np.concatenate([sigma_e, omega]), np.zeros(4)
+    _, A, B = _core.step_jac(x0, u0, pvec)
+    z0, eps = np.concatenate([x0, u0]), 1e-6
+    fd = np.column_stack([(np.array(_core.step((z0 + d)[:6], (z0 + d)[6:], pvec)) -
+                           np.array(_core.step((z0 - d)[:6], (z0 - d)[6:], pvec))) / (2 * eps)
+                          for d in np.eye(10) * eps])
+    np.testing.assert_allclose(np.hstack([A, B]), fd, atol=1e-5 * np.abs(fd).max())
+
+
+# Set #5320: J ~ 0.4 kg m^2 on a 150-m lever arm, a 137-rad/s swing. The campaign started it at
+# 0.0073 times a normal draw of length 2.5: its free swing alone reached 10.4 rad/s, past the
+# valid 10, and the set was counted as a failing controller. The perturbation now keeps the free
+# swing's rate to 0.1 max_measured_rate (Run.perturbation), and the closed loop works.
+_SET_5320 = {
+    "J": [0.42414549436923155, 0.16262870332992388, 0.08404122675948948, 0.16262870332992388, 3.4007855793867816,
+          0.5761007547096606, 0.08404122675948948, 0.5761007547096606, 3.0331595451451405],
+    "C": [-89.24479173878616, 2.9664103839051412, -118.07565429214714], "l0": 1.282944122543366,
+    "alpha": -2.8725739581903063, "beta": 0.8289476810173944, "dT": 0.0018462890001068894, "m": 33, "N": 10,
+}
+
+
+def test_the_perturbation_starts_a_free_swing_well_below_the_valid_rate() -> None:
+    p = _with_equilibrium(_SET_5320)
+    run = Run(p, np.random.default_rng(0))
+    sigma_e0 = run.perturbation(np.array([-2.294429328408877, 0.6636175250387829, 0.6235537062687729]))
+    x, peak = np.concatenate([sigma_e0, np.zeros(3)]), 0.0
+    for _ in range(STEPS):  # the swing, uncontrolled
+        x = np.array(_core.step(x, np.zeros(4), run.pvec))
+        x[:3] = rotations.shortest(x[:3])
+        peak = max(peak, float(np.linalg.norm(x[3:])))
+    print(f"free swing peak {peak:.3g} rad/s")
+    assert peak <= 0.2 * p.max_measured_rate
+    st, valid = run.loop(STEPS, sigma_e0)
+    assert all(valid) and np.mean(np.array(st) == 0) >= MIN_OK

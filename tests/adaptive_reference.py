@@ -5,7 +5,8 @@ first recorded at 2136e2f, re-recorded after the stagewise QP's restart moved it
 2e-9, inside its tolerance; re-recorded again on 6187738 with only the stagewise QP's active-set
 polish and warm start applied to it, cpp/src/stagewise_qp.cpp and its header copied and the
 controller's one line `sd_.warm = have_last_ && warm;`, which moved the stagewise loop by
-1.7e-9):
+1.7e-9, and with STAGEWISE_FROM_N = 3 (codegen rerun), which moved the recommended N = 10 loop
+onto the stagewise path):
 
     python tests/adaptive_reference.py --record     # on that commit's build only
 

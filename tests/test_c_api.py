@@ -117,24 +117,26 @@ def test_memsize_is_zero_for_invalid_params_and_grows_with_N() -> None:
     for bad in ({"N": 0}, {"N": 101}, {"l0": -1.0}, {"dT": 0.0}, {"m": 0}, {"tau_min": [20.0, -15.0, -15.0]},
                 {"J": [1.0, 0, 0, 0, -1.0, 0, 0, 0, 1.0]}, {"T": [0.0, 0.0, 0.0]}):
         assert _core.capi_memsize(bad) == 0, bad
-    # It grows with N on each QP path (the auto path turns stagewise at STAGEWISE_FROM_N,
-    # whose memory is linear in N: it drops there).
+    # It grows with N on each QP path; the auto path lays out the dense one below
+    # STAGEWISE_FROM_N and the stagewise one from it, whose memory is linear in N.
     switch = schema.STAGEWISE_FROM_N
-    for lo, hi in ((1, switch), (switch, schema.MAX_HORIZON + 1)):
-        sizes = [_core.capi_memsize({"N": N}) for N in range(lo, hi)]
-        assert all(b > a for a, b in zip(sizes, sizes[1:]))
+    for path in (1, 2):
+        sizes = [_core.capi_memsize({"N": N, "qp_path": path}) for N in range(1, schema.MAX_HORIZON + 1)]
+        assert all(b > a for a, b in zip(sizes, sizes[1:])), path
         assert all(n % 8 == 0 for n in sizes)
-    assert _core.capi_memsize({"N": switch}) < _core.capi_memsize({"N": switch - 1})
+    for N in range(1, schema.MAX_HORIZON + 1):
+        assert _core.capi_memsize({"N": N}) == _core.capi_memsize({"N": N, "qp_path": 1 if N < switch else 2}), N
     stage = [_core.capi_memsize({"N": N}) for N in (50, 100)]
     assert stage[1] < 2.1 * stage[0]  # linear, not quadratic
+    assert _core.capi_memsize({"N": 50, "qp_path": 1}) > 5 * stage[0]  # the dense one is not
     # The speed-limit rows add, on the dense path, a (N x 4N) matrix and two N vectors of
     # doubles; on the stagewise path the two vectors only.
-    for N in (1, 7, switch - 1):
-        plain = _core.capi_memsize({"N": N, "dl_rate_max": float("inf")})
-        assert _core.capi_memsize({"N": N, "dl_rate_max": 0.1}) - plain == 8 * (4 * N * N + 2 * N)
-    for N in (switch, 50, schema.MAX_HORIZON):
-        plain = _core.capi_memsize({"N": N, "dl_rate_max": float("inf")})
-        assert _core.capi_memsize({"N": N, "dl_rate_max": 0.1}) - plain == 8 * 2 * N
+    for N in (1, 7, 30):
+        plain = _core.capi_memsize({"N": N, "qp_path": 1, "dl_rate_max": float("inf")})
+        assert _core.capi_memsize({"N": N, "qp_path": 1, "dl_rate_max": 0.1}) - plain == 8 * (4 * N * N + 2 * N)
+    for N in (1, switch, 50, schema.MAX_HORIZON):
+        plain = _core.capi_memsize({"N": N, "qp_path": 2, "dl_rate_max": float("inf")})
+        assert _core.capi_memsize({"N": N, "qp_path": 2, "dl_rate_max": 0.1}) - plain == 8 * 2 * N
 
 
 def test_memory_bytes_is_truthful() -> None:

@@ -315,7 +315,7 @@ def test_controller_paths_from_python():
     from tsr_rt.sim.plant import Plant
 
     s = dataclasses.replace(tsr_rt.Scenario.recommended(), N=12)
-    assert tsr_rt.Controller(s).qp_path == 1
+    assert tsr_rt.Controller(dataclasses.replace(s, N=schema.STAGEWISE_FROM_N - 1)).qp_path == 1
     assert tsr_rt.Controller(dataclasses.replace(s, N=schema.STAGEWISE_FROM_N)).qp_path == 2
     dense = tsr_rt.Controller(dataclasses.replace(s, qp_path=1))
     stage = tsr_rt.Controller(dataclasses.replace(s, qp_path=2))

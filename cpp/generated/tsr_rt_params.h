@@ -9,7 +9,7 @@
 #define TSR_RT_SYMMETRY_TOL 1e-12
 #define TSR_RT_RK4_STEP_LIMIT 2.0
 #define TSR_RT_SAMPLE_MODE_LIMIT 3.141592653589793
-#define TSR_RT_STAGEWISE_FROM_N 16
+#define TSR_RT_STAGEWISE_FROM_N 3
 #define TSR_RT_STAGEWISE_MAX_ITER 50
 /* Fingerprint of the field list below: tsr_rt_params_init writes it into `layout`, and
  * tsr_rt_create refuses parameters whose layout or struct_size differ from the library's. */

@@ -616,7 +616,7 @@ bool StagewiseQp::polish(const StagewiseQpData& d, int m, double bscale, double 
     }
     const Kkt r = kkt(d, m, bscale, true);
     if (r.merit <= settings_.tol) return true;
-    if (round >= settings_.polish_rounds || iter_ >= settings_.max_iter) return false;
+    if (round >= settings_.polish_rounds) return false;
     bool changed = false;
     for (size_t i = 0; i < nc; ++i) {
       if (on_[i] && w_[i] == 0.0 && g_[i] < -settings_.tol * (1.0 + bscale)) {
@@ -689,6 +689,9 @@ QpStatus StagewiseQp::solve(const StagewiseQpData& d) noexcept {
   bool best_ok = false;
   bool safe = false;  // no second-order corrector, centring at least 0.1
   double polish_next = std::numeric_limits<double>::infinity();  // mu below which to polish again
+  constexpr int kPolishTries = 2;
+  int polish_tries = 0;
+  int newton = 0;  // interior-point iterations (iter_ also counts the polish's factorisations)
   for (;;) {
     const Kkt r = kkt(d, m, bscale, false);
     const double mu = r.mu, st = r.st, rp = r.rp, comp = r.comp, gscale = r.gscale, merit = r.merit;
@@ -726,10 +729,13 @@ QpStatus StagewiseQp::solve(const StagewiseQpData& d) noexcept {
       return best_ok ? QpStatus::kOptimal : QpStatus::kIterationLimit;
     }
     // The polish once mu is small (the active set is then mostly settled), at the best iterate
-    // (just saved: a failed polish restores it exactly), and again only after mu fell 100-fold.
+    // (just saved: a failed polish restores it exactly), and once more after mu fell 100-fold.
+    // Its rounds do not count against max_iter (the interior point's own budget is unchanged):
+    // a solve makes at most max_iter + 3 polish_rounds factorisations.
     if (settings_.polish_rounds > 0 && since_best == 0 && mu <= settings_.polish_mu * (1.0 + gscale) &&
-        mu <= polish_next && iter_ < settings_.max_iter) {
+        mu <= polish_next && polish_tries < kPolishTries) {
       polish_next = 1e-2 * mu;
+      ++polish_tries;
       const double weight = kPolishWeight * (1.0 + gscale);
       for (size_t i = 0; i < nc; ++i) w_[i] = on_[i] && s_[i] < lam_[i] ? weight : 0.0;
       if (polish(d, m, bscale, weight)) return QpStatus::kOptimal;
@@ -737,12 +743,13 @@ QpStatus StagewiseQp::solve(const StagewiseQpData& d) noexcept {
       constraint_values(d);
       kkt(d, m, bscale, false);  // the gradient pieces of the restored iterate
     }
-    if (iter_ >= settings_.max_iter) {
+    if (newton >= settings_.max_iter) {
       keep_best(false);
       constraint_values(d);
       return QpStatus::kIterationLimit;
     }
     ++iter_;
+    ++newton;
     for (size_t i = 0; i < nc; ++i) {
       inv_s_[i] = on_[i] ? 1.0 / s_[i] : 0.0;
       w_[i] = lam_[i] * inv_s_[i];

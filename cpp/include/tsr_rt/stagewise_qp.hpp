@@ -80,7 +80,8 @@ struct StagewiseQpData {
 };
 
 struct StagewiseQpSettings {
-  int max_iter = 100;    // cap on interior-point (Newton) iterations per solve
+  int max_iter = 100;    // cap on interior-point (Newton) iterations per solve; the polish's
+                         // factorisations come on top (at most 3 polish_rounds)
   double tol = 1e-10;    // stop when the scaled stationarity and primal residual are below
                          // this, and
   double tol_comp = 1e-14;  // every complementarity product s_i lam_i below this (scaled): a
@@ -90,7 +91,7 @@ struct StagewiseQpSettings {
                              // stationarity and primal residual are below this and every
                              // s_i lam_i below 1e-2 times it; otherwise kIterationLimit
   double polish_mu = 1e-7;  // the active-set polish is tried once the mean s_i lam_i is below
-                            // this (times 1 + the gradient scale), again after each 100-fold fall
+                            // this (times 1 + the gradient scale), once more after a 100-fold fall
   int polish_rounds = 4;    // factorisations per polish (the guess and its corrections); 0: no
                             // polish, and no warm start (StagewiseQpData::warm)
 };

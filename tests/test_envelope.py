@@ -447,3 +447,51 @@ def test_the_perturbation_starts_a_free_swing_well_below_the_valid_rate() -> Non
     assert peak <= 0.2 * p.max_measured_rate
     st, valid = run.loop(STEPS, sigma_e0)
     assert all(valid) and np.mean(np.array(st) == 0) >= MIN_OK
+
+
+# Two sets of the 1e4 run (seed 10016) that the stagewise QP left at its cap once the auto path
+# took it from N = 3 (1cce407), each with weights over 13-16 decades:
+# - #2148 (N = 4, R_l 2.6e6 against Q down to 3e-7): a degenerate QP whose interior point
+#   converges linearly; each failed polish took 4 factorisations of its 50-iteration budget, and
+#   94 of 120 steps stopped at the cap. The polish now comes on top of the budget, twice at most.
+# - #2823 (N = 50, Q from 1.5e-8 to 2.9e7): from unit multipliers the merit sat at 1.000 for 29
+#   iterations (each a hair better, so no stall), and 72 steps stopped at the cap. A start whose
+#   merit does not halve in 10 iterations now restarts from the scaled point.
+_SET_2148 = {
+    "J": [8.678902294585301, -0.23521669676196677, -1.2378722968010973, -0.23521669676196677, 72.39972041631385,
+          8.689480592242777, -1.2378722968010973, 8.689480592242777, 49.19459748386046],
+    "C": [3.4385920080039782, 2.611300504612856, 2.9175304240170177], "l0": 0.003097258685221197,
+    "alpha": -0.9303062414631853, "beta": -0.4968798545584989,
+    "T": [0.013801387810440052, 0.024085689355374654, 0.03606531415547135], "N": 4,
+    "Q": np.diag([3.489483768060746e-07, 7.00356518010878e-07, 0.07365696859908365, 1.0079698781191423e-06,
+                  1.158266267063621, 2.851050097916305e-07]).ravel().tolist(),
+    "R_l": 2584267.9838213706,
+    "R_tau": np.diag([1.8975021292233165e-11, 9.01644215645493e-08, 8.555278278377627e-09]).ravel().tolist(),
+    "dl_max": 1.370098537330451, "tau_max": [18.190445350184596, 0.016533900849981253, 40.0471883947191],
+    "tau_min": [-26.7872332598409, -0.0002869951276807032, -14.274455431312157], "S_l": 7604.0355291852275,
+    "S_tau": (0.10674795362492154 * np.eye(3)).ravel().tolist(), "terminal_weight": 4.999544520308196,
+    "dl_rate_max": 0.34265839014685917,
+}
+_SET_2823 = {
+    "J": [36.25673890484468, 0.46615836810462996, 5.005843483895027, 0.46615836810462996, 74.0530269210522,
+          -6.0603692572863705, 5.005843483895027, -6.0603692572863705, 67.12572425061484],
+    "dT": 0.58774474068089, "m": 7, "N": 50,
+    "Q": np.diag([505.85060835292484, 0.0064096378631817155, 1.535760165685523e-08, 28826134.41247924,
+                  0.8800686857414765, 11.117950078071551]).ravel().tolist(),
+    "R_l": 0.031779361222310926,
+    "R_tau": np.diag([4.301512073349392e-09, 0.00036794084925057837, 6.840472819614768e-11]).ravel().tolist(),
+    "stage_from_one": 1,
+}
+
+
+@pytest.mark.parametrize("fields, direction", [
+    (_SET_2148, [-0.06254267188275943, -0.1601085877456819, 1.1510201983549186]),
+    (_SET_2823, [0.2841954041412018, -0.306944951255488, -0.13960846482999073]),
+], ids=["2148", "2823"])
+@pytest.mark.parametrize("warm", [True, False], ids=["warm", "cold"])
+def test_badly_scaled_sets_solve_on_the_stagewise_path(fields, direction, warm) -> None:
+    p = _with_equilibrium({**fields, "qp_path": 2, "qp_warm_start": warm})
+    assert _core.validate(p) == (_core.Refusal.NONE, "")
+    run = Run(p, np.random.default_rng(0))
+    st, valid = run.loop(STEPS, run.perturbation(np.array(direction)))
+    assert all(valid) and collections.Counter(st) == {0: STEPS}

@@ -57,3 +57,20 @@ def test_the_momentum_along_the_tension_line_is_conserved() -> None:
     assert abs(h[0]) > 10.0  # [N m s]: a real spin
     np.testing.assert_allclose(h, h[0], rtol=1e-9)
     assert np.linalg.norm(res.omega[-1]) > 0.99 * np.linalg.norm(omega0)
+
+
+def test_the_printed_swing_periods_are_those_of_the_reference_model() -> None:
+    """swing_periods (the C++ model's Jacobian) against the numpy reference model, linearised
+    by central differences at the equilibrium: the same two oscillatory pairs."""
+    from tsr_rt import reference
+    from tsr_rt.studies.tether_only import swing_periods
+
+    s = Scenario.tether_only()
+    seq = s.equilibrium_mrp()
+    h = 1e-6
+    A = np.column_stack([(reference.rk4_step(h * e, np.zeros(4), s, seq) - reference.rk4_step(-h * e, np.zeros(4), s, seq))
+                         / (2.0 * h) for e in np.eye(6)])
+    angles = np.angle(np.linalg.eigvals(A))
+    expected = sorted(2.0 * np.pi * s.dT / a for a in angles if a > 1e-6)  # differences split the 0 pair
+    assert len(expected) == 2
+    np.testing.assert_allclose(swing_periods(s), expected, rtol=1e-6)

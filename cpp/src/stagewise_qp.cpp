@@ -686,6 +686,9 @@ QpStatus StagewiseQp::solve(const StagewiseQpData& d) noexcept {
   constexpr int kStall = 3;
   double best = std::numeric_limits<double>::infinity();
   int since_best = 0;
+  constexpr int kCrawl = 10;
+  double progress = std::numeric_limits<double>::infinity();
+  int since_progress = 0;
   bool best_ok = false;
   bool safe = false;  // no second-order corrector, centring at least 0.1
   double polish_next = std::numeric_limits<double>::infinity();  // mu below which to polish again
@@ -698,6 +701,27 @@ QpStatus StagewiseQp::solve(const StagewiseQpData& d) noexcept {
     if (!std::isfinite(st) || !std::isfinite(mu)) return QpStatus::kNumericalFailure;
     const size_t nc = static_cast<size_t>(N) * kC;
     if (merit <= tol) return QpStatus::kOptimal;
+    // Progress of the unit-multiplier start: merit halved at least every kCrawl iterations. A
+    // start whose merit crawls (weights over many decades: 29 iterations at merit 1.000 on
+    // envelope set #2823 of seed 10016) is as stuck as one that stalls. kCrawl = 10 by the
+    // envelope campaign: 6 restarted set #6438's slow but working start (8 capped steps), 15
+    // left #2823 6 capped steps; tsr_rt_bench's iteration counts are the same with 6 and 10.
+    if (merit < 0.5 * progress) {
+      progress = merit;
+      since_progress = 0;
+    } else {
+      ++since_progress;
+    }
+    if (!restarted && since_progress >= kCrawl && best > 1e4 * settings_.tol_accept) {
+      restarted = true;
+      if (merit < best) {
+        best = merit;
+        keep_best(true);
+      }
+      initial_point(d, true, m, bscale);
+      since_best = 0;
+      continue;
+    }
     if (merit < best) {
       best = merit;
       // acceptable: stationarity and primal residual to tol_accept, complementarity to

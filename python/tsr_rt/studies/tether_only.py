@@ -8,7 +8,7 @@ the TM length dl alone. Three runs on the C++ plant, each ``--duration`` seconds
 * a spin of 1 deg/s about the tension line, from the equilibrium: the tension gives no torque
   about its own line, so the angular momentum along it is conserved and the spin stays.
 
-It prints the swing (metrics.swing_deg) over time, when it falls below 1 deg for good, the
+It prints the swing's periods at the equilibrium (swing_periods), the swing (metrics.swing_deg) over time, when it falls below 1 deg for good, the
 thrust used, and the momentum along the tension line (metrics.momentum_along_tension) at the
 start and the end; with ``--out`` it writes ``tether_only.png`` and ``tether_only.json``.
 """
@@ -24,7 +24,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .. import metrics, rotations
+from .. import _core, metrics, rotations
+from ..core_params import param_vector
 from ..geometry import lever_arm
 from ..scenario import Scenario
 from ..sim import simulate
@@ -56,6 +57,15 @@ def spin_start(s: Scenario, deg_s: float) -> tuple[Arr, Arr]:
     """(sigma0, omega0): at the equilibrium, spinning at ``deg_s`` [deg/s] about the tension line."""
     b = lever_arm(s.C, s.alpha, s.beta, s.l0)
     return np.asarray(s.equilibrium_mrp(), dtype=float), np.radians(deg_s) * b / np.linalg.norm(b)
+
+
+def swing_periods(s: Scenario) -> list[float]:
+    """The periods [s] of the oscillatory modes of the model linearised at the equilibrium
+    (x = 0, u = 0; one sample's Jacobian, its eigenvalues' angles over dT), one per pair: the
+    swing of the lever arm about the tension line, in two planes."""
+    _, A, _ = _core.step_jac(np.zeros(6), np.zeros(4), param_vector(s, sigma_eq=s.equilibrium_mrp()))
+    angles = np.angle(np.linalg.eigvals(np.asarray(A)))
+    return sorted(float(2.0 * np.pi * s.dT / a) for a in angles if a > 1e-9)  # 0: not a swing
 
 
 def summarise(s: Scenario, res: SimResult) -> dict[str, Any]:
@@ -118,6 +128,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not (np.isfinite(a.duration) and a.duration > 0):
         p.error(f"--duration must be > 0, got {a.duration}")
     table, results = run(a.duration)
+    periods = ", ".join(f"{T:.1f}" for T in swing_periods(Scenario.tether_only()))
+    print(f"swing periods at the equilibrium (linearised): {periods} s")
     for name, row in table.items():
         print(f"{name}:")
         for k, v in row.items():

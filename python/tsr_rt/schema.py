@@ -39,7 +39,8 @@ SAMPLE_MODE_LIMIT = 3.141592653589793
 # warm start, dense 4.13 vs 4.33 us at N = 2 and 7.8 vs 7.4 us at N = 3, paper preset).
 STAGEWISE_FROM_N = 3
 # The stagewise path's own cap on interior-point iterations (the count does not grow with N:
-# 9-16 on the controller's QPs from N = 2 to 100), whatever a larger qp_max_iter says.
+# 9-16 from scratch on the controller's QPs from N = 2 to 100), whatever a larger qp_max_iter
+# says; the active-set polish adds at most 3 x 4 factorisations (stagewise_qp.hpp).
 STAGEWISE_MAX_ITER = 50
 
 LIMITS: dict[str, float | int] = {

@@ -439,6 +439,7 @@ void Controller::build_qp() noexcept {
 QpStatus Controller::solve_qp(const Vec6& dx0, bool warm) noexcept {
   if (stagewise_) {
     sd_.x0 = dx0;
+    sd_.warm = warm && have_last_;  // a plan to take the active set from
     const QpStatus qs = sqp_.solve(sd_);
     if (qs == QpStatus::kOptimal || qs == QpStatus::kIterationLimit)
       for (int k = 0; k < p_.N; ++k) Eigen::Map<Vec4>(dz_.data() + kNu * k) = sqp_.u(k);
@@ -540,7 +541,6 @@ Status Controller::feedback(const Vec3& sigma, const Vec3& omega, Vec4& u, StepI
   const bool warm = p_.qp_warm_start;
   // (The stagewise path finds it in the shifted plan itself: the bounds the zero step meets.)
   if (have_last_ && warm && !stagewise_) qp_.shift_warm_start(kNu, rows_ > 0 ? 1 : 0);
-  sd_.warm = have_last_ && warm;
   for (int it = 0; it < p_.max_sqp_iter; ++it) {
     const QpStatus qs = solve_qp(x0 - xbar_[0], warm);
     info.qp_status = qs;

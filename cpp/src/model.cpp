@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "tsr_model.h"
+#include "tsr_rt/mrp.hpp"
 
 namespace tsr_rt {
 
@@ -81,7 +82,7 @@ void Model::step(const Vec6& x, const Vec4& u, Vec6& xn) noexcept {
   double* res[TSR_SZ_RES] = {xn.data()};
   for (int k = 0; k < m_; ++k) {
     tsr_substep(arg, res, iw_.data(), w_.data(), 0);
-    if (past_shadow_switch(xn)) xn.head<3>() = (-xn.head<3>() / xn.head<3>().squaredNorm()).eval();
+    if (past_shadow_switch(xn)) xn.head<3>() = mrp::shortest(xn.head<3>());
     cur = xn;
   }
 }
@@ -138,22 +139,16 @@ void Model::step_jac(const Vec6& x, const Vec4& u, Vec6& xn, Mat66& A, Mat64& B)
         Ss.col(c) = S.col(c) + h2 * d;
       }
     }
-    // Stages 2 and 3: acc += 2 D, Ss = S + (h/2, then h) D.
-    ys = y + h2 * k;
-    jacobians_at(ys);
-    ksum += 2.0 * k;
-    for (int c = 0; c < kNx + kNu; ++c) {
-      const Vec6 d = d_col(Ss, c);
-      acc.col(c) += 2.0 * d;
-      Ss.col(c) = S.col(c) + h2 * d;
-    }
-    ys = y + h2 * k;
-    jacobians_at(ys);
-    ksum += 2.0 * k;
-    for (int c = 0; c < kNx + kNu; ++c) {
-      const Vec6 d = d_col(Ss, c);
-      acc.col(c) += 2.0 * d;
-      Ss.col(c) = S.col(c) + h * d;
+    // Stages 2 and 3, both at the half step: acc += 2 D, Ss = S + (h/2, then h) D.
+    for (const double h_next : {h2, h}) {
+      ys = y + h2 * k;
+      jacobians_at(ys);
+      ksum += 2.0 * k;
+      for (int c = 0; c < kNx + kNu; ++c) {
+        const Vec6 d = d_col(Ss, c);
+        acc.col(c) += 2.0 * d;
+        Ss.col(c) = S.col(c) + h_next * d;
+      }
     }
     // Stage 4: acc += D, then the substep's update of S.
     ys = y + h * k;
@@ -169,7 +164,7 @@ void Model::step_jac(const Vec6& x, const Vec4& u, Vec6& xn, Mat66& A, Mat64& B)
       const double s2 = sg.squaredNorm();
       const Mat3 D = (2.0 * sg * sg.transpose() - s2 * Mat3::Identity()) / (s2 * s2);
       S.topRows<3>() = (D * S.topRows<3>()).eval();
-      y.head<3>() = -sg / s2;
+      y.head<3>() = mrp::shortest(sg);
     }
   }
   xn = y;

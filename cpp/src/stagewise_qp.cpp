@@ -163,6 +163,16 @@ bool StagewiseQp::feasible(const StagewiseQpData& d) const noexcept {
   return true;
 }
 
+// x_ from x_0 and u_ by the dynamics.
+void StagewiseQp::simulate(const StagewiseQpData& d) noexcept {
+  x_[0] = d.x0;
+  for (int k = 0; k < N_; ++k) {
+    x_[k + 1].noalias() = d.A[k] * x_[k];
+    x_[k + 1].noalias() += d.B[k] * u_[k];
+    if (d.c) x_[k + 1] += d.c[k];
+  }
+}
+
 // g_j >= 0 is constraint j of stage k, from the current u_ (p_k = u_{k-1}, p_0 given).
 void StagewiseQp::constraint_values(const StagewiseQpData& d) noexcept {
   for (int k = 0; k < N_; ++k) {
@@ -389,8 +399,7 @@ double StagewiseQp::stationarity(const StagewiseQpData& d, double& gscale, bool 
         // rate row takes included: it is subtracted below, so added back here).
         double y = gu(j);
         if (j == 0 && rows_) y -= lam_[b + kRateLo] - lam_[b + kRateHi];
-        lam_[b + j] = std::max(y, 0.0);
-        lam_[b + kNu + j] = std::max(-y, 0.0);
+        set_pair(b + j, b + kNu + j, y);
       }
       const double y = lam_[b + j] - lam_[b + kNu + j];
       gu(j) -= y;
@@ -464,10 +473,8 @@ void StagewiseQp::assign_u0(int k, Vec4& gu, U0Chain& chain, double& scale) noex
   dlam_aff_[b] = cb;
   ds_aff_[b + kRateLo] = vr;
   dlam_aff_[b + kRateLo] = cr;
-  lam_[b] = std::max(vb, 0.0);
-  lam_[b + kNu] = std::max(-vb, 0.0);
-  lam_[b + kRateLo] = std::max(vr, 0.0);
-  lam_[b + kRateHi] = std::max(-vr, 0.0);
+  set_pair(b, b + kNu, vb);
+  set_pair(b + kRateLo, b + kRateHi, vr);
   chain.c = cr;
   if (chain.start >= 0 && !rate) resolve_u0(chain, chain.pick(), k, scale);  // the box took t over
 }
@@ -477,10 +484,8 @@ void StagewiseQp::resolve_u0(U0Chain& chain, double t, int from, double& scale) 
   for (int k = from; k <= chain.start; ++k) {
     const size_t b = static_cast<size_t>(k) * kC;
     const double yb = ds_aff_[b] + dlam_aff_[b] * t, yr = ds_aff_[b + kRateLo] + dlam_aff_[b + kRateLo] * t;
-    lam_[b] = std::max(yb, 0.0);
-    lam_[b + kNu] = std::max(-yb, 0.0);
-    lam_[b + kRateLo] = std::max(yr, 0.0);
-    lam_[b + kRateHi] = std::max(-yr, 0.0);
+    set_pair(b, b + kNu, yb);
+    set_pair(b + kRateLo, b + kRateHi, yr);
     scale = std::max({scale, std::fabs(yb), std::fabs(yr)});
   }
   chain = U0Chain{};
@@ -496,7 +501,6 @@ void StagewiseQp::resolve_u0(U0Chain& chain, double t, int from, double& scale) 
 // bscale (the largest |bound|).
 void StagewiseQp::initial_point(const StagewiseQpData& d, bool scaled, int& m, double& bscale) noexcept {
   const int N = N_;
-  x_[0] = d.x0;
   for (int k = 0; k < N; ++k) {
     Vec4 u = Vec4::Zero();
     for (int j = 0; j < kNu; ++j) {
@@ -509,10 +513,8 @@ void StagewiseQp::initial_point(const StagewiseQpData& d, bool scaled, int& m, d
       else u(j) = std::min(std::max(0.0, lo), hi);
     }
     u_[k] = u;
-    x_[k + 1].noalias() = d.A[k] * x_[k];
-    x_[k + 1].noalias() += d.B[k] * u;
-    if (d.c) x_[k + 1] += d.c[k];
   }
+  simulate(d);
   constraint_values(d);
   m = 0;
   bscale = 0.0;
@@ -532,7 +534,7 @@ void StagewiseQp::initial_point(const StagewiseQpData& d, bool scaled, int& m, d
       const bool lower = j < kNu || j == kRateLo;
       const double bound = lower ? lo : hi;
       // A fixed component's bounds are not barrier constraints: its step is 0 (factor()).
-      on_[i] = std::isfinite(bound) && !(j < 2 * kNu && fixed_[static_cast<size_t>(k) * kNu + j % kNu]) ? 1 : 0;
+      on_[i] = std::isfinite(bound) && !fixed_box(i) ? 1 : 0;
       if (!on_[i]) {
         s_[i] = 1.0;
         lam_[i] = 0.0;
@@ -568,8 +570,7 @@ StagewiseQp::Kkt StagewiseQp::kkt(const StagewiseQpData& d, int m, double bscale
     if (!on_[i]) {
       // A multiplier on a constraint that does not exist (an infinite bound; the polish's
       // assignment can put one there): dual infeasible. A fixed component's are its own.
-      const size_t j = i % kC;
-      if (lam_[i] > 0.0 && !(j < 2 * kNu && fixed_[i / kC * kNu + j % kNu])) r.merit = kInf;
+      if (lam_[i] > 0.0 && !fixed_box(i)) r.merit = kInf;
       continue;
     }
     r.mu += s_[i] * lam_[i];
@@ -625,7 +626,7 @@ bool StagewiseQp::polish(const StagewiseQpData& d, int m, double bscale, double 
       }
     }
     for (size_t i = 0; i < nc; ++i) {
-      if (w_[i] > 0.0 || lam_[i] <= 0.0 || (i % kC < 2 * kNu && fixed_[i / kC * kNu + i % kC % kNu])) continue;
+      if (w_[i] > 0.0 || lam_[i] <= 0.0 || fixed_box(i)) continue;
       const size_t j = i % kC;  // the other side of the same component or rate row
       const size_t other = j < kNu ? i + kNu : j < 2 * kNu ? i - kNu : j == kRateLo ? i + 1 : i - 1;
       if (w_[other] > 0.0) {
@@ -646,10 +647,8 @@ bool StagewiseQp::warm_polish(const StagewiseQpData& d, int& m, double& bscale) 
     for (int j = 0; j < kNu; ++j)
       if (fixed_[static_cast<size_t>(k) * kNu + j]) u(j) = u_[k](j);  // initial_point's value
     u_[k] = u;
-    x_[k + 1].noalias() = d.A[k] * x_[k];
-    x_[k + 1].noalias() += d.B[k] * u;
-    if (d.c) x_[k + 1] += d.c[k];
   }
+  simulate(d);
   constraint_values(d);
   double gscale = 0.0;
   stationarity(d, gscale);  // the objective's gradient pieces at the zero step

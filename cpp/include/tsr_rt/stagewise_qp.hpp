@@ -133,6 +133,7 @@ class StagewiseQp {
   // The starting iterate (u_, x_, s_, lam_, on_); scaled: multipliers centred on the gradient's
   // scale (the restart). m (out): finite constraints; bscale (out): largest |bound|.
   void initial_point(const StagewiseQpData& d, bool scaled, int& m, double& bscale) noexcept;
+  void simulate(const StagewiseQpData& d) noexcept;           // x_ from u_
   void constraint_values(const StagewiseQpData& d) noexcept;  // g_ from u_
   void keep_best(bool save) noexcept;
   Mat44 coupling(const StagewiseQpData& d, int k) const noexcept;  // R + rate weights e0 e0'
@@ -193,6 +194,16 @@ class StagewiseQp {
   Span<double> sb_best_, lb_best_;
   Span<char> on_;
   Span<char> fixed_;  // N x kNu: the component's box has no width (lb = ub), its step is 0
+  // Constraint i (stage i / kCons) is a side of a fixed component's box: not a barrier term.
+  bool fixed_box(std::size_t i) const noexcept {
+    const std::size_t j = i % kCons;
+    return j < 2 * kNu && fixed_[i / kCons * kNu + j % kNu];
+  }
+  // The multiplier y of a two-sided pair: y > 0 on the lower side (index lo), y < 0 the upper.
+  void set_pair(std::size_t lo, std::size_t hi, double y) noexcept {
+    lam_[lo] = std::max(y, 0.0);
+    lam_[hi] = std::max(-y, 0.0);
+  }
   bool has_fixed(int k) const noexcept {
     const char* f = fixed_.data() + static_cast<size_t>(k) * kNu;
     return f[0] || f[1] || f[2] || f[3];

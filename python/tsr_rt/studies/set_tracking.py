@@ -10,13 +10,13 @@ case) and ``set_tracking.json``.
 from __future__ import annotations
 
 import argparse
-import json
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from ..outputs import write_json
 from . import compare
 
 PRESETS = ("recommended", "recommended + track_equilibrium_set")
@@ -78,7 +78,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f"median impulse {100.0 * (track / base - 1.0):+.1f} % with set tracking")
     if a.out is not None:
         a.out.mkdir(parents=True, exist_ok=True)
-        (a.out / "set_tracking.json").write_text(json.dumps({"summary": table, "per_case": per_case}, indent=1))
+        write_json(a.out / "set_tracking.json", {"summary": table, "per_case": per_case}, indent=1)
         print(f"wrote {save_figure(per_case, a.out / 'set_tracking.png')}")
     return 0
 

@@ -16,7 +16,6 @@ start and the end; with ``--out`` it writes ``tether_only.png`` and ``tether_onl
 from __future__ import annotations
 
 import argparse
-import json
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -27,6 +26,7 @@ from numpy.typing import NDArray
 from .. import _core, metrics, rotations
 from ..core_params import param_vector
 from ..geometry import lever_arm
+from ..outputs import write_json
 from ..scenario import Scenario
 from ..sim import simulate
 from ..sim.simulate import SimResult
@@ -136,7 +136,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"  {k}: {v:.6g}" if isinstance(v, float) else f"  {k}: {v}")
     if a.out is not None:
         a.out.mkdir(parents=True, exist_ok=True)
-        (a.out / "tether_only.json").write_text(json.dumps(table, indent=1))
+        write_json(a.out / "tether_only.json", table, indent=1)
         print(f"wrote {save_figure(results, a.out / 'tether_only.png')}")
     return 0
 

@@ -55,6 +55,9 @@ def _bounds_text(p) -> str:
         parts.append("symmetric positive definite")
     elif p.matrix == "psd":
         parts.append("symmetric positive semidefinite")
+    elif p.matrix == "inertia":
+        parts.append("a rigid body's inertia (symmetric positive definite, largest principal moment "
+                     "<= the sum of the other two)")
     if p.finite == "+inf":
         parts.append("finite or +inf")
     return ", ".join(parts)
@@ -150,7 +153,7 @@ def cxx_header(schema: ModuleType) -> str:
         "};",
         "",
         "enum class ParamKind { kReal, kInt, kBool };",
-        "enum class MatrixRule { kNone, kSymmetricPositiveDefinite, kSymmetricPositiveSemidefinite };",
+        "enum class MatrixRule { kNone, kSymmetricPositiveDefinite, kSymmetricPositiveSemidefinite, kRigidBodyInertia };",
         "",
         "// What the validator checks on each element of one field (the table's bounds).",
         "struct ParamSpec {",
@@ -169,7 +172,7 @@ def cxx_header(schema: ModuleType) -> str:
     ]
     kinds = {"real": "ParamKind::kReal", "int": "ParamKind::kInt", "bool": "ParamKind::kBool"}
     rules = {None: "MatrixRule::kNone", "spd": "MatrixRule::kSymmetricPositiveDefinite",
-             "psd": "MatrixRule::kSymmetricPositiveSemidefinite"}
+             "psd": "MatrixRule::kSymmetricPositiveSemidefinite", "inertia": "MatrixRule::kRigidBodyInertia"}
     for p in schema.PARAMS:
         rows, cols = (1, 1) if not p.shape else ((p.shape[0], 1) if len(p.shape) == 1 else p.shape)
         lower = _cxx_num(-math.inf if p.lower is None else p.lower)

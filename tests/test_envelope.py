@@ -48,14 +48,15 @@ def draw(rng: np.random.Generator) -> dict:
     wild = rng.random() < 0.67
     f: dict = {}
     if wild or rng.random() < 0.5:
-        d = [_log(rng, 1e-12, 1e12) if wild else _log(rng, 10.0, 1e5)] * 3
-        d = [v * _log(rng, 0.3, 3.0) for v in d]
-        J = np.diag(d)
-        off = rng.uniform(-0.2, 0.2, 3)
-        J[0, 1] = J[1, 0] = off[0] * np.sqrt(d[0] * d[1])
-        J[0, 2] = J[2, 0] = off[1] * np.sqrt(d[0] * d[2])
-        J[1, 2] = J[2, 1] = off[2] * np.sqrt(d[1] * d[2])
-        f["J"] = J.ravel().tolist()
+        scale = _log(rng, 1e-12, 1e12) if wild else _log(rng, 10.0, 1e5)
+        d = np.array([scale * _log(rng, 0.3, 3.0) for _ in range(3)])
+        if rng.random() < 0.9:  # a body's: principal moments from second moments of its mass
+            d = np.array([d[1] + d[2], d[0] + d[2], d[0] + d[1]])
+        # else three independent moments: about half break the triangle inequality (refused)
+        q = rng.normal(size=4)
+        R = rotations.dcm(q[1:] / (abs(q[0]) + np.linalg.norm(q)))  # a random body frame
+        J = R @ np.diag(d) @ R.T
+        f["J"] = (0.5 * (J + J.T)).ravel().tolist()
     if rng.random() < 0.5:
         scale = _log(rng, 1e-3, 1e6) if wild else _log(rng, 0.5, 5.0)
         f["C"] = (rng.uniform(-1, 1, 3) * scale).tolist()
@@ -149,6 +150,23 @@ class Run:
                 x = np.array(_core.step(x, u, self.pvec))
                 x[:3] = rotations.shortest(x[:3])
         return statuses, valid
+
+    def probe(self, n: int = 5) -> list[int]:
+        """Statuses of n fresh steps (each after reset) on valid measurements far from the loop's:
+        |omega| 0.3-0.99 max_measured_rate in a random direction, 0.1 rad-sized attitude errors.
+        The contract covers every valid measurement; the loop from a small perturbation visits
+        only slow ones (1e4 sets of seed 10016 before the substep rule counted the valid rate:
+        149 of the 5601 accepted returned status 3 here, the prediction overflowing)."""
+        seq = np.asarray(self.ctrl.sigma_eq)
+        statuses = []
+        for _ in range(n):
+            w = self.rng.normal(size=3)
+            w *= self.p.max_measured_rate * self.rng.uniform(0.3, 0.99) / np.linalg.norm(w)
+            sigma = rotations.shortest(rotations.compose(0.1 * self.rng.normal(size=3), seq))
+            self.ctrl.reset(np.zeros(4))
+            _, info = self.ctrl.step(sigma, w)
+            statuses.append(int(info.status))
+        return statuses
 
     def chaos(self) -> None:
         T0 = np.asarray(self.p.T)
@@ -249,7 +267,8 @@ def _paper_with(**kw):
     ({"l0": 1e9}, r"^Scenario\.dT = 0\.1 s is too long"),
     ({"dT": 1e3}, r"^Scenario\.dT = 1000 s is too long"),
     ({"J": np.eye(3) * 1e-110}, r"^Scenario\.dT = 0\.1 s is too long"),
-    ({"dT": 8.0, "m": 1}, r"^Scenario\.m = 1 is too few RK4 substeps .*: m >= 2 \(or a shorter dT\)$"),
+    # A substep of 8 s is past RK4's limit for the swing alone: no max_measured_rate is offered.
+    ({"dT": 8.0, "m": 1}, r"^Scenario\.m = 1 is too few RK4 substeps .*: m >= \d+ \(or a shorter dT\)$"),
     ({"J": np.eye(3), "tau_max": [20.0] * 3, "tau_min": [-20.0] * 3},
      r"^Scenario: one sample of full control can change \|omega\| by .* more than max_measured_rate"),
 ], ids=["J*1e-6", "J*1e-6,m=20", "T=1e9", "l0=1e9", "dT=1e3", "J=1e-110", "dT=8,m=1", "authority"])
@@ -259,6 +278,91 @@ def test_dead_on_arrival_sets_are_refused_with_a_message(change, message) -> Non
     with pytest.raises(ValueError, match=message) as refused:
         _paper_with(**change)
     assert refused.value.kind == _core.Refusal.NUMERICAL
+
+
+def _ode_jacobian(s, J: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """df/dx of the numpy reference model (tsr_rt.reference, written apart from the generated C)
+    at x, u = 0, for scenario s with inertia J, by central differences."""
+    from types import SimpleNamespace
+    from tsr_rt import reference
+
+    body = SimpleNamespace(J=J, C=np.asarray(s.C), alpha=s.alpha, beta=s.beta, l0=s.l0, T=np.asarray(s.T))
+    seq = s.equilibrium_mrp()  # J does not move the equilibrium of a tension
+    cols = []
+    for e in np.eye(6) * 1e-6 * max(1.0, float(np.abs(x).max())):
+        cols.append((reference.error_ode(x + e, np.zeros(4), body, seq) -
+                     reference.error_ode(x - e, np.zeros(4), body, seq)) / (2.0 * e.max()))
+    return np.column_stack(cols)
+
+
+def test_a_rigid_body_moves_no_faster_than_its_rate_plus_the_tether_swing() -> None:
+    """The premise of the substep rule, on the reference model with the paper's tether: at a
+    rate |omega| = max_measured_rate, a body's linearisation has no eigenvalue above the
+    equilibrium's fastest mode plus that rate, in any frame and for moments over four decades.
+    Three moments that break the triangle inequality (refused at create) spin up faster."""
+    from tsr_rt import Scenario
+
+    s, rng = Scenario.paper(), np.random.default_rng(7)
+    W = s.max_measured_rate
+
+    def ratio(moments: np.ndarray) -> float:
+        q = rng.normal(size=4)
+        R = rotations.dcm(q[1:] / (abs(q[0]) + np.linalg.norm(q)))
+        J = R @ np.diag(moments) @ R.T
+        lam = np.abs(np.linalg.eigvals(_ode_jacobian(s, J, np.zeros(6)))).max()
+        worst = 0.0
+        for _ in range(4):
+            w = rng.normal(size=3)
+            x = np.concatenate([0.3 * rng.normal(size=3) / np.sqrt(3), W * w / np.linalg.norm(w)])
+            worst = max(worst, np.abs(np.linalg.eigvals(_ode_jacobian(s, J, x))).max())
+        return worst / (lam + W)
+
+    bodies = []
+    for _ in range(40):
+        a = 10.0 ** rng.uniform(0.0, 4.0, 3)  # second moments of a mass distribution
+        bodies.append(ratio(np.array([a[1] + a[2], a[0] + a[2], a[0] + a[1]])))
+    not_a_body = ratio(np.array([1000.0, 1000.0, 5000.0]))
+    print(f"bodies: max ratio {max(bodies):.3f}; moments 1000, 1000, 5000: {not_a_body:.3f}")
+    assert max(bodies) <= 1.0
+    assert not_a_body > 1.2
+
+
+def test_an_inertia_that_breaks_the_triangle_inequality_is_refused() -> None:
+    """A flat plate (largest moment the sum of the other two) is a body and is accepted; a J
+    whose largest principal moment passes that sum, in any frame, is refused as a field with
+    its principal moments in the message (checked against numpy's)."""
+    assert _core.validate(_params({"J": np.diag([1000.0, 2000.0, 3000.0]).ravel().tolist()}))[0] == \
+        _core.Refusal.NONE
+    R = rotations.dcm([0.2, -0.4, 0.1])
+    for J in (np.diag([1000.0, 2000.0, 3000.01]), R @ np.diag([1500.0, 400.0, 2000.0]) @ R.T):
+        J = 0.5 * (J + J.T)
+        kind, message = _core.validate(_params({"J": J.ravel().tolist()}))
+        assert kind == _core.Refusal.FIELD, message
+        moments = [float(v) for v in re.findall(r"moments ([^ ]+), ([^ ]+), ([^ ]+) kg", message)[0]]
+        np.testing.assert_allclose(moments, np.linalg.eigvalsh(J), rtol=1e-5)
+        assert "triangle inequality" in message
+
+
+def test_the_substep_rule_counts_the_valid_rate_and_its_remedies_work() -> None:
+    """dT = 2 s with the paper's m = 5: at the valid rate 10 rad/s a substep of 0.4 s turns 4 rad,
+    past RK4's stability interval. The m the message asks for is ceil(dT (|lambda| + W) / 2), with
+    |lambda| from the reference model; that m is accepted and one fewer is not; the
+    max_measured_rate it offers instead is accepted at m = 5."""
+    from tsr_rt import Scenario
+    from tsr_rt.schema import RK4_STEP_LIMIT
+
+    s = Scenario.paper()
+    lam = np.abs(np.linalg.eigvals(_ode_jacobian(s, np.asarray(s.J, dtype=float), np.zeros(6)))).max()
+    fields = {"dT": 2.0, "m": 5}
+    kind, message = _core.validate(_with_equilibrium(fields))
+    assert kind == _core.Refusal.NUMERICAL
+    need = int(re.search(r"m >= (\d+)", message).group(1))
+    assert need == int(np.ceil(2.0 * (lam + s.max_measured_rate) / RK4_STEP_LIMIT))
+    assert _core.validate(_with_equilibrium({**fields, "m": need}))[0] == _core.Refusal.NONE
+    assert _core.validate(_with_equilibrium({**fields, "m": need - 1}))[0] == _core.Refusal.NUMERICAL
+    rate = float(re.search(r"max_measured_rate <= ([^ ]+) rad/s", message).group(1))
+    assert rate < s.max_measured_rate
+    assert _core.validate(_with_equilibrium({**fields, "max_measured_rate": rate}))[0] == _core.Refusal.NONE
 
 
 def test_huge_inertia_is_accepted_and_works() -> None:
@@ -355,6 +459,17 @@ def test_a_set_with_weights_over_sixteen_decades_works_on_both_paths(qp_path) ->
 
 # --- issue 16's accepted-but-failing sets of the 1e4 run (seed 10016) ----------------------------
 
+def _a_body(J: list) -> list:
+    """J with its largest principal moment cut to 0.99 of the sum of the other two: the nearest
+    rigid body's inertia in that frame. The 1e4 run's sets below were drawn before create
+    refused inertias that break the triangle inequality; this keeps each set's frame, scale and
+    weights, which is what their regressions are about."""
+    M = np.reshape(np.asarray(J, dtype=float), (3, 3))
+    w, V = np.linalg.eigh(M)
+    w[2] = min(w[2], 0.99 * (w[0] + w[1]))
+    return (V @ np.diag(w) @ V.T).ravel().tolist()
+
+
 def _with_equilibrium(fields: dict) -> "_core.Params":
     p = _params(fields)
     arm = np.asarray(p.C) + p.l0 * np.array([np.cos(p.beta) * np.sin(p.alpha),
@@ -383,7 +498,15 @@ _SET_5558 = {
 
 
 def test_a_set_that_turns_more_than_a_full_turn_a_sample_runs_without_numerical_failure() -> None:
-    p = _with_equilibrium(_SET_5558)
+    """As drawn, the set is no rigid body (180e3 > 67e3 + 51e3 kg m^2) and too few substeps for
+    its valid rates: create refuses it for both, J first. With a body's J and the m that the
+    substep message asks for, it turns 5.9 rad a sample and works."""
+    kind, message = _core.validate(_with_equilibrium(_SET_5558))
+    assert kind == _core.Refusal.FIELD and message.startswith("J is not a rigid body's inertia")
+    kind, message = _core.validate(_with_equilibrium({**_SET_5558, "J": _a_body(_SET_5558["J"])}))
+    need = re.search(r"m >= (\d+)", message)
+    assert kind == _core.Refusal.NUMERICAL and need, message
+    p = _with_equilibrium({**_SET_5558, "J": _a_body(_SET_5558["J"]), "m": int(need.group(1))})
     assert _core.validate(p) == (_core.Refusal.NONE, "")
     run = Run(p, np.random.default_rng(0))
     st, valid = run.loop(STEPS, run.perturbation(np.array([-1.292846214808013, -1.438681963016062,
@@ -435,7 +558,7 @@ _SET_5320 = {
 
 
 def test_the_perturbation_starts_a_free_swing_well_below_the_valid_rate() -> None:
-    p = _with_equilibrium(_SET_5320)
+    p = _with_equilibrium({**_SET_5320, "J": _a_body(_SET_5320["J"])})
     run = Run(p, np.random.default_rng(0))
     sigma_e0 = run.perturbation(np.array([-2.294429328408877, 0.6636175250387829, 0.6235537062687729]))
     x, peak = np.concatenate([sigma_e0, np.zeros(3)]), 0.0
@@ -490,7 +613,7 @@ _SET_2823 = {
 ], ids=["2148", "2823"])
 @pytest.mark.parametrize("warm", [True, False], ids=["warm", "cold"])
 def test_badly_scaled_sets_solve_on_the_stagewise_path(fields, direction, warm) -> None:
-    p = _with_equilibrium({**fields, "qp_path": 2, "qp_warm_start": warm})
+    p = _with_equilibrium({**fields, "J": _a_body(fields["J"]), "qp_path": 2, "qp_warm_start": warm})
     assert _core.validate(p) == (_core.Refusal.NONE, "")
     run = Run(p, np.random.default_rng(0))
     st, valid = run.loop(STEPS, run.perturbation(np.array(direction)))

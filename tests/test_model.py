@@ -109,9 +109,13 @@ def pack(pt: dict) -> np.ndarray:
 
 
 def scenario_of(pt: dict) -> Scenario:
+    """The point's model as a Scenario. Its max_measured_rate is cut to m/dT so that the
+    substep rule (dT/m (|lambda| + max_measured_rate) <= 2) holds for every drawn dT and m: the
+    model is what these tests check, and their rates stay below 1 rad/s."""
     return dataclasses.replace(
         Scenario.paper(), J=pt["J"], C=pt["C"], alpha=pt["alpha"], beta=pt["beta"], l0=pt["l0"],
         T=pt["T"], sigma_eq=pt["sigma_eq"], dT=pt["dT"], m=pt["m"],
+        max_measured_rate=min(Scenario.paper().max_measured_rate, pt["m"] / pt["dT"]),
     )
 
 

@@ -97,17 +97,19 @@ def test_computed_equilibrium_when_sigma_eq_none(paper):
 # --------------------------------------------------------------------------------------
 def _random_scenario(rng) -> Scenario:
     q, r = np.linalg.qr(rng.normal(size=(3, 3)))
-    J = q @ np.diag(rng.uniform(500, 4000, 3)) @ q.T
+    a = rng.uniform(250, 2000, 3)  # second moments: a body's principal moments
+    J = q @ np.diag([a[1] + a[2], a[0] + a[2], a[0] + a[1]]) @ q.T
     J = 0.5 * (J + J.T)
     Qm = rng.normal(size=(6, 6))
     lo = -rng.uniform(1, 20, 3)
     C, alpha, beta, l0 = np.array([rng.normal(), -0.0, 1e-300 + rng.normal()]), rng.normal(), rng.normal(), rng.uniform(0.1, 3)
     T_mag = float(np.linalg.norm(rng.normal(size=3) * 1e3))
     sigma_eq = rng.normal(size=3) * 0.3
+    dT = rng.uniform(0.01, 1)  # with m >= 10 dT: substeps of 0.1 s at most, for rates to 10 rad/s
     return dataclasses.replace(
         Scenario.paper(),
         J=J, C=C, alpha=alpha, beta=beta, l0=l0, T=tension_for(C, alpha, beta, l0, sigma_eq, T_mag), dl_max=rng.uniform(0.1, 2), tau_min=lo,
-        tau_max=lo + rng.uniform(1e-9, 30, 3), dT=rng.uniform(0.01, 1), m=int(rng.integers(1, 20)),
+        tau_max=lo + rng.uniform(1e-9, 30, 3), dT=dT, m=int(rng.integers(1, 20)) + int(np.ceil(10 * dT)),
         N=int(rng.integers(1, 51)), Q=Qm @ Qm.T, R_l=rng.uniform(1e-6, 1e6), R_tau=np.diag(rng.uniform(1e-5, 1, 3)),
         sigma_eq=sigma_eq, terminal_weight=rng.uniform(0, 10), terminal_soft=1e-17,
     )

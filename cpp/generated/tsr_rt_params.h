@@ -7,6 +7,7 @@
 #define TSR_RT_MAX_SUBSTEPS 1000
 #define TSR_RT_SIGMA_EQ_RESIDUAL_TOL 0.001
 #define TSR_RT_SYMMETRY_TOL 1e-12
+#define TSR_RT_INERTIA_TRIANGLE_TOL 1e-09
 #define TSR_RT_RK4_STEP_LIMIT 2.0
 #define TSR_RT_SAMPLE_MODE_LIMIT 3.141592653589793
 #define TSR_RT_STAGEWISE_FROM_N 3
@@ -21,7 +22,7 @@ typedef struct tsr_rt_params {
   unsigned int struct_size; /* sizeof(tsr_rt_params) the caller was compiled with (set by init) */
   unsigned int layout;      /* TSR_RT_PARAMS_LAYOUT the caller was compiled with (set by init) */
   /* plant */
-  double J[9];           /* [kg m^2] debris inertia about its centre of mass, body frame; symmetric positive definite */
+  double J[9];           /* [kg m^2] debris inertia about its centre of mass, body frame; a rigid body's inertia (symmetric positive definite, largest principal moment <= the sum of the other two) */
   double C[3];           /* [m] capture point (the TM base) in the body frame */
   double alpha;          /* [rad] TM axis angle alpha (NOTES.md) */
   double beta;           /* [rad] TM axis angle beta (NOTES.md) */

@@ -15,6 +15,7 @@ inline constexpr int kMaxHorizon = TSR_RT_MAX_HORIZON;
 inline constexpr int kMaxSubsteps = TSR_RT_MAX_SUBSTEPS;
 inline constexpr double kSigmaEqResidualTol = TSR_RT_SIGMA_EQ_RESIDUAL_TOL;
 inline constexpr double kSymmetryTol = TSR_RT_SYMMETRY_TOL;
+inline constexpr double kInertiaTriangleTol = TSR_RT_INERTIA_TRIANGLE_TOL;
 inline constexpr double kRk4StepLimit = TSR_RT_RK4_STEP_LIMIT;
 inline constexpr double kSampleModeLimit = TSR_RT_SAMPLE_MODE_LIMIT;
 inline constexpr int kStagewiseFromN = TSR_RT_STAGEWISE_FROM_N;
@@ -111,7 +112,7 @@ struct Params {
 };
 
 enum class ParamKind { kReal, kInt, kBool };
-enum class MatrixRule { kNone, kSymmetricPositiveDefinite, kSymmetricPositiveSemidefinite };
+enum class MatrixRule { kNone, kSymmetricPositiveDefinite, kSymmetricPositiveSemidefinite, kRigidBodyInertia };
 
 // What the validator checks on each element of one field (the table's bounds).
 struct ParamSpec {
@@ -127,7 +128,7 @@ struct ParamSpec {
 };
 
 inline constexpr ParamSpec kParamSpecs[] = {
-    {"J", "kg m^2", ParamKind::kReal, 3, 3, -std::numeric_limits<double>::infinity(), false, std::numeric_limits<double>::infinity(), false, MatrixRule::kSymmetricPositiveDefinite},
+    {"J", "kg m^2", ParamKind::kReal, 3, 3, -std::numeric_limits<double>::infinity(), false, std::numeric_limits<double>::infinity(), false, MatrixRule::kRigidBodyInertia},
     {"C", "m", ParamKind::kReal, 3, 1, -std::numeric_limits<double>::infinity(), false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
     {"alpha", "rad", ParamKind::kReal, 1, 1, -std::numeric_limits<double>::infinity(), false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
     {"beta", "rad", ParamKind::kReal, 1, 1, -std::numeric_limits<double>::infinity(), false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},

@@ -148,7 +148,7 @@ EstimatorEvent InertiaEstimator::update(const Params& now) noexcept {
   const Vec9 delta_used = (delta_used_ + step).cwiseMax(-range_).cwiseMin(range_);
   const Vec9 theta = theta_nom_ + scale_.cwiseProduct(delta_used);
   const Mat3 J = inertia_of(theta);
-  if (!theta.allFinite() || Eigen::LLT<Mat3>(J).info() != Eigen::Success) return fallback();
+  if (!theta.allFinite() || !rigid_body_inertia(J)) return fallback();
   // The model with this J and C must stay inside validate()'s numerical envelope, at the
   // equilibrium of the new lever arm nearest to the one in use.
   Params cand = now;

@@ -70,18 +70,28 @@ bool check_field(const ParamSpec& s, const Eigen::Matrix<double, R, C>& M, char*
       if (!check_element(s, M(i, j), i * C + j, msg, len)) return false;  // the C (row-major) index
   if constexpr (R == C && R > 1) {
     if (s.matrix == MatrixRule::kNone) return true;
-    const bool definite = s.matrix == MatrixRule::kSymmetricPositiveDefinite;
+    const bool inertia = s.matrix == MatrixRule::kRigidBodyInertia;
+    const bool definite = inertia || s.matrix == MatrixRule::kSymmetricPositiveDefinite;
     const char* rule = definite ? "symmetric positive definite" : "symmetric positive semidefinite";
     const double scale = std::max(1.0, M.cwiseAbs().maxCoeff());
     const double asymmetry = (M - M.transpose()).cwiseAbs().maxCoeff();
     if (asymmetry > kSymmetryTol * scale)
       return fail(msg, len, "%s must be %s: max |%s - %s'| = %s", s.name, rule, s.name, s.name, Num(asymmetry).text);
-    const double lo = Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, R, R>>(M, Eigen::EigenvaluesOnly)
-                          .eigenvalues()
-                          .minCoeff();
+    const Eigen::Matrix<double, R, 1> ev =
+        Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, R, R>>(M, Eigen::EigenvaluesOnly).eigenvalues();
     // Definite: the Cholesky factorisation the controller relies on must exist.
-    if (definite ? Eigen::LLT<Eigen::Matrix<double, R, R>>(M).info() != Eigen::Success : lo < -kSymmetryTol * scale)
-      return fail(msg, len, "%s must be %s: smallest eigenvalue %s", s.name, rule, Num(lo).text);
+    if (definite ? Eigen::LLT<Eigen::Matrix<double, R, R>>(M).info() != Eigen::Success : ev(0) < -kSymmetryTol * scale)
+      return fail(msg, len, "%s must be %s: smallest eigenvalue %s", s.name, rule, Num(ev(0)).text);
+    if constexpr (R == 3) {
+      // No mass distribution has a largest principal moment above the sum of the other two.
+      // Such a J makes Euler's equation spin up faster than the rate itself: a measured rate
+      // within max_measured_rate then overflows the prediction (the envelope campaign's sets).
+      if (inertia && !principal_moments_physical(ev))
+        return fail(msg, len,
+                    "%s is not a rigid body's inertia: its principal moments %.6g, %.6g, %.6g %s break the "
+                    "triangle inequality (the largest must be at most the sum of the other two)",
+                    s.name, ev(0), ev(1), ev(2), s.unit);
+    }
   }
   return true;
 }
@@ -98,8 +108,17 @@ Vec3 lever_arm(const Params& p) noexcept { return p.C + p.l0 * tm_axis(p.alpha, 
 
 }  // namespace
 
+bool principal_moments_physical(const Vec3& moments) noexcept {
+  return moments(2) <= (moments(0) + moments(1)) * (1.0 + kInertiaTriangleTol);
+}
+
+bool rigid_body_inertia(const Mat3& J) noexcept {
+  if (Eigen::LLT<Mat3>(J).info() != Eigen::Success) return false;
+  return principal_moments_physical(Eigen::SelfAdjointEigenSolver<Mat3>(J, Eigen::EigenvaluesOnly).eigenvalues());
+}
+
 // The rules no single field shows: the model linearised once at the equilibrium (x = 0,
-// u = 0) must give finite Jacobians, a substep RK4 integrates stably, a finite one-sample
+// u = 0) must give finite Jacobians, a substep RK4 integrates stably up to the valid rate, a finite one-sample
 // prediction that stays finite over the horizon, and a finite positive definite stage Hessian.
 bool validate_numerics(const Params& p, char* msg, std::size_t len) noexcept {
   Model model;
@@ -119,13 +138,25 @@ bool validate_numerics(const Params& p, char* msg, std::size_t len) noexcept {
                 "dT = %s s is too long for this inertia and tension: the fastest mode at the equilibrium, "
                 "|lambda| = %.4g 1/s (a period of %.4g s), aliases unless dT |lambda| <= %.4g: dT <= %.4g s",
                 Num(p.dT).text, rate, 2.0 * std::acos(-1.0) / rate, kSampleModeLimit, kSampleModeLimit / rate);
-  const double h = p.dT / p.m;
-  if (!(h * rate <= kRk4StepLimit)) {  // dT |lambda| <= pi above: at most 2 substeps are ever needed
-    const double need = std::ceil(p.dT * rate / kRk4StepLimit);
+  // The substep must integrate every state the controller accepts: at a measured rate w the
+  // attitude and Euler's gyroscopic term move at up to |w| (a rigid body's inertia, checked
+  // above), on top of the tether's swing, so the fastest at a valid measurement is
+  // |lambda| + max_measured_rate.
+  const double h = p.dT / p.m, fastest = rate + p.max_measured_rate;
+  if (!(h * fastest <= kRk4StepLimit)) {
+    const double need = std::ceil(p.dT * fastest / kRk4StepLimit);
+    // The largest max_measured_rate this m allows, rounded down to 4 digits so that it passes.
+    const double allowed = kRk4StepLimit / h - rate;
+    char remedy[64] = "";
+    if (allowed > 0.0) {
+      const double unit = std::pow(10.0, std::floor(std::log10(allowed)) - 3.0);
+      std::snprintf(remedy, sizeof remedy, ", or max_measured_rate <= %.4g rad/s", std::floor(allowed / unit) * unit);
+    }
     return fail(msg, len,
-                "m = %d is too few RK4 substeps for this inertia and tension: the fastest mode at the "
-                "equilibrium, |lambda| = %.4g 1/s, needs dT/m <= %g/|lambda|: m >= %d (or a shorter dT)",
-                p.m, rate, kRk4StepLimit, static_cast<int>(need));
+                "m = %d is too few RK4 substeps for this inertia, tension and max_measured_rate: the "
+                "fastest mode at the equilibrium, |lambda| = %.4g 1/s, plus max_measured_rate = %s rad/s "
+                "needs dT/m <= %g/(|lambda| + max_measured_rate): m >= %.0f (or a shorter dT%s)",
+                p.m, rate, Num(p.max_measured_rate).text, kRk4StepLimit, need, remedy);
   }
   // One sample of full control must not take the debris from rest past the rates the
   // controller accepts as measurements: the thrust bounds and the TM's tension torque

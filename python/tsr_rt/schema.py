@@ -27,9 +27,17 @@ MAX_SUBSTEPS = 1000       # most RK4 substeps m per sample
 SIGMA_EQ_RESIDUAL_TOL = 1e-3
 # A matrix counts as symmetric when |M - M'| <= this times max(1, max |M|).
 SYMMETRY_TOL = 1e-12
-# RK4 substep h = dT/m against the fastest mode of the linearisation at the equilibrium:
-# h |lambda|max at most this. RK4's stability interval reaches 2.78 on the negative real axis
-# and 2.83 on the imaginary one (the undamped swing about the tether line): a 28 % margin.
+# A rigid body's principal moments obey the triangle inequality, the largest at most the sum of
+# the other two (equal for a flat plate); J may exceed it by this fraction of that sum (round-off
+# in J and its eigenvalues). Past it Euler's equation has spins that grow faster than the rate
+# itself, which no substep rule at the equilibrium bounds.
+INERTIA_TRIANGLE_TOL = 1e-9
+# RK4 substep h = dT/m against the fastest the state moves at a valid measurement: the fastest
+# mode of the linearisation at the equilibrium plus max_measured_rate (the attitude and Euler's
+# gyroscopic term move at up to |omega| for a rigid body's inertia; 0.97 of that sum at most, on
+# the 1e4 envelope sets of seed 10016). h (|lambda|max + max_measured_rate) at most this. RK4's
+# stability interval reaches 2.78 on the negative real axis and 2.83 on the imaginary one (the
+# undamped swing about the tether line): a 28 % margin.
 RK4_STEP_LIMIT = 2.0
 # The sample time against the same mode: dT |lambda|max at most this (pi: the Nyquist limit;
 # a faster swing aliases and no sampled controller can damp it).
@@ -48,6 +56,7 @@ LIMITS: dict[str, float | int] = {
     "MAX_SUBSTEPS": MAX_SUBSTEPS,
     "SIGMA_EQ_RESIDUAL_TOL": SIGMA_EQ_RESIDUAL_TOL,
     "SYMMETRY_TOL": SYMMETRY_TOL,
+    "INERTIA_TRIANGLE_TOL": INERTIA_TRIANGLE_TOL,
     "RK4_STEP_LIMIT": RK4_STEP_LIMIT,
     "SAMPLE_MODE_LIMIT": SAMPLE_MODE_LIMIT,
     "STAGEWISE_FROM_N": STAGEWISE_FROM_N,
@@ -66,7 +75,8 @@ class Param:
         "computed" for sigma_eq means the computed equilibrium.
     lower/upper: element bounds, None for none; ``*_open`` makes the bound strict.
     finite: elements must be finite; "+inf" also admits +infinity (meaning "off").
-    matrix: "spd" symmetric positive definite, "psd" symmetric positive semidefinite.
+    matrix: "spd" symmetric positive definite, "psd" symmetric positive semidefinite,
+        "inertia" a rigid body's inertia (spd, principal moments obeying the triangle inequality).
     upper_limit: the upper bound is this LIMITS entry (written by name in C and C++).
     """
 
@@ -105,7 +115,7 @@ INF = math.inf
 PARAMS: tuple[Param, ...] = (
     # --- plant: the debris, the capture and the tether (paper Section 2) ----------------------
     Param("J", "real", (3, 3), _diag(1500.0, 2000.0, 3000.0), "kg m^2",
-          "debris inertia about its centre of mass, body frame", "plant", matrix="spd"),
+          "debris inertia about its centre of mass, body frame", "plant", matrix="inertia"),
     Param("C", "real", (3,), [2.0, 0.0, 0.577], "m",
           "capture point (the TM base) in the body frame", "plant"),
     Param("alpha", "real", (), math.radians(2.0), "rad", "TM axis angle alpha (NOTES.md)", "plant"),

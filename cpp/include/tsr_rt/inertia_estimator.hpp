@@ -20,7 +20,7 @@
 //  - a window counts only if its data are finite, and updates only if it is excited
 //    (adapt_excitation): no update and no forgetting while the debris is still;
 //  - the covariance trace never exceeds the prior's (forgetting stops there): no wind-up;
-//  - theta_used must give a symmetric positive definite J, and with it the numerical envelope
+//  - theta_used must give a rigid body's inertia J (rigid_body_inertia), and with it the numerical envelope
 //    of validate_numerics (RK4 substep, sampling, control authority) must hold;
 //  - a failed guard, or a non-finite result, falls back to the nominal values and the prior.
 // Nothing here allocates or throws. Units: SI throughout (J kg m^2, C m).

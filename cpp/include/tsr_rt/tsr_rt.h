@@ -22,10 +22,11 @@
  *
  * The contract.
  *   What create accepts: a p from tsr_rt_params_init (same struct_size and layout), every
- *   field within its rule (docs/parameters.md), sigma_eq an equilibrium of the geometry, and
- *   numerics that can work, checked on the model linearised at the equilibrium: the sample
- *   time resolves the fastest swing (dT |lambda| <= TSR_RT_SAMPLE_MODE_LIMIT), the RK4
- *   substep integrates it (dT/m |lambda| <= TSR_RT_RK4_STEP_LIMIT), the prediction and the
+ *   field within its rule (docs/parameters.md; J a rigid body's inertia), sigma_eq an
+ *   equilibrium of the geometry, and numerics that can work, checked on the model linearised
+ *   at the equilibrium: the sample time resolves the fastest swing (dT |lambda| <=
+ *   TSR_RT_SAMPLE_MODE_LIMIT), the RK4 substep integrates it at every valid rate
+ *   (dT/m (|lambda| + max_measured_rate) <= TSR_RT_RK4_STEP_LIMIT), the prediction and the
  *   stage Hessian are finite (and positive definite), and one sample of full control cannot
  *   take the debris from rest past max_measured_rate. A refusal is one message naming the
  *   quantity and the change it needs (for example the m or dT to use); tsr_rt_validate gives

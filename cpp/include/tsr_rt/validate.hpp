@@ -28,19 +28,30 @@ enum class Refusal : int {
 //   at the equilibrium tsr_rt::equilibrium gives from the LVLH attitude.
 // kind (out, may be null): the kind of the rule that refused p, Refusal::kNone if none did.
 // Returns true if a controller can be built from p. Checks, in order: every field's element
-// rules from the schema (finite, bounds, integer ranges, matrix definiteness; kField); the rules
-// across fields (nonzero tension and lever arm, tau_min <= tau_max; kCrossField); sigma_eq an
-// equilibrium of the geometry within kSigmaEqResidualTol (kEquilibrium); then the numerics of the
-// model linearised once at the equilibrium (kNumerical): finite Jacobians, an RK4 substep within
-// kRk4StepLimit of the fastest mode (the message gives the m needed), a finite one-sample
-// prediction that stays finite over N samples, and a finite positive definite stage Hessian
-// B'QB + R. The first rule broken is the one reported. Does not allocate, does not throw.
+// rules from the schema (finite, bounds, integer ranges, matrix definiteness, J a rigid body's
+// inertia; kField); the rules across fields (nonzero tension and lever arm, tau_min <= tau_max;
+// kCrossField); sigma_eq an equilibrium of the geometry within kSigmaEqResidualTol
+// (kEquilibrium); then the numerics of the model linearised once at the equilibrium
+// (kNumerical): finite Jacobians, an RK4 substep within kRk4StepLimit of the fastest mode plus
+// max_measured_rate (the message gives the m needed), one sample of full control within
+// max_measured_rate, a finite one-sample prediction that stays finite over N samples, and a
+// finite positive definite stage Hessian B'QB + R. The first rule broken is the one reported.
+// Does not allocate, does not throw.
 bool validate(const Params& p, char* msg, std::size_t len, bool check_equilibrium = true,
               Refusal* kind = nullptr) noexcept;
 
+// A rigid body's principal moments obey the triangle inequality: moments (in, ascending, kg m^2)
+// has its largest at most the sum of the other two, within kInertiaTriangleTol. Allocates nothing.
+bool principal_moments_physical(const Vec3& moments) noexcept;
+
+// J (in, symmetric, kg m^2) is a rigid body's inertia: positive definite (its Cholesky factor
+// exists) and its principal moments as principal_moments_physical. Allocates nothing.
+bool rigid_body_inertia(const Mat3& J) noexcept;
+
 // The numerical rules of validate() alone, for parameters whose fields already passed it:
 // the model linearised at sigma_eq (x = 0, u = 0) with finite Jacobians, no aliasing of its
-// fastest mode by dT, an RK4 substep within kRk4StepLimit of it, one sample of full control
+// fastest mode by dT, an RK4 substep within kRk4StepLimit of it plus max_measured_rate, one
+// sample of full control
 // within max_measured_rate, a finite prediction over N samples and a finite positive definite
 // stage Hessian. p (in), msg (out, may be null), len (in): as validate(). The adaptive estimator
 // checks each new J and C with it (inertia_estimator.hpp). Does not allocate, does not throw.

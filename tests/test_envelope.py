@@ -5,9 +5,12 @@ Random parameter sets, drawn from the extremes (inertias of 1e-12 to 1e12 kg m^2
 down to the ordinary. Each set is either refused by tsr_rt::validate (through tsr_rt_create,
 the one validator) with a message, or it must run a closed loop from a perturbed equilibrium
 with every output finite and within the bounds and status 0 on at least 99 % of the steps whose
-measurement is valid, and recover after chaotic input: after NaN and huge measurements, zero
-and reversed tensions, reset() and the original tension, every step of a fresh loop from the
-equilibrium is status 0 again.
+measurement is valid, return status 0 on five fresh measurements at fast valid rates (0.3-0.99
+max_measured_rate, which the loop itself never visits), and recover after chaotic input: after
+NaN and huge measurements, zero and reversed tensions, reset() and the original tension, every
+step of a fresh loop from the equilibrium is status 0 again. Inertias are mostly a body's
+(principal moments from second moments of a mass, in a random frame); one in ten draws three
+independent moments, which create refuses when they break the triangle inequality.
 
 Steps whose measurement is invalid (|omega| above max_measured_rate) are the contract working,
 not a failure: a closed loop can diverge, since Eq. 9 with arbitrary weights and no terminal
@@ -190,7 +193,7 @@ class Run:
 
 
 def campaign(n_sets: int, seed: int) -> dict:
-    out = {"sets": n_sets, "refused": 0, "accepted": 0, "diverged": 0, "dead": [], "unrecoverable": [],
+    out = {"sets": n_sets, "refused": 0, "accepted": 0, "diverged": 0, "dead": [], "fast": [], "unrecoverable": [],
            "kinds": collections.Counter()}
     for i in range(n_sets):
         rng = np.random.default_rng([seed, i])  # per set: any set reproduces by (seed, i) alone
@@ -224,6 +227,10 @@ def campaign(n_sets: int, seed: int) -> dict:
         if not valid[:10].all() or np.mean(st[valid] == 0) < MIN_OK:
             out["dead"].append((i, fields, collections.Counter(st.tolist())))
             continue
+        fast = run.probe()
+        if any(s != 0 for s in fast):
+            out["fast"].append((i, fields, collections.Counter(fast)))
+            continue
         run.chaos()
         rec = run.recover()
         if any(s != 0 for s in rec):
@@ -234,10 +241,10 @@ def campaign(n_sets: int, seed: int) -> dict:
 def _report(r: dict) -> str:
     lines = [f"{r['sets']} sets: {r['refused']} refused at create, {r['accepted']} accepted "
              f"({r['diverged']} of them diverged, an unstable tuning); {len(r['dead'])} accepted but "
-             f"failing, {len(r['unrecoverable'])} unrecoverable",
+             f"failing, {len(r['fast'])} failing at fast valid rates, {len(r['unrecoverable'])} unrecoverable",
              "refusals by kind:"]
     lines += [f"  {n:5d}  {k}" for k, n in r["kinds"].most_common()]
-    for name in ("dead", "unrecoverable"):
+    for name in ("dead", "fast", "unrecoverable"):
         for i, fields, counts in r[name][:20]:
             lines.append(f"{name} #{i}: statuses {dict(counts)} fields {fields}")
     return "\n".join(lines)
@@ -249,6 +256,7 @@ def test_every_set_is_refused_with_a_message_or_works(n_sets) -> None:
     print(_report(r))
     assert r["accepted"] > 0.2 * n_sets and r["refused"] > 0.1 * n_sets  # both sides exercised
     assert not r["dead"], _report(r)
+    assert not r["fast"], _report(r)
     assert not r["unrecoverable"], _report(r)
 
 
@@ -618,3 +626,93 @@ def test_badly_scaled_sets_solve_on_the_stagewise_path(fields, direction, warm) 
     run = Run(p, np.random.default_rng(0))
     st, valid = run.loop(STEPS, run.perturbation(np.array(direction)))
     assert all(valid) and collections.Counter(st) == {0: STEPS}
+
+
+# --- status 0 is a KKT point: the stagewise QPs of two sets of the 1e4 run (seed 10016) -----------
+# With weights over 18 decades the stagewise interior point's stationarity, relative to the
+# gradient's sum, stops at the rounding of its terms (1e-7 to 1e-9): the best iterate was
+# returned as status 1 though it is the QP's solution to 1e-15. It now counts as optimal when
+# its stationarity relative to the largest term meets tol_accept (stagewise_qp.cpp).
+# - #7882 (N = 3): 2 of 120 closed-loop steps at the cap (54, 55 iterations).
+# - #7217 (N = 50, J ~ 0.01 kg m^2): fast valid measurements stalled at 23-24 iterations.
+_SET_7882 = {
+    "J": [5.071715767562674, 0.36503149602405505, 0.19467574777401964, 0.36503149602405505, 6.310115949046551,
+          0.4703240601169823, 0.19467574777401964, 0.4703240601169823, 6.114279598725549],
+    "dT": 0.14490577803842722, "m": 28, "N": 3,
+    "Q": np.diag([26266409.71357102, 0.3639426674781373, 8.728780947862253e-08, 0.0005773602547722885,
+                  22663.866660922955, 56297519.3153866]).ravel().tolist(),
+    "R_l": 34317.28167280004,
+    "R_tau": np.diag([44723.29503335966, 3.8641191092439195e-11, 1311669.9648498453]).ravel().tolist(),
+    "S_l": 1.1719518637724804, "S_tau": (0.00017857658625547616 * np.eye(3)).ravel().tolist(),
+}
+_SET_7217 = {
+    "J": [0.009358523332941663, -0.0003210291771581301, 0.001716046811569717, -0.0003210291771581301,
+          0.009393592387645039, 0.0011986735923380796, 0.001716046811569717, 0.0011986735923380796,
+          0.011813020988825055],
+    "T": [0.700701733129224, -0.44481430579485287, 0.7482461503932689], "dT": 0.0014279675812520025, "m": 17,
+    "N": 50,
+    "Q": np.diag([0.0005303959972401782, 86.36695949096953, 0.044552683272586595, 0.0040770011881973356,
+                  25650727.35134519, 705.1257583655268]).ravel().tolist(),
+    "R_l": 6.472055097638411e-07,
+    "R_tau": np.diag([0.7640849973603799, 4.7513294883335945e-07, 2.3252932450006829e-10]).ravel().tolist(),
+    "S_l": 188.1761244319536, "S_tau": (0.0009722244661274977 * np.eye(3)).ravel().tolist(),
+}
+
+
+def _replayed_kkt(ctrl: "_core.Controller") -> tuple[int, float]:
+    """The last feedback()'s stagewise QP solved again by the same solver and settings, and
+    the largest KKT residual of that solution in numpy (test_qp.kkt_errors on the QP condensed
+    by test_stagewise_qp, both written apart from the C++)."""
+    from test_qp import kkt_errors
+    from test_stagewise_qp import Stagewise
+    from tsr_rt.schema import STAGEWISE_MAX_ITER
+
+    d = ctrl.stagewise_qp()
+    N = d["A"].shape[0] // 6
+    qp = Stagewise([d["A"][6 * k:6 * k + 6] for k in range(N)], [d["B"][6 * k:6 * k + 6] for k in range(N)],
+                   list(d["c"]) if "c" in d else None, d["Q"], d["QN"], d["R"], d["S"], d["q"], d["r"],
+                   d["lb"], d["ub"], d.get("lo"), d.get("hi"), d["x0"], d["p0"])
+    res = qp.solve(max_iter=STAGEWISE_MAX_ITER, warm=d["warm"])
+    y = np.concatenate([res["y_box"].reshape(-1), res["y_rate"] if qp.lo is not None else []])
+    return res["status"], max(kkt_errors(qp.condensed(), res["u"].reshape(-1), y).values())
+
+
+def test_a_set_with_weights_over_eighteen_decades_runs_at_status_0_on_kkt_points() -> None:
+    p = _with_equilibrium(_SET_7882)
+    run = Run(p, np.random.default_rng(0))
+    x = np.concatenate([run.perturbation(np.array([-0.6961477176888918, -0.1326865948751622,
+                                                   0.29459719584658717])), np.zeros(3)])
+    seq = np.asarray(run.ctrl.sigma_eq)
+    worst = 0.0
+    for _ in range(STEPS):
+        u, info = run.ctrl.feedback(rotations.shortest(rotations.compose(x[:3], seq)), x[3:])
+        assert info.status == 0, info
+        status, kkt = _replayed_kkt(run.ctrl)
+        assert status == 0 and kkt <= 1e-9, (status, kkt)
+        worst = max(worst, kkt)
+        run.ctrl.prepare()
+        x = np.array(_core.step(x, np.asarray(u), run.pvec))
+        x[:3] = rotations.shortest(x[:3])
+    print(f"largest KKT residual of {STEPS} steps: {worst:.2e}")
+
+
+def test_fast_valid_measurements_on_a_badly_scaled_long_horizon_give_kkt_points() -> None:
+    """Two of Run.probe's measurements of the set (|omega| 9.8 and 7.6 rad/s), through
+    feedback() so that the QP replayed is the one solved."""
+    p = _with_equilibrium(_SET_7217)
+    for sigma, omega in [
+        ([0.04725338282515933, -0.004188627077070233, -0.17686008191805672],
+         [4.359439494282188, -7.601002400329239, -4.522673039536069]),
+        ([0.25832997572781835, -0.039378233922260135, -0.42109514574200757],
+         [-7.548553743757627, 0.5892772141613556, -0.64029356750802]),
+    ]:
+        ctrl = _core.Controller(p)
+        _, info = ctrl.feedback(np.array(sigma), np.array(omega))
+        status, kkt = _replayed_kkt(ctrl)
+        assert info.status == 0 and status == 0 and kkt <= 1e-9, (info, status, kkt)
+
+
+def test_the_stagewise_qp_of_a_dense_path_controller_is_refused() -> None:
+    p = _with_equilibrium({"qp_path": 1})
+    with pytest.raises(ValueError, match="dense path"):
+        _core.Controller(p).stagewise_qp()

@@ -462,6 +462,36 @@ PYBIND11_MODULE(_core, mod) {
       .def("prepare", [](Controller& c) {
         StepInfo info; c.prepare(&info); return info.prepare_time;
       })
+      .def("stagewise_qp", [](const Controller& c) {
+        // The last feedback()'s stagewise QP as stagewise_qp_solve's keyword arguments.
+        if (c.qp_path() != 2) throw std::invalid_argument("stagewise_qp: the controller is on the dense path");
+        const StagewiseQpData& d = c.stagewise_qp();
+        const int N = d.N;
+        RowMat A(N * kNx, kNx), B(N * kNx, kNu), q = RowMat::Zero(N + 1, kNx), r = RowMat::Zero(N, kNu);
+        RowMat lb(N, kNu), ub(N, kNu), cm = RowMat::Zero(N, kNx);
+        const double inf = std::numeric_limits<double>::infinity();
+        for (int k = 0; k < N; ++k) {
+          A.block(k * kNx, 0, kNx, kNx) = d.A[k];
+          B.block(k * kNx, 0, kNx, kNu) = d.B[k];
+          if (d.r) r.row(k) = d.r[k].transpose();
+          const Vec4 lo_k = d.lb ? d.lb[k] : Vec4::Constant(-inf), hi_k = d.ub ? d.ub[k] : Vec4::Constant(inf);
+          lb.row(k) = lo_k.transpose();
+          ub.row(k) = hi_k.transpose();
+          if (d.c) cm.row(k) = d.c[k].transpose();
+        }
+        if (d.q)
+          for (int k = 0; k <= N; ++k) q.row(k) = d.q[k].transpose();
+        py::dict out;
+        out["A"] = A; out["B"] = B; out["Q"] = RowMat(d.Q); out["QN"] = RowMat(d.QN); out["R"] = RowMat(d.R);
+        out["S"] = RowMat(d.S); out["q"] = q; out["r"] = r; out["lb"] = lb; out["ub"] = ub;
+        out["x0"] = Vec6(d.x0); out["p0"] = Vec4(d.p0); out["warm"] = d.warm;
+        if (d.lo) {
+          out["lo"] = Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>(d.lo, N));
+          out["hi"] = Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>(d.hi, N));
+        }
+        if (d.c) out["c"] = cm;
+        return out;
+      })
       .def("reset", [](Controller& c, const Vec4& u) { c.reset(u); }, py::arg("u_prev"))
       .def("set_tension", [](Controller& c, const Vec3& T) { return c.set_tension(T); })
       .def("measure_tension", [](Controller& c, const py::handle& h) {

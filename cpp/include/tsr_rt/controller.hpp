@@ -153,6 +153,11 @@ class Controller {
   // The QP path in use: 1 dense condensed, 2 stagewise (qp_path resolved for this N).
   int qp_path() const noexcept { return stagewise_ ? 2 : 1; }
 
+  // Stagewise path only: the QP solved by the last feedback() (its data point into the
+  // controller's buffers), valid until the next prepare(); its solution is what the controller
+  // used. For replaying a step's QP (tsr_rt._core.Controller.stagewise_qp) and checks.
+  const StagewiseQpData& stagewise_qp() const noexcept { return sd_; }
+
   // Dense path only (null on the stagewise path):
   // the QP solved by the last feedback(), valid until the next prepare(): minimise
   // 1/2 z'Hz + g'z s.t. lb <= z <= ub, z = control corrections (4N, stacked u(0..N-1)),

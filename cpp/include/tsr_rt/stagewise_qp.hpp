@@ -87,9 +87,10 @@ struct StagewiseQpSettings {
   double tol_comp = 1e-14;  // every complementarity product s_i lam_i below this (scaled): a
                             // constraint inactive by 1e-6 then carries a multiplier < 1e-8
   double tol_accept = 1e-9;  // when rounding stalls the iteration (3 iterations without a better
-                             // scaled KKT merit), the best iterate counts as optimal if its
-                             // stationarity and primal residual are below this and every
-                             // s_i lam_i below 1e-2 times it; otherwise kIterationLimit
+                             // scaled KKT merit) or max_iter is reached, the best iterate counts
+                             // as optimal if its stationarity (relative to the largest term it
+                             // sums) and primal residual are below this and every s_i lam_i
+                             // below 1e-2 times it; otherwise kIterationLimit
   double polish_mu = 1e-7;  // the active-set polish is tried once the mean s_i lam_i is below
                             // this (times 1 + the gradient scale), once more after a 100-fold fall
   int polish_rounds = 4;    // factorisations per polish (the guess and its corrections); 0: no
@@ -141,9 +142,15 @@ class StagewiseQp {
   void solve_direction(const StagewiseQpData& d, double sigma_mu, bool corrector) noexcept;
   double max_step() const noexcept;
   // assign: the polish's multipliers, those of the constraints with w_ > 0, from the gradient
-  double stationarity(const StagewiseQpData& d, double& gscale, bool assign = false) noexcept;  // also writes gx_, hu_, gp_
+  // also writes gx_, hu_, gp_, and terms_ (the largest term of the gradient sums)
+  double stationarity(const StagewiseQpData& d, double& gscale, bool assign = false) noexcept;
+  double terms_ = 0.0;
   struct Kkt {
     double mu = 0.0, st = 0.0, rp = 0.0, comp = 0.0, gscale = 0.0, merit = 0.0;
+    // Stationarity over the largest of the terms it sums (R (u - p), S u + r, B' pi, the
+    // multipliers) rather than their sum: rounding leaves about 1e-16 of that. It only decides
+    // whether a returned best iterate counts as optimal, never the iteration's course.
+    double st_terms = 0.0;
   };
   Kkt kkt(const StagewiseQpData& d, int m, double bscale, bool assign) noexcept;
   bool polish(const StagewiseQpData& d, int m, double bscale, double weight) noexcept;

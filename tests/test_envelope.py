@@ -34,7 +34,7 @@ import numpy as np
 import pytest
 
 from tsr_rt import _core, rotations
-from tiers import sized, tiers
+from tiers import tiers
 
 STEPS = 120        # closed-loop samples per accepted set
 RECOVERY = 30      # samples after the chaos, all of which must be status 0
@@ -250,7 +250,7 @@ def _report(r: dict) -> str:
     return "\n".join(lines)
 
 
-@pytest.mark.parametrize("n_sets", tiers(quick=150, campaign=sized(1000)))
+@pytest.mark.parametrize("n_sets", tiers(quick=150, campaign=1000))  # tiers() applies the size knob
 def test_every_set_is_refused_with_a_message_or_works(n_sets) -> None:
     r = campaign(n_sets, seed=16 + n_sets)
     print(_report(r))

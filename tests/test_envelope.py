@@ -277,9 +277,12 @@ def _paper_with(**kw):
     ({"J": np.eye(3) * 1e-110}, r"^Scenario\.dT = 0\.1 s is too long"),
     # A substep of 8 s is past RK4's limit for the swing alone: no max_measured_rate is offered.
     ({"dT": 8.0, "m": 1}, r"^Scenario\.m = 1 is too few RK4 substeps .*: m >= \d+ \(or a shorter dT\)$"),
+    ({"dT": 8.0, "m": 1, "max_measured_rate": 1000.0},
+     r"^Scenario\.m = 1 is too few RK4 substeps .*: m >= \d{4}, above MAX_SUBSTEPS \(or a shorter dT\)$"),
     ({"J": np.eye(3), "tau_max": [20.0] * 3, "tau_min": [-20.0] * 3},
      r"^Scenario: one sample of full control can change \|omega\| by .* more than max_measured_rate"),
-], ids=["J*1e-6", "J*1e-6,m=20", "T=1e9", "l0=1e9", "dT=1e3", "J=1e-110", "dT=8,m=1", "authority"])
+], ids=["J*1e-6", "J*1e-6,m=20", "T=1e9", "l0=1e9", "dT=1e3", "J=1e-110", "dT=8,m=1", "dT=8,m=1,fast",
+        "authority"])
 def test_dead_on_arrival_sets_are_refused_with_a_message(change, message) -> None:
     """Each set the review found accepted but dead (every step status 3 with u = 0) is now
     refused at create, and the message names the quantity and the change it needs."""

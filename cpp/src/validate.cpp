@@ -118,8 +118,9 @@ bool rigid_body_inertia(const Mat3& J) noexcept {
 }
 
 // The rules no single field shows: the model linearised once at the equilibrium (x = 0,
-// u = 0) must give finite Jacobians, a substep RK4 integrates stably up to the valid rate, a finite one-sample
-// prediction that stays finite over the horizon, and a finite positive definite stage Hessian.
+// u = 0) must give finite Jacobians, a substep RK4 integrates stably up to the valid rate, a
+// finite one-sample prediction that stays finite over the horizon, and a finite positive
+// definite stage Hessian.
 bool validate_numerics(const Params& p, char* msg, std::size_t len) noexcept {
   Model model;
   model.set_params(model_params(p));
@@ -152,11 +153,13 @@ bool validate_numerics(const Params& p, char* msg, std::size_t len) noexcept {
       const double unit = std::pow(10.0, std::floor(std::log10(allowed)) - 3.0);
       std::snprintf(remedy, sizeof remedy, ", or max_measured_rate <= %.4g rad/s", std::floor(allowed / unit) * unit);
     }
+    // Beyond MAX_SUBSTEPS no m passes: only dT or max_measured_rate can change.
+    const char* beyond = need > kMaxSubsteps ? ", above MAX_SUBSTEPS" : "";
     return fail(msg, len,
                 "m = %d is too few RK4 substeps for this inertia, tension and max_measured_rate: the "
                 "fastest mode at the equilibrium, |lambda| = %.4g 1/s, plus max_measured_rate = %s rad/s "
-                "needs dT/m <= %g/(|lambda| + max_measured_rate): m >= %.0f (or a shorter dT%s)",
-                p.m, rate, Num(p.max_measured_rate).text, kRk4StepLimit, need, remedy);
+                "needs dT/m <= %g/(|lambda| + max_measured_rate): m >= %.0f%s (or a shorter dT%s)",
+                p.m, rate, Num(p.max_measured_rate).text, kRk4StepLimit, need, beyond, remedy);
   }
   // One sample of full control must not take the debris from rest past the rates the
   // controller accepts as measurements: the thrust bounds and the TM's tension torque

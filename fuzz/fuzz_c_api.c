@@ -110,10 +110,13 @@ static int draw_params(reader* r, tsr_rt_params* p) {
   const uint8_t mode = rd_u8(r);
   const int keep_paper = mode < 24;  /* ~10%: the paper scenario as it is */
   if (!keep_paper) {
-    const double d0 = rd_log(r, 1.0, 1e5), d1 = rd_log(r, 1.0, 1e5), d2 = rd_log(r, 1.0, 1e5);
+    /* A body's inertia: J = tr(S) I - S for a positive definite second-moment matrix S (its
+     * off-diagonal correlations within 0.3 keep it definite), so that the principal moments
+     * obey the triangle inequality that tsr_rt_validate requires of J. */
+    const double s0 = rd_log(r, 0.5, 5e4), s1 = rd_log(r, 0.5, 5e4), s2 = rd_log(r, 0.5, 5e4);
     const double f01 = rd_range(r, -0.3, 0.3), f02 = rd_range(r, -0.3, 0.3), f12 = rd_range(r, -0.3, 0.3);
-    const double J01 = f01 * sqrt(d0 * d1), J02 = f02 * sqrt(d0 * d2), J12 = f12 * sqrt(d1 * d2);
-    const double J[9] = {d0, J01, J02, J01, d1, J12, J02, J12, d2};
+    const double S01 = f01 * sqrt(s0 * s1), S02 = f02 * sqrt(s0 * s2), S12 = f12 * sqrt(s1 * s2);
+    const double J[9] = {s1 + s2, -S01, -S02, -S01, s0 + s2, -S12, -S02, -S12, s0 + s1};
     memcpy(p->J, J, sizeof J);
     for (int i = 0; i < 3; ++i) p->C[i] = rd_range(r, -5.0, 5.0);
     p->alpha = rd_range(r, -3.2, 3.2);

@@ -70,7 +70,7 @@ int main(int argc, char** argv) {
   const double duration = argc > 1 ? atof(argv[1]) : 200.0;
   tsr_rt_params prm;
   tsr_rt_params_init(&prm);
-  char msg[256];
+  char msg[512];  /* a refusal can pass 256 characters */
   tsr_rt_controller* ctrl = NULL;
   tsr_rt_status st = tsr_rt_create(&prm, &ctrl, msg, (int)sizeof msg);
   if (st != TSR_RT_OK) {

@@ -7,7 +7,7 @@
  *     tsr_rt_params p;  tsr_rt_params_init(&p);  (edit p; fields in docs/parameters.md)
  *     size_t need = tsr_rt_memsize(&p);            (0: p is invalid)
  *     (buf: need bytes, aligned to TSR_RT_BUFFER_ALIGNMENT, e.g. a static array)
- *     tsr_rt_controller* c;  char msg[256];
+ *     tsr_rt_controller* c;  char msg[512];          (a refusal can pass 256 characters)
  *     tsr_rt_create_in(&p, buf, need, &c, msg, (int)sizeof msg);
  *     each period:  tsr_rt_feedback(c, sigma, omega, u, &info);  send u;  tsr_rt_prepare(c, &info);
  *     tsr_rt_destroy(c);                           (then the caller frees or reuses buf)

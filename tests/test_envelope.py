@@ -37,6 +37,8 @@ import numpy as np
 import pytest
 
 from tsr_rt import _core, rotations
+from bodies import moments_of, nearest_body
+from rotations import lever_arm
 from tiers import tiers
 
 STEPS = 120        # closed-loop samples per accepted set
@@ -57,7 +59,7 @@ def draw(rng: np.random.Generator) -> dict:
         scale = _log(rng, 1e-12, 1e12) if wild else _log(rng, 10.0, 1e5)
         d = np.array([scale * _log(rng, 0.3, 3.0) for _ in range(3)])
         if rng.random() < 0.9:  # a body's: principal moments from second moments of its mass
-            d = np.array([d[1] + d[2], d[0] + d[2], d[0] + d[1]])
+            d = moments_of(d)
         # else three independent moments: about half break the triangle inequality (refused)
         q = rng.normal(size=4)
         R = rotations.dcm(q[1:] / (abs(q[0]) + np.linalg.norm(q)))  # a random body frame
@@ -104,6 +106,18 @@ def _params(fields: dict) -> "_core.Params":
     for k, v in fields.items():
         shape = np.asarray(getattr(p, k)).shape
         setattr(p, k, np.reshape(np.asarray(v, dtype=float), shape) if shape else v)
+    return p
+
+
+def _set_equilibrium(p: "_core.Params") -> None:
+    """p.sigma_eq: the computed equilibrium of p's geometry and tension (ValueError if none)."""
+    arm = lever_arm(p.C, p.alpha, p.beta, p.l0)
+    p.sigma_eq = np.array(_core.equilibrium(arm, np.asarray(p.T), np.zeros(3), 0.0))
+
+
+def _with_equilibrium(fields: dict) -> "_core.Params":
+    p = _params(fields)
+    _set_equilibrium(p)
     return p
 
 
@@ -204,10 +218,8 @@ def campaign(n_sets: int, seed: int) -> dict:
         fields = draw(rng)
         p = _params(fields)
         # sigma_eq: the drawn geometry's equilibrium (a stale one is refused: tested elsewhere).
-        arm = np.asarray(p.C) + p.l0 * np.array([np.cos(p.beta) * np.sin(p.alpha),
-                                                 np.cos(p.beta) * np.cos(p.alpha), np.sin(p.beta)])
         try:
-            p.sigma_eq = np.array(_core.equilibrium(arm, np.asarray(p.T), np.zeros(3), 0.0))
+            _set_equilibrium(p)
         except ValueError:
             pass  # no equilibrium: the validator must refuse the set
         kind, message = _core.validate(p)
@@ -337,7 +349,7 @@ def test_a_rigid_body_moves_no_faster_than_its_rate_plus_the_tether_swing() -> N
     bodies = []
     for _ in range(40):
         a = 10.0 ** rng.uniform(0.0, 4.0, 3)  # second moments of a mass distribution
-        bodies.append(ratio(np.array([a[1] + a[2], a[0] + a[2], a[0] + a[1]])))
+        bodies.append(ratio(moments_of(a)))
     not_a_body = ratio(np.array([1000.0, 1000.0, 5000.0]))
     print(f"bodies: max ratio {max(bodies):.3f}; moments 1000, 1000, 5000: {not_a_body:.3f}")
     assert max(bodies) <= 1.0
@@ -398,7 +410,7 @@ def test_overflowing_tension_leaves_sigma_eq_finite_and_the_instance_recovers() 
     one is slack: sigma_eq stays finite and an equilibrium of the last taut direction, and the
     original tension and a reset bring back status-0 steps at an equilibrium of it."""
     from tsr_rt import Controller, Scenario
-    from rotations import lever_arm, mrp_dcm
+    from rotations import mrp_dcm
 
     s = Scenario.paper()
     arm = lever_arm(s.C, s.alpha, s.beta, s.l0)
@@ -422,7 +434,7 @@ def test_the_equilibrium_after_a_loop_of_the_tension_is_turned_by_its_solid_angl
     transport): 2 pi (1 - cos 40 deg) = 84.25 deg for a 40-deg cone. Still an equilibrium."""
     from tsr_rt import Scenario
     from tsr_rt.equilibria import tension_tracker
-    from rotations import cone_loop, lever_arm, mrp_dcm
+    from rotations import cone_loop, mrp_dcm
 
     s = Scenario.recommended()
     tracker = tension_tracker(s)
@@ -464,10 +476,7 @@ _SET_4532 = {
 
 @pytest.mark.parametrize("qp_path", [1, 2], ids=["dense", "stagewise"])
 def test_a_set_with_weights_over_sixteen_decades_works_on_both_paths(qp_path) -> None:
-    p = _params({**_SET_4532, "qp_path": qp_path})
-    arm = np.asarray(p.C) + p.l0 * np.array([np.cos(p.beta) * np.sin(p.alpha),
-                                             np.cos(p.beta) * np.cos(p.alpha), np.sin(p.beta)])
-    p.sigma_eq = np.array(_core.equilibrium(arm, np.asarray(p.T), np.zeros(3), 0.0))
+    p = _with_equilibrium({**_SET_4532, "qp_path": qp_path})
     assert _core.validate(p) == (_core.Refusal.NONE, "")
     run = Run(p, np.random.default_rng(0))
     st, valid = run.loop(STEPS, run.perturbation(np.random.default_rng(1).normal(size=3)))
@@ -475,25 +484,6 @@ def test_a_set_with_weights_over_sixteen_decades_works_on_both_paths(qp_path) ->
 
 
 # --- issue 16's accepted-but-failing sets of the 1e4 run (seed 10016) ----------------------------
-
-def _a_body(J: list) -> list:
-    """J with its largest principal moment cut to 0.99 of the sum of the other two: the nearest
-    rigid body's inertia in that frame. The 1e4 run's sets below were drawn before create
-    refused inertias that break the triangle inequality; this keeps each set's frame, scale and
-    weights, which is what their regressions are about."""
-    M = np.reshape(np.asarray(J, dtype=float), (3, 3))
-    w, V = np.linalg.eigh(M)
-    w[2] = min(w[2], 0.99 * (w[0] + w[1]))
-    return (V @ np.diag(w) @ V.T).ravel().tolist()
-
-
-def _with_equilibrium(fields: dict) -> "_core.Params":
-    p = _params(fields)
-    arm = np.asarray(p.C) + p.l0 * np.array([np.cos(p.beta) * np.sin(p.alpha),
-                                             np.cos(p.beta) * np.cos(p.alpha), np.sin(p.beta)])
-    p.sigma_eq = np.array(_core.equilibrium(arm, np.asarray(p.T), np.zeros(3), 0.0))
-    return p
-
 
 # Set #5558: dT = 14.6 s, J ~ 1e5 kg m^2, thrust below 1 N m. The loop swings up to
 # |omega| ~ 0.4 rad/s (a valid rate), a turn of 5.5 rad a sample: the prediction's substeps ran
@@ -520,10 +510,10 @@ def test_a_set_that_turns_more_than_a_full_turn_a_sample_runs_without_numerical_
     substep message asks for, it turns 5.9 rad a sample and works."""
     kind, message = _core.validate(_with_equilibrium(_SET_5558))
     assert kind == _core.Refusal.FIELD and message.startswith("J is not a rigid body's inertia")
-    kind, message = _core.validate(_with_equilibrium({**_SET_5558, "J": _a_body(_SET_5558["J"])}))
+    kind, message = _core.validate(_with_equilibrium({**_SET_5558, "J": nearest_body(_SET_5558["J"])}))
     need = re.search(r"m >= (\d+)", message)
     assert kind == _core.Refusal.NUMERICAL and need, message
-    p = _with_equilibrium({**_SET_5558, "J": _a_body(_SET_5558["J"]), "m": int(need.group(1))})
+    p = _with_equilibrium({**_SET_5558, "J": nearest_body(_SET_5558["J"]), "m": int(need.group(1))})
     assert _core.validate(p) == (_core.Refusal.NONE, "")
     run = Run(p, np.random.default_rng(0))
     st, valid = run.loop(STEPS, run.perturbation(np.array([-1.292846214808013, -1.438681963016062,
@@ -575,7 +565,7 @@ _SET_5320 = {
 
 
 def test_the_perturbation_starts_a_free_swing_well_below_the_valid_rate() -> None:
-    p = _with_equilibrium({**_SET_5320, "J": _a_body(_SET_5320["J"])})
+    p = _with_equilibrium({**_SET_5320, "J": nearest_body(_SET_5320["J"])})
     run = Run(p, np.random.default_rng(0))
     sigma_e0 = run.perturbation(np.array([-2.294429328408877, 0.6636175250387829, 0.6235537062687729]))
     x, peak = np.concatenate([sigma_e0, np.zeros(3)]), 0.0
@@ -630,7 +620,7 @@ _SET_2823 = {
 ], ids=["2148", "2823"])
 @pytest.mark.parametrize("warm", [True, False], ids=["warm", "cold"])
 def test_badly_scaled_sets_solve_on_the_stagewise_path(fields, direction, warm) -> None:
-    p = _with_equilibrium({**fields, "J": _a_body(fields["J"]), "qp_path": 2, "qp_warm_start": warm})
+    p = _with_equilibrium({**fields, "J": nearest_body(fields["J"]), "qp_path": 2, "qp_warm_start": warm})
     assert _core.validate(p) == (_core.Refusal.NONE, "")
     run = Run(p, np.random.default_rng(0))
     st, valid = run.loop(STEPS, run.perturbation(np.array(direction)))

@@ -29,6 +29,7 @@ from tsr_rt import reference  # noqa: E402
 from tsr_rt.core_params import param_vector  # noqa: E402
 from tsr_rt.scenario import Scenario  # noqa: E402
 
+from bodies import moments_of  # noqa: E402
 from rotations import tension_for  # noqa: E402
 
 N_POINTS = 1200
@@ -60,7 +61,7 @@ def _inertia(rng: np.random.Generator) -> np.ndarray:
     so the products of inertia are nonzero."""
     a, b, c = rng.uniform(300.0, 2500.0, size=3)
     Q = _rot(rng)
-    J = Q @ np.diag([b + c, a + c, a + b]) @ Q.T
+    J = Q @ np.diag(moments_of([a, b, c])) @ Q.T
     return 0.5 * (J + J.T)
 
 

@@ -49,6 +49,7 @@ from tsr_rt.core_params import param_vector, to_params
 from tsr_rt.geometry import lever_arm
 from tsr_rt.scenario import ParameterRefusal
 
+from bodies import moments_of, nearest_body
 from rotations import tension_for, with_equilibrium
 from tiers import tiers
 
@@ -82,7 +83,7 @@ def random_scenario(rng: np.random.Generator, n_max: int = 50) -> Scenario:
     base = Scenario.paper()
     while True:
         a = np.array([_logu(rng, 5.0, 5e4) for _ in range(3)])  # second moments of the mass
-        moments = np.array([a[1] + a[2], a[0] + a[2], a[0] + a[1]])  # a body's: triangle inequality
+        moments = moments_of(a)  # a body's: triangle inequality
         if rng.random() < 0.5:  # products of inertia: principal axes turned anywhere
             R = _rotation(rng)
             J = R @ np.diag(moments) @ R.T
@@ -652,22 +653,13 @@ _B4_M2 = ([-0.0038534733798302164, -0.00086023992132586, -0.0007029345891612511]
           [0.012589587568161132, 0.06205168698955589, 0.2252994966053701])
 
 
-def _a_body(J) -> np.ndarray:
-    """J with its largest principal moment cut to 0.99 of the sum of the other two (the nearest
-    rigid body's inertia in its frame): the cases below were drawn before create refused
-    inertias that break the triangle inequality."""
-    w, V = np.linalg.eigh(np.asarray(J, dtype=float))
-    w[2] = min(w[2], 0.99 * (w[0] + w[1]))
-    return V @ np.diag(w) @ V.T
-
-
 def test_feedback_relinearises_after_a_non_finite_prediction() -> None:
     """As drawn, B4's J (principal moments 21, 60, 33607 kg m^2) is no rigid body's, and its
     spin-up, faster than any rate, overflowed the prediction at M1. Create now refuses it. With
     the nearest body's J, M2 after M1 is status 0, as on a fresh controller."""
     with pytest.raises(ValueError, match=r"^Scenario\.J is not a rigid body's inertia"):
         dataclasses.replace(Scenario.paper(), **_B4)
-    s = dataclasses.replace(Scenario.paper(), **{**_B4, "J": _a_body(_B4["J"])})
+    s = dataclasses.replace(Scenario.paper(), **{**_B4, "J": nearest_body(_B4["J"])})
     fresh = Controller(s)
     assert fresh.step(*_B4_M2)[1].status == 0
     ctrl = Controller(s)
@@ -678,7 +670,7 @@ def test_feedback_relinearises_after_a_non_finite_prediction() -> None:
 
 def test_b4_today_fails_safe() -> None:
     """B4's measurements on its body's J: every output finite and in bounds."""
-    s = dataclasses.replace(Scenario.paper(), **{**_B4, "J": _a_body(_B4["J"])})
+    s = dataclasses.replace(Scenario.paper(), **{**_B4, "J": nearest_body(_B4["J"])})
     ctrl = Controller(s)
     k = Contract(s, "python")
     for m in (_B4_M1, _B4_M2, _B4_M2, _B4_M2):
@@ -710,7 +702,7 @@ def test_terminal_riccati_accepts_a_solvable_dare() -> None:
     validator, in C++, refuses it by its residual torque."""
     with pytest.raises(ValueError, match=r"^Scenario\.J is not a rigid body's inertia"):
         dataclasses.replace(Scenario.paper(), **{**_B6, "sigma_eq": None})
-    b6 = {**_B6, "J": _a_body(_B6["J"]), "sigma_eq": None}  # as drawn, J is no body's
+    b6 = {**_B6, "J": nearest_body(_B6["J"]), "sigma_eq": None}  # as drawn, J is no body's
     with pytest.raises(ValueError, match=r"^Scenario\.dT = 0\.8189698850490662 s is too long .* dT <= 0\.1\d* s$"):
         dataclasses.replace(Scenario.paper(), **b6)
     s = dataclasses.replace(Scenario.paper(), **{**b6, "dT": 0.15})

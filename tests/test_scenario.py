@@ -19,6 +19,7 @@ from tsr_rt.scenario import ParameterRefusal, Scenario
 
 import tsr_rt
 
+from bodies import moments_of
 from rotations import lever_arm, mrp_dcm, tension_for
 
 ARRAY_FIELDS = ("J", "C", "T", "tau_min", "tau_max", "Q", "R_tau")
@@ -98,7 +99,7 @@ def test_computed_equilibrium_when_sigma_eq_none(paper):
 def _random_scenario(rng) -> Scenario:
     q, r = np.linalg.qr(rng.normal(size=(3, 3)))
     a = rng.uniform(250, 2000, 3)  # second moments: a body's principal moments
-    J = q @ np.diag([a[1] + a[2], a[0] + a[2], a[0] + a[1]]) @ q.T
+    J = q @ np.diag(moments_of(a)) @ q.T
     J = 0.5 * (J + J.T)
     Qm = rng.normal(size=(6, 6))
     lo = -rng.uniform(1, 20, 3)

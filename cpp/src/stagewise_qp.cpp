@@ -369,7 +369,7 @@ double StagewiseQp::max_step() const noexcept {
 // Largest |gradient of the Lagrangian| over the controls, by the adjoint of the dynamics;
 // relative to 1 + the largest of |gradient of the objective| and |multiplier| (the size of the
 // terms that cancel in it, so that rounding does not count as a residual).
-double StagewiseQp::stationarity(const StagewiseQpData& d, double& gscale, bool assign) noexcept {
+StagewiseQp::Stationarity StagewiseQp::stationarity(const StagewiseQpData& d, bool assign) noexcept {
   gx_[N_].noalias() = d.QN * x_[N_];
   if (d.q) gx_[N_] += d.q[N_];
   Vec6 pi = gx_[N_];  // the adjoint of the dynamics (no multiplier acts on a state)
@@ -424,9 +424,7 @@ double StagewiseQp::stationarity(const StagewiseQpData& d, double& gscale, bool 
     pi = gx_[k] + Api;
   }
   if (assign && chain.start >= 0) resolve_u0(chain, chain.pick(), 0, scale);
-  gscale = scale;
-  terms_ = std::max(terms, scale);
-  return res / (1.0 + scale);
+  return {res / (1.0 + scale), scale, std::max(terms, scale)};
 }
 
 // The polish's multipliers of u[0] at stage k (stationarity(), assign). The box of u_k[0] and
@@ -552,9 +550,8 @@ void StagewiseQp::initial_point(const StagewiseQpData& d, bool scaled, int& m, d
     }
   }
   if (!scaled) return;
-  double G = 0.0;
-  stationarity(d, G);  // with lam = 0: G is the largest |gradient of the objective|
-  const double mu0 = std::max(1.0, G);
+  // with lam = 0: gscale is the largest |gradient of the objective|
+  const double mu0 = std::max(1.0, stationarity(d).gscale);
   const size_t nc = static_cast<size_t>(N) * kC;
   for (size_t i = 0; i < nc; ++i)
     if (on_[i]) lam_[i] = mu0 / s_[i];
@@ -566,8 +563,10 @@ void StagewiseQp::initial_point(const StagewiseQpData& d, bool scaled, int& m, d
 // residual scaled to its own tolerance. assign: stationarity() assigns the polish's multipliers.
 StagewiseQp::Kkt StagewiseQp::kkt(const StagewiseQpData& d, int m, double bscale, bool assign) noexcept {
   Kkt r;
-  r.st = stationarity(d, r.gscale, assign);  // first: assign writes lam_
-  r.st_terms = r.st * (1.0 + r.gscale) / (1.0 + terms_);
+  const Stationarity g = stationarity(d, assign);  // first: assign writes lam_
+  r.st = g.st;
+  r.gscale = g.gscale;
+  r.st_terms = g.st * (1.0 + g.gscale) / (1.0 + g.terms);
   const size_t nc = static_cast<size_t>(N_) * kC;
   for (size_t i = 0; i < nc; ++i) {
     if (!on_[i]) {
@@ -653,9 +652,8 @@ bool StagewiseQp::warm_polish(const StagewiseQpData& d, int& m, double& bscale) 
   }
   simulate(d);
   constraint_values(d);
-  double gscale = 0.0;
-  stationarity(d, gscale);  // the objective's gradient pieces at the zero step
-  const double weight = kPolishWeight * (1.0 + gscale);
+  // the objective's gradient pieces at the zero step
+  const double weight = kPolishWeight * (1.0 + stationarity(d).gscale);
   const size_t nc = static_cast<size_t>(N_) * kC;
   for (size_t i = 0; i < nc; ++i) w_[i] = on_[i] && g_[i] <= 1e-9 * (1.0 + bscale) ? weight : 0.0;
   if (polish(d, m, bscale, weight)) return true;

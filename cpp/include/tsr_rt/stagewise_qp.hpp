@@ -142,9 +142,13 @@ class StagewiseQp {
   void solve_direction(const StagewiseQpData& d, double sigma_mu, bool corrector) noexcept;
   double max_step() const noexcept;
   // assign: the polish's multipliers, those of the constraints with w_ > 0, from the gradient
-  // also writes gx_, hu_, gp_, and terms_ (the largest term of the gradient sums)
-  double stationarity(const StagewiseQpData& d, double& gscale, bool assign = false) noexcept;
-  double terms_ = 0.0;
+  // also writes gx_, hu_, gp_
+  struct Stationarity {
+    double st = 0.0;      // the residual over 1 + gscale
+    double gscale = 0.0;  // the largest |gradient of the objective| and |multiplier|
+    double terms = 0.0;   // the largest term the gradient sums, gscale included
+  };
+  Stationarity stationarity(const StagewiseQpData& d, bool assign = false) noexcept;
   struct Kkt {
     double mu = 0.0, st = 0.0, rp = 0.0, comp = 0.0, gscale = 0.0, merit = 0.0;
     // Stationarity over the largest of the terms it sums (R (u - p), S u + r, B' pi, the

@@ -4,7 +4,9 @@ project(tsr_rt VERSION 0.2.0 LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
-set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT DEFINED CMAKE_POSITION_INDEPENDENT_CODE)
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)  # a toolchain file of cmake/toolchains/ turns it off
+endif()
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release)
 endif()
@@ -17,6 +19,21 @@ if(SKBUILD)
   set(BUILD_SHARED_LIBS OFF)
 endif()
 option(TSR_RT_WERROR "Treat warnings on the project's own code as errors" OFF)
+# The flight targets' build (cmake/toolchains/ turn it on): the controller library without C++
+# exceptions or RTTI. The simulator library (tsr_rt_sim) and the Python module are hosted only.
+option(TSR_RT_FREESTANDING "Build tsr_rt with -fno-exceptions -fno-rtti (flight targets)" OFF)
+# The default clock of the step timing (clock.hpp): std::chrono::steady_clock where the system
+# has one; a bare-metal build (CMAKE_SYSTEM_NAME Generic) starts with none (tsr_rt_set_clock).
+if(CMAKE_SYSTEM_NAME STREQUAL "Generic")
+  set(_tsr_rt_clock_default OFF)
+else()
+  set(_tsr_rt_clock_default ON)
+endif()
+option(TSR_RT_STEADY_CLOCK "Time the steps with std::chrono::steady_clock by default" ${_tsr_rt_clock_default})
+option(TSR_RT_BUILD_SIM "Build tsr_rt_sim, the plant and batch closed loop (hosted)" ON)
+if(TSR_RT_FREESTANDING)
+  set(TSR_RT_BUILD_SIM OFF)
+endif()
 
 include(${CMAKE_CURRENT_SOURCE_DIR}/cmake/tsr_rt_find_eigen.cmake)
 tsr_rt_find_eigen()
@@ -29,18 +46,18 @@ target_include_directories(tsr_model_c PUBLIC cpp/generated)
 # Generated code: unused-variable warnings are the generator's, not ours.
 target_compile_options(tsr_model_c PRIVATE -w)
 
+# The controller alone: what a flight consumer links.
 add_library(tsr_rt
   cpp/src/model.cpp
   cpp/src/qp.cpp
   cpp/src/stagewise_qp.cpp
   cpp/src/controller.cpp
   cpp/src/c_api.cpp
+  cpp/src/clock.cpp
   cpp/src/validate.cpp
   cpp/src/equilibrium.cpp
   cpp/src/tension_tracker.cpp
   cpp/src/inertia_estimator.cpp
-  cpp/src/plant.cpp
-  cpp/src/closed_loop.cpp
   $<TARGET_OBJECTS:tsr_model_c>)
 target_include_directories(tsr_rt PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>
@@ -54,7 +71,17 @@ target_link_libraries(tsr_rt INTERFACE $<$<LINK_LANGUAGE:C>:stdc++> $<$<LINK_LAN
 # when its consumer finds Eigen (tsr_rtConfig.cmake), so a C consumer of tsr_rt.h needs none.
 target_link_libraries(tsr_rt PUBLIC $<BUILD_INTERFACE:Eigen3::Eigen>
                                     $<INSTALL_INTERFACE:$<TARGET_NAME_IF_EXISTS:Eigen3::Eigen>>)
-target_compile_definitions(tsr_rt PRIVATE TSR_RT_VERSION_STRING="${PROJECT_VERSION}")
+target_compile_definitions(tsr_rt PRIVATE TSR_RT_VERSION_STRING="${PROJECT_VERSION}"
+                                          $<$<BOOL:${TSR_RT_STEADY_CLOCK}>:TSR_RT_STEADY_CLOCK>)
+# One section a function and a datum, so that a consumer's --gc-sections keeps only what it
+# calls (a flight image of create_in + step carries neither tsr_rt_create nor its malloc).
+target_compile_options(tsr_rt PRIVATE -ffunction-sections -fdata-sections)
+target_compile_options(tsr_model_c PRIVATE -ffunction-sections -fdata-sections)
+if(TSR_RT_FREESTANDING)
+  # PUBLIC: the installed headers then offer the non-throwing API only (config.hpp), to
+  # every consumer compiled against this build.
+  target_compile_options(tsr_rt PUBLIC $<$<COMPILE_LANGUAGE:CXX>:-fno-exceptions -fno-rtti>)
+endif()
 # The project's own code builds clean with this subset (TSR_RT_WERROR=ON makes it an error in
 # the tests). -Wconversion/-Wsign-conversion are not in it: they flag the int/size_t index
 # arithmetic of the dense QP and the std::vector buffers, which is range-checked at construction.
@@ -64,11 +91,26 @@ if(TSR_RT_WERROR)
 endif()
 add_library(tsr_rt::tsr_rt ALIAS tsr_rt)
 
+# The simulator: the C++ plant (Eqs. 1-2) and the batch closed loop, for Python and the tests.
+if(TSR_RT_BUILD_SIM)
+  add_library(tsr_rt_sim cpp/src/plant.cpp cpp/src/closed_loop.cpp)
+  target_link_libraries(tsr_rt_sim PUBLIC tsr_rt)
+  target_compile_options(tsr_rt_sim PRIVATE -Wall -Wextra -Wpedantic -Wshadow)
+  if(TSR_RT_WERROR)
+    target_compile_options(tsr_rt_sim PRIVATE -Werror)
+  endif()
+  set_target_properties(tsr_rt_sim PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
+  add_library(tsr_rt::tsr_rt_sim ALIAS tsr_rt_sim)
+  set(_tsr_rt_installed tsr_rt tsr_rt_sim)
+else()
+  set(_tsr_rt_installed tsr_rt)
+endif()
+
 # Installable CMake package: find_package(tsr_rt CONFIG REQUIRED) -> tsr_rt::tsr_rt.
 if(NOT SKBUILD)
   include(GNUInstallDirs)
   include(CMakePackageConfigHelpers)
-  install(TARGETS tsr_rt EXPORT tsr_rtTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  install(TARGETS ${_tsr_rt_installed} EXPORT tsr_rtTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
           LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
   install(DIRECTORY cpp/include/tsr_rt DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
   # The generated headers sit next to the library's own: #include <tsr_rt/tsr_model.h>. The
@@ -93,7 +135,7 @@ if(SKBUILD)
   find_package(Python COMPONENTS Interpreter Development.Module REQUIRED)
   find_package(pybind11 CONFIG REQUIRED)
   pybind11_add_module(_core cpp/bindings/core_module.cpp)
-  target_link_libraries(_core PRIVATE tsr_rt)
+  target_link_libraries(_core PRIVATE tsr_rt_sim)
   # The commit the module was built from, when the source is a git checkout ("" otherwise):
   # the run manifests record it. "-dirty" marks uncommitted changes.
   set(TSR_RT_GIT_COMMIT "")
@@ -126,7 +168,7 @@ option(TSR_RT_BUILD_BENCH "Build the C++ latency bench" OFF)
 if(TSR_RT_BUILD_BENCH)
   find_package(Threads REQUIRED)
   add_executable(tsr_rt_bench bench/cpp/bench_step.cpp)
-  target_link_libraries(tsr_rt_bench PRIVATE tsr_rt)
+  target_link_libraries(tsr_rt_bench PRIVATE tsr_rt_sim)
   add_executable(tsr_rt_realtime bench/cpp/realtime.cpp)
-  target_link_libraries(tsr_rt_realtime PRIVATE tsr_rt Threads::Threads)
+  target_link_libraries(tsr_rt_realtime PRIVATE tsr_rt_sim Threads::Threads)
 endif()

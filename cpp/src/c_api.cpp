@@ -2,15 +2,15 @@
 #include "tsr_rt/tsr_rt.h"
 
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <exception>
 #include <new>
 #include <optional>
-#include <stdexcept>
 
 #include "tsr_rt/arena.hpp"
+#include "tsr_rt/clock.hpp"
 #include "tsr_rt/controller.hpp"
 #include "tsr_rt/equilibrium.hpp"
 #include "tsr_rt/model.hpp"
@@ -20,9 +20,9 @@
 // One instance: this object at the start of its block, then every buffer of the controller
 // (tsr_rt::Controller laid out in the same Arena).
 struct tsr_rt_controller {
-  tsr_rt_controller(const tsr_rt::ValidParams& p, tsr_rt::Arena& arena) : ctrl(p, arena) {}
+  tsr_rt_controller(const tsr_rt::ValidParams& p, tsr_rt::Arena& arena) noexcept : ctrl(p, arena) {}
   tsr_rt::Controller ctrl;
-  bool owns_block = false;  // made by tsr_rt_create: tsr_rt_destroy frees the block (this object)
+  void* block = nullptr;  // made by tsr_rt_create: the malloc'd block tsr_rt_destroy frees
 };
 
 // The C status codes are the C++ ones, cast across the boundary: they must stay equal.
@@ -44,10 +44,10 @@ static_assert(TSR_RT_REFUSAL_FIELD == static_cast<int>(tsr_rt::Refusal::kField),
 static_assert(TSR_RT_REFUSAL_CROSS_FIELD == static_cast<int>(tsr_rt::Refusal::kCrossField), "refusal code");
 static_assert(TSR_RT_REFUSAL_EQUILIBRIUM == static_cast<int>(tsr_rt::Refusal::kEquilibrium), "refusal code");
 static_assert(TSR_RT_REFUSAL_NUMERICAL == static_cast<int>(tsr_rt::Refusal::kNumerical), "refusal code");
-// The buffer alignment the header promises is the one the layout needs, and malloc gives it.
+// The buffer alignment the header promises is the one the layout needs (on every target:
+// tsr_rt_create aligns within its malloc'd block where malloc aligns to less).
 static_assert(TSR_RT_BUFFER_ALIGNMENT == tsr_rt::Arena::kAlignment, "buffer alignment");
 static_assert(alignof(tsr_rt_controller) <= tsr_rt::Arena::kAlignment, "instance alignment");
-static_assert(alignof(std::max_align_t) >= tsr_rt::Arena::kAlignment, "malloc alignment");
 
 namespace {
 
@@ -129,30 +129,11 @@ tsr_rt_refusal check_params(const tsr_rt_params& c, char* msg, int msg_len, std:
 
 // Bytes of one instance: the tsr_rt_controller, then the controller's buffers, in the order
 // build_in lays them out. Allocates nothing, solves no Riccati equation.
-std::size_t instance_bytes(const ValidParams& p) {
+std::size_t instance_bytes(const ValidParams& p) noexcept {
   Arena sizing;
   sizing.take(sizeof(tsr_rt_controller), alignof(tsr_rt_controller));
   const std::size_t own = sizing.used();
   return own + Controller::required_bytes(p);
-}
-
-// f() with the C++ exceptions of construction turned into statuses and a message: bad_alloc
-// (the caller's own heap, or the Controller's) and the refusals thrown after validation (a
-// Riccati equation with no usable solution).
-template <class F>
-tsr_rt_status guarded(char* msg, int msg_len, F&& f) noexcept {
-  try {
-    return f();
-  } catch (const std::bad_alloc&) {
-    write_msg(msg, msg_len, "out of memory");
-    return TSR_RT_OUT_OF_MEMORY;
-  } catch (const std::exception& e) {
-    write_msg(msg, msg_len, e.what());
-    return TSR_RT_INVALID_PARAMS;
-  } catch (...) {
-    write_msg(msg, msg_len, "unknown error");
-    return TSR_RT_INVALID_PARAMS;
-  }
 }
 
 // The instance laid out in buffer (size bytes, aligned), need = instance_bytes(p) as the
@@ -165,14 +146,21 @@ tsr_rt_status build_in(const ValidParams& p, std::size_t need, void* buffer, siz
     write_msg(msg, msg_len, text);
     return TSR_RT_BUFFER_TOO_SMALL;
   }
-  const tsr_rt_status s = guarded(msg, msg_len, [&] {
-    Arena arena(buffer, size);
-    void* slot = arena.take(sizeof(tsr_rt_controller), alignof(tsr_rt_controller));
-    *out = ::new (slot) tsr_rt_controller(p, arena);
-    return TSR_RT_OK;
-  });
-  if (s == TSR_RT_OK) write_msg(msg, msg_len, "");
-  return s;
+  Arena arena(buffer, size);
+  void* slot = arena.take(sizeof(tsr_rt_controller), alignof(tsr_rt_controller));
+  tsr_rt_controller* c = ::new (slot) tsr_rt_controller(p, arena);
+  if (c->ctrl.build_error() != BuildError::kNone) {
+    // Accepted by the validator, refused by the build (a Riccati equation with no usable
+    // solution; the arena cannot run out, it was sized above).
+    char text[160];
+    std::snprintf(text, sizeof text, "tsr_rt::Controller: %s", to_string(c->ctrl.build_error()));
+    write_msg(msg, msg_len, text);
+    c->~tsr_rt_controller();
+    return TSR_RT_INVALID_PARAMS;
+  }
+  *out = c;
+  write_msg(msg, msg_len, "");
+  return TSR_RT_OK;
 }
 
 void to_info(const StepInfo& s, tsr_rt_info* out) {
@@ -211,11 +199,7 @@ size_t tsr_rt_memsize(const tsr_rt_params* p) {
   if (p == nullptr) return 0;
   std::optional<ValidParams> valid;
   if (check_params(*p, nullptr, 0, valid) != TSR_RT_REFUSAL_NONE) return 0;
-  try {
-    return instance_bytes(*valid);
-  } catch (...) {
-    return 0;
-  }
+  return instance_bytes(*valid);
 }
 
 tsr_rt_status tsr_rt_create_in(const tsr_rt_params* p, void* buffer, size_t size, tsr_rt_controller** out,
@@ -235,13 +219,7 @@ tsr_rt_status tsr_rt_create_in(const tsr_rt_params* p, void* buffer, size_t size
   }
   std::optional<ValidParams> valid;
   if (check_params(*p, msg, msg_len, valid) != TSR_RT_REFUSAL_NONE) return TSR_RT_INVALID_PARAMS;  // before any layout
-  std::size_t need = 0;
-  const tsr_rt_status sized = guarded(msg, msg_len, [&] {
-    need = instance_bytes(*valid);
-    return TSR_RT_OK;
-  });
-  if (sized != TSR_RT_OK) return sized;
-  return build_in(*valid, need, buffer, size, out, msg, msg_len);
+  return build_in(*valid, instance_bytes(*valid), buffer, size, out, msg, msg_len);
 }
 
 tsr_rt_status tsr_rt_create(const tsr_rt_params* p, tsr_rt_controller** out, char* msg, int msg_len) {
@@ -250,31 +228,31 @@ tsr_rt_status tsr_rt_create(const tsr_rt_params* p, tsr_rt_controller** out, cha
   if (p == nullptr) return TSR_RT_INVALID_ARGUMENT;
   std::optional<ValidParams> valid;
   if (check_params(*p, msg, msg_len, valid) != TSR_RT_REFUSAL_NONE) return TSR_RT_INVALID_PARAMS;
-  std::size_t need = 0;
-  const tsr_rt_status sized = guarded(msg, msg_len, [&] {
-    need = instance_bytes(*valid);
-    return TSR_RT_OK;
-  });
-  if (sized != TSR_RT_OK) return sized;
-  void* block = std::malloc(need);  // aligned for max_align_t, hence for the instance
+  const std::size_t need = instance_bytes(*valid);
+  // malloc aligns to alignof(max_align_t), 8 on 32-bit ARM: ask for the slack to reach the
+  // next TSR_RT_BUFFER_ALIGNMENT boundary inside the block.
+  const std::size_t slack = Arena::kAlignment - 1;
+  void* block = std::malloc(need + slack);
   if (block == nullptr) {
     write_msg(msg, msg_len, "out of memory");
     return TSR_RT_OUT_OF_MEMORY;
   }
-  const tsr_rt_status s = build_in(*valid, need, block, need, out, msg, msg_len);
+  const std::uintptr_t at = reinterpret_cast<std::uintptr_t>(block);
+  void* aligned = static_cast<unsigned char*>(block) + (Arena::kAlignment - at % Arena::kAlignment) % Arena::kAlignment;
+  const tsr_rt_status s = build_in(*valid, need, aligned, need, out, msg, msg_len);
   if (s != TSR_RT_OK) {
     std::free(block);
     return s;
   }
-  (*out)->owns_block = true;
+  (*out)->block = block;
   return TSR_RT_OK;
 }
 
 void tsr_rt_destroy(tsr_rt_controller* c) {
   if (c == nullptr) return;
-  const bool owns = c->owns_block;
+  void* block = c->block;
   c->~tsr_rt_controller();
-  if (owns) std::free(c);  // the instance starts its block
+  std::free(block);  // null for an instance in the caller's buffer
 }
 
 tsr_rt_status tsr_rt_feedback(tsr_rt_controller* c, const double sigma[3], const double omega[3],
@@ -360,5 +338,7 @@ tsr_rt_status tsr_rt_equilibrium(const double C[3], double alpha, double beta, d
 }
 
 const char* tsr_rt_version(void) { return TSR_RT_VERSION_STRING; }
+
+void tsr_rt_set_clock(double (*now)(void)) { tsr_rt::set_clock(now); }
 
 }  // extern "C"

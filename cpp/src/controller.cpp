@@ -4,13 +4,17 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 
-#include <chrono>
 #include <cmath>
+#include <cstring>
 #include <limits>
+#include <new>
 #include <optional>
+#if TSR_RT_EXCEPTIONS
 #include <stdexcept>
 #include <string>
+#endif
 
+#include "tsr_rt/clock.hpp"
 #include "tsr_rt/equilibrium.hpp"
 #include "tsr_rt/mrp.hpp"
 #include "tsr_rt/validate.hpp"
@@ -18,19 +22,11 @@
 namespace tsr_rt {
 
 namespace {
-using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t0) noexcept {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
+double seconds_since(double t0) noexcept { return clock_now() - t0; }
 bool all_finite(const double* v, int n) noexcept {
   for (int i = 0; i < n; ++i)
     if (!std::isfinite(v[i])) return false;
   return true;
-}
-// The message is only built on failure, so that a valid construction allocates nothing
-// (Controller(p, arena) and the C API's tsr_rt_create_in promise no allocation).
-void require(bool ok, const char* what) {
-  if (!ok) throw std::invalid_argument(std::string("tsr_rt::Controller: ") + what);
 }
 }  // namespace
 
@@ -46,14 +42,35 @@ const char* to_string(Status s) noexcept {
   return "unknown";
 }
 
+const char* to_string(BuildError e) noexcept {
+  switch (e) {
+    case BuildError::kNone: return "";
+    case BuildError::kArenaTooSmall: return "arena too small (see Controller::required_bytes)";
+    case BuildError::kRiccati:
+      return "terminal Riccati equation has no usable solution (is the linearised model stabilisable?)";
+  }
+  return "unknown";
+}
+
 namespace {
-// Validated before anything is sized by it; the message is built only on failure, so a
-// valid configuration allocates nothing here (tsr_rt_create_in promises no allocation).
+#if TSR_RT_EXCEPTIONS
+// Validated before anything is sized by it; the message is built only on failure.
 ValidParams checked(const Params& p) {
   char msg[512];
   std::optional<ValidParams> valid = ValidParams::make(p, msg, sizeof msg);
   if (!valid) throw std::invalid_argument(std::string("tsr_rt::Controller: ") + msg);
   return *valid;
+}
+// A built instance that cannot work, as the exception the throwing constructors promise.
+void throw_if_unusable(BuildError e) {
+  if (e == BuildError::kArenaTooSmall) throw std::length_error(std::string("tsr_rt::Controller: ") + to_string(e));
+  if (e != BuildError::kNone) throw std::invalid_argument(std::string("tsr_rt::Controller: ") + to_string(e));
+}
+#endif
+void write_text(char* msg, std::size_t len, const char* text) noexcept {
+  if (msg == nullptr || len == 0) return;
+  std::strncpy(msg, text, len - 1);
+  msg[len - 1] = '\0';
 }
 Mat44 blockdiag(double a, const Mat3& B) noexcept {
   Mat44 M = Mat44::Zero();
@@ -63,23 +80,56 @@ Mat44 blockdiag(double a, const Mat3& B) noexcept {
 }
 }  // namespace
 
-Controller::Controller(const Params& p) : Controller(checked(p), nullptr) {}
+#if TSR_RT_EXCEPTIONS
+Controller::Controller(const Params& p) : Controller(checked(p), nullptr) { throw_if_unusable(build_error_); }
 
-Controller::Controller(const Params& p, Arena& arena) : Controller(checked(p), &arena) {}
-
-Controller::Controller(const ValidParams& p, Arena& arena) : Controller(p, &arena) {}
+Controller::Controller(const Params& p, Arena& arena) : Controller(checked(p), &arena) {
+  throw_if_unusable(build_error_);
+}
 
 std::size_t Controller::required_bytes(const Params& p) { return required_bytes(checked(p)); }
+#endif
 
-std::size_t Controller::required_bytes(const ValidParams& p) {
+Controller::Controller(const ValidParams& p, Arena& arena) noexcept : Controller(p, &arena) {}
+
+std::size_t Controller::required_bytes(const ValidParams& p) noexcept {
   Arena sizing;
   const Controller probe(p, sizing);
   return sizing.used();
 }
 
-// arena == nullptr: lay out in a heap block of our own. A sizing arena: count the bytes only
-// (required_bytes); the instance is then not usable.
-Controller::Controller(const ValidParams& valid, Arena* arena) : p_(valid.params()), n_(kNu * valid.params().N) {
+std::size_t Controller::create_bytes(const Params& p) noexcept {
+  const std::optional<ValidParams> valid = ValidParams::make(p, nullptr, 0);
+  if (!valid) return 0;
+  Arena sizing;
+  sizing.take(sizeof(Controller), alignof(Controller));
+  return sizing.used() + required_bytes(*valid);
+}
+
+Controller* Controller::create_in(const Params& p, Arena& arena, char* msg, std::size_t len, Refusal* kind) noexcept {
+  if (kind != nullptr) *kind = Refusal::kNone;
+  const std::optional<ValidParams> valid = ValidParams::make(p, msg, len, kind);
+  if (!valid) return nullptr;
+  void* slot = arena.take(sizeof(Controller), alignof(Controller));
+  if (slot == nullptr) {
+    write_text(msg, len, to_string(BuildError::kArenaTooSmall));
+    return nullptr;
+  }
+  Controller* c = ::new (slot) Controller(*valid, arena);
+  if (c->build_error() != BuildError::kNone) {
+    write_text(msg, len, to_string(c->build_error()));
+    c->~Controller();
+    return nullptr;
+  }
+  write_text(msg, len, "");
+  return c;
+}
+
+// arena == nullptr: lay out in a heap block of our own (hosted only). A sizing arena: count
+// the bytes only (required_bytes); the instance is then not usable. Throws only from the heap
+// block's allocation; an instance that cannot work records why in build_error_.
+Controller::Controller(const ValidParams& valid, Arena* arena) noexcept(!TSR_RT_EXCEPTIONS)
+    : p_(valid.params()), n_(kNu * valid.params().N) {
   const Params& p = valid.params();
   R_ = blockdiag(p.R_l, p.R_tau);
   S_ = blockdiag(p.S_l, p.S_tau);
@@ -94,23 +144,26 @@ Controller::Controller(const ValidParams& valid, Arena* arena) : p_(valid.params
   // The Riccati weight sizes nothing (layout() depends on N, the path and the rows only): a
   // sizing pass skips the solve, and the instance built afterwards solves it (or refuses p).
   const bool sizing_pass = arena != nullptr && arena->sizing();
-  if (p.terminal_riccati && !sizing_pass) riccati_terminal();
+  if (p.terminal_riccati && !sizing_pass && !solve_riccati(P_riccati_)) build_error_ = BuildError::kRiccati;
   terminal_weights();
   // Validated: only now is anything sized by the parameters laid out.
   rows_ = std::isfinite(p.dl_rate_max) ? p.N : 0;  // the TM rate limit rows, when enabled
   stagewise_ = p.qp_path == 2 || (p.qp_path == 0 && p.N >= kStagewiseFromN);
+#if TSR_RT_EXCEPTIONS
   if (arena == nullptr) {
     Arena sizing;
     layout(sizing);
     owned_ = HeapBlock(sizing.used());
     Arena heap = owned_.arena();
     layout(heap);
-  } else {
+  } else
+#endif
+  {
     layout(*arena);
     if (arena->sizing()) return;
-    if (arena->exhausted())
-      throw std::length_error("tsr_rt::Controller: arena too small (see Controller::required_bytes)");
+    if (arena->exhausted()) build_error_ = BuildError::kArenaTooSmall;
   }
+  if (build_error_ != BuildError::kNone) return;
   // Row k: dl(k) - dl(k-1) (row 0 against the applied u_prev, which sits in the bounds).
   for (int k = 0; k < (stagewise_ ? 0 : rows_); ++k) {
     Arows_[static_cast<size_t>(k) + static_cast<size_t>(kNu * k) * rows_] = 1.0;
@@ -215,12 +268,6 @@ bool Controller::solve_riccati(Mat66& P_out) noexcept {
     return false;
   P_out = P;
   return true;
-}
-
-// At construction: throws if the equation has no usable solution.
-void Controller::riccati_terminal() {
-  require(solve_riccati(P_riccati_),
-          "terminal Riccati equation has no usable solution (is the linearised model stabilisable?)");
 }
 
 // The stage weight in use: Q, or with track_equilibrium_set Q with the twist about the lever
@@ -456,7 +503,7 @@ QpStatus Controller::solve_qp(const Vec6& dx0, bool warm) noexcept {
 }
 
 Status Controller::prepare(StepInfo* info) noexcept {
-  const auto t0 = Clock::now();
+  const double t0 = clock_now();
   if (interval_pending_) {
     interval_pending_ = false;
     const EstimatorEvent e = estimator_.add_interval(interval_, p_);
@@ -505,7 +552,7 @@ double Controller::predicted_cost(const Vec6& x0) noexcept {
 }
 
 Status Controller::feedback(const Vec3& sigma, const Vec3& omega, Vec4& u, StepInfo& info) noexcept {
-  const auto t0 = Clock::now();
+  const double t0 = clock_now();
   info = StepInfo{};
   info.slack = tension_.slack();
   if (!all_finite(sigma.data(), 3) || !all_finite(omega.data(), 3) ||

@@ -79,11 +79,13 @@ DenseQp::DenseQp(int n_max, int m_max, Arena& arena) noexcept
   layout(arena);
 }
 
+#if TSR_RT_EXCEPTIONS
 DenseQp::DenseQp(int n_max, int m_max)
     : n_max_(std::max(n_max, 1)), m_max_(std::max(m_max, 0)), owned_(required_bytes(n_max, m_max)) {
   Arena arena = owned_.arena();
   layout(arena);
 }
+#endif
 
 std::size_t DenseQp::required_bytes(int n_max, int m_max) noexcept {
   Arena sizing;

@@ -65,10 +65,12 @@ bool no_nan(const V* v, int n) noexcept {
 }
 }  // namespace
 
+#if TSR_RT_EXCEPTIONS
 StagewiseQp::StagewiseQp(int N_max) : N_max_(std::max(N_max, 1)), owned_(required_bytes(N_max)) {
   Arena arena = owned_.arena();
   layout(arena);
 }
+#endif
 
 StagewiseQp::StagewiseQp(int N_max, Arena& arena) noexcept : N_max_(std::max(N_max, 1)) { layout(arena); }
 

@@ -26,6 +26,7 @@
 #include <cstddef>
 
 #include "tsr_rt/arena.hpp"
+#include "tsr_rt/config.hpp"
 #include "tsr_rt/heap_block.hpp"
 #include "tsr_rt/inertia_estimator.hpp"
 #include "tsr_rt/model.hpp"
@@ -56,8 +57,8 @@ struct StepInfo {
   int qp_iterations = 0;    // summed over SQP iterations
   int sqp_iterations = 0;
   double cost = 0.0;        // Eq. 9 (+ terminal terms) on the QP's linear prediction; NaN if the QP failed
-  double prepare_time = 0.0;   // seconds, steady clock
-  double feedback_time = 0.0;  // seconds, steady clock
+  double prepare_time = 0.0;   // seconds by the clock hook (clock.hpp); 0 with no clock
+  double feedback_time = 0.0;  // seconds by the clock hook; 0 with no clock
   bool relinearized = false;   // feedback had to linearise at the measurement
   bool clipped = false;        // output was clipped to the bounds (non-optimal QP only)
   bool slack = false;          // the last set tension is below slack_tension
@@ -70,8 +71,18 @@ struct StepInfo {
 // |sigma_e| <= 1 set, and omega_e = omega (the paper's omega_d = 0).
 Vec6 error_state(const Vec3& sigma, const Vec3& omega, const Vec3& sigma_eq) noexcept;
 
+// Why a controller laid out from valid parameters cannot work (Controller::build_error()).
+enum class BuildError : int {
+  kNone = 0,
+  kArenaTooSmall = 1,  // the arena ran out (size it with required_bytes)
+  kRiccati = 2,        // terminal_riccati: the terminal Riccati equation has no usable solution
+};
+const char* to_string(BuildError e) noexcept;
+
 class Controller {
  public:
+#if TSR_RT_EXCEPTIONS
+  // Hosted builds only (C++ exceptions; TSR_RT_FREESTANDING builds have create_in).
   // p (in): every parameter (tsr_rt_params.hpp, made from the schema; Params{} is the paper's
   // scenario). Throws std::invalid_argument with validate()'s message when p is unusable,
   // std::bad_alloc if its one heap block (every buffer, see memory_bytes) cannot be allocated.
@@ -79,24 +90,46 @@ class Controller {
   // The same controller with every buffer laid out in `arena` (in/out: advanced past them),
   // which must outlive it: no allocation. p is validated before anything is laid out. Throws
   // std::invalid_argument for unusable parameters, std::length_error if the arena is too small
-  // (use required_bytes). In a sizing Arena it validates and counts the bytes only, without
-  // solving the terminal Riccati equation; that instance must not be used (required_bytes is
-  // built on this).
+  // (use required_bytes).
   Controller(const Params& p, Arena& arena);
-  // As above from parameters validated once already (p, in), which are not checked again: for
-  // a caller that sizes and then builds from the same parameters (the C API).
-  Controller(const ValidParams& p, Arena& arena);
+  // Bytes Controller(p, arena) takes (see required_bytes(ValidParams)); throws
+  // std::invalid_argument as the constructor does.
+  static std::size_t required_bytes(const Params& p);
+#endif
+  // The controller from parameters validated once already (p, in), not checked again, with
+  // every buffer laid out in `arena` (in/out: advanced past them), which must outlive it.
+  // Allocates nothing and throws nothing: when the instance cannot work, build_error() says
+  // why and the instance must not be used. In a sizing Arena it counts the bytes only, without
+  // solving the terminal Riccati equation (required_bytes is built on this).
+  Controller(const ValidParams& p, Arena& arena) noexcept;
   // The buffers point into one block: an instance is neither copied nor moved.
   Controller(const Controller&) = delete;
   Controller& operator=(const Controller&) = delete;
 
+  // The non-throwing way to make a controller, for builds with or without exceptions:
+  // validates p (in), then lays out the object itself and every buffer in `arena` (in/out,
+  // at a multiple of Arena::kAlignment; it must outlive the instance; size it with
+  // create_bytes). Returns the instance, or nullptr with the reason in msg (out, may be null,
+  // NUL-terminated, at most len bytes) and, for a refused p, its kind in *kind (out, may be
+  // null; Refusal::kNone when p was accepted but the arena or the Riccati equation failed).
+  // Allocates nothing. End the instance with its destructor (c->~Controller()), then reuse
+  // or free the arena's block.
+  static Controller* create_in(const Params& p, Arena& arena, char* msg, std::size_t len,
+                               Refusal* kind = nullptr) noexcept;
+  // Bytes create_in takes for p (in): the object and its buffers, padding included; 0 if
+  // validate() refuses p. Allocates nothing.
+  static std::size_t create_bytes(const Params& p) noexcept;
+
   // Bytes Controller(p, arena) takes from an arena whose use so far is a multiple of
-  // Arena::kAlignment, padding included (the object itself not included). p (in): validated
-  // as the constructor does (throws std::invalid_argument), or already (ValidParams). The
-  // terminal Riccati equation sizes nothing and is not solved here: a terminal_riccati set
-  // without a usable solution has a size, and the constructor refuses it. Allocates nothing.
-  static std::size_t required_bytes(const Params& p);
-  static std::size_t required_bytes(const ValidParams& p);
+  // Arena::kAlignment, padding included (the object itself not included), for p (in) already
+  // validated. The terminal Riccati equation sizes nothing and is not solved here: a
+  // terminal_riccati set without a usable solution has a size, and the build refuses it.
+  // Allocates nothing.
+  static std::size_t required_bytes(const ValidParams& p) noexcept;
+
+  // BuildError::kNone when this instance works; otherwise why not, and to_string() says it
+  // in words.
+  BuildError build_error() const noexcept { return build_error_; }
 
   // The parameters in use: as given, with T and sigma_eq as the last set_tension (and, with
   // adaptive, the estimator) left them. J and C stay the nominal ones given: the model's are
@@ -177,7 +210,7 @@ class Controller {
   std::size_t memory_bytes() const noexcept;
 
  private:
-  Controller(const ValidParams& p, Arena* arena);
+  Controller(const ValidParams& p, Arena* arena) noexcept(!TSR_RT_EXCEPTIONS);
   void layout(Arena& arena) noexcept;
   void linearize(const Vec6& x0) noexcept;
   void build_qp() noexcept;   // condense() or stage_data(), the path's QP from the linearisation
@@ -187,7 +220,6 @@ class Controller {
   QpStatus solve_qp(const Vec6& dx0, bool warm) noexcept;
   Vec4 clip(const Vec4& u) const noexcept;
   Vec4 clip_output(const Vec4& u) const noexcept;  // bounds and the TM rate limit vs u_prev
-  void riccati_terminal();
   // track_equilibrium_set: move sigma_eq to the point of the circle nearest to the attitude
   // sigma (MRP LVLH -> body), and the model with it. The error model is the same at every
   // point of the circle (it sees the tension only through R(sigma_eq) T, which they share), so
@@ -214,7 +246,10 @@ class Controller {
   bool x_last_free_ = false;  // no weight on x(N): its linearisation is not needed
   int rows_ = 0;  // general QP rows: the TM rate limit, one per stage, when enabled
   bool stagewise_ = false;  // the QP path (Params::qp_path resolved for N)
+#if TSR_RT_EXCEPTIONS
   HeapBlock owned_;              // every buffer below, unless they live in a caller's arena
+#endif
+  BuildError build_error_ = BuildError::kNone;
   std::size_t buffer_bytes_ = 0;  // bytes of the layout below (the QP's included)
   DenseQp qp_;         // dense path
   StagewiseQp sqp_;    // stagewise path

@@ -47,9 +47,11 @@ class DenseQp {
  public:
   // No capacity: usable only as the target of a move (solve() then reports kInvalidInput).
   DenseQp() noexcept : n_max_(0), m_max_(0) {}
+#if TSR_RT_EXCEPTIONS
   // Capacity: at most n_max variables and m_max general rows, in one heap block it owns
-  // (throws std::bad_alloc).
+  // (throws std::bad_alloc). Hosted builds only.
   DenseQp(int n_max, int m_max);
+#endif
   // The same capacity laid out in `arena` (which must outlive the solver); allocates nothing.
   // In a sizing Arena it only counts the bytes (the solver is then not usable).
   DenseQp(int n_max, int m_max, Arena& arena) noexcept;
@@ -107,7 +109,9 @@ class DenseQp {
   void layout(Arena& arena) noexcept;
 
   int n_max_, m_max_;
+#if TSR_RT_EXCEPTIONS
   HeapBlock owned_;  // empty unless this solver owns its memory
+#endif
   std::size_t buffer_bytes_ = 0;
   QpSettings settings_;
   int n_ = 0, m_ = 0, q_ = 0, iter_ = 0;

@@ -102,8 +102,10 @@ class StagewiseQp {
   static constexpr int kCons = 10;  // per stage: 4 lower, 4 upper, rate lower, rate upper
 
   StagewiseQp() noexcept = default;
-  // Capacity N_max stages, in a heap block of its own (throws std::bad_alloc).
+#if TSR_RT_EXCEPTIONS
+  // Capacity N_max stages, in a heap block of its own (throws std::bad_alloc). Hosted builds only.
   explicit StagewiseQp(int N_max);
+#endif
   // The same in `arena` (which must outlive the solver); allocates nothing. A sizing Arena only
   // counts the bytes (the solver is then not usable).
   StagewiseQp(int N_max, Arena& arena) noexcept;
@@ -180,7 +182,9 @@ class StagewiseQp {
   bool warm_polish(const StagewiseQpData& d, int& m, double& bscale) noexcept;
 
   int N_max_ = 0;
+#if TSR_RT_EXCEPTIONS
   HeapBlock owned_;
+#endif
   std::size_t buffer_bytes_ = 0;
   StagewiseQpSettings settings_;
   int iter_ = 0;

@@ -14,11 +14,13 @@
  * or, with one malloc inside:  tsr_rt_create(&p, &c, msg, (int)sizeof msg); ... tsr_rt_destroy(c);
  *
  * Memory: tsr_rt_create makes exactly one malloc (and tsr_rt_destroy the matching free);
- * no other function allocates, tsr_rt_create_in and tsr_rt_memsize included. Parameters the
- * validator refuses are told so without allocating; only a terminal_riccati set whose Riccati
- * equation has no usable solution is refused through a C++ exception, which allocates.
- * Threads: there is no global state. One instance must not be used from two threads at once;
- * separate instances, and the functions that take no instance, may be used concurrently.
+ * no other function allocates, tsr_rt_create_in and tsr_rt_memsize included, and no C++
+ * exception is thrown inside (the library builds with -fno-exceptions -fno-rtti for the flight
+ * targets). Every refusal, the validator's and a terminal Riccati equation with no usable
+ * solution, is a status and a message.
+ * Threads: the one global state is the clock hook (tsr_rt_set_clock), set before any instance
+ * runs. One instance must not be used from two threads at once; separate instances, and the
+ * functions that take no instance, may be used concurrently.
  *
  * The contract.
  *   What create accepts: a p from tsr_rt_params_init (same struct_size and layout), every
@@ -55,8 +57,10 @@
 extern "C" {
 #endif
 
-/* Alignment in bytes that tsr_rt_create_in requires of its buffer (malloc's alignment on
- * the supported targets; a static array needs _Alignas(TSR_RT_BUFFER_ALIGNMENT) in C11). */
+/* Alignment in bytes that tsr_rt_create_in requires of its buffer, the same on every target
+ * (the layout's, for Eigen's fixed-size types; a static array needs
+ * _Alignas(TSR_RT_BUFFER_ALIGNMENT) in C11). Where malloc aligns to less (8 on 32-bit ARM),
+ * tsr_rt_create aligns within the block it allocates. */
 #define TSR_RT_BUFFER_ALIGNMENT 16
 
 typedef enum tsr_rt_status {
@@ -84,8 +88,8 @@ typedef struct tsr_rt_info {
   int clipped;           /* 1 if the output had to be clipped to the bounds or rate limit */
   int slack;             /* 1 if the last tension is below the slack threshold (thrusters only) */
   double cost;           /* predicted cost (Eq. 9), NaN if the QP failed */
-  double prepare_time;   /* seconds */
-  double feedback_time;  /* seconds */
+  double prepare_time;   /* seconds by the clock hook (tsr_rt_set_clock); 0 with no clock */
+  double feedback_time;  /* seconds by the clock hook; 0 with no clock */
   double x[6];           /* error state used */
 } tsr_rt_info;
 
@@ -239,6 +243,14 @@ unsigned long tsr_rt_footprint(const tsr_rt_controller* c);
 
 /* The library version, "major.minor.patch" (static storage). Thread-safe. */
 const char* tsr_rt_version(void);
+
+/* The clock that times tsr_rt_info.prepare_time and feedback_time, for every instance.
+ *   now: in, returns seconds from a fixed origin, monotonic (e.g. a board timer); NULL: no
+ *        clock, and both times are then 0.
+ * Hosted builds start with the C++ steady clock; a bare-metal build (CMAKE_SYSTEM_NAME
+ * Generic, TSR_RT_STEADY_CLOCK=OFF) starts with none. Call it before any instance runs, not
+ * while one does: it is one process-wide pointer, read on every step. Allocates nothing. */
+void tsr_rt_set_clock(double (*now)(void));
 
 #ifdef __cplusplus
 }

@@ -54,6 +54,7 @@ add_library(tsr_rt
   cpp/src/controller.cpp
   cpp/src/c_api.cpp
   cpp/src/clock.cpp
+  cpp/src/format.cpp
   cpp/src/validate.cpp
   cpp/src/equilibrium.cpp
   cpp/src/tension_tracker.cpp
@@ -81,6 +82,11 @@ if(TSR_RT_FREESTANDING)
   # PUBLIC: the installed headers then offer the non-throwing API only (config.hpp), to
   # every consumer compiled against this build.
   target_compile_options(tsr_rt PUBLIC $<$<COMPILE_LANGUAGE:CXX>:-fno-exceptions -fno-rtti>)
+  # Function-local statics without __cxa_guard_* (libstdc++'s locks): the library has no
+  # threads of its own, and an instance is used from one thread at a time (tsr_rt.h).
+  target_compile_options(tsr_rt PRIVATE $<$<COMPILE_LANGUAGE:CXX>:-fno-threadsafe-statics>)
+  # The messages' numbers through the library's own formatter (format.hpp): no heap behind them.
+  target_compile_definitions(tsr_rt PRIVATE TSR_RT_OWN_FORMAT)
 endif()
 # The project's own code builds clean with this subset (TSR_RT_WERROR=ON makes it an error in
 # the tests). -Wconversion/-Wsign-conversion are not in it: they flag the int/size_t index

@@ -3,7 +3,6 @@
 
 #include <cmath>
 #include <cstdint>
-#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <new>
@@ -13,6 +12,7 @@
 #include "tsr_rt/clock.hpp"
 #include "tsr_rt/controller.hpp"
 #include "tsr_rt/equilibrium.hpp"
+#include "tsr_rt/format.hpp"
 #include "tsr_rt/model.hpp"
 #include "tsr_rt/c_params.hpp"
 #include "tsr_rt/validate.hpp"
@@ -116,7 +116,7 @@ namespace {
 tsr_rt_refusal check_params(const tsr_rt_params& c, char* msg, int msg_len, std::optional<ValidParams>& out) noexcept {
   if (c.struct_size != sizeof(tsr_rt_params) || c.layout != TSR_RT_PARAMS_LAYOUT) {
     if (msg != nullptr && msg_len > 0)
-      std::snprintf(msg, static_cast<size_t>(msg_len),
+      print_message(msg, static_cast<size_t>(msg_len),
                     "tsr_rt_params was not made by this library's tsr_rt_params_init (struct_size %u, "
                     "layout 0x%08x; this library has %u, 0x%08x): rebuild against its tsr_rt_params.h",
                     c.struct_size, c.layout, static_cast<unsigned>(sizeof(tsr_rt_params)), TSR_RT_PARAMS_LAYOUT);
@@ -142,7 +142,7 @@ tsr_rt_status build_in(const ValidParams& p, std::size_t need, void* buffer, siz
                        char* msg, int msg_len) noexcept {
   if (size < need) {
     char text[128];
-    std::snprintf(text, sizeof text, "buffer too small: %zu bytes needed (tsr_rt_memsize), %zu given", need, size);
+    print_message(text, sizeof text, "buffer too small: %zu bytes needed (tsr_rt_memsize), %zu given", need, size);
     write_msg(msg, msg_len, text);
     return TSR_RT_BUFFER_TOO_SMALL;
   }
@@ -153,7 +153,7 @@ tsr_rt_status build_in(const ValidParams& p, std::size_t need, void* buffer, siz
     // Accepted by the validator, refused by the build (a Riccati equation with no usable
     // solution; the arena cannot run out, it was sized above).
     char text[160];
-    std::snprintf(text, sizeof text, "tsr_rt::Controller: %s", to_string(c->ctrl.build_error()));
+    print_message(text, sizeof text, "tsr_rt::Controller: %s", to_string(c->ctrl.build_error()));
     write_msg(msg, msg_len, text);
     c->~tsr_rt_controller();
     return TSR_RT_INVALID_PARAMS;
@@ -212,7 +212,7 @@ tsr_rt_status tsr_rt_create_in(const tsr_rt_params* p, void* buffer, size_t size
   }
   if (!Arena::aligned(buffer)) {
     char text[96];
-    std::snprintf(text, sizeof text, "buffer is not aligned to %d bytes (TSR_RT_BUFFER_ALIGNMENT)",
+    print_message(text, sizeof text, "buffer is not aligned to %d bytes (TSR_RT_BUFFER_ALIGNMENT)",
                   TSR_RT_BUFFER_ALIGNMENT);
     write_msg(msg, msg_len, text);
     return TSR_RT_BUFFER_MISALIGNED;

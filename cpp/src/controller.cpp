@@ -1,9 +1,5 @@
 #include "tsr_rt/controller.hpp"
 
-#include <Eigen/Cholesky>
-#include <Eigen/Eigenvalues>
-#include <Eigen/LU>
-
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -17,6 +13,7 @@
 #include "tsr_rt/clock.hpp"
 #include "tsr_rt/equilibrium.hpp"
 #include "tsr_rt/mrp.hpp"
+#include "tsr_rt/small_dense.hpp"
 #include "tsr_rt/validate.hpp"
 
 namespace tsr_rt {
@@ -248,11 +245,15 @@ bool Controller::solve_riccati(Mat66& P_out) noexcept {
   Mat64 B;
   Vec6 xn;
   model_.step_jac(Vec6::Zero(), Vec4::Zero(), xn, A, B);
-  const Mat44 Rd = R_ + S_;
-  Mat66 Ak = A, Gk = B * Rd.llt().solve(B.transpose()), Hk = Q_;
+  Mat44 Rd = R_ + S_;
+  if (!cholesky_in_place(Rd)) return false;
+  Mat46 RdBt = B.transpose();
+  cholesky_solve(Rd, RdBt);
+  Mat66 Ak = A, Gk = B * RdBt, Hk = Q_;
   bool converged = false;
   for (int it = 0; it < 100 && !converged; ++it) {
-    const Eigen::PartialPivLU<Mat66> W(Mat66::Identity() + Gk * Hk);
+    const LuFactor<kNx> W(Mat66::Identity() + Gk * Hk);
+    if (!W.ok) return false;
     const Mat66 WA = W.solve(Ak), WG = W.solve(Gk);
     const Mat66 Hn = Hk + Ak.transpose() * Hk * WA;
     Gk = (Gk + Ak * WG * Ak.transpose()).eval();
@@ -261,9 +262,11 @@ bool Controller::solve_riccati(Mat66& P_out) noexcept {
     Hk = 0.5 * (Hn + Hn.transpose());
   }
   const Mat66& P = Hk;
-  const Mat44 G = Rd + B.transpose() * P * B;
-  const Mat66 res = Q_ + A.transpose() * P * A -
-                    A.transpose() * P * B * G.llt().solve(B.transpose() * P * A) - P;
+  Mat44 G = R_ + S_ + B.transpose() * P * B;
+  if (!cholesky_in_place(G)) return false;
+  Mat46 GinvBtPA = B.transpose() * P * A;
+  cholesky_solve(G, GinvBtPA);
+  const Mat66 res = Q_ + A.transpose() * P * A - A.transpose() * P * B * GinvBtPA - P;
   if (!(converged && P.allFinite() && res.cwiseAbs().maxCoeff() <= 1e-8 * std::max(1.0, P.cwiseAbs().maxCoeff())))
     return false;
   P_out = P;

@@ -1,6 +1,5 @@
 #include "tsr_rt/inertia_estimator.hpp"
 
-#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 
 #include <algorithm>
@@ -9,6 +8,7 @@
 #include "tsr_rt/equilibrium.hpp"
 #include "tsr_rt/model.hpp"
 #include "tsr_rt/mrp.hpp"
+#include "tsr_rt/small_dense.hpp"
 #include "tsr_rt/validate.hpp"
 
 namespace tsr_rt {
@@ -129,13 +129,16 @@ EstimatorEvent InertiaEstimator::update(const Params& now) noexcept {
   // J (w_end - w_start) with two independent endpoint errors.
   const Mat3 Rn = residual_std_ * residual_std_ * Mat3::Identity() +
                   2.0 * rate_noise_ * rate_noise_ * (J_used_ * J_used_.transpose());
-  const Mat3 S = H * P_ * H.transpose() + Rn;
-  const Eigen::LLT<Mat3> llt(S);
-  if (llt.info() != Eigen::Success) return fallback();
-  const Mat39 PHt_t = llt.solve(H * P_);  // (P H' S^-1)' = S^-1 H P, P symmetric
+  // lazyProduct: coefficient-based products, as Eigen picks for the smaller fixed sizes; the
+  // 3 x 9 x 9 ones would otherwise go through its blocked GEMM, which links malloc.
+  const Mat39 HP = H.lazyProduct(P_);
+  Mat3 S = HP.lazyProduct(H.transpose()) + Rn;
+  if (!cholesky_in_place(S)) return fallback();
+  Mat39 PHt_t = HP;  // (P H' S^-1)' = S^-1 H P, P symmetric
+  cholesky_solve(S, PHt_t);
   const Eigen::Matrix<double, 9, 3> K = PHt_t.transpose();
   Vec9 delta_ls = delta_ls_ + K * e;
-  Mat9 P = P_ - K * (H * P_);
+  Mat9 P = P_ - K.lazyProduct(HP);
   P = (0.5 * (P + P.transpose())).eval();
   // Forget, but never beyond the prior's trace: no wind-up when the excitation fades.
   const double tr = P.trace(), tr0 = p0_.sum();

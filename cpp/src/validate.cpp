@@ -6,19 +6,20 @@
 
 #include <cmath>
 #include <cstdarg>
-#include <cstdio>
 #include <cstdlib>
 
 #include "tsr_rt/equilibrium.hpp"
+#include "tsr_rt/format.hpp"
 #include "tsr_rt/model.hpp"
 #include "tsr_rt/mrp.hpp"
+#include "tsr_rt/small_dense.hpp"
 
 namespace tsr_rt {
 
 namespace {
 
 void vwrite(char* msg, std::size_t len, const char* fmt, va_list args) noexcept {
-  if (msg != nullptr && len > 0) std::vsnprintf(msg, len, fmt, args);
+  if (msg != nullptr && len > 0) vprint_message(msg, len, fmt, args);
 }
 
 bool fail(char* msg, std::size_t len, const char* fmt, ...) noexcept {
@@ -40,20 +41,26 @@ Refusal refuse(Refusal kind, char* msg, std::size_t len, const char* fmt, ...) n
 const char* bound_word(bool open) noexcept { return open ? ">" : ">="; }
 
 // The shortest of %.15g, %.16g, %.17g that reads back as v: "-0.1", not "-0.10000000000000001".
+// A freestanding build has no strtod without a heap (newlib's takes its buffers from malloc):
+// there it is %.15g, which may not read back as v in the last two digits.
 struct Num {
   char text[32];
   explicit Num(double v) noexcept {
+#ifdef TSR_RT_OWN_FORMAT
+    print_message(text, sizeof text, "%.15g", v);
+#else
     for (int digits = 15; digits <= 17; ++digits) {
-      std::snprintf(text, sizeof text, "%.*g", digits, v);
+      print_message(text, sizeof text, "%.*g", digits, v);
       if (std::isnan(v) || std::strtod(text, nullptr) == v) break;
     }
+#endif
   }
 };
 
 // One element against the schema's bounds; `index` < 0 for a scalar.
 bool check_element(const ParamSpec& s, double v, int index, char* msg, std::size_t len) noexcept {
   char where[32] = "";
-  if (index >= 0) std::snprintf(where, sizeof where, "[%d]", index);
+  if (index >= 0) print_message(where, sizeof where, "[%d]", index);
   if (std::isnan(v) || (std::isinf(v) && !(s.allow_inf && v > 0.0)))
     return fail(msg, len, "%s%s must be finite%s, got %s", s.name, where, s.allow_inf ? " or +inf" : "", Num(v).text);
   if (s.lower_open ? !(v > s.lower) : !(v >= s.lower))
@@ -77,8 +84,13 @@ bool check_field(const ParamSpec& s, const Eigen::Matrix<double, R, C>& M, char*
     const double asymmetry = (M - M.transpose()).cwiseAbs().maxCoeff();
     if (asymmetry > kSymmetryTol * scale)
       return fail(msg, len, "%s must be %s: max |%s - %s'| = %s", s.name, rule, s.name, s.name, Num(asymmetry).text);
-    const Eigen::Matrix<double, R, 1> ev =
-        Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, R, R>>(M, Eigen::EigenvaluesOnly).eigenvalues();
+    // Above 3 x 3 Eigen's solver tridiagonalises on dynamic blocks, which links malloc:
+    // small_dense.hpp's Jacobi sweeps instead (3 x 3 keeps Eigen's, allocation-free).
+    Eigen::Matrix<double, R, 1> ev;
+    if constexpr (R == 3)
+      ev = Eigen::SelfAdjointEigenSolver<Mat3>(M, Eigen::EigenvaluesOnly).eigenvalues();
+    else
+      ev = symmetric_eigenvalues<R>(M);
     // Definite: the Cholesky factorisation the controller relies on must exist.
     if (definite ? Eigen::LLT<Eigen::Matrix<double, R, R>>(M).info() != Eigen::Success : ev(0) < -kSymmetryTol * scale)
       return fail(msg, len, "%s must be %s: smallest eigenvalue %s", s.name, rule, Num(ev(0)).text);
@@ -151,7 +163,7 @@ bool validate_numerics(const Params& p, char* msg, std::size_t len) noexcept {
     char remedy[64] = "";
     if (allowed > 0.0) {
       const double unit = std::pow(10.0, std::floor(std::log10(allowed)) - 3.0);
-      std::snprintf(remedy, sizeof remedy, ", or max_measured_rate <= %.4g rad/s", std::floor(allowed / unit) * unit);
+      print_message(remedy, sizeof remedy, ", or max_measured_rate <= %.4g rad/s", std::floor(allowed / unit) * unit);
     }
     // Beyond MAX_SUBSTEPS no m passes: only dT or max_measured_rate can change.
     const char* beyond = need > kMaxSubsteps ? ", above MAX_SUBSTEPS" : "";

@@ -5,6 +5,7 @@ cpp                builds and runs the pure C++ bench (bench/cpp/bench_step.cpp)
 realtime           builds and runs the 10 Hz absolute-clock loop (bench/cpp/realtime.cpp)
 peers              IPOPT, daqp vs DenseQp, acados SQP-RTI (if installed), pair by pair
 harness            issue 13: simulate 200 s wall, Controller.step overhead, Monte Carlo local and Dask
+targets            the flight targets under qemu: instructions per step, stack bound, sizes
 all                all of the above but harness; results.json and results.md in --out
 
 See bench/README.md for what every figure means.
@@ -120,6 +121,9 @@ def render(res: dict[str, Any]) -> str:
         parts.append("## Closed-loop harness (issue 13)\n\n" + harness.harness_markdown(res["harness"]))
     if "peers" in res:
         parts.append("## Peers\n\n" + peers.peers_markdown(res["peers"]))
+    if "targets" in res:
+        from . import flight_targets
+        parts.append("## Flight targets\n\n" + flight_targets.targets_markdown(res["targets"]))
     return "\n\n".join(parts) + "\n"
 
 
@@ -166,6 +170,8 @@ def main(argv: list[str] | None = None) -> int:
     p_h.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="processes / Dask workers")
     p_h.add_argument("--no-dask", action="store_true", help="skip the Dask run")
     p_h.add_argument("--dask-address", default=None, help="scheduler of an existing Dask cluster")
+    p_tg = sub.add_parser("targets", parents=[common], help="flight targets under qemu: instructions, stack, sizes")
+    p_tg.add_argument("--only", default="", help="comma list of targets (default: all of cmake/toolchains/)")
     p_peers = sub.add_parser("peers", parents=[common], help="IPOPT, daqp, acados against tsr_rt")
 
     def add_peer_args(p):
@@ -213,6 +219,9 @@ def main(argv: list[str] | None = None) -> int:
         from . import harness
         res["harness"] = harness.run_harness(args.sim_reps, args.step_samples, args.mc_cases, args.mc_duration,
                                              args.workers, not args.no_dask, args.dask_address, args.mc_large, _log)
+    if cmd == "targets":
+        from . import flight_targets
+        res["targets"] = flight_targets.run_targets([n for n in args.only.split(",") if n] or None, _log)
     if cmd in ("peers", "all"):
         _log("peers ...")
         res["peers"] = peers.run_peers(args.peer_duration, args.peer_cases, args.qp_reps, args.acados_horizons,

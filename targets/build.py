@@ -3,7 +3,6 @@ read what they print (targets/pil/pil.c)."""
 
 from __future__ import annotations
 
-import os
 import shutil
 import subprocess
 import sys
@@ -66,12 +65,16 @@ def scenario_header(scenario, samples: int) -> str:
     return "\n".join(lines)
 
 
+def _toolchain(target: Target) -> list[str]:
+    return [] if target.host else [f"-DCMAKE_TOOLCHAIN_FILE={target.toolchain_file}"]
+
+
 def install_library(target: Target, work: Path, jobs: int = 2) -> Path:
     """Configure, build and install tsr_rt for target with its toolchain file, as the README
     says; returns the install prefix."""
     build, prefix = work / "lib", work / "prefix"
     purelib = sysconfig.get_paths()["purelib"]  # the cmeel-eigen wheel's Eigen
-    _checked([_cmake(), "-S", REPO, "-B", build, f"-DCMAKE_TOOLCHAIN_FILE={target.toolchain_file}",
+    _checked([_cmake(), "-S", REPO, "-B", build, *_toolchain(target),
               "-DCMAKE_BUILD_TYPE=Release", "-DTSR_RT_WERROR=ON", f"-DCMAKE_PREFIX_PATH={purelib}"], 300,
              f"configure of tsr_rt for {target.name}")
     _checked([_cmake(), "--build", build, "--parallel", str(jobs)], 1800, f"build of tsr_rt for {target.name}")
@@ -91,7 +94,7 @@ def build_programs(target: Target, prefix: Path, work: Path, scenarios: dict, jo
     build = work / "pil"
     if build.exists():
         shutil.rmtree(build)
-    _checked([_cmake(), "-S", REPO / "targets", "-B", build, f"-DCMAKE_TOOLCHAIN_FILE={target.toolchain_file}",
+    _checked([_cmake(), "-S", REPO / "targets", "-B", build, *_toolchain(target),
               "-DCMAKE_BUILD_TYPE=Release", f"-DCMAKE_PREFIX_PATH={prefix}", f"-DPIL_SCENARIOS={headers}"], 300,
              f"configure of the PIL programs for {target.name}")
     _checked([_cmake(), "--build", build, "--parallel", str(jobs)], 900, f"build of the PIL programs for {target.name}")
@@ -135,11 +138,21 @@ def parse(text: str) -> PilRun:
     return PilRun(np.array(status), np.array(u), np.array(x), counts["memsize"], counts["stack"])
 
 
-def run(target: Target, exe: Path, plugin: str | None = None, timeout: float = 1800) -> str:
-    """exe run on the emulated target; its stdout (and the plugin's output, on stderr, after it)."""
-    env = dict(os.environ)
-    res = subprocess.run(target.command(exe, plugin), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                         timeout=timeout, check=False, env=env, stdin=subprocess.DEVNULL)
+def run(target: Target, exe: Path, plugin: str | None = None, log: Path | None = None,
+        timeout: float = 1800) -> str:
+    """What exe prints on the emulated target (semihosting writes to stderr, so both are
+    taken); with plugin, the plugin's output goes to log."""
+    res = subprocess.run(target.command(exe, plugin, log), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         timeout=timeout, check=False, stdin=subprocess.DEVNULL)
     if res.returncode != 0:
         raise RuntimeError(f"{exe.name} on {target.name} exited {res.returncode}:\n{res.stdout[-2000:]}\n{res.stderr[-2000:]}")
     return res.stdout + res.stderr
+
+
+def settling_and_final_dl(pil: PilRun, dT: float) -> tuple[float, float]:
+    """The closed loop's settling time [s] and final dl [m], by tsr_rt.metrics, with sample k
+    at t = k dT as tsr_rt.simulate records it."""
+    from tsr_rt import metrics
+
+    t = np.arange(len(pil.status)) * dT
+    return metrics.settling_time(t, metrics.x_norm(pil.x[:, :3], pil.x[:, 3:])), metrics.final_dl(pil.u)

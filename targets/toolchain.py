@@ -24,27 +24,35 @@ class Target:
     cpu: str = ""
 
     @property
-    def toolchain_file(self) -> Path:
-        return REPO / "cmake" / "toolchains" / f"{self.name}.cmake"
+    def toolchain_file(self) -> Path | None:
+        return None if self.host else REPO / "cmake" / "toolchains" / f"{self.name}.cmake"
 
     def tool(self, name: str) -> str:
         """A binutils program of this target (objdump, nm, size)."""
-        return f"{self.triple}-{name}"
+        return f"{self.triple}-{name}" if self.triple else name
 
-    def command(self, exe: Path, plugin: str | None = None) -> list[str]:
-        """The command that runs exe on the emulated target; plugin: a TCG plugin's argument."""
+    @property
+    def host(self) -> bool:
+        """The x86-64 build machine itself: the reference the targets are compared with."""
+        return self.toolchain is None
+
+    toolchain: str | None = ""
+
+    def command(self, exe: Path, plugin: str | None = None, log: Path | None = None) -> list[str]:
+        """The command that runs exe on the emulated target. plugin: a TCG plugin's -plugin
+        argument, its output to log (the host itself runs under qemu-x86_64 for that)."""
+        counted = ["-plugin", plugin, "-d", "plugin", "-D", str(log)] if plugin else []
         if self.linux:
+            if self.host:
+                return (["qemu-x86_64", *counted] if plugin else []) + [str(exe)]
             qemu = "qemu-aarch64" if self.triple.startswith("aarch64") else "qemu-arm"
-            cmd = [qemu, "-L", self.sysroot]
-            if plugin:
-                cmd += ["-plugin", plugin]
-            return cmd + [str(exe)]
-        cmd = ["qemu-system-arm", "-M", self.machine, "-nographic", "-monitor", "none", "-serial", "none",
-               "-semihosting-config", "enable=on,target=native", "-kernel", str(exe)]
-        if plugin:
-            cmd += ["-plugin", plugin]
-        return cmd
+            return [qemu, "-L", self.sysroot, *counted, str(exe)]
+        return ["qemu-system-arm", "-M", self.machine, "-nographic", "-monitor", "none", "-serial", "none",
+                "-semihosting-config", "enable=on,target=native", "-kernel", str(exe), *counted]
 
+
+# The build machine (hosted build, no toolchain file): the reference of every comparison.
+HOST = Target("x86_64-host", "", True, cpu="x86-64", toolchain=None)
 
 TARGETS: dict[str, Target] = {t.name: t for t in (
     Target("aarch64-linux-gnu", "aarch64-linux-gnu", True, sysroot="/usr/aarch64-linux-gnu", cpu="Cortex-A53"),
@@ -62,5 +70,5 @@ APT_PACKAGES = ("g++-aarch64-linux-gnu", "g++-arm-linux-gnueabihf", "gcc-arm-non
 def missing_tools(target: Target) -> list[str]:
     """The programs target needs that are not on PATH."""
     needed = [target.tool("gcc"), target.tool("g++"), target.tool("objdump"), target.tool("nm")]
-    needed.append(target.command(Path("x"))[0])
+    needed.append(target.command(Path("x"), plugin="p", log=Path("l"))[0])
     return [t for t in needed if shutil.which(t) is None]

@@ -7,7 +7,6 @@ MEMORY
   RAM  (rwx) : ORIGIN = 0x20000000, LENGTH = 4M
 }
 
-STACK_BYTES = 64K;
 ENTRY(tsr_board_reset)
 
 SECTIONS
@@ -47,7 +46,7 @@ SECTIONS
   .stack (NOLOAD) : ALIGN(8)
   {
     __stack_bottom = .;
-    . += STACK_BYTES;
+    . += 64K;  /* a number, not a symbol: objdump would name code addresses after it */
     __stack_top = .;
   } > RAM
 }

@@ -30,6 +30,8 @@
 #define PLANT_SUBSTEPS 20
 
 static _Alignas(TSR_RT_BUFFER_ALIGNMENT) unsigned char arena[PIL_ARENA_BYTES];
+/* Never set: keeps tsr_rt_step in the image, so that its heap check covers step as well. */
+static volatile int pil_use_step = 0;
 
 __attribute__((noinline)) void tsr_rt_pil_mark(void) { __asm__ volatile("" ::: "memory"); }
 
@@ -78,11 +80,16 @@ int main(void) {
   for (int k = 0; k < PIL_SAMPLES; ++k) {
     double u[4];
     tsr_rt_info info;
-    tsr_rt_pil_mark();
-    const tsr_rt_status st = tsr_rt_feedback(c, y, y + 3, u, &info);
-    tsr_rt_pil_mark();
-    tsr_rt_prepare(c, NULL);
-    tsr_rt_pil_mark();
+    tsr_rt_status st;
+    if (pil_use_step) {
+      st = tsr_rt_step(c, y, y + 3, u, &info);
+    } else {
+      tsr_rt_pil_mark();
+      st = tsr_rt_feedback(c, y, y + 3, u, &info);
+      tsr_rt_pil_mark();
+      tsr_rt_prepare(c, NULL);
+      tsr_rt_pil_mark();
+    }
     char line[16 + 10 * 17 + 2];
     char* o = line;
     *o++ = 's';

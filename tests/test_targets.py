@@ -1,0 +1,109 @@
+"""The flight targets (README, "Flight targets"), campaign tier: on each of the four targets of
+cmake/toolchains/, built as the README says from this tree, the processor-in-the-loop
+programs (targets/pil) of the paper scenario, the recommended preset and the paper at N = 10
+and 50 run under qemu, and
+
+* the linked image references no heap, exception or RTTI symbol (nm), and no call path from
+  tsr_rt_create_in, tsr_rt_feedback or tsr_rt_prepare reaches one (its disassembly);
+* the controls equal the x86-64 host build's to 1e-9 of each control's range over the run,
+  with the same statuses, and the settling time and final dl equal the host's to the printed
+  digits (0.1 s, 0.1 mm);
+* the instruction counts are the same on two runs, and the stack bound of each root exists
+  (no recursion, no dynamic frame; the one indirect call is the clock hook) and covers the
+  stack the bare-metal runs painted.
+
+The campaign command installs the cross compilers and qemu (targets.toolchain.APT_PACKAGES);
+a missing one is a failure with that hint, never a skip."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from targets import build, counts, image, stack
+from targets.scenarios import TRANSIENT_S, WINDOW_S, pil_scenarios
+from targets.toolchain import APT_PACKAGES, HOST, TARGETS, missing_tools
+
+pytestmark = pytest.mark.campaign
+
+ROOTS = ["tsr_rt_create_in", "tsr_rt_feedback", "tsr_rt_prepare"]
+CLOCK_HOOK = "_ZN6tsr_rt9clock_nowEv"
+
+
+def _built(target, tmp_path_factory) -> dict[str, Path]:
+    missing = missing_tools(target)
+    if missing:
+        pytest.fail(f"{', '.join(missing)} not found: apt-get install -y {' '.join(APT_PACKAGES)}", pytrace=False)
+    work = tmp_path_factory.mktemp(target.name)
+    try:
+        prefix = build.install_library(target, work)
+        return build.build_programs(target, prefix, work, pil_scenarios())
+    except build.BuildError as e:
+        pytest.fail(str(e), pytrace=False)
+
+
+@pytest.fixture(scope="module")
+def host_runs(tmp_path_factory) -> dict[str, build.PilRun]:
+    exes = _built(HOST, tmp_path_factory)
+    return {name: build.parse(build.run(HOST, exe)) for name, exe in exes.items()}
+
+
+@pytest.fixture(scope="module", params=sorted(TARGETS))
+def target_exes(request, tmp_path_factory):
+    target = TARGETS[request.param]
+    return target, _built(target, tmp_path_factory)
+
+
+@pytest.fixture(scope="module")
+def plugin(tmp_path_factory) -> Path:
+    return counts.build_plugin(tmp_path_factory.mktemp("plugin"))
+
+
+def test_image_has_no_heap_exceptions_or_rtti(target_exes) -> None:
+    target, exes = target_exes
+    for name, exe in exes.items():
+        assert image.forbidden_symbols(target, exe) == [], (target.name, name)
+        funcs = stack.parse_disassembly(stack.disassemble(target.tool("objdump"), exe), stack.arch_of(target.triple))
+        for root in ROOTS + ["tsr_rt_step"]:
+            assert root in funcs, (target.name, name, root)
+        assert image.reachable_forbidden(funcs, ROOTS + ["tsr_rt_step"]) == [], (target.name, name)
+
+
+def test_pil_matches_the_host(target_exes, host_runs) -> None:
+    target, exes = target_exes
+    for name, (scenario, samples) in pil_scenarios().items():
+        got, ref = build.parse(build.run(target, exes[name])), host_runs[name]
+        assert len(got.status) == samples
+        np.testing.assert_array_equal(got.status, ref.status, err_msg=f"{target.name} {name}")
+        scale = np.maximum(np.abs(ref.u).max(axis=0), 1e-12)
+        worst = float((np.abs(got.u - ref.u) / scale).max())
+        print(f"{target.name} {name}: max |u - u_host| / range = {worst:.3g}")
+        assert worst <= 1e-9, (target.name, name, worst)
+        if WINDOW_S[name] == TRANSIENT_S:
+            ts, dl = build.settling_and_final_dl(got, scenario.dT)
+            ts_ref, dl_ref = build.settling_and_final_dl(ref, scenario.dT)
+            print(f"{target.name} {name}: settles at {ts:.1f} s, final dl {dl:.4f} m (host {ts_ref:.1f} s, {dl_ref:.4f} m)")
+            assert np.isfinite(ts_ref), name
+            assert f"{ts:.1f} {dl:.4f}" == f"{ts_ref:.1f} {dl_ref:.4f}", (target.name, name)
+
+
+def test_counts_repeat_and_the_stack_bound_holds(target_exes, plugin, tmp_path) -> None:
+    target, exes = target_exes
+    exe = exes["paper"]
+    a = counts.count(target, exe, plugin, tmp_path / "a.log")
+    b = counts.count(target, exe, plugin, tmp_path / "b.log")
+    np.testing.assert_array_equal(a.step, b.step)
+    np.testing.assert_array_equal(a.feedback, b.feedback)
+    assert (a.feedback > 0).all() and (a.prepare > 0).all()
+    funcs = stack.parse_disassembly(stack.disassemble(target.tool("objdump"), exe), stack.arch_of(target.triple))
+    bounds = {root: stack.bound(funcs, root) for root in ROOTS}
+    for root, bnd in bounds.items():
+        assert bnd.recursion == [] and bnd.dynamic == [], (target.name, root, bnd)
+        assert set(bnd.indirect) <= {CLOCK_HOOK}, (target.name, root, bnd.indirect)
+        assert bnd.bytes is not None and bnd.bytes > 0
+    if not target.linux:
+        # The painted stack holds the reset handler's and main's frames and the deepest call.
+        whole = stack.bound(funcs, "tsr_board_reset")
+        assert whole.bytes is not None and 0 < a.pil.stack <= whole.bytes, (a.pil.stack, whole.bytes)

@@ -70,3 +70,21 @@ def test_readme_stands_alone_and_matches_the_code() -> None:
     header = (REPO / "cpp" / "include" / "tsr_rt" / "tsr_rt.h").read_text()
     for call in re.findall(r"tsr_rt_create\(([^;]*)\);", header.split("#ifndef")[0]):
         assert call.count(",") == 3, call
+
+
+def test_ci_runs_the_readmes_test_commands_and_they_install_the_targets_tools() -> None:
+    """.ci/run runs the README's two test commands verbatim, and the campaign command installs
+    every Debian package the flight targets need (targets.toolchain.APT_PACKAGES)."""
+    from targets.toolchain import APT_PACKAGES
+
+    readme = (REPO / "README.md").read_text()
+    ci = (REPO / ".ci" / "run").read_text()
+    commands = [ln.strip() for ln in readme.splitlines() if ln.startswith("    apt-get ")]
+    campaign = [c for c in commands if "-m campaign" in c]
+    assert len(campaign) == 1, commands
+    assert any("pip install \".[test]\" && python -m pytest" in c for c in commands), commands
+    for c in commands[:2]:
+        assert c in ci, c
+    assert campaign[0] in ci
+    missing = [p for p in APT_PACKAGES if f" {p} " not in campaign[0]]
+    assert missing == [], missing

@@ -24,7 +24,7 @@ import pytest
 
 from targets import build, counts, image, stack
 from targets.scenarios import TRANSIENT_S, WINDOW_S, pil_scenarios
-from targets.toolchain import APT_PACKAGES, HOST, TARGETS, missing_tools
+from targets.toolchain import APT_PACKAGES, HOST, REPO, TARGETS, missing_tools
 
 pytestmark = pytest.mark.campaign
 
@@ -107,3 +107,17 @@ def test_counts_repeat_and_the_stack_bound_holds(target_exes, plugin, tmp_path) 
         # The painted stack holds the reset handler's and main's frames and the deepest call.
         whole = stack.bound(funcs, "tsr_board_reset")
         assert whole.bytes is not None and 0 < a.pil.stack <= whole.bytes, (a.pil.stack, whole.bytes)
+
+
+def test_freestanding_host_build_passes_its_suite(tmp_path) -> None:
+    """The library with -fno-exceptions -fno-rtti on the host (TSR_RT_FREESTANDING=ON), and its
+    C++ suite of the non-throwing API (tests/cpp/test_freestanding.cpp) under ctest."""
+    from cmake_tools import configure_and_build, ctest, run, tail
+
+    build_dir = tmp_path / "freestanding"
+    configure_and_build(REPO, build_dir, "-DCMAKE_BUILD_TYPE=Release", "-DTSR_RT_BUILD_TESTS=ON",
+                        "-DTSR_RT_WERROR=ON", "-DTSR_RT_FREESTANDING=ON")
+    res = run([ctest(), "--output-on-failure"], timeout=600, cwd=build_dir)
+    print(tail(res.stdout, 20))
+    assert res.returncode == 0, tail(res.stdout)
+    assert "test_freestanding" in res.stdout

@@ -18,7 +18,7 @@ ClockFn g_clock = nullptr;
 }  // namespace
 
 void set_clock(ClockFn now) noexcept { g_clock = now; }
-ClockFn clock() noexcept { return g_clock; }
+ClockFn clock_hook() noexcept { return g_clock; }
 double clock_now() noexcept { return g_clock != nullptr ? g_clock() : 0.0; }
 
 }  // namespace tsr_rt

@@ -51,6 +51,13 @@ double scale_down(double a, int k) noexcept {
 // The p significant digits of a (> 0, finite, 1 <= p <= 17): digits (out, most significant
 // first) and the decimal exponent of the first one.
 void significant(double a, int p, char* digits, int& exp10) noexcept {
+  // A subnormal holds fewer bits than the digits asked for after any scaling that keeps it
+  // subnormal: bring it into the normal range first (1e200 is within an ulp of 10^200).
+  int shift = 0;
+  if (a < 1e-280) {
+    a *= 1e200;
+    shift = -200;
+  }
   int e = static_cast<int>(std::floor(std::log10(a)));
   std::uint64_t n = 0;
   const double top = pow10(p), bottom = pow10(p - 1);
@@ -72,7 +79,7 @@ void significant(double a, int p, char* digits, int& exp10) noexcept {
     digits[i] = static_cast<char>('0' + n % 10);
     n /= 10;
   }
-  exp10 = e;
+  exp10 = e + shift;
 }
 
 void put_special(Sink& s, double v) noexcept {

@@ -4,10 +4,18 @@ find_package(Threads REQUIRED)
 
 # One executable per test file: test_allocation replaces the global operator new/delete (and,
 # on glibc, malloc), which must not leak into the other tests.
-set(_tsr_tests test_allocation test_qp test_controller test_inertia_estimator)
+# A freestanding build (-fno-exceptions -fno-rtti) has the non-throwing API only: its suite.
+if(TSR_RT_FREESTANDING)
+  set(_tsr_tests test_freestanding)
+else()
+  set(_tsr_tests test_allocation test_qp test_controller test_inertia_estimator test_freestanding)
+endif()
 foreach(_t IN LISTS _tsr_tests)
   add_executable(${_t} ${_t}.cpp doctest_main.cpp)
-  target_link_libraries(${_t} PRIVATE tsr_rt::tsr_rt_sim doctest::doctest Threads::Threads)
+  if(TARGET tsr_rt::tsr_rt_sim)
+    target_link_libraries(${_t} PRIVATE tsr_rt::tsr_rt_sim)
+  endif()
+  target_link_libraries(${_t} PRIVATE tsr_rt::tsr_rt doctest::doctest Threads::Threads)
   target_include_directories(${_t} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_options(${_t} PRIVATE -Wall -Wextra -Wpedantic -Wshadow)
   if(TSR_RT_WERROR)

@@ -15,7 +15,7 @@ using ClockFn = double (*)();
 // now (in): the new clock, or nullptr for none (times are 0).
 void set_clock(ClockFn now) noexcept;
 // The clock in use (nullptr for none).
-ClockFn clock() noexcept;
+ClockFn clock_hook() noexcept;
 // Seconds by the clock in use, or 0 with none.
 double clock_now() noexcept;
 

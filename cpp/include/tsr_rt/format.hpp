@@ -6,7 +6,8 @@
 // flag), %g and %f (with a precision, ".N" or ".*"), and %%. %g gives the same text as the C
 // library's to the digits asked for, except that the last digit can differ where the exact
 // decimal value lies within rounding of a tie (the scaling by 10^k is one correctly rounded
-// operation for |k| <= 22, two beyond). Hosted builds keep the C library's vsnprintf.
+// operation for |k| <= 22, two beyond: 2.5e300 at %.1g gives 2e+300, the C library 3e+300).
+// Hosted builds keep the C library's vsnprintf.
 #pragma once
 
 #include <cstdarg>

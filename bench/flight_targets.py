@@ -50,7 +50,7 @@ def _callgrind_per_call(exe: Path, samples: int, work: Path) -> dict[str, float]
 
 def run_target(target: Target, work: Path, plugin: Path, log: Callable[[str], None]) -> dict[str, Any]:
     log(f"targets: {target.name}: build")
-    prefix = build.install_library(target, work)
+    prefix = build.install_library(target, work, "-DTSR_RT_BUILD_SIM=OFF")
     scen = pil_scenarios()
     exes = build.build_programs(target, prefix, work, {k: scen[k] for k in COUNTED})
     res: dict[str, Any] = {"target": target.name, "cpu": target.cpu, "per_N": []}

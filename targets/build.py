@@ -69,13 +69,13 @@ def _toolchain(target: Target) -> list[str]:
     return [] if target.host else [f"-DCMAKE_TOOLCHAIN_FILE={target.toolchain_file}"]
 
 
-def install_library(target: Target, work: Path, jobs: int = 2) -> Path:
+def install_library(target: Target, work: Path, *defs: str, jobs: int = 2) -> Path:
     """Configure, build and install tsr_rt for target with its toolchain file, as the README
-    says; returns the install prefix."""
+    says (defs: more -D options); returns the install prefix."""
     build, prefix = work / "lib", work / "prefix"
     purelib = sysconfig.get_paths()["purelib"]  # the cmeel-eigen wheel's Eigen
     _checked([_cmake(), "-S", REPO, "-B", build, *_toolchain(target),
-              "-DCMAKE_BUILD_TYPE=Release", "-DTSR_RT_WERROR=ON", f"-DCMAKE_PREFIX_PATH={purelib}"], 300,
+              "-DCMAKE_BUILD_TYPE=Release", "-DTSR_RT_WERROR=ON", f"-DCMAKE_PREFIX_PATH={purelib}", *defs], 300,
              f"configure of tsr_rt for {target.name}")
     _checked([_cmake(), "--build", build, "--parallel", str(jobs)], 1800, f"build of tsr_rt for {target.name}")
     _checked([_cmake(), "--install", build, "--prefix", prefix], 300, f"install of tsr_rt for {target.name}")

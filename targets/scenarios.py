@@ -13,12 +13,15 @@ import tsr_rt
 TRANSIENT_S = 200.0
 
 
-WINDOW_S = {"paper": TRANSIENT_S, "recommended": TRANSIENT_S, "paper_N10": 30.0, "paper_N50": 10.0}
+# paper_short: the first 10 s, for checks that need a run, not the transient (the counts'
+# repeatability).
+WINDOW_S = {"paper": TRANSIENT_S, "recommended": TRANSIENT_S, "paper_N10": 30.0, "paper_N50": 10.0,
+            "paper_short": 10.0}
 
 
 def pil_scenarios() -> dict[str, tuple[tsr_rt.Scenario, int]]:
     """name -> (scenario, samples)."""
     paper, rec = tsr_rt.Scenario.paper(), tsr_rt.Scenario.recommended()
     out = {"paper": paper, "recommended": rec, "paper_N10": dataclasses.replace(paper, N=10),
-           "paper_N50": dataclasses.replace(paper, N=50)}
+           "paper_N50": dataclasses.replace(paper, N=50), "paper_short": paper}
     return {k: (s, round(WINDOW_S[k] / s.dT)) for k, s in out.items()}

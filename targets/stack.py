@@ -88,7 +88,10 @@ def _decrement(arch: str, op: str, args: str, consts: dict) -> tuple[int, bool]:
         return 8, False
     if op.startswith("sub") and a.endswith(",%rsp"):
         v = re.match(r"^\$(0x[0-9a-f]+|\d+),", a)
-        return (int(v.group(1), 0), False) if v else (0, True)
+        if not v:
+            return 0, True
+        n = int(v.group(1), 0)
+        return (n if n < 1 << 63 else 0), False  # a negative immediate gives the stack back
     return 0, False
 
 

@@ -38,22 +38,33 @@ def _adapted(s: tsr_rt.Scenario, duration: float = 30.0, **fields) -> tuple[tsr_
     return ctrl, plant
 
 
+# Loops of the recommended preset, whose terminal Riccati weight is solved since issue 23 by
+# small_dense.hpp's heap-free factorisations instead of Eigen's: they round differently, and
+# the controls moved by 3.9e-13 N m at most (on controls of 15 N m).
+RICCATI_LOOPS = {"batch_recommended", "stagewise_profile"}
+
+
+def _assert_as_recorded(got: dict) -> None:
+    ref = np.load(REFERENCE)
+    for name, u in got.items():
+        if name in RICCATI_LOOPS:
+            scale = np.abs(ref[name]).max()
+            assert np.abs(u - ref[name]).max() <= 1e-12 * scale, (name, np.abs(u - ref[name]).max())
+        else:
+            assert np.array_equal(u, ref[name]), (name, np.abs(u - ref[name]).max())
+
+
 def test_adaptive_off_is_bit_identical_to_before() -> None:
     """The controls of three loops (batch with a measured tension, per-sample, stagewise with a
     tension profile) equal, bit for bit, those recorded on the build before the option
-    (tests/adaptive_reference.py)."""
-    ref = np.load(REFERENCE)
-    got = loops()
-    for name, u in got.items():
-        assert np.array_equal(u, ref[name]), (name, np.abs(u - ref[name]).max())
+    (tests/adaptive_reference.py); those with a terminal Riccati weight to 1e-12 of their range."""
+    _assert_as_recorded(loops())
 
 
 def test_adaptive_off_ignores_the_tuning_rows() -> None:
     got = loops(adapt_window=3, adapt_forgetting=0.5, adapt_residual_std=1e-3, adapt_rate_noise=0.0,
                 adapt_excitation=0.0, adapt_J_range=0.9, adapt_C_range=2.0, adapt_max_step=1.0)
-    ref = np.load(REFERENCE)
-    for name, u in got.items():
-        assert np.array_equal(u, ref[name]), name
+    _assert_as_recorded(got)
 
 
 def test_estimate_converges_to_the_plant_noise_free(recommended) -> None:

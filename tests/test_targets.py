@@ -38,7 +38,7 @@ def _built(target, tmp_path_factory) -> dict[str, Path]:
         pytest.fail(f"{', '.join(missing)} not found: apt-get install -y {' '.join(APT_PACKAGES)}", pytrace=False)
     work = tmp_path_factory.mktemp(target.name)
     try:
-        prefix = build.install_library(target, work)
+        prefix = build.install_library(target, work, "-DTSR_RT_BUILD_SIM=OFF")
         return build.build_programs(target, prefix, work, pil_scenarios())
     except build.BuildError as e:
         pytest.fail(str(e), pytrace=False)
@@ -91,7 +91,7 @@ def test_pil_matches_the_host(target_exes, host_runs) -> None:
 
 def test_counts_repeat_and_the_stack_bound_holds(target_exes, plugin, tmp_path) -> None:
     target, exes = target_exes
-    exe = exes["paper"]
+    exe = exes["paper_short"]
     a = counts.count(target, exe, plugin, tmp_path / "a.log")
     b = counts.count(target, exe, plugin, tmp_path / "b.log")
     np.testing.assert_array_equal(a.step, b.step)

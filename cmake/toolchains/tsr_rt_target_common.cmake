@@ -11,3 +11,17 @@ macro(tsr_rt_target sysroot)
   # No position-independent code on a target: nothing loads the library at another address.
   set(CMAKE_POSITION_INDEPENDENT_CODE OFF CACHE BOOL "")
 endmacro()
+
+# A Linux target: processor (CMAKE_SYSTEM_PROCESSOR), triple (the compilers' prefix and the
+# sysroot /usr/<triple>), flags (the core's -mcpu and FPU), qemu (the user-mode emulator that
+# runs its programs, CMAKE_CROSSCOMPILING_EMULATOR).
+macro(tsr_rt_linux_target processor triple flags qemu)
+  set(CMAKE_SYSTEM_NAME Linux)
+  set(CMAKE_SYSTEM_PROCESSOR ${processor})
+  set(CMAKE_C_COMPILER ${triple}-gcc)
+  set(CMAKE_CXX_COMPILER ${triple}-g++)
+  set(CMAKE_C_FLAGS_INIT "${flags}")
+  set(CMAKE_CXX_FLAGS_INIT "${flags}")
+  set(CMAKE_CROSSCOMPILING_EMULATOR ${qemu} -L /usr/${triple})
+  tsr_rt_target(/usr/${triple})
+endmacro()

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include "tsr_rt/small_dense.hpp"
+
 namespace tsr_rt {
 
 namespace {
@@ -12,21 +14,12 @@ constexpr double kPolishWeight = 1e12;  // a polish penalty over the gradient sc
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr int kRateLo = 8, kRateHi = 9;
 
-// Cholesky of a 4x4 symmetric matrix (lower triangle written into L). False unless positive definite.
+// Cholesky of a 4x4 symmetric matrix (lower triangle written into L, the upper zero). False
+// unless positive definite.
 bool cholesky4(const Mat44& H, Mat44& L) noexcept {
-  L.setZero();
-  for (int j = 0; j < kNu; ++j) {
-    double d = H(j, j);
-    for (int k = 0; k < j; ++k) d -= L(j, k) * L(j, k);
-    if (!(d > 0.0) || !std::isfinite(d)) return false;
-    const double ljj = std::sqrt(d);
-    L(j, j) = ljj;
-    for (int i = j + 1; i < kNu; ++i) {
-      double v = H(i, j);
-      for (int k = 0; k < j; ++k) v -= L(i, k) * L(j, k);
-      L(i, j) = v / ljj;
-    }
-  }
+  L = H;
+  if (!cholesky_in_place(L)) return false;
+  L.triangularView<Eigen::StrictlyUpper>().setZero();
   return true;
 }
 

@@ -63,6 +63,10 @@ def run_target(target: Target, work: Path, plugin: Path, log: Callable[[str], No
         row = {"N": N, "samples": int(len(c.step)), "nonzero_status": int((c.pil.status != 0).sum()),
                "feedback": counts.summary(c.feedback), "prepare": counts.summary(c.prepare),
                "step": counts.summary(c.step), "memsize": c.pil.memsize, "stack_painted": c.pil.stack,
+               "qp_iterations": counts.summary(c.pil.qp_iterations),
+               # feedback instructions = a + b x QP iterations, least squares: b is one
+               # iteration's cost, a the rest of a feedback.
+               "feedback_fit": [float(v) for v in np.polyfit(c.pil.qp_iterations, c.feedback, 1)[::-1]],
                "stack_bound": {r: b.bytes for r, b in bounds.items()},
                "stack_not_covered": sorted({x for b in bounds.values() for x in b.indirect + b.dynamic + b.recursion}),
                "stack_external": sorted({x for b in bounds.values() for x in b.external}),
@@ -115,6 +119,11 @@ def targets_markdown(res: dict[str, Any]) -> str:
             notes.append(f"- {t['target']}, N = 2: mean instructions per call, callgrind vs the qemu plugin: "
                          f"feedback {cg['tsr_rt_feedback']:.0f} vs {q['tsr_rt_feedback']:.0f}, "
                          f"prepare {cg['tsr_rt_prepare']:.0f} vs {q['tsr_rt_prepare']:.0f}")
+        for r in t["per_N"]:
+            a, b = r["feedback_fit"]
+            notes.append(f"- {t['target']}, N = {r['N']}: QP iterations per feedback (median / p99 / max) "
+                         f"{' / '.join(str(v) for v in r['qp_iterations'])}; feedback = {a / 1000:.1f}k + "
+                         f"{b / 1000:.1f}k per QP iteration (least squares)")
         bad = sorted({x for r in t["per_N"] for x in r["forbidden_symbols"]})
         notes.append(f"- {t['target']}: heap/exception/RTTI symbols in the image: {', '.join(bad) or 'none'}; "
                      f"stack paths not covered by the bound: "

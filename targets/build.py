@@ -103,11 +103,12 @@ def build_programs(target: Target, prefix: Path, work: Path, scenarios: dict, jo
 
 @dataclass
 class PilRun:
-    """What a PIL program printed: per sample the status, the control u [dl m, tau N m] and
-    the error state x the controller used; the instance's memsize and the stack high-water
-    mark [bytes] (0 where not measured)."""
+    """What a PIL program printed: per sample the status, the QP iterations, the control u
+    [dl m, tau N m] and the error state x the controller used; the instance's memsize and the
+    stack high-water mark [bytes] (0 where not measured)."""
 
     status: np.ndarray
+    qp_iterations: np.ndarray
     u: np.ndarray
     x: np.ndarray
     memsize: int
@@ -120,7 +121,7 @@ def _double(h: str) -> float:
 
 def parse(text: str) -> PilRun:
     """The output of targets/pil/pil.c; raises ValueError if it is incomplete or refused."""
-    status, u, x, counts = [], [], [], {}
+    status, iters, u, x, counts = [], [], [], [], {}
     lines = text.splitlines()
     if "done" not in lines:
         raise ValueError("PIL program did not finish:\n" + "\n".join(lines[-20:]))
@@ -128,14 +129,15 @@ def parse(text: str) -> PilRun:
         f = line.split()
         if not f:
             continue
-        if f[0] == "s" and len(f) == 13:
+        if f[0] == "s" and len(f) == 14:
             status.append(int(f[2], 16))
-            vals = [_double(h) for h in f[3:]]
+            iters.append(int(f[3], 16))
+            vals = [_double(h) for h in f[4:]]
             u.append(vals[:4])
             x.append(vals[4:])
         elif f[0] in ("memsize", "stack") and len(f) == 2:
             counts[f[0]] = int(f[1], 16)
-    return PilRun(np.array(status), np.array(u), np.array(x), counts["memsize"], counts["stack"])
+    return PilRun(np.array(status), np.array(iters), np.array(u), np.array(x), counts["memsize"], counts["stack"])
 
 
 def run(target: Target, exe: Path, plugin: str | None = None, log: Path | None = None,

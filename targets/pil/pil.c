@@ -6,8 +6,8 @@
  * the control is out. The instance lives in a static buffer through tsr_rt_create_in.
  *
  * Each sample prints one line, every double as the hex of its IEEE bits so that the host
- * reads exactly what the target computed: "s k status u[4] x[6]" with x the error state the
- * controller used. Then "memsize B", "stack B" (bare metal: the painted stack's high-water
+ * reads exactly what the target computed: "s k status qp_iterations u[4] x[6]" with x the
+ * error state the controller used. Then "memsize B", "stack B" (bare metal: the painted stack's high-water
  * mark; 0 where not measured) and "done". A controller refused at create prints "refused"
  * and its message and exits 1.
  *
@@ -90,13 +90,15 @@ int main(void) {
       tsr_rt_prepare(c, NULL);
       tsr_rt_pil_mark();
     }
-    char line[16 + 10 * 17 + 2];
+    char line[24 + 10 * 17 + 2];
     char* o = line;
     *o++ = 's';
     *o++ = ' ';
     o = put_hex(o, (uint64_t)k, 8);
     *o++ = ' ';
     o = put_hex(o, (uint64_t)st, 2);
+    *o++ = ' ';
+    o = put_hex(o, (uint64_t)info.qp_iterations, 4);
     for (int i = 0; i < 4; ++i) o = put_double(o, u[i]);
     for (int i = 0; i < 6; ++i) o = put_double(o, info.x[i]);
     *o++ = '\n';

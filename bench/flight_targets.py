@@ -27,7 +27,7 @@ from targets.toolchain import HOST, TARGETS, Target
 
 from . import report
 
-ROOTS = ("tsr_rt_create_in", "tsr_rt_feedback", "tsr_rt_prepare")
+ROOTS = stack.ROOTS
 COUNTED = {"paper": 2, "paper_N10": 10, "paper_N50": 50}
 
 

@@ -120,6 +120,10 @@ def _call_kind(arch: str, op: str, args: str) -> str | None:
     return None
 
 
+# The C API's entries of a flight task: what the stack bound and the heap check start from.
+ROOTS = ("tsr_rt_create_in", "tsr_rt_feedback", "tsr_rt_prepare")
+
+
 def parse_disassembly(text: str, arch: str) -> dict[str, Function]:
     """Every function of objdump -d output (arch: 'arm', 'aarch64' or 'x86_64')."""
     funcs: dict[str, Function] = {}

@@ -28,7 +28,7 @@ from targets.toolchain import APT_PACKAGES, HOST, REPO, TARGETS, missing_tools
 
 pytestmark = pytest.mark.campaign
 
-ROOTS = ["tsr_rt_create_in", "tsr_rt_feedback", "tsr_rt_prepare"]
+ROOTS = list(stack.ROOTS)
 CLOCK_HOOK = "_ZN6tsr_rt9clock_nowEv"
 
 

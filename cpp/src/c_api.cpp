@@ -59,10 +59,8 @@ bool finite(const double* v, int n) {
   return true;
 }
 
-void write_msg(char* msg, int len, const char* text) {
-  if (msg == nullptr || len <= 0) return;
-  std::strncpy(msg, text, static_cast<size_t>(len) - 1);
-  msg[len - 1] = '\0';
+void write_msg(char* msg, int len, const char* text) noexcept {
+  if (len > 0) copy_message(msg, static_cast<std::size_t>(len), text);
 }
 
 // C fields to C++ and back, one overload per kind; matrices are row-major in C.

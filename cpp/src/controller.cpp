@@ -12,6 +12,7 @@
 
 #include "tsr_rt/clock.hpp"
 #include "tsr_rt/equilibrium.hpp"
+#include "tsr_rt/format.hpp"
 #include "tsr_rt/mrp.hpp"
 #include "tsr_rt/small_dense.hpp"
 #include "tsr_rt/validate.hpp"
@@ -64,11 +65,6 @@ void throw_if_unusable(BuildError e) {
   if (e != BuildError::kNone) throw std::invalid_argument(std::string("tsr_rt::Controller: ") + to_string(e));
 }
 #endif
-void write_text(char* msg, std::size_t len, const char* text) noexcept {
-  if (msg == nullptr || len == 0) return;
-  std::strncpy(msg, text, len - 1);
-  msg[len - 1] = '\0';
-}
 Mat44 blockdiag(double a, const Mat3& B) noexcept {
   Mat44 M = Mat44::Zero();
   M(0, 0) = a;
@@ -109,16 +105,16 @@ Controller* Controller::create_in(const Params& p, Arena& arena, char* msg, std:
   if (!valid) return nullptr;
   void* slot = arena.take(sizeof(Controller), alignof(Controller));
   if (slot == nullptr) {
-    write_text(msg, len, to_string(BuildError::kArenaTooSmall));
+    copy_message(msg, len, to_string(BuildError::kArenaTooSmall));
     return nullptr;
   }
   Controller* c = ::new (slot) Controller(*valid, arena);
   if (c->build_error() != BuildError::kNone) {
-    write_text(msg, len, to_string(c->build_error()));
+    copy_message(msg, len, to_string(c->build_error()));
     c->~Controller();
     return nullptr;
   }
-  write_text(msg, len, "");
+  copy_message(msg, len, "");
   return c;
 }
 

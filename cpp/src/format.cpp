@@ -213,6 +213,13 @@ int vprint_message(char* out, std::size_t len, const char* fmt, va_list args) no
 #endif
 }
 
+void copy_message(char* out, std::size_t len, const char* text) noexcept {
+  if (out == nullptr || len == 0) return;
+  std::size_t i = 0;
+  for (; i + 1 < len && text[i] != '\0'; ++i) out[i] = text[i];
+  out[i] = '\0';
+}
+
 int print_message(char* out, std::size_t len, const char* fmt, ...) noexcept {
   va_list args;
   va_start(args, fmt);

@@ -26,5 +26,7 @@ int format(char* out, std::size_t len, const char* fmt, ...) noexcept;
 // Arguments as for vformat.
 int vprint_message(char* out, std::size_t len, const char* fmt, va_list args) noexcept;
 int print_message(char* out, std::size_t len, const char* fmt, ...) noexcept;
+// text (in) copied into out (out, may be null), NUL-terminated, truncated to len bytes.
+void copy_message(char* out, std::size_t len, const char* text) noexcept;
 
 }  // namespace tsr_rt

@@ -165,6 +165,35 @@ if(SKBUILD)
   install(TARGETS _core DESTINATION tsr_rt)
 endif()
 
+# The FMI 2.0 co-simulation binary (cpp/fmu/): the controller behind the FMI functions, in
+# one shared object that needs only libc and libm (the C++ runtime is linked in) and exports
+# only the fmi2* functions. python -m tsr_rt.fmu build packs it into an FMU.
+if(CMAKE_SYSTEM_NAME STREQUAL "Linux" AND NOT TSR_RT_FREESTANDING)
+  set(_tsr_rt_fmu_default ON)
+else()
+  set(_tsr_rt_fmu_default OFF)
+endif()
+option(TSR_RT_BUILD_FMU "Build the FMI 2.0 co-simulation binary (Linux)" ${_tsr_rt_fmu_default})
+if(TSR_RT_BUILD_FMU)
+  add_library(tsr_rt_fmi2 MODULE cpp/fmu/fmi2_entry.c cpp/fmu/fmu_instance.c cpp/fmu/fmu_values.c
+                                 cpp/fmu/fmu_start_values.c)
+  target_link_libraries(tsr_rt_fmi2 PRIVATE tsr_rt)
+  target_include_directories(tsr_rt_fmi2 PRIVATE cpp/fmu)
+  target_compile_options(tsr_rt_fmi2 PRIVATE -Wall -Wextra -Wpedantic -Wshadow)
+  if(TSR_RT_WERROR)
+    target_compile_options(tsr_rt_fmi2 PRIVATE -Werror)
+  endif()
+  # FMI 2.0 names the binary after the model identifier: binaries/linux64/tsr_rt.so.
+  set_target_properties(tsr_rt_fmi2 PROPERTIES PREFIX "" OUTPUT_NAME tsr_rt C_VISIBILITY_PRESET hidden
+                                               LINKER_LANGUAGE CXX
+                                               LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpp/fmu/fmi2_exports.map)
+  target_link_options(tsr_rt_fmi2 PRIVATE -static-libstdc++ -static-libgcc -Wl,--no-undefined
+                      -Wl,--exclude-libs,ALL -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/cpp/fmu/fmi2_exports.map)
+  if(SKBUILD)
+    install(TARGETS tsr_rt_fmi2 LIBRARY DESTINATION tsr_rt/fmu/binaries)
+  endif()
+endif()
+
 if(TSR_RT_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests/cpp)

@@ -98,7 +98,20 @@ def c_header(schema: ModuleType) -> str:
         ctype = "double" if p.kind == "real" else "int"
         decl = f"{ctype} {p.name}" + (f"[{p.size}]" if p.shape else "") + ";"
         lines.append(f"  {decl:<22} /* {_c_comment(p)} */")
-    lines += ["} tsr_rt_params;", "", "#endif", ""]
+    lines += [
+        "} tsr_rt_params;",
+        "",
+        "/* Every field as X(name, kind, rows, cols) in the order above: kind REAL (double), INT (int)",
+        " * or BOOL (int 0/1); rows x cols elements row-major (1 x 1 a scalar, n x 1 a vector). For C",
+        " * code that walks the parameters as the schema lists them (the FMU numbers its parameters'",
+        " * value references by it). */",
+        "#define TSR_RT_PARAMS_C_FIELDS(X) \\",
+    ]
+    for i, p in enumerate(schema.PARAMS):
+        end = " \\" if i + 1 < len(schema.PARAMS) else ""
+        rows, cols = (tuple(p.shape) + (1, 1))[:2]
+        lines.append(f"  X({p.name}, {p.kind.upper()}, {rows}, {cols}){end}")
+    lines += ["", "#endif", ""]
     return "\n".join(lines)
 
 

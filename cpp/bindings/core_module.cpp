@@ -497,7 +497,7 @@ PYBIND11_MODULE(_core, mod) {
       .def("measure_tension", [](Controller& c, const py::handle& h) {
         const Vec3 T = measurement("tension", h);
         require_finite("tension", T);
-        if (T != c.params().T) c.set_tension(T);
+        c.measure_tension(T);
       }, py::arg("T"), "A tension measurement (float64 array of 3, LVLH [N]; else TypeError): set_tension "
                        "when it differs from the current T; non-finite raises ValueError.")
       .def_property_readonly("sigma_eq", [](const Controller& c) { return Vec3(c.sigma_eq()); })

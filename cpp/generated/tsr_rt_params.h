@@ -73,4 +73,53 @@ typedef struct tsr_rt_params {
   double adapt_max_step; /* largest change per update of any entry of the J and C the model uses, as a fraction of its trust region (the least-squares estimate itself is not held back); > 0, <= 1 */
 } tsr_rt_params;
 
+/* Every field as X(name, kind, rows, cols) in the order above: kind REAL (double), INT (int)
+ * or BOOL (int 0/1); rows x cols elements row-major (1 x 1 a scalar, n x 1 a vector). For C
+ * code that walks the parameters as the schema lists them (the FMU numbers its parameters'
+ * value references by it). */
+#define TSR_RT_PARAMS_C_FIELDS(X) \
+  X(J, REAL, 3, 3) \
+  X(C, REAL, 3, 1) \
+  X(alpha, REAL, 1, 1) \
+  X(beta, REAL, 1, 1) \
+  X(l0, REAL, 1, 1) \
+  X(T, REAL, 3, 1) \
+  X(sigma_eq, REAL, 3, 1) \
+  X(dl_max, REAL, 1, 1) \
+  X(tau_min, REAL, 3, 1) \
+  X(tau_max, REAL, 3, 1) \
+  X(dl_rate_max, REAL, 1, 1) \
+  X(dT, REAL, 1, 1) \
+  X(m, INT, 1, 1) \
+  X(N, INT, 1, 1) \
+  X(Q, REAL, 6, 6) \
+  X(R_l, REAL, 1, 1) \
+  X(R_tau, REAL, 3, 3) \
+  X(S_l, REAL, 1, 1) \
+  X(S_tau, REAL, 3, 3) \
+  X(terminal_weight, REAL, 1, 1) \
+  X(terminal_soft, REAL, 1, 1) \
+  X(terminal_riccati, BOOL, 1, 1) \
+  X(stage_from_one, BOOL, 1, 1) \
+  X(track_equilibrium_set, BOOL, 1, 1) \
+  X(set_twist_weight, REAL, 1, 1) \
+  X(max_sqp_iter, INT, 1, 1) \
+  X(sqp_tol, REAL, 1, 1) \
+  X(qp_max_iter, INT, 1, 1) \
+  X(qp_path, INT, 1, 1) \
+  X(qp_warm_start, BOOL, 1, 1) \
+  X(relinearize_threshold, REAL, 1, 1) \
+  X(slack_tension, REAL, 1, 1) \
+  X(follow_tension, BOOL, 1, 1) \
+  X(max_measured_rate, REAL, 1, 1) \
+  X(adaptive, BOOL, 1, 1) \
+  X(adapt_window, INT, 1, 1) \
+  X(adapt_forgetting, REAL, 1, 1) \
+  X(adapt_residual_std, REAL, 1, 1) \
+  X(adapt_rate_noise, REAL, 1, 1) \
+  X(adapt_excitation, REAL, 1, 1) \
+  X(adapt_J_range, REAL, 1, 1) \
+  X(adapt_C_range, REAL, 1, 1) \
+  X(adapt_max_step, REAL, 1, 1)
+
 #endif

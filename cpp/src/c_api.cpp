@@ -296,6 +296,18 @@ tsr_rt_status tsr_rt_set_tension(tsr_rt_controller* c, const double T[3]) {
   return TSR_RT_OK;
 }
 
+tsr_rt_status tsr_rt_measure_tension(tsr_rt_controller* c, const double T[3]) {
+  if (c == nullptr || T == nullptr) return TSR_RT_INVALID_ARGUMENT;
+  return c->ctrl.measure_tension(Eigen::Map<const Vec3>(T)) ? TSR_RT_OK : TSR_RT_INVALID_ARGUMENT;
+}
+
+tsr_rt_status tsr_rt_sigma_eq(const tsr_rt_controller* c, double sigma_eq[3]) {
+  if (c == nullptr || sigma_eq == nullptr) return TSR_RT_INVALID_ARGUMENT;
+  const Vec3& s = c->ctrl.sigma_eq();
+  for (int i = 0; i < 3; ++i) sigma_eq[i] = s(i);
+  return TSR_RT_OK;
+}
+
 const char* tsr_rt_status_string(int s) {
   // An int, not the enum: a C caller may pass any value, and an out-of-range value held in
   // the C++ enum type would be undefined.

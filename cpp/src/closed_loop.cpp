@@ -50,7 +50,7 @@ int run_closed_loop(Controller& controller, Plant& plant, const ClosedLoopInput&
     if (in.measured_tension) {
       const Vec3 Tm = row3(in.measured_tension, k);
       if (!Tm.allFinite()) return k;
-      if (Tm != controller.params().T) controller.set_tension(Tm);
+      controller.measure_tension(Tm);
     }
     controller.step(sm, wm, u, info);
     put(out.sigma, k, sigma);

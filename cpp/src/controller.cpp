@@ -328,6 +328,12 @@ bool Controller::set_tension(const Vec3& T) noexcept {
   return true;
 }
 
+bool Controller::measure_tension(const Vec3& T) noexcept {
+  if (!T.allFinite()) return false;
+  if (T != p_.T) set_tension(T);
+  return true;
+}
+
 ModelParams Controller::model_params_now() const noexcept {
   ModelParams mp = model_params(p_);
   if (p_.adaptive) {

@@ -163,6 +163,10 @@ class Controller {
   // New tension measurement (LVLH). The next feedback re-linearises with it; see
   // Params::follow_tension and slack_tension. Non-finite T is ignored (returns false).
   bool set_tension(const Vec3& T) noexcept;
+  // A tension measurement (LVLH [N]) as a sampled loop gives one every sample: set_tension
+  // when it differs from params().T, nothing otherwise (so an unchanged tension costs no
+  // re-linearisation). Returns false, changing nothing, if T is not finite.
+  bool measure_tension(const Vec3& T) noexcept;
   const Vec3& sigma_eq() const noexcept { return p_.sigma_eq; }
   bool slack() const noexcept { return tension_.slack(); }
 

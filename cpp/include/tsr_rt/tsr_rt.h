@@ -217,6 +217,24 @@ tsr_rt_status tsr_rt_reset(tsr_rt_controller* c, const double u_prev[4]);
  * not finite. Allocates nothing. */
 tsr_rt_status tsr_rt_set_tension(tsr_rt_controller* c, const double T[3]);
 
+/* A tension measurement as a sampled loop has one every sample: tsr_rt_set_tension when T
+ * differs from the tension in use, nothing otherwise (an unchanged tension then costs no
+ * re-linearisation). The batch closed loop and the Python Controller apply this same rule.
+ *   c: in/out, the instance.
+ *   T: in, tension in LVLH [N].
+ * Returns TSR_RT_OK, or TSR_RT_INVALID_ARGUMENT (nothing changed) if c or T is NULL or T is
+ * not finite. Allocates nothing. */
+tsr_rt_status tsr_rt_measure_tension(tsr_rt_controller* c, const double T[3]);
+
+/* The equilibrium the instance regulates to now: the parameters' sigma_eq as the tension
+ * (follow_tension), the equilibrium set (track_equilibrium_set) and the estimate (adaptive)
+ * have moved it.
+ *   c:        in, the instance.
+ *   sigma_eq: out, MRP LVLH -> body.
+ * Returns TSR_RT_OK, or TSR_RT_INVALID_ARGUMENT (nothing written) if c or sigma_eq is NULL.
+ * Allocates nothing. */
+tsr_rt_status tsr_rt_sigma_eq(const tsr_rt_controller* c, double sigma_eq[3]);
+
 /* The equilibrium attitude of Eq. 3 for a geometry of the caller's own: the attitude whose
  * lever arm BN0 = C + l0 a(alpha, beta) points along the tension (stable branch, BN0 x R T = 0
  * with BN0 . R T > 0), reached from `reference` by the smallest rotation.

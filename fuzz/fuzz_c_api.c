@@ -444,6 +444,15 @@ static void contract_checks(void) {
   CHECK(tsr_rt_set_tension(c, NULL) == TSR_RT_INVALID_ARGUMENT, "set_tension(NULL T)");
   CHECK(tsr_rt_set_tension(c, Tn) == TSR_RT_INVALID_ARGUMENT, "set_tension(NaN)");
   CHECK(tsr_rt_set_tension(c, Ti) == TSR_RT_INVALID_ARGUMENT, "set_tension(-inf)");
+  CHECK(tsr_rt_measure_tension(NULL, T0) == TSR_RT_INVALID_ARGUMENT, "measure_tension(NULL c)");
+  CHECK(tsr_rt_measure_tension(c, NULL) == TSR_RT_INVALID_ARGUMENT, "measure_tension(NULL T)");
+  CHECK(tsr_rt_measure_tension(c, Tn) == TSR_RT_INVALID_ARGUMENT, "measure_tension(NaN)");
+  /* The tension in use, measured again, changes nothing either (no re-linearisation). */
+  CHECK(tsr_rt_measure_tension(c, p.T) == TSR_RT_OK, "measure_tension(the same T)");
+  double eq[3] = {sentinel, sentinel, sentinel};
+  CHECK(tsr_rt_sigma_eq(NULL, eq) == TSR_RT_INVALID_ARGUMENT && eq[0] == sentinel, "sigma_eq(NULL c)");
+  CHECK(tsr_rt_sigma_eq(c, NULL) == TSR_RT_INVALID_ARGUMENT, "sigma_eq(NULL out)");
+  CHECK(tsr_rt_sigma_eq(c, eq) == TSR_RT_OK && memcmp(eq, p.sigma_eq, sizeof eq) == 0, "sigma_eq: the given one");
   /* None of the rejected calls changed anything: the first step equals a fresh controller's. */
   tsr_rt_controller* fresh = NULL;
   CHECK(tsr_rt_create(&p, &fresh, NULL, 0) == TSR_RT_OK, "create(paper) again");

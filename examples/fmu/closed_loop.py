@@ -46,9 +46,11 @@ def closed_loop(fmu: str | Path, scenario: tsr_rt.Scenario, duration: float,
         slave.instantiate(callbacks=callbacks, loggingOn=True)
         slave.setupExperiment(startTime=0.0)
         slave.enterInitializationMode()
+        setters = {"Real": (slave.setReal, float), "Integer": (slave.setInteger, int),
+                   "Boolean": (slave.setBoolean, bool)}
         for name, value in (parameters or {}).items():
-            setter = {"Real": slave.setReal, "Integer": slave.setInteger, "Boolean": slave.setBoolean}[var[name].type]
-            setter([vr[name]], [value])
+            setter, cast = setters[var[name].type]
+            setter([vr[name]], [cast(value)])
         slave.exitInitializationMode()
         dT = scenario.dT
         plant = make_plant(scenario, 20)

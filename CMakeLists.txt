@@ -168,7 +168,8 @@ endif()
 # The FMI 2.0 co-simulation binary (cpp/fmu/): the controller behind the FMI functions, in
 # one shared object that needs only libc and libm (the C++ runtime is linked in) and exports
 # only the fmi2* functions. python -m tsr_rt.fmu build packs it into an FMU.
-if(CMAKE_SYSTEM_NAME STREQUAL "Linux" AND NOT TSR_RT_FREESTANDING)
+# On by default in the wheel's build only (the Python package packs it); other builds opt in.
+if(SKBUILD AND CMAKE_SYSTEM_NAME STREQUAL "Linux")
   set(_tsr_rt_fmu_default ON)
 else()
   set(_tsr_rt_fmu_default OFF)

@@ -1,7 +1,7 @@
 /* libFuzzer harness over the tsr_rt C API (tsr_rt.h).
  *
  * Each input is read as: one byte choosing how the parameters are drawn, the parameter
- * draws, then a sequence of calls (step / feedback / prepare / reset / set_tension, with
+ * draws, then a sequence of calls (step / feedback / prepare / reset / set_tension / set_bounds, with
  * arbitrary doubles, NULL pointers now and then). Every output is checked against the
  * header's contract and the harness aborts (a libFuzzer finding) on any violation:
  *   - tsr_rt_create: OK, or INVALID_PARAMS / OUT_OF_MEMORY with out == NULL and a
@@ -10,7 +10,8 @@
  *     size, so ASan sees any write past the layout); tsr_rt_validate refuses what create
  *     refuses, with the same message, and of valid-range parameters only by the numerical
  *     envelope (its kind, not its text);
- *   - step/feedback: a status in 0..5, u finite and inside [0, dl_max] x [tau_min, tau_max]
+ *   - step/feedback: a status in 0..5, u finite and inside [dl_min, dl_max] x [tau_min, tau_max]
+ *     (the bounds in use: set_bounds changes them mid-sequence)
  *     exactly, the TM rate limit kept; status 4 exactly when the measurement is invalid
  *     (non-finite sigma/omega or a rate norm |omega| > 10 rad/s) and then u is the safe
  *     control (hold dl, zero thrust, clipped into the bounds) bit for bit;
@@ -266,7 +267,8 @@ static void check_output(const expect* e, int status, const double s[3], const d
   CHECK(valid || status == TSR_RT_INVALID_MEASUREMENT, "invalid measurement gave status %d", status);
   CHECK(!valid || status != TSR_RT_INVALID_MEASUREMENT, "valid measurement gave status 4");
   for (int i = 0; i < 4; ++i) CHECK(isfinite(u[i]), "u[%d] = %g is not finite (status %d)", i, u[i], status);
-  CHECK(u[0] >= 0.0 && u[0] <= p->dl_max, "dl = %.17g outside [0, %.17g] (status %d)", u[0], p->dl_max, status);
+  CHECK(u[0] >= p->dl_min && u[0] <= p->dl_max, "dl = %.17g outside [%.17g, %.17g] (status %d)", u[0], p->dl_min,
+        p->dl_max, status);
   for (int i = 0; i < 3; ++i)
     CHECK(u[i + 1] >= p->tau_min[i] && u[i + 1] <= p->tau_max[i],
           "tau[%d] = %.17g outside [%.17g, %.17g] (status %d)", i, u[i + 1], p->tau_min[i], p->tau_max[i], status);
@@ -277,7 +279,7 @@ static void check_output(const expect* e, int status, const double s[3], const d
           "dl = %.17g moved more than %.17g from %.17g (status %d)", u[0], step, e->dl_prev, status);
   }
   if (status == TSR_RT_INVALID_MEASUREMENT) {
-    const double safe[4] = {clampd(e->dl_prev, 0.0, p->dl_max), clampd(0.0, p->tau_min[0], p->tau_max[0]),
+    const double safe[4] = {clampd(e->dl_prev, p->dl_min, p->dl_max), clampd(0.0, p->tau_min[0], p->tau_max[0]),
                             clampd(0.0, p->tau_min[1], p->tau_max[1]), clampd(0.0, p->tau_min[2], p->tau_max[2])};
     for (int i = 0; i < 4; ++i)
       CHECK(u[i] == safe[i], "safe control u[%d] = %.17g, expected %.17g", i, u[i], safe[i]);
@@ -444,6 +446,18 @@ static void contract_checks(void) {
   CHECK(tsr_rt_set_tension(c, NULL) == TSR_RT_INVALID_ARGUMENT, "set_tension(NULL T)");
   CHECK(tsr_rt_set_tension(c, Tn) == TSR_RT_INVALID_ARGUMENT, "set_tension(NaN)");
   CHECK(tsr_rt_set_tension(c, Ti) == TSR_RT_INVALID_ARGUMENT, "set_tension(-inf)");
+  double lo[4] = {0.0, -15.0, -15.0, -15.0}, hi[4] = {1.0, 15.0, 15.0, 15.0};
+  CHECK(tsr_rt_set_bounds(NULL, lo, hi, msg, sizeof msg) == TSR_RT_INVALID_ARGUMENT, "set_bounds(NULL c)");
+  CHECK(tsr_rt_set_bounds(c, NULL, hi, msg, sizeof msg) == TSR_RT_INVALID_ARGUMENT, "set_bounds(NULL lower)");
+  CHECK(tsr_rt_set_bounds(c, lo, NULL, NULL, 0) == TSR_RT_INVALID_ARGUMENT, "set_bounds(NULL upper)");
+  lo[1] = 16.0;
+  CHECK(tsr_rt_set_bounds(c, lo, hi, msg, sizeof msg) == TSR_RT_INVALID_PARAMS && strstr(msg, "tau_min[0]") != NULL,
+        "set_bounds(tau_min > tau_max): %.100s", msg);
+  lo[1] = -15.0;
+  lo[0] = NAN;
+  CHECK(tsr_rt_set_bounds(c, lo, hi, msg, sizeof msg) == TSR_RT_INVALID_PARAMS && strstr(msg, "dl_min") != NULL,
+        "set_bounds(NaN): %.100s", msg);
+  lo[0] = 0.0;
   CHECK(tsr_rt_measure_tension(NULL, T0) == TSR_RT_INVALID_ARGUMENT, "measure_tension(NULL c)");
   CHECK(tsr_rt_measure_tension(c, NULL) == TSR_RT_INVALID_ARGUMENT, "measure_tension(NULL T)");
   CHECK(tsr_rt_measure_tension(c, Tn) == TSR_RT_INVALID_ARGUMENT, "measure_tension(NaN)");
@@ -462,6 +476,10 @@ static void contract_checks(void) {
   CHECK(memcmp(u, u2, sizeof u) == 0, "a rejected call changed the controller");
   /* Feedback without info, prepare without info. */
   CHECK(tsr_rt_feedback(c, s, w, u, NULL) == TSR_RT_OK && tsr_rt_prepare(c, NULL) == TSR_RT_OK, "NULL info");
+  /* An accepted set: thruster x lost; every later u has it at 0. */
+  lo[1] = hi[1] = 0.0;
+  CHECK(tsr_rt_set_bounds(c, lo, hi, msg, sizeof msg) == TSR_RT_OK && msg[0] == '\0', "set_bounds(x lost): %.100s", msg);
+  CHECK(tsr_rt_step(c, s, w, u, &info) == TSR_RT_OK && u[1] == 0.0, "after set_bounds: u[1] = %g", u[1]);
   CHECK(tsr_rt_footprint(NULL) == 0 && tsr_rt_footprint(c) > 0, "footprint");
   CHECK(tsr_rt_version() != NULL && tsr_rt_version()[0] != '\0', "version");
   const int codes[] = {0, 1, 2, 3, 4, 5, 100, 101, 102, 6, 99, 127};
@@ -610,13 +628,45 @@ int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
           e.dl_prev = 0.0;
         } else if (fin) {
           CHECK(st == TSR_RT_OK, "reset(finite) returned %d", st);
-          e.dl_prev = clampd(up[0], 0.0, e.p.dl_max);
+          e.dl_prev = clampd(up[0], e.p.dl_min, e.p.dl_max);
         } else {
           CHECK(st == TSR_RT_INVALID_ARGUMENT, "reset(non-finite) returned %d", st);
         }
         break;
       }
-      case 12: case 13: {  /* set_tension: arbitrary, slack, sign flips */
+      case 13: {  /* set_bounds: an axis kept, lost, derated, stuck, or anything */
+        double lo[4] = {e.p.dl_min, e.p.tau_min[0], e.p.tau_min[1], e.p.tau_min[2]};
+        double hi[4] = {e.p.dl_max, e.p.tau_max[0], e.p.tau_max[1], e.p.tau_max[2]};
+        for (int i = 0; i < 4; ++i) {
+          const uint8_t k = rd_u8(&r) % 6;
+          if (k == 1) lo[i] = hi[i] = 0.0;
+          else if (k == 2) { const double f = rd_range(&r, 0.0, 1.0); lo[i] *= f; hi[i] *= f; }
+          else if (k == 3) lo[i] = hi[i] = i == 0 ? e.dl_prev : rd_value(&r, 10.0);
+          else if (k == 4) { lo[i] = rd_value(&r, 10.0); hi[i] = rd_value(&r, 10.0); }
+        }
+        char bmsg[300];
+        const int st = tsr_rt_set_bounds(c, lo, hi, bmsg, (int)sizeof bmsg);
+        if (g_verbose) {
+          fprintf(stderr, "set_bounds -> %d %s\n", st, bmsg);
+          print_vec("  lower", lo, 4);
+          print_vec("  upper", hi, 4);
+        }
+        CHECK(st == TSR_RT_OK || st == TSR_RT_INVALID_PARAMS, "set_bounds returned %d", st);
+        CHECK((st == TSR_RT_OK) == (bmsg[0] == '\0'), "set_bounds: status %d with message '%.100s'", st, bmsg);
+        if (st == TSR_RT_OK) {
+          for (int i = 0; i < 4; ++i) CHECK(isfinite(lo[i]) && isfinite(hi[i]) && lo[i] <= hi[i], "accepted bounds");
+          CHECK(lo[0] >= 0.0, "accepted dl_min %g", lo[0]);
+          e.p.dl_min = lo[0];
+          e.p.dl_max = hi[0];
+          for (int i = 0; i < 3; ++i) {
+            e.p.tau_min[i] = lo[i + 1];
+            e.p.tau_max[i] = hi[i + 1];
+          }
+          e.dl_prev = clampd(e.dl_prev, lo[0], hi[0]);  /* the TM is where its bounds say */
+        }
+        break;
+      }
+      case 12: {  /* set_tension: arbitrary, slack, sign flips */
         double T[3];
         const uint8_t k = rd_u8(&r) % 6;
         if (k == 0) for (int i = 0; i < 3; ++i) T[i] = -e.T[i];

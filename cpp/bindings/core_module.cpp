@@ -432,7 +432,7 @@ PYBIND11_MODULE(_core, mod) {
                                      "set by (the C API's tsr_rt_refusal).")
       .value("NONE", Refusal::kNone, "accepted")
       .value("FIELD", Refusal::kField, "one field's own rule (docs/parameters.md)")
-      .value("CROSS_FIELD", Refusal::kCrossField, "a rule across fields: nonzero T and lever arm, tau_min <= tau_max")
+      .value("CROSS_FIELD", Refusal::kCrossField, "a rule across fields: nonzero T and lever arm, dl_min <= dl_max, tau_min <= tau_max")
       .value("EQUILIBRIUM", Refusal::kEquilibrium, "sigma_eq is not an equilibrium of the geometry")
       .value("NUMERICAL", Refusal::kNumerical, "the numerical envelope at the equilibrium");
   mod.def("validate", [](const Params& p, bool check_equilibrium) {
@@ -494,6 +494,18 @@ PYBIND11_MODULE(_core, mod) {
       })
       .def("reset", [](Controller& c, const Vec4& u) { c.reset(u); }, py::arg("u_prev"))
       .def("set_tension", [](Controller& c, const Vec3& T) { return c.set_tension(T); })
+      .def("set_bounds", [](Controller& c, const Vec4& lower, const Vec4& upper) {
+        char msg[512];
+        Refusal kind = Refusal::kNone;
+        c.set_bounds(lower, upper, msg, sizeof msg, &kind);
+        return py::make_tuple(kind, std::string(msg));
+      }, py::arg("lower"), py::arg("upper"),
+         "Controller::set_bounds: (Refusal.NONE, '') if applied, else the kind and the reason (nothing changed).")
+      .def_property_readonly("bounds", [](const Controller& c) {
+        const Params& p = c.params();
+        return py::make_tuple(Vec4(p.dl_min, p.tau_min(0), p.tau_min(1), p.tau_min(2)),
+                              Vec4(p.dl_max, p.tau_max(0), p.tau_max(1), p.tau_max(2)));
+      }, "(lower, upper) of u in use, from params()")
       .def("measure_tension", [](Controller& c, const py::handle& h) {
         const Vec3 T = measurement("tension", h);
         require_finite("tension", T);

@@ -14,7 +14,7 @@
 #define TSR_RT_STAGEWISE_MAX_ITER 50
 /* Fingerprint of the field list below: tsr_rt_params_init writes it into `layout`, and
  * tsr_rt_create refuses parameters whose layout or struct_size differ from the library's. */
-#define TSR_RT_PARAMS_LAYOUT 0xc400c988u
+#define TSR_RT_PARAMS_LAYOUT 0x53637663u
 
 /* Every parameter of the problem, SI units and radians; matrices are row-major.
  * Fill it with tsr_rt_params_init (the paper's scenario), then change what differs. */
@@ -30,7 +30,8 @@ typedef struct tsr_rt_params {
   double T[3];           /* [N] tether tension in LVLH (its direction defines the equilibrium) */
   double sigma_eq[3];    /* equilibrium attitude, MRP LVLH -> body (Eq. 3); the paper's reported value by default, whose residual torque is 3.25e-3 N m */
   /* bounds */
-  double dl_max;         /* [m] TM stroke: 0 <= dl <= dl_max; >= 0 */
+  double dl_min;         /* [m] TM stroke, lower end: dl_min <= dl <= dl_max (0: the paper's; above 0 for a TM held or stuck out, e.g. by set_bounds); >= 0 */
+  double dl_max;         /* [m] TM stroke: dl_min <= dl <= dl_max; >= 0 */
   double tau_min[3];     /* [N m] thruster torque lower bounds */
   double tau_max[3];     /* [N m] thruster torque upper bounds */
   double dl_rate_max;    /* [m/s] TM speed limit |dl(n) - dl(n-1)| <= dl_rate_max dT as hard QP rows; inf = off; > 0, finite or +inf */
@@ -85,6 +86,7 @@ typedef struct tsr_rt_params {
   X(l0, REAL, 1, 1) \
   X(T, REAL, 3, 1) \
   X(sigma_eq, REAL, 3, 1) \
+  X(dl_min, REAL, 1, 1) \
   X(dl_max, REAL, 1, 1) \
   X(tau_min, REAL, 3, 1) \
   X(tau_max, REAL, 3, 1) \

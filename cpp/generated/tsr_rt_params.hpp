@@ -37,7 +37,9 @@ struct Params {
   Eigen::Matrix<double, 3, 1> T = (Eigen::Matrix<double, 3, 1>() << 0.0, 75.0, 0.0).finished();
   // equilibrium attitude, MRP LVLH -> body (Eq. 3); the paper's reported value by default, whose residual torque is 3.25e-3 N m
   Eigen::Matrix<double, 3, 1> sigma_eq = (Eigen::Matrix<double, 3, 1>() << -0.06707575127298279, 0.0016679625692543182, 0.21980244429055765).finished();
-  // [m] TM stroke: 0 <= dl <= dl_max
+  // [m] TM stroke, lower end: dl_min <= dl <= dl_max (0: the paper's; above 0 for a TM held or stuck out, e.g. by set_bounds)
+  double dl_min = 0.0;
+  // [m] TM stroke: dl_min <= dl <= dl_max
   double dl_max = 1.0;
   // [N m] thruster torque lower bounds
   Eigen::Matrix<double, 3, 1> tau_min = (Eigen::Matrix<double, 3, 1>() << -15.0, -15.0, -15.0).finished();
@@ -135,6 +137,7 @@ inline constexpr ParamSpec kParamSpecs[] = {
     {"l0", "m", ParamKind::kReal, 1, 1, 0.0, true, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
     {"T", "N", ParamKind::kReal, 3, 1, -std::numeric_limits<double>::infinity(), false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
     {"sigma_eq", "", ParamKind::kReal, 3, 1, -std::numeric_limits<double>::infinity(), false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
+    {"dl_min", "m", ParamKind::kReal, 1, 1, 0.0, false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
     {"dl_max", "m", ParamKind::kReal, 1, 1, 0.0, false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
     {"tau_min", "N m", ParamKind::kReal, 3, 1, -std::numeric_limits<double>::infinity(), false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
     {"tau_max", "N m", ParamKind::kReal, 3, 1, -std::numeric_limits<double>::infinity(), false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
@@ -172,7 +175,7 @@ inline constexpr ParamSpec kParamSpecs[] = {
     {"adapt_C_range", "m", ParamKind::kReal, 1, 1, 0.0, true, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
     {"adapt_max_step", "", ParamKind::kReal, 1, 1, 0.0, true, 1.0, false, MatrixRule::kNone},
 };
-inline constexpr int kNumParams = 43;
+inline constexpr int kNumParams = 44;
 
 }  // namespace tsr_rt
 
@@ -185,39 +188,40 @@ inline constexpr int kNumParams = 43;
   X(l0, 4) \
   X(T, 5) \
   X(sigma_eq, 6) \
-  X(dl_max, 7) \
-  X(tau_min, 8) \
-  X(tau_max, 9) \
-  X(dl_rate_max, 10) \
-  X(dT, 11) \
-  X(m, 12) \
-  X(N, 13) \
-  X(Q, 14) \
-  X(R_l, 15) \
-  X(R_tau, 16) \
-  X(S_l, 17) \
-  X(S_tau, 18) \
-  X(terminal_weight, 19) \
-  X(terminal_soft, 20) \
-  X(terminal_riccati, 21) \
-  X(stage_from_one, 22) \
-  X(track_equilibrium_set, 23) \
-  X(set_twist_weight, 24) \
-  X(max_sqp_iter, 25) \
-  X(sqp_tol, 26) \
-  X(qp_max_iter, 27) \
-  X(qp_path, 28) \
-  X(qp_warm_start, 29) \
-  X(relinearize_threshold, 30) \
-  X(slack_tension, 31) \
-  X(follow_tension, 32) \
-  X(max_measured_rate, 33) \
-  X(adaptive, 34) \
-  X(adapt_window, 35) \
-  X(adapt_forgetting, 36) \
-  X(adapt_residual_std, 37) \
-  X(adapt_rate_noise, 38) \
-  X(adapt_excitation, 39) \
-  X(adapt_J_range, 40) \
-  X(adapt_C_range, 41) \
-  X(adapt_max_step, 42)
+  X(dl_min, 7) \
+  X(dl_max, 8) \
+  X(tau_min, 9) \
+  X(tau_max, 10) \
+  X(dl_rate_max, 11) \
+  X(dT, 12) \
+  X(m, 13) \
+  X(N, 14) \
+  X(Q, 15) \
+  X(R_l, 16) \
+  X(R_tau, 17) \
+  X(S_l, 18) \
+  X(S_tau, 19) \
+  X(terminal_weight, 20) \
+  X(terminal_soft, 21) \
+  X(terminal_riccati, 22) \
+  X(stage_from_one, 23) \
+  X(track_equilibrium_set, 24) \
+  X(set_twist_weight, 25) \
+  X(max_sqp_iter, 26) \
+  X(sqp_tol, 27) \
+  X(qp_max_iter, 28) \
+  X(qp_path, 29) \
+  X(qp_warm_start, 30) \
+  X(relinearize_threshold, 31) \
+  X(slack_tension, 32) \
+  X(follow_tension, 33) \
+  X(max_measured_rate, 34) \
+  X(adaptive, 35) \
+  X(adapt_window, 36) \
+  X(adapt_forgetting, 37) \
+  X(adapt_residual_std, 38) \
+  X(adapt_rate_noise, 39) \
+  X(adapt_excitation, 40) \
+  X(adapt_J_range, 41) \
+  X(adapt_C_range, 42) \
+  X(adapt_max_step, 43)

@@ -296,6 +296,18 @@ tsr_rt_status tsr_rt_set_tension(tsr_rt_controller* c, const double T[3]) {
   return TSR_RT_OK;
 }
 
+tsr_rt_status tsr_rt_set_bounds(tsr_rt_controller* c, const double lower[4], const double upper[4], char* msg,
+                                int msg_len) {
+  if (c == nullptr || lower == nullptr || upper == nullptr) {
+    write_msg(msg, msg_len, "c, lower or upper is NULL");
+    return TSR_RT_INVALID_ARGUMENT;
+  }
+  const bool ok = c->ctrl.set_bounds(Eigen::Map<const Vec4>(lower), Eigen::Map<const Vec4>(upper),
+                                     msg_len > 0 ? msg : nullptr, msg_len > 0 ? static_cast<std::size_t>(msg_len) : 0);
+  if (ok) write_msg(msg, msg_len, "");
+  return ok ? TSR_RT_OK : TSR_RT_INVALID_PARAMS;
+}
+
 tsr_rt_status tsr_rt_measure_tension(tsr_rt_controller* c, const double T[3]) {
   if (c == nullptr || T == nullptr) return TSR_RT_INVALID_ARGUMENT;
   return c->ctrl.measure_tension(Eigen::Map<const Vec3>(T)) ? TSR_RT_OK : TSR_RT_INVALID_ARGUMENT;

@@ -126,8 +126,10 @@ Controller::Controller(const ValidParams& valid, Arena* arena) noexcept(!TSR_RT_
   const Params& p = valid.params();
   R_ = blockdiag(p.R_l, p.R_tau);
   S_ = blockdiag(p.S_l, p.S_tau);
-  u_min_ << 0.0, p.tau_min;
+  u_min_ << p.dl_min, p.tau_min;
   u_max_ << p.dl_max, p.tau_max;
+  T_given_ = p.T;
+  sigma_eq_given_ = p.sigma_eq;
   const ModelParams mp = model_params(p);
   model_.set_params(mp);
   const Vec3 arm = mp.C + mp.l0 * tm_axis(mp.alpha, mp.beta);
@@ -324,6 +326,29 @@ bool Controller::set_tension(const Vec3& T) noexcept {
   p_.sigma_eq = tension_.sigma_eq();
   p_.T = T;
   model_.set_params(model_params_now());
+  prepared_ = false;
+  return true;
+}
+
+bool Controller::set_bounds(const Vec4& lower, const Vec4& upper, char* msg, std::size_t len,
+                            Refusal* kind) noexcept {
+  Params q = p_;
+  // The tension and equilibrium in use may be a slack tether's: the bounds are judged on the
+  // set create accepted.
+  q.T = T_given_;
+  q.sigma_eq = sigma_eq_given_;
+  q.dl_min = lower(0);
+  q.dl_max = upper(0);
+  q.tau_min = lower.tail<3>();
+  q.tau_max = upper.tail<3>();
+  if (!validate(q, msg, len, true, kind)) return false;
+  p_.dl_min = q.dl_min;
+  p_.dl_max = q.dl_max;
+  p_.tau_min = q.tau_min;
+  p_.tau_max = q.tau_max;
+  u_min_ = lower;
+  u_max_ = upper;
+  u_prev_ = clip(u_prev_);
   prepared_ = false;
   return true;
 }

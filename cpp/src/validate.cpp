@@ -227,6 +227,9 @@ Refusal check(const Params& p, char* msg, std::size_t len, bool check_equilibriu
     return refuse(Refusal::kCrossField, msg, len, "T must be nonzero (its direction defines the equilibrium)");
   if (!(lever_arm(p).norm() > 1e-9))
     return refuse(Refusal::kCrossField, msg, len, "the lever arm BN0 = C + l0 a is zero");
+  if (!(p.dl_min <= p.dl_max))
+    return refuse(Refusal::kCrossField, msg, len, "dl_min = %s must be <= dl_max = %s", Num(p.dl_min).text,
+                  Num(p.dl_max).text);
   for (int i = 0; i < 3; ++i)
     if (!(p.tau_min(i) <= p.tau_max(i)))
       return refuse(Refusal::kCrossField, msg, len, "tau_min[%d] = %s must be <= tau_max[%d] = %s", i,

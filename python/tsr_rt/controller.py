@@ -11,7 +11,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _core
 from .core_params import to_params
-from .scenario import Scenario
+from .scenario import ParameterRefusal, Scenario
 
 Arr = NDArray[np.float64]
 
@@ -125,6 +125,23 @@ class Controller:
     def error_state(self, sigma: ArrayLike, omega: ArrayLike) -> Arr:
         """Eq. 4's error state [sigma_e, omega_e] with |sigma_e| <= 1."""
         return np.array(self._c.error_state(_vec("sigma", sigma, 3), _vec("omega", omega, 3)))
+
+    def set_bounds(self, lower: ArrayLike, upper: ArrayLike) -> None:
+        """New bounds on u = [dl m, tau_x, tau_y, tau_z N m] from the next step on, for an
+        actuator lost (lower = upper = 0 on a thrust axis), derated, or stuck (lower = upper):
+        the plan, warm start, tension state and estimate are kept, and the last applied control
+        moves into the new box. Validated as the scenario's bounds are; raises
+        :class:`~tsr_rt.scenario.ParameterRefusal` (a ValueError, with its ``kind``) and
+        changes nothing if refused."""
+        kind, message = self._c.set_bounds(_vec("lower", lower, 4, False), _vec("upper", upper, 4, False))
+        if message:
+            raise ParameterRefusal(f"set_bounds: {message}", kind)
+
+    @property
+    def bounds(self) -> tuple[Arr, Arr]:
+        """(lower, upper) bounds of u in use, [m, N m x3]: the scenario's, or set_bounds' last."""
+        lower, upper = self._c.bounds
+        return np.array(lower), np.array(upper)
 
     @property
     def qp_path(self) -> int:

@@ -134,8 +134,8 @@ class _ScenarioMethods:
 
     @property
     def u_min(self) -> Arr:
-        """Lower control bounds [0, tau_min]."""
-        return np.concatenate([[0.0], self.tau_min])
+        """Lower control bounds [dl_min, tau_min]."""
+        return np.concatenate([[self.dl_min], self.tau_min])
 
     @property
     def u_max(self) -> Arr:

@@ -127,7 +127,10 @@ PARAMS: tuple[Param, ...] = (
           "equilibrium attitude, MRP LVLH -> body (Eq. 3); the paper's reported value by "
           "default, whose residual torque is 3.25e-3 N m", "plant", recommended="computed"),
     # --- bounds (Eq. 10) ----------------------------------------------------------------------
-    Param("dl_max", "real", (), 1.0, "m", "TM stroke: 0 <= dl <= dl_max", "bounds", lower=0.0),
+    Param("dl_min", "real", (), 0.0, "m",
+          "TM stroke, lower end: dl_min <= dl <= dl_max (0: the paper's; above 0 for a TM held or "
+          "stuck out, e.g. by set_bounds)", "bounds", lower=0.0),
+    Param("dl_max", "real", (), 1.0, "m", "TM stroke: dl_min <= dl <= dl_max", "bounds", lower=0.0),
     Param("tau_min", "real", (3,), [-15.0] * 3, "N m", "thruster torque lower bounds", "bounds"),
     Param("tau_max", "real", (3,), [15.0] * 3, "N m", "thruster torque upper bounds", "bounds"),
     Param("dl_rate_max", "real", (), INF, "m/s",

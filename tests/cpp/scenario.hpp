@@ -46,7 +46,7 @@ inline Params paper_config(int N = 2) {
   return p;
 }
 inline ModelParams paper_model() { return model_params(Params{}); }
-inline Vec4 lower_bounds(const Params& p) { return Vec4(0.0, p.tau_min(0), p.tau_min(1), p.tau_min(2)); }
+inline Vec4 lower_bounds(const Params& p) { return Vec4(p.dl_min, p.tau_min(0), p.tau_min(1), p.tau_min(2)); }
 inline Vec4 upper_bounds(const Params& p) { return Vec4(p.dl_max, p.tau_max(0), p.tau_max(1), p.tau_max(2)); }
 using mrp::compose;
 

@@ -354,6 +354,17 @@ Counts run_counted_loop(const Params& cfg, LoopStats& st, const ModelParams* pla
       if (k == 260) ctrl.set_tension(cfg.T);
       if (k == 300) ctrl.reset(Vec4(0.2, 1.0, -1.0, 0.0));
       if (k == 310) ctrl.reset();
+      // FDIR reconfiguration: thruster x lost, the TM stuck where it is, a refused set (its
+      // message formatted), then the bounds as built again.
+      if (k == 330 || k == 350 || k == 370 || k == 390) {
+        Vec4 lo = tsr_test::lower_bounds(cfg), hi = tsr_test::upper_bounds(cfg);
+        if (k == 330) lo(1) = hi(1) = 0.0;
+        if (k == 350) lo(0) = hi(0) = u(0);
+        if (k == 370) lo(2) = hi(2) + 1.0;
+        char msg[256];
+        const bool ok = ctrl.set_bounds(lo, hi, msg, sizeof msg);
+        if (ok == (k == 370)) st.all_in_bounds = false;  // only the crossed set is refused
+      }
       // Book-keeping on plain variables only (no allocation).
       ++st.steps;
       st.qp_iter_total += info.qp_iterations;

@@ -167,6 +167,18 @@ class Controller {
   // when it differs from params().T, nothing otherwise (so an unchanged tension costs no
   // re-linearisation). Returns false, changing nothing, if T is not finite.
   bool measure_tension(const Vec3& T) noexcept;
+  // New bounds on u = [dl, tau_x, tau_y, tau_z], from the next feedback on (it re-linearises):
+  // an actuator lost (lower = upper = 0 on a thrust axis), derated, or stuck (lower = upper).
+  // Validated as create validates dl_min, dl_max, tau_min and tau_max: the parameters as given
+  // at construction with these bounds, the same rules and refusal kinds; params() then carries
+  // them. The last applied control moves into the new box (an actuator is where its bounds
+  // say it is), so the TM rate rows stay feasible. The plan, the warm start, the tension state
+  // and the estimate are kept.
+  // lower, upper (in): the bounds [m, N m x3]. msg (out, may be null), len (in): the refusal's
+  // message, as validate(). kind (out, may be null): Refusal::kNone on success.
+  // Returns false and changes nothing if refused. Allocates nothing.
+  bool set_bounds(const Vec4& lower, const Vec4& upper, char* msg, std::size_t len,
+                  Refusal* kind = nullptr) noexcept;
   const Vec3& sigma_eq() const noexcept { return p_.sigma_eq; }
   bool slack() const noexcept { return tension_.slack(); }
 
@@ -239,7 +251,8 @@ class Controller {
 
   Params p_;
   Mat44 R_, S_;         // blockdiag(R_l, R_tau) and blockdiag(S_l, S_tau)
-  Vec4 u_min_, u_max_;  // [0, tau_min] and [dl_max, tau_max]
+  Vec4 u_min_, u_max_;  // [dl_min, tau_min] and [dl_max, tau_max]
+  Vec3 T_given_, sigma_eq_given_;  // as constructed: set_bounds validates against them
   Model model_;
   int n_;  // QP size 4N
   Mat66 Q_;   // the stage weight in use: Q, or with track_equilibrium_set Q with its twist

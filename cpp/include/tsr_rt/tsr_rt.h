@@ -111,7 +111,7 @@ typedef enum tsr_rt_refusal {
   TSR_RT_REFUSAL_FIELD = 1,        /* one field outside its own rule (docs/parameters.md): finite,
                                       bounds, integer range, matrix definiteness */
   TSR_RT_REFUSAL_CROSS_FIELD = 2,  /* a rule across fields: T nonzero, lever arm BN0 nonzero,
-                                      tau_min <= tau_max */
+                                      dl_min <= dl_max, tau_min <= tau_max */
   TSR_RT_REFUSAL_EQUILIBRIUM = 3,  /* sigma_eq is not an equilibrium of the geometry (residual torque
                                       above TSR_RT_SIGMA_EQ_RESIDUAL_TOL |BN0||T|) */
   TSR_RT_REFUSAL_NUMERICAL = 4,    /* the numerical envelope, on the model linearised at the
@@ -216,6 +216,23 @@ tsr_rt_status tsr_rt_reset(tsr_rt_controller* c, const double u_prev[4]);
  * Returns TSR_RT_OK, or TSR_RT_INVALID_ARGUMENT (nothing changed) if c or T is NULL or T is
  * not finite. Allocates nothing. */
 tsr_rt_status tsr_rt_set_tension(tsr_rt_controller* c, const double T[3]);
+
+/* New bounds on u, at run time: an actuator lost, derated or stuck, told to the controller
+ * without re-creating it (the plan, the warm start, the tension state and the estimate stay).
+ *   c:       in/out, the instance.
+ *   lower:   in, [dl_min m, tau_min x3 N m]; upper: in, [dl_max m, tau_max x3 N m]. A lost
+ *            thruster axis is lower = upper = 0, a stuck TM lower[0] = upper[0] = its length.
+ *   msg:     out, may be NULL; "" on success, else the refusal (as tsr_rt_create_in's), at most
+ *            msg_len bytes including the terminating NUL (msg_len <= 0: not written).
+ * Validated as create validates dl_min, dl_max, tau_min and tau_max, on the parameters the
+ * instance was created with (the same rules: finite, 0 <= dl_min <= dl_max, tau_min <= tau_max,
+ * the control authority of one sample). Applied from the next tsr_rt_feedback, which
+ * re-linearises. The last applied control moves into the new box, so the TM rate limit holds
+ * against it. Every later u is within the new bounds, whatever the status.
+ * Returns TSR_RT_OK; TSR_RT_INVALID_PARAMS (refused: nothing changed); TSR_RT_INVALID_ARGUMENT
+ * if c, lower or upper is NULL (nothing changed). Allocates nothing. */
+tsr_rt_status tsr_rt_set_bounds(tsr_rt_controller* c, const double lower[4], const double upper[4], char* msg,
+                                int msg_len);
 
 /* A tension measurement as a sampled loop has one every sample: tsr_rt_set_tension when T
  * differs from the tension in use, nothing otherwise (an unchanged tension then costs no

@@ -14,7 +14,7 @@ namespace tsr_rt {
 enum class Refusal : int {
   kNone = 0,         // accepted
   kField = 1,        // one field's own rule from the schema: finite, bounds, integer range, definiteness
-  kCrossField = 2,   // a rule across fields: nonzero tension and lever arm, tau_min <= tau_max
+  kCrossField = 2,   // a rule across fields: nonzero tension and lever arm, dl_min <= dl_max, tau_min <= tau_max
   kEquilibrium = 3,  // sigma_eq is not an equilibrium of the geometry, or the geometry has none
   kNumerical = 4,    // the numerical envelope: the model linearised once at the equilibrium
 };
@@ -29,7 +29,8 @@ enum class Refusal : int {
 // kind (out, may be null): the kind of the rule that refused p, Refusal::kNone if none did.
 // Returns true if a controller can be built from p. Checks, in order: every field's element
 // rules from the schema (finite, bounds, integer ranges, matrix definiteness, J a rigid body's
-// inertia; kField); the rules across fields (nonzero tension and lever arm, tau_min <= tau_max;
+// inertia; kField); the rules across fields (nonzero tension and lever arm, dl_min <= dl_max,
+// tau_min <= tau_max;
 // kCrossField); sigma_eq an equilibrium of the geometry within kSigmaEqResidualTol
 // (kEquilibrium); then the numerics of the model linearised once at the equilibrium
 // (kNumerical): finite Jacobians, an RK4 substep within kRk4StepLimit of the fastest mode plus

@@ -6,6 +6,7 @@ import platform
 import zipfile
 from pathlib import Path
 
+from ..core_params import validate
 from ..scenario import Scenario
 from .model_description import MODEL_IDENTIFIER, model_description, start_values
 
@@ -32,7 +33,10 @@ def build_fmu(out: str | Path, scenario: Scenario | None = None, *, duration: fl
     s = Scenario.paper() if scenario is None else scenario
     so = BINARY if binary is None else Path(binary)
     if not so.is_file():
-        raise FileNotFoundError(f"no FMU binary at {so}: build tsr_rt with TSR_RT_BUILD_FMU=ON (the default on Linux)")
+        raise FileNotFoundError(f"no FMU binary at {so}: the wheel builds it on Linux (CMake option TSR_RT_BUILD_FMU)")
+    kind, why = validate(s)
+    if why:
+        raise ValueError(f"the scenario is refused ({kind.name}): {why}")
     folder = _platform_folder()
     xml = model_description(s, duration)
     values = start_values(s)

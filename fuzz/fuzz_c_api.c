@@ -10,7 +10,7 @@
  *     size, so ASan sees any write past the layout); tsr_rt_validate refuses what create
  *     refuses, with the same message, and of valid-range parameters only by the numerical
  *     envelope (its kind, not its text);
- *   - step/feedback: a status in 0..5, u finite and inside [dl_min, dl_max] x [tau_min, tau_max]
+ *   - step/feedback: a status in 0..5 (a sample with no navigation: 6, 7 or a QP's), u finite and inside [dl_min, dl_max] x [tau_min, tau_max]
  *     (the bounds in use: set_bounds changes them mid-sequence)
  *     exactly, the TM rate limit kept; status 4 exactly when the measurement is invalid
  *     (non-finite sigma/omega or a rate norm |omega| > 10 rad/s) and then u is the safe
@@ -256,14 +256,23 @@ static int valid_measurement(const tsr_rt_params* p, const double s[3], const do
 static void check_output(const expect* e, int status, const double s[3], const double w[3],
                          const double u[4], const tsr_rt_info* info, int strict) {
   const tsr_rt_params* p = &e->p;
-  const int valid = valid_measurement(p, s, w);
-  if (status < 0 || status > 5 || (valid && status == 4) || (!valid && status != 4) ||
+  /* s == NULL: a sample with no navigation (tsr_rt_feedback_predicted). */
+  const int predicted = s == NULL;
+  const int valid = predicted || valid_measurement(p, s, w);
+  if (status < 0 || status > 7 || (valid && status == 4) || (!valid && status != 4) ||
       !isfinite(u[0]) || !isfinite(u[1]) || !isfinite(u[2]) || !isfinite(u[3])) {
-    print_vec("sigma", s, 3);
-    print_vec("omega", w, 3);
+    if (!predicted) {
+      print_vec("sigma", s, 3);
+      print_vec("omega", w, 3);
+    }
     print_vec("u", u, 4);
   }
-  CHECK(status >= 0 && status <= 5, "status %d", status);
+  if (predicted) {
+    CHECK(status == TSR_RT_PREDICTED || status == TSR_RT_NAVIGATION_LOST || (status >= 1 && status <= 3) ||
+              status == TSR_RT_NOT_CONVERGED, "predicted sample gave status %d", status);
+  } else {
+    CHECK(status >= 0 && status <= 5, "status %d", status);
+  }
   CHECK(valid || status == TSR_RT_INVALID_MEASUREMENT, "invalid measurement gave status %d", status);
   CHECK(!valid || status != TSR_RT_INVALID_MEASUREMENT, "valid measurement gave status 4");
   for (int i = 0; i < 4; ++i) CHECK(isfinite(u[i]), "u[%d] = %g is not finite (status %d)", i, u[i], status);
@@ -278,7 +287,7 @@ static void check_output(const expect* e, int status, const double s[3], const d
     CHECK(u[0] >= e->dl_prev - step - tol && u[0] <= e->dl_prev + step + tol,
           "dl = %.17g moved more than %.17g from %.17g (status %d)", u[0], step, e->dl_prev, status);
   }
-  if (status == TSR_RT_INVALID_MEASUREMENT) {
+  if (status == TSR_RT_INVALID_MEASUREMENT || status == TSR_RT_NAVIGATION_LOST) {
     const double safe[4] = {clampd(e->dl_prev, p->dl_min, p->dl_max), clampd(0.0, p->tau_min[0], p->tau_max[0]),
                             clampd(0.0, p->tau_min[1], p->tau_max[1]), clampd(0.0, p->tau_min[2], p->tau_max[2])};
     for (int i = 0; i < 4; ++i)
@@ -295,7 +304,8 @@ static void check_output(const expect* e, int status, const double s[3], const d
     const double tn = sqrt(e->T[0] * e->T[0] + e->T[1] * e->T[1] + e->T[2] * e->T[2]);
     if (isfinite(tn) && fabs(tn - p->slack_tension) > 1e-9)
       CHECK(info->slack == (tn < p->slack_tension), "slack flag %d with |T| = %.17g", info->slack, tn);
-    if (strict && valid) {
+    CHECK(predicted ? info->predicted >= 1 : info->predicted == 0, "info.predicted %d", info->predicted);
+    if (strict && valid && !predicted) {
       for (int i = 0; i < 6; ++i) {
         if (!isfinite(info->x[i])) {
           print_vec("sigma", s, 3);
@@ -458,6 +468,10 @@ static void contract_checks(void) {
   CHECK(tsr_rt_set_bounds(c, lo, hi, msg, sizeof msg) == TSR_RT_INVALID_PARAMS && strstr(msg, "dl_min") != NULL,
         "set_bounds(NaN): %.100s", msg);
   lo[0] = 0.0;
+  CHECK(tsr_rt_feedback_predicted(NULL, u, &info) == TSR_RT_INVALID_ARGUMENT, "feedback_predicted(NULL c)");
+  CHECK(tsr_rt_feedback_predicted(c, NULL, &info) == TSR_RT_INVALID_ARGUMENT, "feedback_predicted(NULL u)");
+  CHECK(tsr_rt_step_predicted(NULL, u, &info) == TSR_RT_INVALID_ARGUMENT, "step_predicted(NULL c)");
+  CHECK(tsr_rt_step_predicted(c, NULL, NULL) == TSR_RT_INVALID_ARGUMENT, "step_predicted(NULL u)");
   CHECK(tsr_rt_measure_tension(NULL, T0) == TSR_RT_INVALID_ARGUMENT, "measure_tension(NULL c)");
   CHECK(tsr_rt_measure_tension(c, NULL) == TSR_RT_INVALID_ARGUMENT, "measure_tension(NULL T)");
   CHECK(tsr_rt_measure_tension(c, Tn) == TSR_RT_INVALID_ARGUMENT, "measure_tension(NaN)");
@@ -597,7 +611,14 @@ int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         e.dl_prev = u[0];
         break;
       }
-      case 7: case 8: {  /* feedback only (prepare may or may not follow) */
+      case 8: {  /* a sample with no navigation (prepare may or may not follow) */
+        const int st = tsr_rt_feedback_predicted(c, u, ip);
+        if (g_verbose) fprintf(stderr, "feedback_predicted -> %d\n", st);
+        check_output(&e, st, NULL, NULL, u, ip, strict);
+        e.dl_prev = u[0];
+        break;
+      }
+      case 7: {  /* feedback only (prepare may or may not follow) */
         rd_sigma(&r, &e, s);
         rd_omega(&r, w);
         const int st = tsr_rt_feedback(c, s, w, u, ip);

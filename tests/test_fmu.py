@@ -242,20 +242,25 @@ def test_two_instances_at_once_are_independent(paper_fmu, unzipped) -> None:
         b.close()
 
 
-def test_a_sample_without_navigation_is_the_safe_control_and_the_next_one_recovers(paper_fmu, unzipped) -> None:
+def test_a_sample_without_navigation_is_flown_on_the_prediction_as_in_the_controller(paper_fmu, unzipped) -> None:
+    """valid = false over samples 10-13: the FMU's controls and statuses are those of
+    tsr_rt.Controller.step_predicted on the same samples (status 6), and measured samples
+    come back with status 0."""
+    s = tsr_rt.Scenario.paper()
     inst = Instance(paper_fmu, unzipped)
+    ctrl = tsr_rt.Controller(s)
+    plant = make_plant(s, 20)
     try:
         inst.init()
-        ref = tsr_rt.simulate(tsr_rt.Scenario.paper(), 1.0)
-        u0 = inst.sample(0.0, 0.1, ref.sigma[0], ref.omega[0])
-        assert inst.status() == 0
-        inst.slave.setBoolean(inst.vr("valid"), [False])
-        u1 = inst.sample(0.1, 0.1, ref.sigma[1], ref.omega[1])
-        assert inst.status() == 4  # TSR_RT_INVALID_MEASUREMENT: hold dl, no thrust
-        assert u1[0] == u0[0] and (u1[1:] == 0).all()
-        inst.slave.setBoolean(inst.vr("valid"), [True])
-        inst.sample(0.2, 0.1, ref.sigma[2], ref.omega[2])
-        assert inst.status() == 0
+        sigma, omega = np.zeros(3), np.array([0.02, -0.01, 0.03])
+        for k in range(30):
+            outage = 10 <= k < 14
+            inst.slave.setBoolean(inst.vr("valid"), [not outage])
+            u = inst.sample(k * s.dT, s.dT, sigma, omega)
+            u_ref, info = ctrl.step_predicted() if outage else ctrl.step(sigma, omega)
+            assert inst.status() == info.status == (6 if outage else 0), k
+            assert np.array_equal(u, u_ref), k
+            sigma, omega = plant.advance(sigma, omega, u, None)
     finally:
         inst.close()
 

@@ -310,6 +310,8 @@ PYBIND11_MODULE(_core, mod) {
       .def_readonly("relinearized", &StepInfo::relinearized, "the feedback had to linearise at the measurement")
       .def_readonly("clipped", &StepInfo::clipped, "the output was clipped to the bounds or the TM rate limit")
       .def_readonly("slack", &StepInfo::slack, "the last tension is below the slack threshold: thrusters only")
+      .def_readonly("predicted", &StepInfo::predicted,
+                    "samples in a row without a measurement, this one included (0 with one)")
       .def_property_readonly("x", [](const StepInfo& i) { return Vec6(i.x); },
                              "the error state [sigma_e, omega_e] used (a new array at each access)")
       .def_property_readonly("ok", [](const StepInfo& i) { return i.status == Status::kOk; })
@@ -459,6 +461,22 @@ PYBIND11_MODULE(_core, mod) {
       .def("feedback", [](Controller& c, const py::handle& s, const py::handle& w, bool check_finite) {
         return control_call(c, &Controller::feedback, s, w, check_finite);
       }, py::arg("sigma"), py::arg("omega"), py::arg("check_finite") = true)
+      .def("step_predicted", [](Controller& c) {
+        py::array_t<double> u(kNu);
+        Vec4 uv;
+        StepInfo info;
+        c.step_predicted(uv, info);
+        std::memcpy(u.mutable_data(), uv.data(), sizeof(double) * kNu);
+        return py::make_tuple(std::move(u), py::cast(std::move(info)));
+      }, "Controller::step_predicted: (u, StepInfo) of a sample with no measurement.")
+      .def("feedback_predicted", [](Controller& c) {
+        py::array_t<double> u(kNu);
+        Vec4 uv;
+        StepInfo info;
+        c.feedback_predicted(uv, info);
+        std::memcpy(u.mutable_data(), uv.data(), sizeof(double) * kNu);
+        return py::make_tuple(std::move(u), py::cast(std::move(info)));
+      }, "Controller::feedback_predicted: (u, StepInfo) of a sample with no measurement.")
       .def("prepare", [](Controller& c) {
         StepInfo info; c.prepare(&info); return info.prepare_time;
       })

@@ -203,11 +203,11 @@ fmi2Status fmu_do_step(fmu_instance* f, double t, double h) {
     return fmu_fail(f, "fmi2DoStep: communication point %.17g s is not where the last step ended (%.17g s)", t,
                     f->next_time);
   /* The sample at t. The inputs are finite (fmu_set_real refuses others), so neither call
-   * can refuse them; a sample without navigation is the controller's invalid measurement. */
-  const double no_navigation[3] = {NAN, NAN, NAN};
+   * can refuse them; a sample without navigation is flown on the controller's prediction. */
   tsr_rt_info info;
   tsr_rt_measure_tension(f->ctrl, f->tension);
-  const tsr_rt_status s = tsr_rt_feedback(f->ctrl, f->valid ? f->sigma : no_navigation, f->omega, f->u, &info);
+  const tsr_rt_status s = f->valid ? tsr_rt_feedback(f->ctrl, f->sigma, f->omega, f->u, &info)
+                                   : tsr_rt_feedback_predicted(f->ctrl, f->u, &info);
   f->status = (int)s;
   f->qp_iterations = info.qp_iterations;
   f->feedback_time = info.feedback_time;

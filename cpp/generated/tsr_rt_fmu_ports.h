@@ -3,17 +3,17 @@
 #define TSR_RT_FMU_PORTS_H
 
 /* The modelDescription.xml this binary belongs to (tsr_rt.fmu.ports.guid). */
-#define TSR_RT_FMU_GUID "{tsr_rt-fmi2-53637663-e950995a}"
+#define TSR_RT_FMU_GUID "{tsr_rt-fmi2-c5da7237-e950995a}"
 /* Parameters: value references 0 .. TSR_RT_FMU_PARAMETERS - 1, element by element in the
  * order of TSR_RT_PARAMS_C_FIELDS (tsr_rt_params.h). */
-#define TSR_RT_FMU_PARAMETERS 113u
+#define TSR_RT_FMU_PARAMETERS 114u
 /* Ports: the first value reference of each; its elements follow. */
 #define TSR_RT_FMU_VR_SIGMA 65536u /* input Real [3] sigma: measured attitude, MRP LVLH -> body (any |sigma|: the shadow set is handled) */
 #define TSR_RT_FMU_VR_OMEGA 65539u /* input Real [3] omega: measured body rate relative to LVLH, body frame */
 #define TSR_RT_FMU_VR_TENSION 65542u /* input Real [3] tension: measured tether tension, LVLH; a change of it moves the equilibrium (follow_tension). Until it is first set it is the parameter T */
-#define TSR_RT_FMU_VR_VALID 65545u /* input Boolean [1] valid: navigation valid this sample; false: no measurement, the controller returns its safe control (hold dl, zero thrust) with status 4 */
+#define TSR_RT_FMU_VR_VALID 65545u /* input Boolean [1] valid: navigation valid this sample; false: no measurement, the controller flies its own prediction (status 6) for up to max_predicted_samples in a row, then returns its safe control (status 7) */
 #define TSR_RT_FMU_VR_U 65546u /* output Real [4] u: control to apply until the next sample: [dl (TM length change), tau_x, tau_y, tau_z], always within the bounds */
-#define TSR_RT_FMU_VR_STATUS 65550u /* output Integer [1] status: tsr_rt_status of the sample (0 the QP's optimum, 1-5 as tsr_rt.h says); -1 before the first sample */
+#define TSR_RT_FMU_VR_STATUS 65550u /* output Integer [1] status: tsr_rt_status of the sample (0 the QP's optimum, 1-7 as tsr_rt.h says); -1 before the first sample */
 #define TSR_RT_FMU_VR_QP_ITERATIONS 65551u /* output Integer [1] qp_iterations: QP iterations of the sample */
 #define TSR_RT_FMU_VR_PREPARE_TIME 65552u /* output Real [1] prepare_time: time of the last preparation (linearise and condense, between samples) */
 #define TSR_RT_FMU_VR_FEEDBACK_TIME 65553u /* output Real [1] feedback_time: time of the sample's feedback (the QP) */

@@ -91,6 +91,8 @@ struct Params {
   double slack_tension = 1.0;
   // a new tension direction moves sigma_eq to the nearest equilibrium of that direction
   bool follow_tension = true;
+  // [samples] samples in a row with no navigation (feedback_predicted) that the controller flies on its own prediction (status 6); past them the safe control (status 7); 0: none
+  int max_predicted_samples = 10;
   // [rad/s] a measured |omega| above this is invalid (status 4, safe control)
   double max_measured_rate = 10.0;
   // estimate J (all six entries) and C online by recursive least squares on Euler's equation, from the measured sigma, omega and tension and the applied control, and give the model the estimate and the equilibrium of its lever arm (on the prepared path)
@@ -164,6 +166,7 @@ inline constexpr ParamSpec kParamSpecs[] = {
     {"relinearize_threshold", "", ParamKind::kReal, 1, 1, 0.0, false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
     {"slack_tension", "N", ParamKind::kReal, 1, 1, 0.0, false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
     {"follow_tension", "", ParamKind::kBool, 1, 1, -std::numeric_limits<double>::infinity(), false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
+    {"max_predicted_samples", "samples", ParamKind::kInt, 1, 1, 0.0, false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
     {"max_measured_rate", "rad/s", ParamKind::kReal, 1, 1, 0.0, true, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
     {"adaptive", "", ParamKind::kBool, 1, 1, -std::numeric_limits<double>::infinity(), false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
     {"adapt_window", "samples", ParamKind::kInt, 1, 1, 1.0, false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
@@ -175,7 +178,7 @@ inline constexpr ParamSpec kParamSpecs[] = {
     {"adapt_C_range", "m", ParamKind::kReal, 1, 1, 0.0, true, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
     {"adapt_max_step", "", ParamKind::kReal, 1, 1, 0.0, true, 1.0, false, MatrixRule::kNone},
 };
-inline constexpr int kNumParams = 44;
+inline constexpr int kNumParams = 45;
 
 }  // namespace tsr_rt
 
@@ -215,13 +218,14 @@ inline constexpr int kNumParams = 44;
   X(relinearize_threshold, 31) \
   X(slack_tension, 32) \
   X(follow_tension, 33) \
-  X(max_measured_rate, 34) \
-  X(adaptive, 35) \
-  X(adapt_window, 36) \
-  X(adapt_forgetting, 37) \
-  X(adapt_residual_std, 38) \
-  X(adapt_rate_noise, 39) \
-  X(adapt_excitation, 40) \
-  X(adapt_J_range, 41) \
-  X(adapt_C_range, 42) \
-  X(adapt_max_step, 43)
+  X(max_predicted_samples, 34) \
+  X(max_measured_rate, 35) \
+  X(adaptive, 36) \
+  X(adapt_window, 37) \
+  X(adapt_forgetting, 38) \
+  X(adapt_residual_std, 39) \
+  X(adapt_rate_noise, 40) \
+  X(adapt_excitation, 41) \
+  X(adapt_J_range, 42) \
+  X(adapt_C_range, 43) \
+  X(adapt_max_step, 44)

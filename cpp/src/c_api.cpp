@@ -32,6 +32,8 @@ static_assert(TSR_RT_QP_INFEASIBLE == static_cast<int>(tsr_rt::Status::kQpInfeas
 static_assert(TSR_RT_QP_NUMERICAL_FAILURE == static_cast<int>(tsr_rt::Status::kQpNumericalFailure), "status code");
 static_assert(TSR_RT_INVALID_MEASUREMENT == static_cast<int>(tsr_rt::Status::kInvalidMeasurement), "status code");
 static_assert(TSR_RT_NOT_CONVERGED == static_cast<int>(tsr_rt::Status::kNotConverged), "status code");
+static_assert(TSR_RT_PREDICTED == static_cast<int>(tsr_rt::Status::kPredicted), "status code");
+static_assert(TSR_RT_NAVIGATION_LOST == static_cast<int>(tsr_rt::Status::kNavigationLost), "status code");
 // tsr_rt_info.qp_status codes as tsr_rt.h documents them.
 static_assert(static_cast<int>(tsr_rt::QpStatus::kOptimal) == 0, "qp_status 0 optimal");
 static_assert(static_cast<int>(tsr_rt::QpStatus::kIterationLimit) == 1, "qp_status 1 iteration limit");
@@ -170,6 +172,7 @@ void to_info(const StepInfo& s, tsr_rt_info* out) {
   out->relinearized = s.relinearized ? 1 : 0;
   out->clipped = s.clipped ? 1 : 0;
   out->slack = s.slack ? 1 : 0;
+  out->predicted = s.predicted;
   out->cost = s.cost;
   out->prepare_time = s.prepare_time;
   out->feedback_time = s.feedback_time;
@@ -264,6 +267,26 @@ tsr_rt_status tsr_rt_feedback(tsr_rt_controller* c, const double sigma[3], const
   return static_cast<tsr_rt_status>(s);
 }
 
+tsr_rt_status tsr_rt_feedback_predicted(tsr_rt_controller* c, double u[4], tsr_rt_info* info) {
+  if (c == nullptr || u == nullptr) return TSR_RT_INVALID_ARGUMENT;
+  Vec4 uo;
+  StepInfo si;
+  const Status s = c->ctrl.feedback_predicted(uo, si);
+  for (int i = 0; i < 4; ++i) u[i] = uo(i);
+  to_info(si, info);
+  return static_cast<tsr_rt_status>(s);
+}
+
+tsr_rt_status tsr_rt_step_predicted(tsr_rt_controller* c, double u[4], tsr_rt_info* info) {
+  if (c == nullptr || u == nullptr) return TSR_RT_INVALID_ARGUMENT;
+  Vec4 uo;
+  StepInfo si;
+  const Status s = c->ctrl.step_predicted(uo, si);
+  for (int i = 0; i < 4; ++i) u[i] = uo(i);
+  to_info(si, info);
+  return static_cast<tsr_rt_status>(s);
+}
+
 tsr_rt_status tsr_rt_prepare(tsr_rt_controller* c, tsr_rt_info* info) {
   if (c == nullptr) return TSR_RT_INVALID_ARGUMENT;
   StepInfo si;
@@ -329,7 +352,9 @@ const char* tsr_rt_status_string(int s) {
     case TSR_RT_QP_INFEASIBLE:
     case TSR_RT_QP_NUMERICAL_FAILURE:
     case TSR_RT_INVALID_MEASUREMENT:
-    case TSR_RT_NOT_CONVERGED: return to_string(static_cast<Status>(s));
+    case TSR_RT_NOT_CONVERGED:
+    case TSR_RT_PREDICTED:
+    case TSR_RT_NAVIGATION_LOST: return to_string(static_cast<Status>(s));
     case TSR_RT_INVALID_ARGUMENT: return "invalid argument";
     case TSR_RT_INVALID_PARAMS: return "invalid parameters";
     case TSR_RT_OUT_OF_MEMORY: return "out of memory";

@@ -36,6 +36,8 @@ const char* to_string(Status s) noexcept {
     case Status::kQpNumericalFailure: return "QP numerical failure";
     case Status::kInvalidMeasurement: return "invalid measurement";
     case Status::kNotConverged: return "SQP not converged";
+    case Status::kPredicted: return "predicted (no measurement)";
+    case Status::kNavigationLost: return "navigation lost";
   }
   return "unknown";
 }
@@ -313,6 +315,7 @@ void Controller::reset(const Vec4& u_prev) noexcept {
   qp_.clear_warm_start();  // a reset instance must behave exactly like a fresh one
   have_last_ = false;
   prepared_ = false;
+  predicted_run_ = 0;
 }
 
 void Controller::retarget(const Vec3& sigma) noexcept {
@@ -581,21 +584,25 @@ double Controller::predicted_cost(const Vec6& x0) noexcept {
   return J;
 }
 
+void Controller::drop_plan(Vec4& u) noexcept {
+  u = safe_control();
+  // The plan was built for a state we no longer trust: start afresh at the next good one.
+  u_prev_ = u;
+  for (auto& ub : ubar_) ub = u;
+  qp_.clear_warm_start();
+  have_last_ = false;
+  prepared_ = false;
+}
+
 Status Controller::feedback(const Vec3& sigma, const Vec3& omega, Vec4& u, StepInfo& info) noexcept {
   const double t0 = clock_now();
   info = StepInfo{};
   info.slack = tension_.slack();
   if (!all_finite(sigma.data(), 3) || !all_finite(omega.data(), 3) ||
       std::sqrt(omega(0) * omega(0) + omega(1) * omega(1) + omega(2) * omega(2)) > p_.max_measured_rate) {
-    u = safe_control();
+    drop_plan(u);
     info.status = Status::kInvalidMeasurement;
     info.feedback_time = seconds_since(t0);
-    // The plan was built for a state we no longer trust: start afresh at the next good one.
-    u_prev_ = u;
-    for (auto& ub : ubar_) ub = u;
-    qp_.clear_warm_start();
-    have_last_ = false;
-    prepared_ = false;
     return info.status;
   }
   Vec6 x0 = error_state(sigma, omega);
@@ -611,6 +618,63 @@ Status Controller::feedback(const Vec3& sigma, const Vec3& omega, Vec4& u, StepI
     build_qp();
     info.relinearized = true;
   }
+  const Status status = control_at(x0, u, info);
+  if (p_.adaptive) {
+    // The interval since the last good measurement, under the control applied over it: only
+    // if that measurement was the last sample's (a predicted sample breaks the chain).
+    if (have_last_ && predicted_run_ == 0) {
+      interval_ = IntervalData{meas_sigma_, meas_omega_, meas_T_, u_prev_, sigma, omega, p_.T};
+      interval_pending_ = true;
+    }
+    meas_sigma_ = sigma;
+    meas_omega_ = omega;
+    meas_T_ = p_.T;
+  }
+  predicted_run_ = 0;
+  u_prev_ = u;
+  x_last_ = x0;
+  have_last_ = true;
+  prepared_ = false;
+  info.feedback_time = seconds_since(t0);
+  return status;
+}
+
+Status Controller::feedback_predicted(Vec4& u, StepInfo& info) noexcept {
+  const double t0 = clock_now();
+  info = StepInfo{};
+  info.slack = tension_.slack();
+  info.predicted = predicted_run_ + 1;
+  if (!have_last_ || predicted_run_ >= p_.max_predicted_samples) {
+    // Nothing to predict from (no good measurement since create, reset or an invalid one),
+    // or predicted for as long as allowed.
+    if (predicted_run_ < kMaxPredictedRun) ++predicted_run_;
+    drop_plan(u);
+    info.status = Status::kNavigationLost;
+    info.feedback_time = seconds_since(t0);
+    return info.status;
+  }
+  ++predicted_run_;
+  // The state now, as the model predicts it from the last sample under the control applied
+  // since: what prepare() linearised at (prepare it here if it was skipped).
+  if (!prepared_) {
+    prepare(nullptr);
+    info.relinearized = true;
+  }
+  const Vec6 x0 = xbar_[0];
+  Status status = control_at(x0, u, info);
+  if (status == Status::kOk) status = Status::kPredicted;
+  info.status = status;
+  // No estimator interval: nothing was measured (the chain restarts at the next two samples).
+  u_prev_ = u;
+  x_last_ = x0;
+  prepared_ = false;
+  info.feedback_time = seconds_since(t0);
+  return status;
+}
+
+// The SQP iterations at x0 on the prepared (or just built) linearisation, the plan's update
+// and shift, and the output u (in bounds and the TM rate limit). info: QP fields, status.
+Status Controller::control_at(const Vec6& x0, Vec4& u, StepInfo& info) noexcept {
   info.x = x0;
   const int n = n_;
   Status status = Status::kOk;
@@ -674,23 +738,8 @@ Status Controller::feedback(const Vec3& sigma, const Vec3& omega, Vec4& u, StepI
   u = clip_output(planned);
   info.clipped = info.clipped || (u - planned).cwiseAbs().maxCoeff() > 1e-9;
   info.status = status;
-  info.feedback_time = seconds_since(t0);
   // Shift the plan for the next sample; the last move is repeated.
   for (int k = 0; k + 1 < p_.N; ++k) ubar_[k] = ubar_[k + 1];
-  if (p_.adaptive) {
-    // The interval since the last good measurement, under the control applied over it.
-    if (have_last_) {
-      interval_ = IntervalData{meas_sigma_, meas_omega_, meas_T_, u_prev_, sigma, omega, p_.T};
-      interval_pending_ = true;
-    }
-    meas_sigma_ = sigma;
-    meas_omega_ = omega;
-    meas_T_ = p_.T;
-  }
-  u_prev_ = u;
-  x_last_ = x0;
-  have_last_ = true;
-  prepared_ = false;
   return status;
 }
 
@@ -710,6 +759,12 @@ std::size_t Controller::memory_bytes() const noexcept { return sizeof(Controller
 
 Status Controller::step(const Vec3& sigma, const Vec3& omega, Vec4& u, StepInfo& info) noexcept {
   const Status s = feedback(sigma, omega, u, info);
+  prepare(&info);
+  return s;
+}
+
+Status Controller::step_predicted(Vec4& u, StepInfo& info) noexcept {
+  const Status s = feedback_predicted(u, info);
   prepare(&info);
   return s;
 }

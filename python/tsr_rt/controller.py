@@ -35,6 +35,7 @@ class StepInfo:
     clipped: bool           # the output was clipped to the bounds or the TM rate limit
     slack: bool             # the last tension is below the slack threshold: thrusters only
     x: Arr                  # the error state [sigma_e, omega_e] used
+    predicted: int = 0      # samples in a row without a measurement, this one included
 
     @property
     def ok(self) -> bool:
@@ -113,6 +114,17 @@ class Controller:
         except TypeError:
             return self._c.feedback(_vec("sigma", sigma, 3, self._finite), _vec("omega", omega, 3, self._finite),
                                     self._finite)
+
+    def step_predicted(self) -> tuple[Arr, "_core.StepInfo"]:
+        """A sample with no navigation, then prepare the next: the controller flies its own
+        prediction (status 6) for up to the scenario's ``max_predicted_samples`` in a row, then
+        returns the safe control (status 7, navigation lost) until a measurement comes back.
+        Returns (u, info) as :meth:`step`; ``info.predicted`` counts the samples in a row."""
+        return self._c.step_predicted()
+
+    def feedback_predicted(self) -> tuple[Arr, "_core.StepInfo"]:
+        """Only the feedback half of :meth:`step_predicted`."""
+        return self._c.feedback_predicted()
 
     def prepare(self) -> float:
         """Linearise along the shifted plan for the next feedback; returns its time [s]."""

@@ -192,6 +192,10 @@ PARAMS: tuple[Param, ...] = (
     Param("follow_tension", "bool", (), True, "",
           "a new tension direction moves sigma_eq to the nearest equilibrium of that direction",
           "measurements"),
+    Param("max_predicted_samples", "int", (), 10, "samples",
+          "samples in a row with no navigation (feedback_predicted) that the controller flies on "
+          "its own prediction (status 6); past them the safe control (status 7); 0: none",
+          "measurements", lower=0),
     Param("max_measured_rate", "real", (), 10.0, "rad/s",
           "a measured |omega| above this is invalid (status 4, safe control)", "measurements",
           lower=0.0, lower_open=True),

@@ -340,6 +340,10 @@ Counts run_counted_loop(const Params& cfg, LoopStats& st, const ModelParams* pla
       } else if (k == 121) {
         status = ctrl.feedback(s, inf3, u, info);  // bad again, via feedback()
         ctrl.prepare(&info);
+      } else if (k >= 180 && k < 184) {
+        status = ctrl.step_predicted(u, info);  // a navigation outage: the prediction flown
+      } else if (k == 184) {
+        status = ctrl.feedback_predicted(u, info);  // via feedback_predicted, no prepare after
       } else if (k % 3 == 0) {
         status = ctrl.feedback(s, w, u, info);  // split feedback/prepare
         ctrl.prepare(&info);

@@ -243,6 +243,71 @@ TEST_CASE("a bad measurement gives the safe control and the controller recovers"
   CHECK(not_ok == 0);
 }
 
+TEST_CASE("no navigation: with an exact model the predicted samples give the measured ones' controls") {
+  // The plant here is the controller's own model (tsr_test::Plant), so the prediction is the
+  // truth: flying 8 samples on it must give the controls of measuring them, to round-off (the
+  // error state from a measurement goes through an MRP composition the prediction skips).
+  for (const int N : {2, 10, 20}) {
+    CAPTURE(N);
+    const Params cfg = paper_config(N);
+    Controller measured(cfg), flown(cfg);
+    tsr_test::Plant pa(model_params(cfg), Vec3(0.3, -0.2, 0.4), Vec3(0.05, -0.04, 0.03));
+    tsr_test::Plant pb = pa;
+    Vec4 ua, ub;
+    StepInfo ia, ib;
+    double worst = 0.0;
+    for (int k = 0; k < 60; ++k) {
+      measured.step(pa.sigma(), pa.omega(), ua, ia);
+      const bool outage = k >= 20 && k < 28;
+      const Status s = outage ? flown.step_predicted(ub, ib) : flown.step(pb.sigma(), pb.omega(), ub, ib);
+      if (outage) {
+        CHECK(s == Status::kPredicted);
+        CHECK(ib.predicted == k - 19);
+        CHECK(!ib.relinearized);  // the prepared prediction is the linearisation point
+      } else {
+        CHECK(s == Status::kOk);
+        CHECK(ib.predicted == 0);
+      }
+      worst = std::max(worst, (ua - ub).cwiseAbs().maxCoeff());
+      pa.advance(ua);
+      pb.advance(ub);
+    }
+    CHECK(worst < 1e-9);
+  }
+}
+
+TEST_CASE("no navigation for too long, or from the start: the safe control, then recovery") {
+  Params cfg = paper_config(10);
+  cfg.max_predicted_samples = 3;
+  Controller ctrl(cfg);
+  Vec4 u;
+  StepInfo info;
+  CHECK(ctrl.step_predicted(u, info) == Status::kNavigationLost);  // nothing to predict from
+  CHECK(u == Vec4::Zero());
+  tsr_test::Plant plant(model_params(cfg), Vec3(0.3, -0.2, 0.4), Vec3(0.05, -0.04, 0.03));
+  for (int k = 0; k < 10; ++k) {
+    ctrl.step(plant.sigma(), plant.omega(), u, info);
+    plant.advance(u);
+  }
+  const double dl = u(0);
+  for (int k = 0; k < 3; ++k) CHECK(ctrl.step_predicted(u, info) == Status::kPredicted);
+  CHECK(ctrl.step_predicted(u, info) == Status::kNavigationLost);
+  CHECK(info.predicted == 4);
+  CHECK(u(1) == 0.0);
+  CHECK(u(2) == 0.0);
+  CHECK(u(3) == 0.0);
+  CHECK(in_bounds(u, cfg));
+  CHECK(std::fabs(u(0) - dl) < 1.0);  // dl held at the last applied value
+  CHECK(ctrl.step(plant.sigma(), plant.omega(), u, info) == Status::kOk);
+  CHECK(info.relinearized);
+  CHECK(info.predicted == 0);
+  // max_predicted_samples = 0: every missing sample is the safe control.
+  cfg.max_predicted_samples = 0;
+  Controller none(cfg);
+  none.step(plant.sigma(), plant.omega(), u, info);
+  CHECK(none.step_predicted(u, info) == Status::kNavigationLost);
+}
+
 TEST_CASE("a bad first measurement, and a safe control when zero thrust is out of bounds") {
   Params cfg = paper_config(3);
   {
@@ -406,6 +471,8 @@ TEST_CASE("status strings") {
   CHECK(std::string(to_string(Status::kQpNumericalFailure)) == "QP numerical failure");
   CHECK(std::string(to_string(Status::kInvalidMeasurement)) == "invalid measurement");
   CHECK(std::string(to_string(Status::kNotConverged)) == "SQP not converged");
+  CHECK(std::string(to_string(Status::kPredicted)) == "predicted (no measurement)");
+  CHECK(std::string(to_string(Status::kNavigationLost)) == "navigation lost");
   CHECK(std::string(to_string(static_cast<Status>(42))) == "unknown");
 }
 

@@ -47,6 +47,10 @@ enum class Status : int {
   kQpNumericalFailure = 3,  // output is the held plan, clipped to the bounds
   kInvalidMeasurement = 4,  // non-finite sigma/omega; output is the safe control (see below)
   kNotConverged = 5,        // max_sqp_iter > 1 and the SQP step did not reach sqp_tol
+  kPredicted = 6,           // no measurement (feedback_predicted): the QP's optimum at the
+                            // controller's own prediction, within max_predicted_samples
+  kNavigationLost = 7,      // no measurement, and more than max_predicted_samples in a row or
+                            // nothing to predict from: the safe control
 };
 
 const char* to_string(Status s) noexcept;
@@ -62,6 +66,7 @@ struct StepInfo {
   bool relinearized = false;   // feedback had to linearise at the measurement
   bool clipped = false;        // output was clipped to the bounds (non-optimal QP only)
   bool slack = false;          // the last set tension is below slack_tension
+  int predicted = 0;           // samples in a row without a measurement, this one included
   Vec6 x = Vec6::Zero();       // error state used (sigma_e in the |sigma_e| <= 1 set)
 };
 
@@ -160,6 +165,18 @@ class Controller {
   // feedback() then prepare() for the next sample.
   Status step(const Vec3& sigma, const Vec3& omega, Vec4& u, StepInfo& info) noexcept;
 
+  // A sample with no navigation: the controller flies its own prediction, the state the
+  // model gives from the last sample under the control applied since (prepare()'s), as if it
+  // had been measured: Status::kPredicted when the QP is optimal (else that QP's status), for
+  // up to max_predicted_samples in a row; past them, or with nothing to predict from (no
+  // good measurement since construction, reset() or an invalid one), the safe control and
+  // kNavigationLost, and the plan starts afresh at the next measurement. info.predicted counts
+  // the samples in a row. A predicted sample gives the estimator no interval. Writes u (in
+  // bounds and the TM rate limit). Allocates nothing.
+  Status feedback_predicted(Vec4& u, StepInfo& info) noexcept;
+  // feedback_predicted() then prepare() for the next sample.
+  Status step_predicted(Vec4& u, StepInfo& info) noexcept;
+
   // New tension measurement (LVLH). The next feedback re-linearises with it; see
   // Params::follow_tension and slack_tension. Non-finite T is ignored (returns false).
   bool set_tension(const Vec3& T) noexcept;
@@ -247,6 +264,8 @@ class Controller {
   ModelParams model_params_now() const noexcept;  // p_ with the estimate's J and C
   void apply_estimate() noexcept;  // the model, the tracker's arm and sigma_eq follow the estimate
   Vec4 safe_control() const noexcept;
+  void drop_plan(Vec4& u) noexcept;  // u = safe control; the plan and warm start start afresh
+  Status control_at(const Vec6& x0, Vec4& u, StepInfo& info) noexcept;  // QP(s) at x0 and the output
   double predicted_cost(const Vec6& x0) noexcept;
 
   Params p_;
@@ -291,6 +310,8 @@ class Controller {
   bool interval_pending_ = false;
   Vec3 meas_sigma_ = Vec3::Zero(), meas_omega_ = Vec3::Zero(), meas_T_ = Vec3::Zero();  // last good measurement
   bool prepared_ = false;
+  int predicted_run_ = 0;  // samples in a row without a measurement (capped at kMaxPredictedRun)
+  static constexpr int kMaxPredictedRun = 1 << 30;
 };
 
 }  // namespace tsr_rt

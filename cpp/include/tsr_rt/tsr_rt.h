@@ -36,7 +36,8 @@
  *   What each status means for u: u is always finite and within the bounds and the TM rate
  *   limit. 0: the QP's optimum. 1: the QP's iterate at its cap, clipped. 2, 3: the plan held
  *   from the last good solve, clipped. 4: the safe control (hold dl, zero thrust, clipped).
- *   5: the last SQP iterate (max_sqp_iter > 1 only).
+ *   5: the last SQP iterate (max_sqp_iter > 1 only). 6: the QP's optimum at the controller's
+ *   own prediction (no measurement). 7: the safe control (no measurement for too long).
  *   What recovers how: a bad measurement (status 4) needs nothing: the next good one is used
  *   as if none had been bad. A non-finite tension is refused (TSR_RT_INVALID_ARGUMENT) and
  *   changes nothing; a finite one, however large or small, keeps sigma_eq finite. After any
@@ -72,6 +73,11 @@ typedef enum tsr_rt_status {
   TSR_RT_INVALID_MEASUREMENT = 4,   /* non-finite sigma/omega or |omega| > p.max_measured_rate; u = hold dl,
                                        zero thrust (in bounds); the next good one recovers */
   TSR_RT_NOT_CONVERGED = 5,         /* max_sqp_iter > 1 and the SQP did not converge; u in bounds */
+  TSR_RT_PREDICTED = 6,             /* no measurement (tsr_rt_feedback_predicted): the QP's optimum at the
+                                       controller's own prediction, up to p.max_predicted_samples in a row */
+  TSR_RT_NAVIGATION_LOST = 7,       /* no measurement, past p.max_predicted_samples or with nothing to
+                                       predict from: u = hold dl, zero thrust (in bounds); the next
+                                       measurement recovers */
   TSR_RT_INVALID_ARGUMENT = 100,    /* null pointer or non-finite argument; nothing changed */
   TSR_RT_INVALID_PARAMS = 101,      /* create/create_in: the parameters are unusable (see message) */
   TSR_RT_OUT_OF_MEMORY = 102,       /* tsr_rt_create: allocation failed */
@@ -87,6 +93,7 @@ typedef struct tsr_rt_info {
   int relinearized;      /* 1 if feedback had to linearise at the measurement */
   int clipped;           /* 1 if the output had to be clipped to the bounds or rate limit */
   int slack;             /* 1 if the last tension is below the slack threshold (thrusters only) */
+  int predicted;         /* samples in a row without a measurement, this one included (0 with one) */
   double cost;           /* predicted cost (Eq. 9), NaN if the QP failed */
   double prepare_time;   /* seconds by the clock hook (tsr_rt_set_clock); 0 with no clock */
   double feedback_time;  /* seconds by the clock hook; 0 with no clock */
@@ -191,6 +198,24 @@ tsr_rt_status tsr_rt_step(tsr_rt_controller* c, const double sigma[3], const dou
  * Arguments, statuses and the NULL case as for tsr_rt_step. Allocates nothing. */
 tsr_rt_status tsr_rt_feedback(tsr_rt_controller* c, const double sigma[3], const double omega[3],
                               double u[4], tsr_rt_info* info);
+
+/* A sample with no navigation: the controller flies its own prediction (the state its model
+ * gives from the last sample under the control applied since) as if it had been measured.
+ *   c:    in/out, the instance.
+ *   u:    out, as for tsr_rt_feedback: finite, within the bounds and the TM rate limit.
+ *   info: out, may be NULL; info->predicted counts the samples in a row without a measurement.
+ * Returns TSR_RT_PREDICTED (the QP's optimum; a non-optimal QP gives its own status 1-3, 5) for
+ * up to p.max_predicted_samples samples in a row, then TSR_RT_NAVIGATION_LOST with the safe
+ * control, as also when there is nothing to predict from (no good measurement since create,
+ * reset or an invalid one). The next tsr_rt_feedback with a measurement recovers as after an
+ * invalid one. A predicted sample gives the adaptive estimator no interval.
+ * TSR_RT_INVALID_ARGUMENT if c or u is NULL (nothing written, nothing changed). Allocates
+ * nothing. */
+tsr_rt_status tsr_rt_feedback_predicted(tsr_rt_controller* c, double u[4], tsr_rt_info* info);
+
+/* tsr_rt_feedback_predicted, then tsr_rt_prepare for the next sample. Arguments and statuses as
+ * for tsr_rt_feedback_predicted. Allocates nothing. */
+tsr_rt_status tsr_rt_step_predicted(tsr_rt_controller* c, double u[4], tsr_rt_info* info);
 
 /* The other half: linearise and condense along the shifted plan for the next sample (needs
  * no measurement; call it after sending u).

@@ -50,13 +50,14 @@ PORTS: tuple[Port, ...] = (
          "measured tether tension, LVLH; a change of it moves the equilibrium (follow_tension). "
          "Until it is first set it is the parameter T", "T", "TENSION"),
     Port("valid", "Boolean", "input", 1, ("",),
-         "navigation valid this sample; false: no measurement, the controller returns its safe "
-         "control (hold dl, zero thrust) with status 4", (1.0,), "VALID"),
+         "navigation valid this sample; false: no measurement, the controller flies its own "
+         "prediction (status 6) for up to max_predicted_samples in a row, then returns its safe "
+         "control (status 7)", (1.0,), "VALID"),
     Port("u", "Real", "output", 4, ("m", "N m", "N m", "N m"),
          "control to apply until the next sample: [dl (TM length change), tau_x, tau_y, tau_z], "
          "always within the bounds", (0.0, 0.0, 0.0, 0.0), "U"),
     Port("status", "Integer", "output", 1, ("",),
-         "tsr_rt_status of the sample (0 the QP's optimum, 1-5 as tsr_rt.h says); -1 before the "
+         "tsr_rt_status of the sample (0 the QP's optimum, 1-7 as tsr_rt.h says); -1 before the "
          "first sample", (-1.0,), "STATUS"),
     Port("qp_iterations", "Integer", "output", 1, ("",), "QP iterations of the sample", (0.0,),
          "QP_ITERATIONS"),

@@ -212,6 +212,7 @@ def test_rti_closed_loop(paper, rti_run):
     assert np.abs(r.u[:, 1:]).max() == pytest.approx(15.0)  # thrusters saturate early
 
 
+@pytest.mark.campaign  # the IPOPT closed loop takes half a minute; the first controls match it above
 def test_ipopt_closed_loop_close_to_rti(paper, rti_run, ipopt_run):
     """The converged NMPC closed loop and the RTI one stay close over the whole 200 s.
 
@@ -243,6 +244,7 @@ def test_ipopt_closed_loop_close_to_rti(paper, rti_run, ipopt_run):
     assert ri.u[-1, 0] == pytest.approx(r.u[-1, 0], abs=1e-4)
 
 
+@pytest.mark.campaign
 def test_converged_sqp_closed_loop_equals_ipopt(paper, ipopt_run):
     """With max_sqp_iter = 50 the C++ controller is a converged NMPC: same closed loop as IPOPT
     (measured: 4.5e-9 in u, 2e-12 in the state)."""

@@ -268,7 +268,7 @@ def _report(r: dict) -> str:
     return "\n".join(lines)
 
 
-@pytest.mark.parametrize("n_sets", tiers(quick=150, campaign=1000))  # tiers() applies the size knob
+@pytest.mark.parametrize("n_sets", tiers(quick=80, campaign=1000))  # tiers() applies the size knob
 def test_every_set_is_refused_with_a_message_or_works(n_sets) -> None:
     r = campaign(n_sets, seed=16 + n_sets)
     print(_report(r))

@@ -303,7 +303,7 @@ def _steps_for(N: int) -> int:
     return int(np.clip(6000 // (N * N + 20), 6, 260))
 
 
-@pytest.mark.parametrize("quota", tiers(45_000, 450_000))
+@pytest.mark.parametrize("quota", tiers(20_000, 450_000))
 def test_python_api_long_random_sequences(quota: int) -> None:
     """Python API: random scenarios x long stateful sequences with tension changes."""
     rng = np.random.default_rng(20240601 + quota)
@@ -335,7 +335,7 @@ def test_python_api_long_random_sequences(quota: int) -> None:
     print(f"\nPython API: {steps} step() calls over {n_scen} random scenarios")
 
 
-@pytest.mark.parametrize("quota", tiers(40_000, 400_000))
+@pytest.mark.parametrize("quota", tiers(20_000, 400_000))
 def test_c_api_long_random_sequences_match_python(quota: int) -> None:
     """C API: the same kind of sequences (no tension: CApiController has step only), with the
     Python binding on the same inputs as a twin that must agree exactly."""
@@ -516,7 +516,7 @@ class ControllerMachine(RuleBasedStateMachine):
             assert np.all(self.kp.lo <= P) and np.all(P <= self.kp.hi)
 
 
-@pytest.mark.parametrize("examples", tiers(150, 1500))
+@pytest.mark.parametrize("examples", tiers(80, 1500))
 def test_hypothesis_state_machine(examples: int) -> None:
     run_state_machine_as_test(
         ControllerMachine, settings=settings(max_examples=examples, stateful_step_count=50, **PROFILE))

@@ -59,6 +59,8 @@ add_library(tsr_rt
   cpp/src/equilibrium.cpp
   cpp/src/tension_tracker.cpp
   cpp/src/inertia_estimator.cpp
+  cpp/src/snapshot.cpp
+  cpp/src/checksum.cpp
   $<TARGET_OBJECTS:tsr_model_c>)
 target_include_directories(tsr_rt PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>

@@ -494,6 +494,28 @@ static void contract_checks(void) {
   lo[1] = hi[1] = 0.0;
   CHECK(tsr_rt_set_bounds(c, lo, hi, msg, sizeof msg) == TSR_RT_OK && msg[0] == '\0', "set_bounds(x lost): %.100s", msg);
   CHECK(tsr_rt_step(c, s, w, u, &info) == TSR_RT_OK && u[1] == 0.0, "after set_bounds: u[1] = %g", u[1]);
+  /* Snapshot and restore: NULLs, a short buffer, a corrupt one refused, and a round trip into
+   * a fresh instance that then steps as the original, bit for bit. */
+  static unsigned char snap[1 << 20];
+  const size_t ns = tsr_rt_snapshot_size(c);
+  CHECK(ns > 0 && ns <= sizeof snap && tsr_rt_snapshot_size(NULL) == 0, "snapshot_size %zu", ns);
+  CHECK(tsr_rt_snapshot(NULL, snap, ns) == TSR_RT_INVALID_ARGUMENT && tsr_rt_snapshot(c, NULL, ns) == TSR_RT_INVALID_ARGUMENT,
+        "snapshot(NULL)");
+  CHECK(tsr_rt_snapshot(c, snap, ns - 1) == TSR_RT_BUFFER_TOO_SMALL, "snapshot(short buffer)");
+  CHECK(tsr_rt_snapshot(c, snap, ns) == TSR_RT_OK, "snapshot");
+  tsr_rt_controller* twin = NULL;
+  CHECK(tsr_rt_create(&p, &twin, NULL, 0) == TSR_RT_OK, "create(twin)");
+  CHECK(tsr_rt_restore(NULL, snap, ns, msg, sizeof msg) == TSR_RT_INVALID_ARGUMENT, "restore(NULL c)");
+  CHECK(tsr_rt_restore(twin, NULL, ns, msg, sizeof msg) == TSR_RT_INVALID_ARGUMENT, "restore(NULL buf)");
+  snap[ns / 2] ^= 4;
+  CHECK(tsr_rt_restore(twin, snap, ns, msg, sizeof msg) == TSR_RT_INVALID_SNAPSHOT && strstr(msg, "CRC") != NULL,
+        "restore(corrupt): %.100s", msg);
+  snap[ns / 2] ^= 4;
+  CHECK(tsr_rt_restore(twin, snap, ns, msg, sizeof msg) == TSR_RT_OK && msg[0] == '\0', "restore: %.100s", msg);
+  double ua[4], ub[4];
+  CHECK(tsr_rt_step(c, s, w, ua, NULL) == tsr_rt_step(twin, s, w, ub, NULL) && memcmp(ua, ub, sizeof ua) == 0,
+        "the restored twin steps as the original");
+  tsr_rt_destroy(twin);
   CHECK(tsr_rt_footprint(NULL) == 0 && tsr_rt_footprint(c) > 0, "footprint");
   CHECK(tsr_rt_version() != NULL && tsr_rt_version()[0] != '\0', "version");
   const int codes[] = {0, 1, 2, 3, 4, 5, 100, 101, 102, 6, 99, 127};

@@ -13,6 +13,8 @@
 #include <optional>
 #include <vector>
 #include <stdexcept>
+#include <string>
+#include <string_view>
 
 #include "tsr_rt/c_params.hpp"
 #include "tsr_rt/closed_loop.hpp"
@@ -519,6 +521,17 @@ PYBIND11_MODULE(_core, mod) {
         return py::make_tuple(kind, std::string(msg));
       }, py::arg("lower"), py::arg("upper"),
          "Controller::set_bounds: (Refusal.NONE, '') if applied, else the kind and the reason (nothing changed).")
+      .def("snapshot", [](const Controller& c) {
+        std::string buf(c.snapshot_size(), '\0');
+        c.snapshot(buf.data(), buf.size());
+        return py::bytes(buf);
+      }, "Controller::snapshot: the instance's state as bytes (restore() takes them).")
+      .def("restore", [](Controller& c, const py::bytes& data) {
+        const std::string_view v(data);
+        char msg[512];
+        c.restore(v.data(), v.size(), msg, sizeof msg);
+        return std::string(msg);
+      }, py::arg("data"), "Controller::restore: '' if restored, else why it was refused (nothing changed).")
       .def_property_readonly("bounds", [](const Controller& c) {
         const Params& p = c.params();
         return py::make_tuple(Vec4(p.dl_min, p.tau_min(0), p.tau_min(1), p.tau_min(2)),

@@ -331,6 +331,23 @@ tsr_rt_status tsr_rt_set_bounds(tsr_rt_controller* c, const double lower[4], con
   return ok ? TSR_RT_OK : TSR_RT_INVALID_PARAMS;
 }
 
+size_t tsr_rt_snapshot_size(const tsr_rt_controller* c) { return c == nullptr ? 0 : c->ctrl.snapshot_size(); }
+
+tsr_rt_status tsr_rt_snapshot(const tsr_rt_controller* c, void* buf, size_t size) {
+  if (c == nullptr || buf == nullptr) return TSR_RT_INVALID_ARGUMENT;
+  return c->ctrl.snapshot(buf, size) ? TSR_RT_OK : TSR_RT_BUFFER_TOO_SMALL;
+}
+
+tsr_rt_status tsr_rt_restore(tsr_rt_controller* c, const void* buf, size_t size, char* msg, int msg_len) {
+  if (c == nullptr || buf == nullptr) {
+    write_msg(msg, msg_len, "c or buf is NULL");
+    return TSR_RT_INVALID_ARGUMENT;
+  }
+  return c->ctrl.restore(buf, size, msg_len > 0 ? msg : nullptr, msg_len > 0 ? static_cast<std::size_t>(msg_len) : 0)
+             ? TSR_RT_OK
+             : TSR_RT_INVALID_SNAPSHOT;
+}
+
 tsr_rt_status tsr_rt_measure_tension(tsr_rt_controller* c, const double T[3]) {
   if (c == nullptr || T == nullptr) return TSR_RT_INVALID_ARGUMENT;
   return c->ctrl.measure_tension(Eigen::Map<const Vec3>(T)) ? TSR_RT_OK : TSR_RT_INVALID_ARGUMENT;
@@ -360,6 +377,7 @@ const char* tsr_rt_status_string(int s) {
     case TSR_RT_OUT_OF_MEMORY: return "out of memory";
     case TSR_RT_BUFFER_TOO_SMALL: return "buffer too small";
     case TSR_RT_BUFFER_MISALIGNED: return "buffer misaligned";
+    case TSR_RT_INVALID_SNAPSHOT: return "invalid snapshot";
     default: return "unknown status";
   }
 }

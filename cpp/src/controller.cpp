@@ -10,6 +10,7 @@
 #include <string>
 #endif
 
+#include "tsr_rt/checksum.hpp"
 #include "tsr_rt/clock.hpp"
 #include "tsr_rt/equilibrium.hpp"
 #include "tsr_rt/format.hpp"
@@ -132,6 +133,7 @@ Controller::Controller(const ValidParams& valid, Arena* arena) noexcept(!TSR_RT_
   u_max_ << p.dl_max, p.tau_max;
   T_given_ = p.T;
   sigma_eq_given_ = p.sigma_eq;
+  params_hash_ = params_fingerprint(p);
   const ModelParams mp = model_params(p);
   model_.set_params(mp);
   const Vec3 arm = mp.C + mp.l0 * tm_axis(mp.alpha, mp.beta);
@@ -187,6 +189,7 @@ Controller::Controller(const ValidParams& valid, Arena* arena) noexcept(!TSR_RT_
 // Every buffer sized by the parameters, in one pass over `arena` (a sizing pass counts).
 void Controller::layout(Arena& arena) noexcept {
   const std::size_t start = arena.used();
+  buffers_ = arena.cursor();
   const size_t N = static_cast<size_t>(p_.N);
   const size_t n = static_cast<size_t>(n_);
   const size_t rows = static_cast<size_t>(rows_);

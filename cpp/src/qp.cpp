@@ -463,3 +463,22 @@ done:
 }
 
 }  // namespace tsr_rt
+
+namespace tsr_rt {
+
+void DenseQp::relocate(std::ptrdiff_t delta) noexcept {
+  // The borrowed problem data point into the owner's buffers, in the same block.
+  auto move = [delta](const double*& p) {
+    if (p != nullptr) p = reinterpret_cast<const double*>(reinterpret_cast<const unsigned char*>(p) + delta);
+  };
+  move(lb_);
+  move(ub_);
+  move(A_);
+  move(lbA_);
+  move(ubA_);
+  for (Span<double>* s : {&J0_, &J_, &R_, &d_, &zdir_, &r_, &u_, &y_, &work_}) s->relocate(delta);
+  for (Span<int>* s : {&act_c_, &act_side_, &warm_c_, &warm_side_, &tmp_c_, &tmp_side_}) s->relocate(delta);
+  active_.relocate(delta);
+}
+
+}  // namespace tsr_rt

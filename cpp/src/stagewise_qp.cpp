@@ -805,3 +805,19 @@ QpStatus StagewiseQp::solve(const StagewiseQpData& d) noexcept {
 }
 
 }  // namespace tsr_rt
+
+namespace tsr_rt {
+
+void StagewiseQp::relocate(std::ptrdiff_t delta) noexcept {
+  for (Span<Vec4>* s : {&u_, &du_, &l_, &hu_, &gp_, &ub_best_}) s->relocate(delta);
+  for (Span<Vec6>* s : {&x_, &dx_, &gx_, &xb_best_}) s->relocate(delta);
+  for (Span<Mat44>* s : {&L_, &Yp_, &E_}) s->relocate(delta);
+  Yx_.relocate(delta);
+  for (Span<double>* s : {&g_, &s_, &lam_, &ds_, &dlam_, &ds_aff_, &dlam_aff_, &w_, &inv_s_, &rp_, &t_, &sb_best_,
+                          &lb_best_})
+    s->relocate(delta);
+  on_.relocate(delta);
+  fixed_.relocate(delta);
+}
+
+}  // namespace tsr_rt

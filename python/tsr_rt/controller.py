@@ -149,6 +149,20 @@ class Controller:
         if message:
             raise ParameterRefusal(f"set_bounds: {message}", kind)
 
+    def snapshot(self) -> bytes:
+        """Everything the next controls depend on, as bytes with a header and a CRC-32 (as
+        ``tsr_rt_snapshot``): for a processor reset, or to branch a run."""
+        return self._c.snapshot()
+
+    def restore(self, data: bytes) -> None:
+        """Take the state of :meth:`snapshot` (of a controller created with the same scenario):
+        from the next step on, the controls are those of the controller it was taken from, bit
+        for bit. Raises ValueError, changing nothing, if ``data`` is truncated, corrupt, of
+        another version or layout, or of other parameters."""
+        message = self._c.restore(bytes(data))
+        if message:
+            raise ValueError(f"restore: {message}")
+
     @property
     def bounds(self) -> tuple[Arr, Arr]:
         """(lower, upper) bounds of u in use, [m, N m x3]: the scenario's, or set_bounds' last."""

@@ -356,6 +356,15 @@ Counts run_counted_loop(const Params& cfg, LoopStats& st, const ModelParams* pla
       if (ctrl.predicted_states(predicted) && !predicted[cfg.N].allFinite()) st.all_in_bounds = false;
       if (k == 200) ctrl.set_tension(Vec3(0.0, 40.0, 5.0));
       if (k == 260) ctrl.set_tension(cfg.T);
+      if (k == 250) {
+        // A snapshot and its restore into the same instance, and a refused (corrupt) one.
+        alignas(16) static unsigned char snap[1 << 22];
+        const std::size_t n = ctrl.snapshot_size();
+        char msg[256];
+        const bool ok = n <= sizeof snap && ctrl.snapshot(snap, n) && ctrl.restore(snap, n, msg, sizeof msg);
+        snap[n / 2] ^= 1;
+        if (!ok || ctrl.restore(snap, n, msg, sizeof msg)) st.all_in_bounds = false;
+      }
       if (k == 300) ctrl.reset(Vec4(0.2, 1.0, -1.0, 0.0));
       if (k == 310) ctrl.reset();
       // FDIR reconfiguration: thruster x lost, the TM stuck where it is, a refused set (its

@@ -43,6 +43,9 @@ class Arena {
     return base_ + start;
   }
 
+  // The address the next take() starts from (before its alignment); nullptr when sizing.
+  unsigned char* cursor() const noexcept { return base_ == nullptr ? nullptr : base_ + used_; }
+
   bool sizing() const noexcept { return base_ == nullptr; }
   bool exhausted() const noexcept { return exhausted_; }
   std::size_t used() const noexcept { return used_; }  // bytes from the block's start, padding included

@@ -24,6 +24,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 
 #include "tsr_rt/arena.hpp"
 #include "tsr_rt/config.hpp"
@@ -238,6 +239,23 @@ class Controller {
   // Terminal weight from the discrete Riccati equation (zero unless terminal_riccati).
   const Mat66& riccati_weight() const noexcept { return P_riccati_; }
 
+  // Snapshot and restore (snapshot.cpp), for a processor reset: everything the next controls
+  // depend on (the plan, the warm starts, the prepared QP, the tension state, the estimator,
+  // the bounds in use), as the instance's own bytes with a header and a CRC-32. A snapshot is
+  // tied to the format version, the library version, the parameter layout, the parameters the
+  // instance was created with, and its size. Restored into an instance created with the same
+  // parameters (anywhere in memory), it gives bit-identical controls to the uninterrupted one
+  // from the next call on. None allocates.
+  // Bytes snapshot() writes.
+  std::size_t snapshot_size() const noexcept;
+  // out (out): snapshot_size() bytes or more at any alignment; size (in): bytes at out.
+  // Returns false, writing nothing, if size is too small.
+  bool snapshot(void* out, std::size_t size) const noexcept;
+  // in (in): a snapshot of size bytes. msg (out, may be null), len (in): why it is refused.
+  // Returns false and changes nothing if the snapshot is truncated, corrupt (CRC), of another
+  // format or library version, another parameter layout, other parameters or another size.
+  bool restore(const void* in, std::size_t size, char* msg, std::size_t len) noexcept;
+
   // Bytes this instance occupies: the object plus every buffer it laid out at construction
   // (in its own heap block or the caller's arena), alignment padding included.
   std::size_t memory_bytes() const noexcept;
@@ -265,6 +283,7 @@ class Controller {
   void apply_estimate() noexcept;  // the model, the tracker's arm and sigma_eq follow the estimate
   Vec4 safe_control() const noexcept;
   void drop_plan(Vec4& u) noexcept;  // u = safe control; the plan and warm start start afresh
+  void relocate(std::ptrdiff_t delta) noexcept;  // every pointer into the buffers, moved by delta
   Status control_at(const Vec6& x0, Vec4& u, StepInfo& info) noexcept;  // QP(s) at x0 and the output
   double predicted_cost(const Vec6& x0) noexcept;
 
@@ -272,6 +291,7 @@ class Controller {
   Mat44 R_, S_;         // blockdiag(R_l, R_tau) and blockdiag(S_l, S_tau)
   Vec4 u_min_, u_max_;  // [dl_min, tau_min] and [dl_max, tau_max]
   Vec3 T_given_, sigma_eq_given_;  // as constructed: set_bounds validates against them
+  std::uint32_t params_hash_ = 0;  // of the parameters as constructed: a snapshot must match it
   Model model_;
   int n_;  // QP size 4N
   Mat66 Q_;   // the stage weight in use: Q, or with track_equilibrium_set Q with its twist
@@ -287,6 +307,7 @@ class Controller {
 #endif
   BuildError build_error_ = BuildError::kNone;
   std::size_t buffer_bytes_ = 0;  // bytes of the layout below (the QP's included)
+  unsigned char* buffers_ = nullptr;  // where that layout starts: [buffers_, + buffer_bytes_)
   DenseQp qp_;         // dense path
   StagewiseQp sqp_;    // stagewise path
   StagewiseQpData sd_;  // the stagewise QP, pointing into the buffers below

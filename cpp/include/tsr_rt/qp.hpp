@@ -85,6 +85,9 @@ class DenseQp {
   void shift_warm_start(int var_shift, int row_shift) noexcept;
   // Forget the stored active set: the next warm-started solve behaves like a cold one.
   void clear_warm_start() noexcept { warm_q_ = 0; }
+  // Every pointer into the arena moved by delta bytes: this solver as a byte copy of one laid
+  // out in another block (Controller::restore). Allocates nothing.
+  void relocate(std::ptrdiff_t delta) noexcept;
 
   // factorize() then solve().
   QpStatus solve(int n, int m, const double* H, const double* g, const double* lb,

@@ -32,6 +32,12 @@ class Span {
     return s;
   }
 
+  // Point at the same elements of a copy of the block moved by delta bytes (a restored
+  // snapshot, snapshot.cpp); an empty Span stays empty.
+  void relocate(std::ptrdiff_t delta) noexcept {
+    if (data_ != nullptr) data_ = reinterpret_cast<T*>(reinterpret_cast<unsigned char*>(data_) + delta);
+  }
+
   T* data() noexcept { return data_; }
   const T* data() const noexcept { return data_; }
   std::size_t size() const noexcept { return size_; }

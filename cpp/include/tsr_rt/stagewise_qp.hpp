@@ -99,6 +99,9 @@ struct StagewiseQpSettings {
 
 class StagewiseQp {
  public:
+  // Every pointer into the arena moved by delta bytes: this solver as a byte copy of one laid
+  // out in another block (Controller::restore). Allocates nothing.
+  void relocate(std::ptrdiff_t delta) noexcept;
   static constexpr int kCons = 10;  // per stage: 4 lower, 4 upper, rate lower, rate upper
 
   StagewiseQp() noexcept = default;

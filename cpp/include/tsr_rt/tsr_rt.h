@@ -82,7 +82,8 @@ typedef enum tsr_rt_status {
   TSR_RT_INVALID_PARAMS = 101,      /* create/create_in: the parameters are unusable (see message) */
   TSR_RT_OUT_OF_MEMORY = 102,       /* tsr_rt_create: allocation failed */
   TSR_RT_BUFFER_TOO_SMALL = 103,    /* tsr_rt_create_in: size < tsr_rt_memsize(p) */
-  TSR_RT_BUFFER_MISALIGNED = 104    /* tsr_rt_create_in: buffer not aligned to TSR_RT_BUFFER_ALIGNMENT */
+  TSR_RT_BUFFER_MISALIGNED = 104,   /* tsr_rt_create_in: buffer not aligned to TSR_RT_BUFFER_ALIGNMENT */
+  TSR_RT_INVALID_SNAPSHOT = 105     /* tsr_rt_restore: refused (see message); nothing changed */
 } tsr_rt_status;
 
 typedef struct tsr_rt_info {
@@ -258,6 +259,35 @@ tsr_rt_status tsr_rt_set_tension(tsr_rt_controller* c, const double T[3]);
  * if c, lower or upper is NULL (nothing changed). Allocates nothing. */
 tsr_rt_status tsr_rt_set_bounds(tsr_rt_controller* c, const double lower[4], const double upper[4], char* msg,
                                 int msg_len);
+
+/* Snapshot and restore, for a processor reset: everything the next controls depend on (the
+ * plan, the warm starts, the prepared QP, the tension state, the adaptive estimate, the
+ * bounds in use), with a header (format and library versions, the parameter layout, a
+ * fingerprint of the parameters the instance was created with, the sizes) and a CRC-32.
+ * Restored into an instance created with the same parameters, in any buffer, it gives
+ * bit-identical controls to the uninterrupted instance from the next call on. Take it between
+ * calls (after tsr_rt_prepare, or between feedback and prepare); keep it where a reset does
+ * not reach. None of the three allocates.
+ *
+ * Bytes tsr_rt_snapshot writes for c (about tsr_rt_footprint(c) + 60); 0 if c is NULL. */
+size_t tsr_rt_snapshot_size(const tsr_rt_controller* c);
+
+/*   c:    in, the instance.
+ *   buf:  out, tsr_rt_snapshot_size(c) bytes or more, any alignment.
+ *   size: in, bytes at buf.
+ * Returns TSR_RT_OK; TSR_RT_BUFFER_TOO_SMALL (nothing written); TSR_RT_INVALID_ARGUMENT if c or
+ * buf is NULL. */
+tsr_rt_status tsr_rt_snapshot(const tsr_rt_controller* c, void* buf, size_t size);
+
+/*   c:    in/out, an instance created with the parameters the snapshot was taken with.
+ *   buf:  in, the snapshot; size: in, its bytes.
+ *   msg:  out, may be NULL; "" on success, else why it is refused, at most msg_len bytes
+ *         including the NUL.
+ * Returns TSR_RT_OK; TSR_RT_INVALID_SNAPSHOT, nothing changed, if it is truncated, corrupt
+ * (every single-bit error is caught), of another format or library version or parameter
+ * layout, of other parameters, or of another size; TSR_RT_INVALID_ARGUMENT if c or buf is
+ * NULL. */
+tsr_rt_status tsr_rt_restore(tsr_rt_controller* c, const void* buf, size_t size, char* msg, int msg_len);
 
 /* A tension measurement as a sampled loop has one every sample: tsr_rt_set_tension when T
  * differs from the tension in use, nothing otherwise (an unchanged tension then costs no

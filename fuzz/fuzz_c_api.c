@@ -259,7 +259,7 @@ static void check_output(const expect* e, int status, const double s[3], const d
   /* s == NULL: a sample with no navigation (tsr_rt_feedback_predicted). */
   const int predicted = s == NULL;
   const int valid = predicted || valid_measurement(p, s, w);
-  if (status < 0 || status > 7 || (valid && status == 4) || (!valid && status != 4) ||
+  if (status < 0 || status > 8 || (valid && status == 4) || (!valid && status != 4) ||
       !isfinite(u[0]) || !isfinite(u[1]) || !isfinite(u[2]) || !isfinite(u[3])) {
     if (!predicted) {
       print_vec("sigma", s, 3);
@@ -271,7 +271,7 @@ static void check_output(const expect* e, int status, const double s[3], const d
     CHECK(status == TSR_RT_PREDICTED || status == TSR_RT_NAVIGATION_LOST || (status >= 1 && status <= 3) ||
               status == TSR_RT_NOT_CONVERGED, "predicted sample gave status %d", status);
   } else {
-    CHECK(status >= 0 && status <= 5, "status %d", status);
+    CHECK((status >= 0 && status <= 5) || status == TSR_RT_TENSION_STALE, "status %d", status);
   }
   CHECK(valid || status == TSR_RT_INVALID_MEASUREMENT, "invalid measurement gave status %d", status);
   CHECK(!valid || status != TSR_RT_INVALID_MEASUREMENT, "valid measurement gave status 4");

@@ -92,3 +92,39 @@ def test_an_outage_with_the_adaptive_estimate_on_settles_as_without_it() -> None
     assert set(np.unique(out["status"]).tolist()) <= {0, PREDICTED}
     t_base, t_out = settling(base, s.dT), settling(out, s.dT)
     assert np.isfinite(t_base) and abs(t_out - t_base) <= 0.1 * t_base, (t_base, t_out)
+
+
+TENSION_STALE = 8
+
+
+def test_a_tension_dropout_keeps_the_last_tension_and_says_so_past_the_timeout() -> None:
+    """With tension_timeout = 0.5 s the tension stops coming at sample 50 for 12 samples: the
+    controls are those of a twin that keeps measuring the same tension (the last one is kept),
+    statuses are 0 while its age is <= 0.5 s and 8 past it, and the next tension clears it."""
+    s = dataclasses.replace(tsr_rt.Scenario.recommended(), tension_timeout=0.5)
+    a, b = tsr_rt.Controller(s), tsr_rt.Controller(s)
+    plant = make_plant(s, 20)
+    sigma, omega = np.zeros(3), np.array([0.02, -0.03, 0.025])
+    T = np.asarray(s.T, dtype=float)
+    for k in range(100):
+        dropout = 50 <= k < 62
+        ua, ia = a.step(sigma, omega, tension=T)
+        ub, ib = b.step(sigma, omega) if dropout else b.step(sigma, omega, tension=T)
+        assert np.array_equal(ua, ub), k
+        age = (k - 49) * s.dT if dropout else 0.0
+        assert ib.tension_age == pytest.approx(age, abs=1e-12), k
+        assert ib.tension_stale == (age > 0.5) and ib.status == (TENSION_STALE if age > 0.5 else 0), k
+        assert ia.status == 0 and not ia.tension_stale
+        sigma, omega = plant.advance(sigma, omega, ua, None)
+
+
+def test_no_timeout_by_default_and_the_status_text() -> None:
+    c = tsr_rt.Controller(tsr_rt.Scenario.paper())
+    for _ in range(30):
+        _, info = c.step(np.zeros(3), np.array([0.01, 0.0, 0.0]))
+        assert info.status == 0 and not info.tension_stale
+    s = dataclasses.replace(tsr_rt.Scenario.paper(), tension_timeout=0.05)
+    c = tsr_rt.Controller(s)
+    c.step(np.zeros(3), np.zeros(3))
+    _, info = c.step(np.zeros(3), np.zeros(3))
+    assert info.status == TENSION_STALE and info.status_text == "tension stale"

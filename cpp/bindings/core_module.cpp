@@ -314,6 +314,8 @@ PYBIND11_MODULE(_core, mod) {
       .def_readonly("slack", &StepInfo::slack, "the last tension is below the slack threshold: thrusters only")
       .def_readonly("predicted", &StepInfo::predicted,
                     "samples in a row without a measurement, this one included (0 with one)")
+      .def_readonly("tension_age", &StepInfo::tension_age, "[s] since the last tension measurement")
+      .def_readonly("tension_stale", &StepInfo::tension_stale, "the tension is older than tension_timeout")
       .def_property_readonly("x", [](const StepInfo& i) { return Vec6(i.x); },
                              "the error state [sigma_e, omega_e] used (a new array at each access)")
       .def_property_readonly("ok", [](const StepInfo& i) { return i.status == Status::kOk; })

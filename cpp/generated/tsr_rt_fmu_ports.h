@@ -3,10 +3,10 @@
 #define TSR_RT_FMU_PORTS_H
 
 /* The modelDescription.xml this binary belongs to (tsr_rt.fmu.ports.guid). */
-#define TSR_RT_FMU_GUID "{tsr_rt-fmi2-c5da7237-e950995a}"
+#define TSR_RT_FMU_GUID "{tsr_rt-fmi2-2c4b2179-e950995a}"
 /* Parameters: value references 0 .. TSR_RT_FMU_PARAMETERS - 1, element by element in the
  * order of TSR_RT_PARAMS_C_FIELDS (tsr_rt_params.h). */
-#define TSR_RT_FMU_PARAMETERS 114u
+#define TSR_RT_FMU_PARAMETERS 115u
 /* Ports: the first value reference of each; its elements follow. */
 #define TSR_RT_FMU_VR_SIGMA 65536u /* input Real [3] sigma: measured attitude, MRP LVLH -> body (any |sigma|: the shadow set is handled) */
 #define TSR_RT_FMU_VR_OMEGA 65539u /* input Real [3] omega: measured body rate relative to LVLH, body frame */

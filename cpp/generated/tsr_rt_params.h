@@ -14,7 +14,7 @@
 #define TSR_RT_STAGEWISE_MAX_ITER 50
 /* Fingerprint of the field list below: tsr_rt_params_init writes it into `layout`, and
  * tsr_rt_create refuses parameters whose layout or struct_size differ from the library's. */
-#define TSR_RT_PARAMS_LAYOUT 0xc5da7237u
+#define TSR_RT_PARAMS_LAYOUT 0x2c4b2179u
 
 /* Every parameter of the problem, SI units and radians; matrices are row-major.
  * Fill it with tsr_rt_params_init (the paper's scenario), then change what differs. */
@@ -62,6 +62,7 @@ typedef struct tsr_rt_params {
   double slack_tension;  /* [N] below this |T| the tether counts as slack: the equilibrium is held, thrusters only; >= 0 */
   int follow_tension;    /* a new tension direction moves sigma_eq to the nearest equilibrium of that direction */
   int max_predicted_samples; /* [samples] samples in a row with no navigation (feedback_predicted) that the controller flies on its own prediction (status 6); past them the safe control (status 7); 0: none; >= 0 */
+  double tension_timeout; /* [s] longest a tension measurement stays current: past it (no set_tension or measure_tension for longer) the controller keeps the last one and reports it stale (status 8, info.tension_stale); inf = never stale; > 0, finite or +inf */
   double max_measured_rate; /* [rad/s] a measured |omega| above this is invalid (status 4, safe control); > 0 */
   /* adaptive */
   int adaptive;          /* estimate J (all six entries) and C online by recursive least squares on Euler's equation, from the measured sigma, omega and tension and the applied control, and give the model the estimate and the equilibrium of its lever arm (on the prepared path) */
@@ -115,6 +116,7 @@ typedef struct tsr_rt_params {
   X(slack_tension, REAL, 1, 1) \
   X(follow_tension, BOOL, 1, 1) \
   X(max_predicted_samples, INT, 1, 1) \
+  X(tension_timeout, REAL, 1, 1) \
   X(max_measured_rate, REAL, 1, 1) \
   X(adaptive, BOOL, 1, 1) \
   X(adapt_window, INT, 1, 1) \

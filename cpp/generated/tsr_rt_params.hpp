@@ -93,6 +93,8 @@ struct Params {
   bool follow_tension = true;
   // [samples] samples in a row with no navigation (feedback_predicted) that the controller flies on its own prediction (status 6); past them the safe control (status 7); 0: none
   int max_predicted_samples = 10;
+  // [s] longest a tension measurement stays current: past it (no set_tension or measure_tension for longer) the controller keeps the last one and reports it stale (status 8, info.tension_stale); inf = never stale
+  double tension_timeout = std::numeric_limits<double>::infinity();
   // [rad/s] a measured |omega| above this is invalid (status 4, safe control)
   double max_measured_rate = 10.0;
   // estimate J (all six entries) and C online by recursive least squares on Euler's equation, from the measured sigma, omega and tension and the applied control, and give the model the estimate and the equilibrium of its lever arm (on the prepared path)
@@ -167,6 +169,7 @@ inline constexpr ParamSpec kParamSpecs[] = {
     {"slack_tension", "N", ParamKind::kReal, 1, 1, 0.0, false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
     {"follow_tension", "", ParamKind::kBool, 1, 1, -std::numeric_limits<double>::infinity(), false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
     {"max_predicted_samples", "samples", ParamKind::kInt, 1, 1, 0.0, false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
+    {"tension_timeout", "s", ParamKind::kReal, 1, 1, 0.0, true, std::numeric_limits<double>::infinity(), true, MatrixRule::kNone},
     {"max_measured_rate", "rad/s", ParamKind::kReal, 1, 1, 0.0, true, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
     {"adaptive", "", ParamKind::kBool, 1, 1, -std::numeric_limits<double>::infinity(), false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
     {"adapt_window", "samples", ParamKind::kInt, 1, 1, 1.0, false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
@@ -178,7 +181,7 @@ inline constexpr ParamSpec kParamSpecs[] = {
     {"adapt_C_range", "m", ParamKind::kReal, 1, 1, 0.0, true, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
     {"adapt_max_step", "", ParamKind::kReal, 1, 1, 0.0, true, 1.0, false, MatrixRule::kNone},
 };
-inline constexpr int kNumParams = 45;
+inline constexpr int kNumParams = 46;
 
 }  // namespace tsr_rt
 
@@ -219,13 +222,14 @@ inline constexpr int kNumParams = 45;
   X(slack_tension, 32) \
   X(follow_tension, 33) \
   X(max_predicted_samples, 34) \
-  X(max_measured_rate, 35) \
-  X(adaptive, 36) \
-  X(adapt_window, 37) \
-  X(adapt_forgetting, 38) \
-  X(adapt_residual_std, 39) \
-  X(adapt_rate_noise, 40) \
-  X(adapt_excitation, 41) \
-  X(adapt_J_range, 42) \
-  X(adapt_C_range, 43) \
-  X(adapt_max_step, 44)
+  X(tension_timeout, 35) \
+  X(max_measured_rate, 36) \
+  X(adaptive, 37) \
+  X(adapt_window, 38) \
+  X(adapt_forgetting, 39) \
+  X(adapt_residual_std, 40) \
+  X(adapt_rate_noise, 41) \
+  X(adapt_excitation, 42) \
+  X(adapt_J_range, 43) \
+  X(adapt_C_range, 44) \
+  X(adapt_max_step, 45)

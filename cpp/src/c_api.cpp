@@ -34,6 +34,7 @@ static_assert(TSR_RT_INVALID_MEASUREMENT == static_cast<int>(tsr_rt::Status::kIn
 static_assert(TSR_RT_NOT_CONVERGED == static_cast<int>(tsr_rt::Status::kNotConverged), "status code");
 static_assert(TSR_RT_PREDICTED == static_cast<int>(tsr_rt::Status::kPredicted), "status code");
 static_assert(TSR_RT_NAVIGATION_LOST == static_cast<int>(tsr_rt::Status::kNavigationLost), "status code");
+static_assert(TSR_RT_TENSION_STALE == static_cast<int>(tsr_rt::Status::kTensionStale), "status code");
 // tsr_rt_info.qp_status codes as tsr_rt.h documents them.
 static_assert(static_cast<int>(tsr_rt::QpStatus::kOptimal) == 0, "qp_status 0 optimal");
 static_assert(static_cast<int>(tsr_rt::QpStatus::kIterationLimit) == 1, "qp_status 1 iteration limit");
@@ -173,6 +174,8 @@ void to_info(const StepInfo& s, tsr_rt_info* out) {
   out->clipped = s.clipped ? 1 : 0;
   out->slack = s.slack ? 1 : 0;
   out->predicted = s.predicted;
+  out->tension_stale = s.tension_stale ? 1 : 0;
+  out->tension_age = s.tension_age;
   out->cost = s.cost;
   out->prepare_time = s.prepare_time;
   out->feedback_time = s.feedback_time;
@@ -371,7 +374,8 @@ const char* tsr_rt_status_string(int s) {
     case TSR_RT_INVALID_MEASUREMENT:
     case TSR_RT_NOT_CONVERGED:
     case TSR_RT_PREDICTED:
-    case TSR_RT_NAVIGATION_LOST: return to_string(static_cast<Status>(s));
+    case TSR_RT_NAVIGATION_LOST:
+    case TSR_RT_TENSION_STALE: return to_string(static_cast<Status>(s));
     case TSR_RT_INVALID_ARGUMENT: return "invalid argument";
     case TSR_RT_INVALID_PARAMS: return "invalid parameters";
     case TSR_RT_OUT_OF_MEMORY: return "out of memory";

@@ -39,6 +39,7 @@ const char* to_string(Status s) noexcept {
     case Status::kNotConverged: return "SQP not converged";
     case Status::kPredicted: return "predicted (no measurement)";
     case Status::kNavigationLost: return "navigation lost";
+    case Status::kTensionStale: return "tension stale";
   }
   return "unknown";
 }
@@ -329,6 +330,7 @@ void Controller::retarget(const Vec3& sigma) noexcept {
 
 bool Controller::set_tension(const Vec3& T) noexcept {
   if (!tension_.update(T)) return false;  // non-finite: nothing changes
+  tension_age_ = 0;
   p_.sigma_eq = tension_.sigma_eq();
   p_.T = T;
   model_.set_params(model_params_now());
@@ -362,7 +364,14 @@ bool Controller::set_bounds(const Vec4& lower, const Vec4& upper, char* msg, std
 bool Controller::measure_tension(const Vec3& T) noexcept {
   if (!T.allFinite()) return false;
   if (T != p_.T) set_tension(T);
+  tension_age_ = 0;
   return true;
+}
+
+void Controller::age_tension(StepInfo& info) noexcept {
+  info.tension_age = tension_age_ * p_.dT;
+  info.tension_stale = info.tension_age > p_.tension_timeout;
+  if (tension_age_ < kMaxPredictedRun) ++tension_age_;
 }
 
 ModelParams Controller::model_params_now() const noexcept {
@@ -601,6 +610,7 @@ Status Controller::feedback(const Vec3& sigma, const Vec3& omega, Vec4& u, StepI
   const double t0 = clock_now();
   info = StepInfo{};
   info.slack = tension_.slack();
+  age_tension(info);
   if (!all_finite(sigma.data(), 3) || !all_finite(omega.data(), 3) ||
       std::sqrt(omega(0) * omega(0) + omega(1) * omega(1) + omega(2) * omega(2)) > p_.max_measured_rate) {
     drop_plan(u);
@@ -621,7 +631,9 @@ Status Controller::feedback(const Vec3& sigma, const Vec3& omega, Vec4& u, StepI
     build_qp();
     info.relinearized = true;
   }
-  const Status status = control_at(x0, u, info);
+  Status status = control_at(x0, u, info);
+  if (status == Status::kOk && info.tension_stale) status = Status::kTensionStale;
+  info.status = status;
   if (p_.adaptive) {
     // The interval since the last good measurement, under the control applied over it: only
     // if that measurement was the last sample's (a predicted sample breaks the chain).
@@ -646,6 +658,7 @@ Status Controller::feedback_predicted(Vec4& u, StepInfo& info) noexcept {
   const double t0 = clock_now();
   info = StepInfo{};
   info.slack = tension_.slack();
+  age_tension(info);
   info.predicted = predicted_run_ + 1;
   if (!have_last_ || predicted_run_ >= p_.max_predicted_samples) {
     // Nothing to predict from (no good measurement since create, reset or an invalid one),

@@ -36,6 +36,8 @@ class StepInfo:
     slack: bool             # the last tension is below the slack threshold: thrusters only
     x: Arr                  # the error state [sigma_e, omega_e] used
     predicted: int = 0      # samples in a row without a measurement, this one included
+    tension_age: float = 0.0    # [s] since the last tension measurement
+    tension_stale: bool = False  # older than the scenario's tension_timeout (status 8)
 
     @property
     def ok(self) -> bool:

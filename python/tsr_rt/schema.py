@@ -196,6 +196,11 @@ PARAMS: tuple[Param, ...] = (
           "samples in a row with no navigation (feedback_predicted) that the controller flies on "
           "its own prediction (status 6); past them the safe control (status 7); 0: none",
           "measurements", lower=0),
+    Param("tension_timeout", "real", (), INF, "s",
+          "longest a tension measurement stays current: past it (no set_tension or measure_tension "
+          "for longer) the controller keeps the last one and reports it stale (status 8, "
+          "info.tension_stale); inf = never stale", "measurements", lower=0.0, lower_open=True,
+          finite="+inf"),
     Param("max_measured_rate", "real", (), 10.0, "rad/s",
           "a measured |omega| above this is invalid (status 4, safe control)", "measurements",
           lower=0.0, lower_open=True),

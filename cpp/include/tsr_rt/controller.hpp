@@ -52,6 +52,8 @@ enum class Status : int {
                             // controller's own prediction, within max_predicted_samples
   kNavigationLost = 7,      // no measurement, and more than max_predicted_samples in a row or
                             // nothing to predict from: the safe control
+  kTensionStale = 8,        // the QP's optimum, on a tension older than tension_timeout (the
+                            // last one is kept)
 };
 
 const char* to_string(Status s) noexcept;
@@ -68,6 +70,8 @@ struct StepInfo {
   bool clipped = false;        // output was clipped to the bounds (non-optimal QP only)
   bool slack = false;          // the last set tension is below slack_tension
   int predicted = 0;           // samples in a row without a measurement, this one included
+  double tension_age = 0.0;    // [s] since the last tension measurement (set/measure_tension)
+  bool tension_stale = false;  // tension_age > tension_timeout
   Vec6 x = Vec6::Zero();       // error state used (sigma_e in the |sigma_e| <= 1 set)
 };
 
@@ -283,6 +287,7 @@ class Controller {
   void apply_estimate() noexcept;  // the model, the tracker's arm and sigma_eq follow the estimate
   Vec4 safe_control() const noexcept;
   void drop_plan(Vec4& u) noexcept;  // u = safe control; the plan and warm start start afresh
+  void age_tension(StepInfo& info) noexcept;  // info's tension age and staleness; one sample older
   void relocate(std::ptrdiff_t delta) noexcept;  // every pointer into the buffers, moved by delta
   Status control_at(const Vec6& x0, Vec4& u, StepInfo& info) noexcept;  // QP(s) at x0 and the output
   double predicted_cost(const Vec6& x0) noexcept;
@@ -332,6 +337,7 @@ class Controller {
   Vec3 meas_sigma_ = Vec3::Zero(), meas_omega_ = Vec3::Zero(), meas_T_ = Vec3::Zero();  // last good measurement
   bool prepared_ = false;
   int predicted_run_ = 0;  // samples in a row without a measurement (capped at kMaxPredictedRun)
+  int tension_age_ = 0;    // samples since the last tension measurement (capped likewise)
   static constexpr int kMaxPredictedRun = 1 << 30;
 };
 

@@ -38,6 +38,7 @@
  *   from the last good solve, clipped. 4: the safe control (hold dl, zero thrust, clipped).
  *   5: the last SQP iterate (max_sqp_iter > 1 only). 6: the QP's optimum at the controller's
  *   own prediction (no measurement). 7: the safe control (no measurement for too long).
+ *   8: the QP's optimum on a stale tension (older than p.tension_timeout; the last is kept).
  *   What recovers how: a bad measurement (status 4) needs nothing: the next good one is used
  *   as if none had been bad. A non-finite tension is refused (TSR_RT_INVALID_ARGUMENT) and
  *   changes nothing; a finite one, however large or small, keeps sigma_eq finite. After any
@@ -78,6 +79,9 @@ typedef enum tsr_rt_status {
   TSR_RT_NAVIGATION_LOST = 7,       /* no measurement, past p.max_predicted_samples or with nothing to
                                        predict from: u = hold dl, zero thrust (in bounds); the next
                                        measurement recovers */
+  TSR_RT_TENSION_STALE = 8,         /* the QP's optimum, on the last tension, which is older than
+                                       p.tension_timeout (no tsr_rt_set_tension or
+                                       tsr_rt_measure_tension for longer); info.tension_stale */
   TSR_RT_INVALID_ARGUMENT = 100,    /* null pointer or non-finite argument; nothing changed */
   TSR_RT_INVALID_PARAMS = 101,      /* create/create_in: the parameters are unusable (see message) */
   TSR_RT_OUT_OF_MEMORY = 102,       /* tsr_rt_create: allocation failed */
@@ -95,6 +99,8 @@ typedef struct tsr_rt_info {
   int clipped;           /* 1 if the output had to be clipped to the bounds or rate limit */
   int slack;             /* 1 if the last tension is below the slack threshold (thrusters only) */
   int predicted;         /* samples in a row without a measurement, this one included (0 with one) */
+  int tension_stale;     /* 1 if the tension in use is older than p.tension_timeout */
+  double tension_age;    /* [s] since the last tsr_rt_set_tension or tsr_rt_measure_tension */
   double cost;           /* predicted cost (Eq. 9), NaN if the QP failed */
   double prepare_time;   /* seconds by the clock hook (tsr_rt_set_clock); 0 with no clock */
   double feedback_time;  /* seconds by the clock hook; 0 with no clock */
@@ -189,7 +195,7 @@ void tsr_rt_destroy(tsr_rt_controller* c);
  *   u:     out, [dl (TM length change) m, tau_x, tau_y, tau_z N m], always finite and within
  *          the bounds and the TM rate limit, whatever the status (see tsr_rt_status).
  *   info:  out, may be NULL; details of this call (see tsr_rt_info).
- * Returns a tsr_rt_status 0..5, or TSR_RT_INVALID_ARGUMENT if c, sigma, omega or u is NULL
+ * Returns a tsr_rt_status 0..5 or 8, or TSR_RT_INVALID_ARGUMENT if c, sigma, omega or u is NULL
  * (then nothing is written and nothing changes). Allocates nothing; does not block. */
 tsr_rt_status tsr_rt_step(tsr_rt_controller* c, const double sigma[3], const double omega[3],
                           double u[4], tsr_rt_info* info);

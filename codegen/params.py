@@ -29,6 +29,12 @@ def load_schema() -> ModuleType:
     return mod
 
 
+def x_macro(name: str, rows: list[str]) -> list[str]:
+    """``#define name(X) \\`` and one ``  X(row)`` line per row: a field list for C."""
+    return [f"#define {name}(X) \\"] + [f"  X({r})" + (" \\" if i + 1 < len(rows) else "")
+                                         for i, r in enumerate(rows)]
+
+
 def _num(v: float) -> str:
     """A C literal that round-trips the double exactly."""
     if math.isinf(v):
@@ -105,12 +111,10 @@ def c_header(schema: ModuleType) -> str:
         " * or BOOL (int 0/1); rows x cols elements row-major (1 x 1 a scalar, n x 1 a vector). For C",
         " * code that walks the parameters as the schema lists them (the FMU numbers its parameters'",
         " * value references by it). */",
-        "#define TSR_RT_PARAMS_C_FIELDS(X) \\",
     ]
-    for i, p in enumerate(schema.PARAMS):
-        end = " \\" if i + 1 < len(schema.PARAMS) else ""
-        rows, cols = (tuple(p.shape) + (1, 1))[:2]
-        lines.append(f"  X({p.name}, {p.kind.upper()}, {rows}, {cols}){end}")
+    lines += x_macro("TSR_RT_PARAMS_C_FIELDS",
+                     [f"{p.name}, {p.kind.upper()}, {', '.join(map(str, (tuple(p.shape) + (1, 1))[:2]))}"
+                      for p in schema.PARAMS])
     lines += ["", "#endif", ""]
     return "\n".join(lines)
 
@@ -204,11 +208,8 @@ def cxx_header(schema: ModuleType) -> str:
         "}  // namespace tsr_rt",
         "",
         "// X(name, index into kParamSpecs) for every field, in table order.",
-        "#define TSR_RT_PARAMS_FIELDS(X) \\",
     ]
-    for i, p in enumerate(schema.PARAMS):
-        end = " \\" if i + 1 < len(schema.PARAMS) else ""
-        lines.append(f"  X({p.name}, {i}){end}")
+    lines += x_macro("TSR_RT_PARAMS_FIELDS", [f"{p.name}, {i}" for i, p in enumerate(schema.PARAMS)])
     lines.append("")
     return "\n".join(lines)
 

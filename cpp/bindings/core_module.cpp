@@ -120,6 +120,16 @@ py::tuple control_call(Controller& c, ControlCall f, const py::handle& sh, const
   return py::make_tuple(std::move(u), py::cast(std::move(info)));
 }
 
+// Controller::step_predicted or feedback_predicted from Python: (u, StepInfo) as control_call.
+py::tuple predicted_call(Controller& c, Status (Controller::*f)(Vec4&, StepInfo&) noexcept) {
+  py::array_t<double> u(kNu);
+  Vec4 uv;
+  StepInfo info;
+  (c.*f)(uv, info);
+  std::memcpy(u.mutable_data(), uv.data(), sizeof(double) * kNu);
+  return py::make_tuple(std::move(u), py::cast(std::move(info)));
+}
+
 // An optional C-contiguous float64 array of `rows` x `cols` from Python (None: empty).
 py::array_t<double, py::array::c_style | py::array::forcecast> rows_of(const py::object& o, const char* name,
                                                                          py::ssize_t rows, py::ssize_t cols) {
@@ -465,22 +475,10 @@ PYBIND11_MODULE(_core, mod) {
       .def("feedback", [](Controller& c, const py::handle& s, const py::handle& w, bool check_finite) {
         return control_call(c, &Controller::feedback, s, w, check_finite);
       }, py::arg("sigma"), py::arg("omega"), py::arg("check_finite") = true)
-      .def("step_predicted", [](Controller& c) {
-        py::array_t<double> u(kNu);
-        Vec4 uv;
-        StepInfo info;
-        c.step_predicted(uv, info);
-        std::memcpy(u.mutable_data(), uv.data(), sizeof(double) * kNu);
-        return py::make_tuple(std::move(u), py::cast(std::move(info)));
-      }, "Controller::step_predicted: (u, StepInfo) of a sample with no measurement.")
-      .def("feedback_predicted", [](Controller& c) {
-        py::array_t<double> u(kNu);
-        Vec4 uv;
-        StepInfo info;
-        c.feedback_predicted(uv, info);
-        std::memcpy(u.mutable_data(), uv.data(), sizeof(double) * kNu);
-        return py::make_tuple(std::move(u), py::cast(std::move(info)));
-      }, "Controller::feedback_predicted: (u, StepInfo) of a sample with no measurement.")
+      .def("step_predicted", [](Controller& c) { return predicted_call(c, &Controller::step_predicted); },
+           "Controller::step_predicted: (u, StepInfo) of a sample with no measurement.")
+      .def("feedback_predicted", [](Controller& c) { return predicted_call(c, &Controller::feedback_predicted); },
+           "Controller::feedback_predicted: (u, StepInfo) of a sample with no measurement.")
       .def("prepare", [](Controller& c) {
         StepInfo info; c.prepare(&info); return info.prepare_time;
       })

@@ -182,6 +182,18 @@ void to_info(const StepInfo& s, tsr_rt_info* out) {
   for (int i = 0; i < 6; ++i) out->x[i] = s.x(i);
 }
 
+// feedback_predicted or step_predicted behind the C API's checks and conversions.
+tsr_rt_status predicted_call(tsr_rt_controller* c, Status (Controller::*f)(Vec4&, StepInfo&) noexcept, double u[4],
+                             tsr_rt_info* info) {
+  if (c == nullptr || u == nullptr) return TSR_RT_INVALID_ARGUMENT;
+  Vec4 uo;
+  StepInfo si;
+  const Status s = (c->ctrl.*f)(uo, si);
+  for (int i = 0; i < 4; ++i) u[i] = uo(i);
+  to_info(si, info);
+  return static_cast<tsr_rt_status>(s);
+}
+
 }  // namespace
 
 extern "C" {
@@ -271,23 +283,11 @@ tsr_rt_status tsr_rt_feedback(tsr_rt_controller* c, const double sigma[3], const
 }
 
 tsr_rt_status tsr_rt_feedback_predicted(tsr_rt_controller* c, double u[4], tsr_rt_info* info) {
-  if (c == nullptr || u == nullptr) return TSR_RT_INVALID_ARGUMENT;
-  Vec4 uo;
-  StepInfo si;
-  const Status s = c->ctrl.feedback_predicted(uo, si);
-  for (int i = 0; i < 4; ++i) u[i] = uo(i);
-  to_info(si, info);
-  return static_cast<tsr_rt_status>(s);
+  return predicted_call(c, &Controller::feedback_predicted, u, info);
 }
 
 tsr_rt_status tsr_rt_step_predicted(tsr_rt_controller* c, double u[4], tsr_rt_info* info) {
-  if (c == nullptr || u == nullptr) return TSR_RT_INVALID_ARGUMENT;
-  Vec4 uo;
-  StepInfo si;
-  const Status s = c->ctrl.step_predicted(uo, si);
-  for (int i = 0; i < 4; ++i) u[i] = uo(i);
-  to_info(si, info);
-  return static_cast<tsr_rt_status>(s);
+  return predicted_call(c, &Controller::step_predicted, u, info);
 }
 
 tsr_rt_status tsr_rt_prepare(tsr_rt_controller* c, tsr_rt_info* info) {

@@ -228,4 +228,13 @@ int print_message(char* out, std::size_t len, const char* fmt, ...) noexcept {
   return n;
 }
 
+bool fail_message(char* out, std::size_t len, const char* fmt, ...) noexcept {
+  if (out == nullptr || len == 0) return false;
+  va_list args;
+  va_start(args, fmt);
+  vprint_message(out, len, fmt, args);
+  va_end(args);
+  return false;
+}
+
 }  // namespace tsr_rt

@@ -8,7 +8,6 @@
 // buffers by the distance between the two blocks (relocate()). The layout of the buffers is a
 // function of the parameters alone, so it is the same in every instance that the fingerprint
 // admits.
-#include <cstdarg>
 #include <cstring>
 #include <type_traits>
 
@@ -41,15 +40,6 @@ struct Header {
   std::uint64_t buffers_at;    // the buffers' address when taken
 };
 static_assert(sizeof(Header) == 56, "the snapshot header has no padding");
-
-// Write why into msg; false, for `return refuse(...)`.
-bool refuse(char* msg, std::size_t len, const char* fmt, ...) noexcept {
-  va_list args;
-  va_start(args, fmt);
-  vprint_message(msg, len, fmt, args);
-  va_end(args);
-  return false;
-}
 
 void library_name(char out[16]) noexcept {
   std::memset(out, 0, 16);
@@ -86,39 +76,39 @@ bool Controller::snapshot(void* out, std::size_t size) const noexcept {
 
 bool Controller::restore(const void* in, std::size_t size, char* msg, std::size_t len) noexcept {
   // Every check before anything is written: a refused snapshot leaves the instance as it was.
-  if (in == nullptr) return refuse(msg, len, "the snapshot is NULL");
+  if (in == nullptr) return fail_message(msg, len, "the snapshot is NULL");
   if (size < sizeof(Header) + sizeof(std::uint32_t))
-    return refuse(msg, len, "the snapshot is truncated: %zu bytes, no header", size);
+    return fail_message(msg, len, "the snapshot is truncated: %zu bytes, no header", size);
   const auto* b = static_cast<const unsigned char*>(in);
   Header h;
   std::memcpy(&h, b, sizeof h);
   if (std::memcmp(h.magic, kMagic, sizeof kMagic) != 0)
-    return refuse(msg, len, "not a tsr_rt snapshot (no magic)");
+    return fail_message(msg, len, "not a tsr_rt snapshot (no magic)");
   if (size != snapshot_size())
-    return refuse(msg, len, "the snapshot has %zu bytes, this instance's have %zu (truncated, or another "
+    return fail_message(msg, len, "the snapshot has %zu bytes, this instance's have %zu (truncated, or another "
                   "horizon or QP path)", size, snapshot_size());
   const std::size_t body = size - sizeof(std::uint32_t);
   std::uint32_t stored = 0;
   std::memcpy(&stored, b + body, sizeof stored);
-  if (crc32(b, body) != stored) return refuse(msg, len, "the snapshot is corrupt (CRC-32 mismatch)");
+  if (crc32(b, body) != stored) return fail_message(msg, len, "the snapshot is corrupt (CRC-32 mismatch)");
   if (h.format != kFormatVersion)
-    return refuse(msg, len, "snapshot format %u, this library reads %u", h.format, kFormatVersion);
+    return fail_message(msg, len, "snapshot format %u, this library reads %u", h.format, kFormatVersion);
   char lib[16];
   library_name(lib);
   if (std::memcmp(h.library, lib, sizeof lib) != 0) {
     char theirs[sizeof h.library + 1];
     std::memcpy(theirs, h.library, sizeof h.library);
     theirs[sizeof h.library] = '\0';
-    return refuse(msg, len, "snapshot of tsr_rt %s, this is %s", theirs, lib);
+    return fail_message(msg, len, "snapshot of tsr_rt %s, this is %s", theirs, lib);
   }
   if (h.layout != TSR_RT_PARAMS_LAYOUT)
-    return refuse(msg, len, "snapshot of parameter layout 0x%08x, this library's is 0x%08x", h.layout,
+    return fail_message(msg, len, "snapshot of parameter layout 0x%08x, this library's is 0x%08x", h.layout,
                   static_cast<unsigned>(TSR_RT_PARAMS_LAYOUT));
   if (h.object_bytes != sizeof(Controller) || h.buffer_bytes != buffer_bytes_)
-    return refuse(msg, len, "snapshot of another build (object %u and buffers %zu bytes, here %zu and %zu)",
+    return fail_message(msg, len, "snapshot of another build (object %u and buffers %zu bytes, here %zu and %zu)",
                   h.object_bytes, static_cast<std::size_t>(h.buffer_bytes), sizeof(Controller), buffer_bytes_);
   if (h.params != params_hash_)
-    return refuse(msg, len, "snapshot of other parameters (fingerprint 0x%08x, this instance's 0x%08x)",
+    return fail_message(msg, len, "snapshot of other parameters (fingerprint 0x%08x, this instance's 0x%08x)",
                   h.params, params_hash_);
   // This instance's own: where its buffers are, and (hosted) the block that holds them.
   unsigned char* const mine = buffers_;

@@ -22,14 +22,6 @@ void vwrite(char* msg, std::size_t len, const char* fmt, va_list args) noexcept 
   if (msg != nullptr && len > 0) vprint_message(msg, len, fmt, args);
 }
 
-bool fail(char* msg, std::size_t len, const char* fmt, ...) noexcept {
-  va_list args;
-  va_start(args, fmt);
-  vwrite(msg, len, fmt, args);
-  va_end(args);
-  return false;
-}
-
 Refusal refuse(Refusal kind, char* msg, std::size_t len, const char* fmt, ...) noexcept {
   va_list args;
   va_start(args, fmt);
@@ -62,11 +54,11 @@ bool check_element(const ParamSpec& s, double v, int index, char* msg, std::size
   char where[32] = "";
   if (index >= 0) print_message(where, sizeof where, "[%d]", index);
   if (std::isnan(v) || (std::isinf(v) && !(s.allow_inf && v > 0.0)))
-    return fail(msg, len, "%s%s must be finite%s, got %s", s.name, where, s.allow_inf ? " or +inf" : "", Num(v).text);
+    return fail_message(msg, len, "%s%s must be finite%s, got %s", s.name, where, s.allow_inf ? " or +inf" : "", Num(v).text);
   if (s.lower_open ? !(v > s.lower) : !(v >= s.lower))
-    return fail(msg, len, "%s%s must be %s %s, got %s", s.name, where, bound_word(s.lower_open), Num(s.lower).text,
+    return fail_message(msg, len, "%s%s must be %s %s, got %s", s.name, where, bound_word(s.lower_open), Num(s.lower).text,
                 Num(v).text);
-  if (!(v <= s.upper)) return fail(msg, len, "%s%s must be <= %s, got %s", s.name, where, Num(s.upper).text, Num(v).text);
+  if (!(v <= s.upper)) return fail_message(msg, len, "%s%s must be <= %s, got %s", s.name, where, Num(s.upper).text, Num(v).text);
   return true;
 }
 
@@ -83,7 +75,7 @@ bool check_field(const ParamSpec& s, const Eigen::Matrix<double, R, C>& M, char*
     const double scale = std::max(1.0, M.cwiseAbs().maxCoeff());
     const double asymmetry = (M - M.transpose()).cwiseAbs().maxCoeff();
     if (asymmetry > kSymmetryTol * scale)
-      return fail(msg, len, "%s must be %s: max |%s - %s'| = %s", s.name, rule, s.name, s.name, Num(asymmetry).text);
+      return fail_message(msg, len, "%s must be %s: max |%s - %s'| = %s", s.name, rule, s.name, s.name, Num(asymmetry).text);
     // Above 3 x 3 Eigen's solver tridiagonalises on dynamic blocks, which links malloc:
     // small_dense.hpp's Jacobi sweeps instead (3 x 3 keeps Eigen's, allocation-free).
     Eigen::Matrix<double, R, 1> ev;
@@ -93,13 +85,13 @@ bool check_field(const ParamSpec& s, const Eigen::Matrix<double, R, C>& M, char*
       ev = symmetric_eigenvalues<R>(M);
     // Definite: the Cholesky factorisation the controller relies on must exist.
     if (definite ? Eigen::LLT<Eigen::Matrix<double, R, R>>(M).info() != Eigen::Success : ev(0) < -kSymmetryTol * scale)
-      return fail(msg, len, "%s must be %s: smallest eigenvalue %s", s.name, rule, Num(ev(0)).text);
+      return fail_message(msg, len, "%s must be %s: smallest eigenvalue %s", s.name, rule, Num(ev(0)).text);
     if constexpr (R == 3) {
       // No mass distribution has a largest principal moment above the sum of the other two.
       // Such a J makes Euler's equation spin up faster than the rate itself: a measured rate
       // within max_measured_rate then overflows the prediction (the envelope campaign's sets).
       if (inertia && !principal_moments_physical(ev))
-        return fail(msg, len,
+        return fail_message(msg, len,
                     "%s is not a rigid body's inertia: its principal moments %.6g, %.6g, %.6g %s break the "
                     "triangle inequality (the largest must be at most the sum of the other two)",
                     s.name, ev(0), ev(1), ev(2), s.unit);
@@ -143,11 +135,11 @@ bool validate_numerics(const Params& p, char* msg, std::size_t len) noexcept {
   Mat64 fu;
   model.ode_jac(x0, u0, f, fx, fu);
   if (!fx.allFinite() || !fu.allFinite())
-    return fail(msg, len, "the model's Jacobian at the equilibrium is not finite: J, T and l0 are out of "
+    return fail_message(msg, len, "the model's Jacobian at the equilibrium is not finite: J, T and l0 are out of "
                           "the range the model can represent (scale the units)");
   const double rate = Eigen::EigenSolver<Mat66>(fx, false).eigenvalues().cwiseAbs().maxCoeff();
   if (!(p.dT * rate <= kSampleModeLimit))
-    return fail(msg, len,
+    return fail_message(msg, len,
                 "dT = %s s is too long for this inertia and tension: the fastest mode at the equilibrium, "
                 "|lambda| = %.4g 1/s (a period of %.4g s), aliases unless dT |lambda| <= %.4g: dT <= %.4g s",
                 Num(p.dT).text, rate, 2.0 * std::acos(-1.0) / rate, kSampleModeLimit, kSampleModeLimit / rate);
@@ -167,7 +159,7 @@ bool validate_numerics(const Params& p, char* msg, std::size_t len) noexcept {
     }
     // Beyond MAX_SUBSTEPS no m passes: only dT or max_measured_rate can change.
     const char* beyond = need > kMaxSubsteps ? ", above MAX_SUBSTEPS" : "";
-    return fail(msg, len,
+    return fail_message(msg, len,
                 "m = %d is too few RK4 substeps for this inertia, tension and max_measured_rate: the "
                 "fastest mode at the equilibrium, |lambda| = %.4g 1/s, plus max_measured_rate = %s rad/s "
                 "needs dT/m <= %g/(|lambda| + max_measured_rate): m >= %.0f%s (or a shorter dT%s)",
@@ -180,7 +172,7 @@ bool validate_numerics(const Params& p, char* msg, std::size_t len) noexcept {
   const double thrust = p.tau_min.cwiseAbs().cwiseMax(p.tau_max.cwiseAbs()).norm();
   const double authority = p.dT * (thrust + p.dl_max * p.T.norm()) / j_min;
   if (!(authority <= p.max_measured_rate))
-    return fail(msg, len,
+    return fail_message(msg, len,
                 "one sample of full control can change |omega| by %.4g rad/s (thrust bounds %.4g N m and "
                 "dl_max |T| = %.4g N m over J's smallest principal moment %.4g kg m^2, for dT = %s s), "
                 "more than max_measured_rate = %s rad/s: lower the bounds or dT, or raise max_measured_rate",
@@ -190,18 +182,18 @@ bool validate_numerics(const Params& p, char* msg, std::size_t len) noexcept {
   Mat64 B;
   model.step_jac(x0, u0, xn, A, B);
   if (!xn.allFinite() || !A.allFinite() || !B.allFinite())
-    return fail(msg, len, "the one-sample prediction at the equilibrium is not finite (scale the units)");
+    return fail_message(msg, len, "the one-sample prediction at the equilibrium is not finite (scale the units)");
   Mat66 power = Mat66::Identity();
   for (int k = 0; k < p.N; ++k) {
     power = A * power;
     if (!power.allFinite())
-      return fail(msg, len, "the prediction over N = %d samples overflows at sample %d (a shorter N or dT)", p.N, k + 1);
+      return fail_message(msg, len, "the prediction over N = %d samples overflows at sample %d (a shorter N or dT)", p.N, k + 1);
   }
   Mat44 H = B.transpose() * p.Q * B;
   H(0, 0) += p.R_l;
   H.bottomRightCorner<3, 3>() += p.R_tau;
   if (!H.allFinite() || Eigen::LLT<Mat44>(H).info() != Eigen::Success)
-    return fail(msg, len, "the QP Hessian of one stage, B'QB + R, is not finite and positive definite "
+    return fail_message(msg, len, "the QP Hessian of one stage, B'QB + R, is not finite and positive definite "
                           "(Q, R_l, R_tau and the model's scale are too far apart)");
   return true;
 }

@@ -26,6 +26,9 @@ int format(char* out, std::size_t len, const char* fmt, ...) noexcept;
 // Arguments as for vformat.
 int vprint_message(char* out, std::size_t len, const char* fmt, va_list args) noexcept;
 int print_message(char* out, std::size_t len, const char* fmt, ...) noexcept;
+// print_message for a refusal: writes the text (out may be null: nothing) and returns false,
+// so that a check reads `return fail_message(msg, len, ...);`.
+bool fail_message(char* out, std::size_t len, const char* fmt, ...) noexcept;
 // text (in) copied into out (out, may be null), NUL-terminated, truncated to len bytes.
 void copy_message(char* out, std::size_t len, const char* text) noexcept;
 

@@ -109,6 +109,12 @@ def _cmd_montecarlo(a: argparse.Namespace, argv: list[str]) -> int:
     return run_montecarlo_cli(a, argv=argv)
 
 
+def _cmd_faults(a: argparse.Namespace, argv: list[str]) -> int:
+    from .studies.faults import run_faults_cli
+
+    return run_faults_cli(a, argv=argv)
+
+
 def _cmd_adaptive(a: argparse.Namespace, argv: list[str]) -> int:
     from .studies.adaptive import run_adaptive_cli
 
@@ -151,6 +157,11 @@ def build_parser() -> argparse.ArgumentParser:
     pm = sub.add_parser("montecarlo", help="robustness campaign: K randomised closed-loop cases; table, JSON, plots")
     _montecarlo_parser(pm)
     pm.set_defaults(func=_cmd_montecarlo)
+    from .studies.faults import build_parser as _faults_parser
+
+    pf = sub.add_parser("faults", help="fault campaign: the Monte Carlo's cases with one fault each and without; table, JSON, figure")
+    _faults_parser(pf)
+    pf.set_defaults(func=_cmd_faults)
     from .studies.compare import build_parser as _compare_parser
 
     pk = sub.add_parser("compare", help="paper, recommended and variants on the same initial conditions; table, JSON, figure")

@@ -40,14 +40,16 @@ def _flag(name: str) -> str:
     return "--" + name.replace("_", "-")
 
 
-def build_parser(p: argparse.ArgumentParser | None = None) -> argparse.ArgumentParser:
-    """The arguments of ``tsr-rt montecarlo`` (added to ``p`` if given)."""
+def build_parser(p: argparse.ArgumentParser | None = None, *, cases: int = 1000, duration: float = DEFAULT_DURATION,
+                 out: str = "montecarlo_out") -> argparse.ArgumentParser:
+    """The arguments of ``tsr-rt montecarlo`` (added to ``p`` if given; ``tsr-rt faults``
+    shares them with its own defaults of ``cases``, ``duration`` [s] and ``out``)."""
     p = p or ca.Parser(prog=PROG, description=__doc__.splitlines()[0])
     ca.add_scenario(p, help="the nominal model: " + ca.SCENARIO_HELP)
-    p.add_argument("--cases", "-K", type=ca.integer(1, 10_000_000), default=1000, metavar="K",
-                   help="number of cases, 1 <= K (default 1000)")
+    p.add_argument("--cases", "-K", type=ca.integer(1, 10_000_000), default=cases, metavar="K",
+                   help=f"number of cases, 1 <= K (default {cases})")
     p.add_argument("--seed", type=ca.integer(0, 2**63 - 1), default=0, help="campaign seed, >= 0 (default 0)")
-    ca.add_duration(p, DEFAULT_DURATION, "simulated time per case")
+    ca.add_duration(p, duration, "simulated time per case")
     p.add_argument("--plant-substeps", type=ca.integer(1, 10_000), default=DEFAULT_SUBSTEPS, metavar="N",
                    help=f"plant RK4 substeps per control sample, 1 <= N <= 10000 (default {DEFAULT_SUBSTEPS})")
     p.add_argument("--engine", choices=("process", "dask"), default="process",
@@ -56,7 +58,7 @@ def build_parser(p: argparse.ArgumentParser | None = None) -> argparse.ArgumentP
                    "local processes, or workers of the local Dask cluster (default: all cores)")
     p.add_argument("--dask-address", default=None, metavar="ADDRESS",
                    help="scheduler address of an existing Dask cluster (default: start a LocalCluster)")
-    ca.add_out(p, "montecarlo_out")
+    ca.add_out(p, out)
     ca.add_quiet(p)
     g = p.add_argument_group("perturbations (0 switches one off)")
     defaults = {f.name: f.default for f in dataclasses.fields(Perturbations)}

@@ -3,6 +3,7 @@
 latency (default)  closed loop from Python, N = 2, 5, 10, 20, 50; C++ and Python-call times
 cpp                builds and runs the pure C++ bench (bench/cpp/bench_step.cpp)
 realtime           builds and runs the 10 Hz absolute-clock loop (bench/cpp/realtime.cpp)
+soak               that loop for --minutes (default 60) with a cycle of faults (FDIR calls) on
 peers              IPOPT, daqp vs DenseQp, acados SQP-RTI (if installed), pair by pair
 harness            issue 13: simulate 200 s wall, Controller.step overhead, Monte Carlo local and Dask
 targets            the flight targets under qemu: instructions per step, stack bound, sizes
@@ -161,6 +162,9 @@ def main(argv: list[str] | None = None) -> int:
     p_rt.add_argument("--load", type=int, default=1, help="busy threads on the other core(s)")
     p_rt.add_argument("--cpu", type=int, default=0, help="core of the control loop")
     p_rt.add_argument("--N", type=int, default=2)
+    p_soak = sub.add_parser("soak", parents=[common], help="the 10 Hz loop with the fault cycle, other core loaded")
+    p_soak.add_argument("--minutes", type=float, default=60.0, help="length of the soak (default 60)")
+    p_soak.add_argument("--N", type=int, default=2)
     p_h = sub.add_parser("harness", parents=[common], help="simulate wall, step overhead, Monte Carlo at scale")
     p_h.add_argument("--sim-reps", type=int, default=20, help="timed simulate runs (default 20)")
     p_h.add_argument("--step-samples", type=int, default=20000, help="timed Controller.step calls")
@@ -214,6 +218,10 @@ def main(argv: list[str] | None = None) -> int:
         _log("realtime ...")
         res["realtime"] = latency.run_realtime(args.duration, args.load, args.cpu,
                                                getattr(args, "N", 2), _log)
+        exit_code = max(exit_code, 0 if res["realtime"]["exit_code"] == 0 else 1)
+    if cmd == "soak":
+        _log("soak ...")
+        res["realtime"] = latency.run_realtime(60.0 * args.minutes, 1, 0, args.N, _log, faults=True)
         exit_code = max(exit_code, 0 if res["realtime"]["exit_code"] == 0 else 1)
     if cmd == "harness":
         from . import harness

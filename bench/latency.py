@@ -289,13 +289,27 @@ def cpp_markdown(res: dict[str, Any]) -> str:
             + "\n\n" + report.md_table(["N", "QP path", "samples", "[us]", "median", "p99", "p99.9", "max"], rows))
 
 
-def run_realtime(duration: float = 60.0, load: int = 1, cpu: int = 0, N: int = 2, log=print) -> dict[str, Any]:
+def run_realtime(duration: float = 60.0, load: int = 1, cpu: int = 0, N: int = 2, log=print,
+                 faults: bool = False) -> dict[str, Any]:
+    """The 10 Hz loop of bench/cpp/realtime.cpp; ``faults``: with its cycle of FDIR calls
+    (the soak)."""
     exe = build(log) / "tsr_rt_realtime"
-    log(f"  tsr_rt_realtime {duration:g} s, {load} load thread(s), cpu {cpu}, N={N}")
-    p = subprocess.run([str(exe), f"{duration:g}", str(load), str(cpu), str(N)], capture_output=True, text=True)
+    log(f"  tsr_rt_realtime {duration:g} s, {load} load thread(s), cpu {cpu}, N={N}, faults {int(faults)}")
+    p = subprocess.run([str(exe), f"{duration:g}", str(load), str(cpu), str(N), str(int(faults))],
+                       capture_output=True, text=True)
     text = p.stdout
-    res: dict[str, Any] = {"args": {"duration_s": duration, "load_threads": load, "cpu": cpu, "N": N},
+    res: dict[str, Any] = {"args": {"duration_s": duration, "load_threads": load, "cpu": cpu, "N": N,
+                                    "faults": bool(faults)},
                            "exit_code": p.returncode, "stdout": text, "stderr": p.stderr[-2000:]}
+    m = re.search(r"step latency percentiles \[us\]: p50 (\S+) p99 (\S+) p99.9 (\S+) max (\S+)", text)
+    if m:
+        res["step_percentiles_us"] = dict(zip(("p50", "p99", "p99.9", "max"), map(float, m.groups())))
+    m = re.search(r"faults: (\d+) predicted samples, (\d+) reconfigurations, (\d+) restores \((\d+) refused, "
+                  r"max (\S+) us\), (\d+) samples", text)
+    if m:
+        res["faults"] = {"predicted": int(m.group(1)), "reconfigurations": int(m.group(2)),
+                         "restores": int(m.group(3)), "refused": int(m.group(4)), "restore_max_us": float(m.group(5)),
+                         "other_status_samples": int(m.group(6))}
     m = re.search(r"deadline misses: (\d+)", text)
     res["deadline_misses"] = int(m.group(1)) if m else None
     for key, pat in (("jitter_us", r"wake-up jitter \[us\]: median (\S+) p99 (\S+) max (\S+)"),

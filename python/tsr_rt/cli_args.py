@@ -25,7 +25,7 @@ PRESETS: dict[str, Callable[[], Scenario]] = {
 }
 
 SCENARIO_HELP = ("'paper', 'recommended' (docs/parameters.md), 'tether_only' (no thrust) or the path "
-                 "of a scenario TOML file (default: paper)")
+                 "of a scenario TOML file")
 
 
 class Parser(argparse.ArgumentParser):
@@ -138,8 +138,8 @@ duration = real(0.0, MAX_DURATION_S, lo_open=True, unit="s")
 workers = integer(1, 1024)
 
 
-def add_scenario(p: argparse.ArgumentParser, help: str = SCENARIO_HELP) -> None:
-    p.add_argument("--scenario", default="paper", metavar="PRESET|FILE", help=help)
+def add_scenario(p: argparse.ArgumentParser, help: str = SCENARIO_HELP, default: str = "paper") -> None:
+    p.add_argument("--scenario", default=default, metavar="PRESET|FILE", help=f"{help} (default: {default})")
 
 
 def add_duration(p: argparse.ArgumentParser, default: float, what: str = "simulated time") -> None:

@@ -41,11 +41,11 @@ def _flag(name: str) -> str:
 
 
 def build_parser(p: argparse.ArgumentParser | None = None, *, cases: int = 1000, duration: float = DEFAULT_DURATION,
-                 out: str = "montecarlo_out") -> argparse.ArgumentParser:
+                 out: str = "montecarlo_out", scenario: str = "paper") -> argparse.ArgumentParser:
     """The arguments of ``tsr-rt montecarlo`` (added to ``p`` if given; ``tsr-rt faults``
-    shares them with its own defaults of ``cases``, ``duration`` [s] and ``out``)."""
+    shares them with its own defaults of ``cases``, ``duration`` [s], ``out`` and ``scenario``)."""
     p = p or ca.Parser(prog=PROG, description=__doc__.splitlines()[0])
-    ca.add_scenario(p, help="the nominal model: " + ca.SCENARIO_HELP)
+    ca.add_scenario(p, help="the nominal model: " + ca.SCENARIO_HELP, default=scenario)
     p.add_argument("--cases", "-K", type=ca.integer(1, 10_000_000), default=cases, metavar="K",
                    help=f"number of cases, 1 <= K (default {cases})")
     p.add_argument("--seed", type=ca.integer(0, 2**63 - 1), default=0, help="campaign seed, >= 0 (default 0)")

@@ -59,7 +59,7 @@ def test_one_preset_vocabulary(tmp_path, capsys) -> None:
     from tsr_rt import cli_args
 
     assert set(cli_args.PRESETS) == {"paper", "recommended", "tether_only"}
-    for cmd in ("simulate", "scenario", "montecarlo"):
+    for cmd in ("simulate", "scenario", "montecarlo", "faults"):
         assert _exit([cmd, "--scenario", "nosuch", "--out", str(tmp_path)] if cmd != "scenario"
                      else [cmd, "--scenario", "nosuch"]) == 2
         err = _err(capsys)

@@ -92,7 +92,8 @@ bool Controller::restore(const void* in, std::size_t size, char* msg, std::size_
   std::memcpy(&stored, b + body, sizeof stored);
   if (crc32(b, body) != stored) return fail_message(msg, len, "the snapshot is corrupt (CRC-32 mismatch)");
   if (h.format != kFormatVersion)
-    return fail_message(msg, len, "snapshot format %u, this library reads %u", h.format, kFormatVersion);
+    return fail_message(msg, len, "snapshot format %u, this library reads %u", static_cast<unsigned>(h.format),
+                  static_cast<unsigned>(kFormatVersion));
   char lib[16];
   library_name(lib);
   if (std::memcmp(h.library, lib, sizeof lib) != 0) {
@@ -102,14 +103,15 @@ bool Controller::restore(const void* in, std::size_t size, char* msg, std::size_
     return fail_message(msg, len, "snapshot of tsr_rt %s, this is %s", theirs, lib);
   }
   if (h.layout != TSR_RT_PARAMS_LAYOUT)
-    return fail_message(msg, len, "snapshot of parameter layout 0x%08x, this library's is 0x%08x", h.layout,
+    return fail_message(msg, len, "snapshot of parameter layout 0x%08x, this library's is 0x%08x", static_cast<unsigned>(h.layout),
                   static_cast<unsigned>(TSR_RT_PARAMS_LAYOUT));
   if (h.object_bytes != sizeof(Controller) || h.buffer_bytes != buffer_bytes_)
     return fail_message(msg, len, "snapshot of another build (object %u and buffers %zu bytes, here %zu and %zu)",
-                  h.object_bytes, static_cast<std::size_t>(h.buffer_bytes), sizeof(Controller), buffer_bytes_);
+                  static_cast<unsigned>(h.object_bytes), static_cast<std::size_t>(h.buffer_bytes), sizeof(Controller),
+                  buffer_bytes_);
   if (h.params != params_hash_)
     return fail_message(msg, len, "snapshot of other parameters (fingerprint 0x%08x, this instance's 0x%08x)",
-                  h.params, params_hash_);
+                  static_cast<unsigned>(h.params), static_cast<unsigned>(params_hash_));
   // This instance's own: where its buffers are, and (hosted) the block that holds them.
   unsigned char* const mine = buffers_;
 #if TSR_RT_EXCEPTIONS

@@ -14,8 +14,8 @@ from typing import Sequence
 from ... import cli_args as ca
 from ...outputs import write_run_record
 from ..montecarlo.cli import build_parser as _montecarlo_parser
+from ..montecarlo.cli import on_engine
 from ..montecarlo.draw import Perturbations
-from ..montecarlo.run import dask_executor
 from .campaign import DEFAULT_DURATION, run_fault_campaign
 from .report import save, table
 from .schedule import KINDS
@@ -40,19 +40,10 @@ def run_faults_cli(args: argparse.Namespace | Sequence[str] | None = None, argv:
     base = ca.scenario(a.scenario)
     pert = Perturbations(**{f.name: getattr(a, f.name) for f in dataclasses.fields(Perturbations)})
     kw = dict(perturbations=pert, duration=a.duration, plant_substeps=a.plant_substeps, progress=not a.quiet)
-    if a.engine == "dask":
-        try:
-            cm = dask_executor(a.dask_address, n_workers=a.workers)
-            ex = cm.__enter__()
-        except ImportError as e:
-            print(f"{PROG}: error: {e}", file=sys.stderr)
-            return 2
-        try:
-            res = run_fault_campaign(base, a.cases, a.seed, ex, **kw)
-        finally:
-            cm.__exit__(None, None, None)
-    else:
-        res = run_fault_campaign(base, a.cases, a.seed, max_workers=a.workers, **kw)
+    res = on_engine(a, PROG, lambda ex, workers: run_fault_campaign(base, a.cases, a.seed, ex, max_workers=workers,
+                                                                    **kw))
+    if res is None:
+        return 2
     out = Path(a.out)
     paths = save(res, out)
     s = res["summary"]

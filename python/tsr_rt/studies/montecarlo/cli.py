@@ -11,7 +11,8 @@ import argparse
 import dataclasses
 import sys
 from pathlib import Path
-from typing import Sequence
+from concurrent.futures import Executor
+from typing import Callable, Sequence, TypeVar
 
 from ... import cli_args as ca
 from ...outputs import write_run_record
@@ -19,6 +20,7 @@ from .draw import Perturbations
 from .run import DEFAULT_DURATION, DEFAULT_SUBSTEPS, dask_executor, run_campaign
 
 PROG = "tsr-rt montecarlo"
+T = TypeVar("T")
 
 # Every perturbation flag: (lower, upper, upper open, unit, meaning). Relative sizes below 1
 # keep the scaled quantities positive.
@@ -73,6 +75,24 @@ def build_parser(p: argparse.ArgumentParser | None = None, *, cases: int = 1000,
     return p
 
 
+def on_engine(a: argparse.Namespace, prog: str, run: Callable[[Executor | None, int | None], T]) -> T | None:
+    """``run(executor, workers)`` on the engine ``a.engine`` names: local processes (``a.workers``
+    of them) or Dask (``a.dask_address``, or a local cluster of ``a.workers``). None, after
+    printing why, when the Dask extra is missing. Shared by ``tsr-rt faults``."""
+    if a.engine != "dask":
+        return run(None, a.workers)
+    try:
+        cm = dask_executor(a.dask_address, n_workers=a.workers)
+        ex = cm.__enter__()
+    except ImportError as e:
+        print(f"{prog}: error: {e}", file=sys.stderr)
+        return None
+    try:
+        return run(ex, None)
+    finally:
+        cm.__exit__(None, None, None)
+
+
 def run_montecarlo_cli(args: argparse.Namespace | Sequence[str] | None = None,
                        argv: Sequence[str] | None = None) -> int:
     """``tsr-rt montecarlo``: run, print the table, write campaign.json, the plots,
@@ -87,19 +107,10 @@ def run_montecarlo_cli(args: argparse.Namespace | Sequence[str] | None = None,
     pert = Perturbations(**{f.name: getattr(a, f.name) for f in dataclasses.fields(Perturbations)})
     kw = dict(perturbations=pert, duration=a.duration, plant_substeps=a.plant_substeps,
               progress=not a.quiet)
-    if a.engine == "dask":
-        try:
-            cm = dask_executor(a.dask_address, n_workers=a.workers)
-            ex = cm.__enter__()
-        except ImportError as e:
-            print(f"{PROG}: error: {e}", file=sys.stderr)
-            return 2
-        try:
-            res = run_campaign(base, a.cases, a.seed, ex, engine="dask", **kw)
-        finally:
-            cm.__exit__(None, None, None)
-    else:
-        res = run_campaign(base, a.cases, a.seed, max_workers=a.workers, engine="process", **kw)
+    res = on_engine(a, PROG, lambda ex, workers: run_campaign(base, a.cases, a.seed, ex, max_workers=workers,
+                                                              engine=a.engine, **kw))
+    if res is None:
+        return 2
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     js = res.to_json(out / "campaign.json")

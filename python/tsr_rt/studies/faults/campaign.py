@@ -15,7 +15,7 @@ from ...equilibria import tension_tracker
 from ...progress import bar as progress_bar
 from ...scenario import Scenario
 from ..montecarlo.draw import Perturbations, draw_case
-from ..montecarlo.run import DEFAULT_SUBSTEPS, chunk_size
+from ..montecarlo.run import DEFAULT_SUBSTEPS, check_campaign, chunk_size
 from ..pool import run_jobs
 from .fly import fly
 from .schedule import KINDS, Fault, draw_fault
@@ -85,10 +85,7 @@ def run_fault_campaign(base: Scenario, K: int, seed: int = 0, executor: Executor
     """K cases (the kinds in turn), on ``executor`` (default: ``max_workers`` local processes;
     a Dask cluster's ``client.get_executor()`` works the same). Returns {"cases", "summary",
     "config"}; the summary is :func:`summarize`'s."""
-    if not (isinstance(K, (int, np.integer)) and K >= 1):
-        raise ValueError(f"K must be a positive integer, got {K!r}")
-    if not (math.isfinite(duration) and duration > 0):
-        raise ValueError(f"duration must be > 0, got {duration}")
+    check_campaign(K, duration)
     p = Perturbations() if perturbations is None else perturbations
     base_d, pert_d = base.to_dict(), p.to_dict()
     stream = None if isinstance(progress, bool) else progress

@@ -6,7 +6,6 @@ arguments."""
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import sys
 from pathlib import Path
 from typing import Sequence
@@ -14,8 +13,7 @@ from typing import Sequence
 from ... import cli_args as ca
 from ...outputs import write_run_record
 from ..montecarlo.cli import build_parser as _montecarlo_parser
-from ..montecarlo.cli import on_engine
-from ..montecarlo.draw import Perturbations
+from ..montecarlo.cli import campaign_args, on_engine
 from .campaign import DEFAULT_DURATION, run_fault_campaign
 from .report import save, table
 from .schedule import KINDS
@@ -31,15 +29,7 @@ def build_parser(p: argparse.ArgumentParser | None = None) -> argparse.ArgumentP
 
 def run_faults_cli(args: argparse.Namespace | Sequence[str] | None = None, argv: Sequence[str] | None = None) -> int:
     """Run, print the table, write faults.json, faults.md, the figure and the run record."""
-    if not isinstance(args, argparse.Namespace):
-        argv = list(args) if args is not None else sys.argv[1:]
-        a = build_parser().parse_args(argv)
-        argv = ["faults", *argv]
-    else:
-        a = args
-    base = ca.scenario(a.scenario)
-    pert = Perturbations(**{f.name: getattr(a, f.name) for f in dataclasses.fields(Perturbations)})
-    kw = dict(perturbations=pert, duration=a.duration, plant_substeps=a.plant_substeps, progress=not a.quiet)
+    a, argv, base, kw = campaign_args(args, argv, build_parser, "faults")
     res = on_engine(a, PROG, lambda ex, workers: run_fault_campaign(base, a.cases, a.seed, ex, max_workers=workers,
                                                                     **kw))
     if res is None:

@@ -75,6 +75,22 @@ def build_parser(p: argparse.ArgumentParser | None = None, *, cases: int = 1000,
     return p
 
 
+def campaign_args(args: argparse.Namespace | Sequence[str] | None, argv: Sequence[str] | None,
+                  parser: Callable[[], argparse.ArgumentParser], name: str):
+    """The prologue of a campaign command: (namespace, the command line for the manifest, the
+    nominal scenario, the keyword arguments of the campaign run: perturbations, duration,
+    plant substeps, progress). ``args``: a parsed namespace, or the arguments to parse."""
+    if not isinstance(args, argparse.Namespace):
+        argv = list(args) if args is not None else sys.argv[1:]
+        a = parser().parse_args(argv)
+        argv = [name, *argv]
+    else:
+        a = args
+    pert = Perturbations(**{f.name: getattr(a, f.name) for f in dataclasses.fields(Perturbations)})
+    kw = dict(perturbations=pert, duration=a.duration, plant_substeps=a.plant_substeps, progress=not a.quiet)
+    return a, argv, ca.scenario(a.scenario), kw
+
+
 def on_engine(a: argparse.Namespace, prog: str, run: Callable[[Executor | None, int | None], T]) -> T | None:
     """``run(executor, workers)`` on the engine ``a.engine`` names: local processes (``a.workers``
     of them) or Dask (``a.dask_address``, or a local cluster of ``a.workers``). None, after
@@ -97,16 +113,7 @@ def run_montecarlo_cli(args: argparse.Namespace | Sequence[str] | None = None,
                        argv: Sequence[str] | None = None) -> int:
     """``tsr-rt montecarlo``: run, print the table, write campaign.json, the plots,
     scenario.toml and manifest.json. ``argv``: the command line recorded in the manifest."""
-    if not isinstance(args, argparse.Namespace):
-        argv = list(args) if args is not None else sys.argv[1:]
-        a = build_parser().parse_args(argv)
-        argv = ["montecarlo", *argv]
-    else:
-        a = args
-    base = ca.scenario(a.scenario)
-    pert = Perturbations(**{f.name: getattr(a, f.name) for f in dataclasses.fields(Perturbations)})
-    kw = dict(perturbations=pert, duration=a.duration, plant_substeps=a.plant_substeps,
-              progress=not a.quiet)
+    a, argv, base, kw = campaign_args(args, argv, build_parser, "montecarlo")
     res = on_engine(a, PROG, lambda ex, workers: run_campaign(base, a.cases, a.seed, ex, max_workers=workers,
                                                               engine=a.engine, **kw))
     if res is None:

@@ -99,6 +99,15 @@ def chunk_size(K: int) -> int:
     return max(1, min(10, int(K) // 100))
 
 
+def check_campaign(K: int, duration: float) -> None:
+    """ValueError unless K (cases) is a positive integer and duration [s] is finite and > 0;
+    shared by the fault campaign."""
+    if not (isinstance(K, (int, np.integer)) and K >= 1):
+        raise ValueError(f"K must be a positive integer, got {K!r}")
+    if not (math.isfinite(duration) and duration > 0):
+        raise ValueError(f"duration must be > 0, got {duration}")
+
+
 def run_campaign(base: Scenario, K: int, seed: int = 0, executor: Executor | None = None, *,
                  perturbations: Perturbations | None = None, duration: float = DEFAULT_DURATION,
                  plant_substeps: int = DEFAULT_SUBSTEPS, max_workers: int | None = None,
@@ -114,10 +123,7 @@ def run_campaign(base: Scenario, K: int, seed: int = 0, executor: Executor | Non
     case's closed loop runs in C++ (:func:`tsr_rt.simulate`'s batch path, the navigation
     noise drawn in advance), so a thread pool runs cases in parallel too.
     """
-    if not (isinstance(K, (int, np.integer)) and K >= 1):
-        raise ValueError(f"K must be a positive integer, got {K!r}")
-    if not (math.isfinite(duration) and duration > 0):
-        raise ValueError(f"duration must be > 0, got {duration}")
+    check_campaign(K, duration)
     p = Perturbations() if perturbations is None else perturbations
     base_d, pert_d = base.to_dict(), p.to_dict()
     own = executor is None

@@ -108,5 +108,7 @@ void* fmu_parameter(tsr_rt_params* p, fmi2ValueReference vr, int* kind, char* na
 /* The port element with value reference vr: kind as fmu_parameter's, *input 1 for an input,
  * its storage in *f, or NULL if vr is no port's. name: out, "u[2]". */
 void* fmu_port(fmu_instance* f, fmi2ValueReference vr, int* kind, int* input, char* name, size_t name_len);
+/* The port table alone: 1 and its kind and input flag if vr is a port's, else 0. */
+int fmu_port_kind(fmi2ValueReference vr, int* kind, int* input);
 
 #endif /* TSR_RT_FMU_INSTANCE_H */

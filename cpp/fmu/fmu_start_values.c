@@ -95,9 +95,7 @@ int fmu_read_start_values(const char* resource_location, tsr_rt_params* params, 
       at = fmu_parameter(params, (fmi2ValueReference)vr, &kind, NULL, 0);
       slot = vr;
     } else if (vr >= TSR_RT_FMU_PORT_BASE && vr < TSR_RT_FMU_VR_END) {
-      /* The port's kind, from a scratch instance (only the table is read). */
-      static fmu_instance probe;
-      at = fmu_port(&probe, (fmi2ValueReference)vr, &kind, &input, NULL, 0);
+      at = fmu_port_kind((fmi2ValueReference)vr, &kind, &input) ? port_start : NULL;
       slot = TSR_RT_FMU_PARAMETERS + (vr - TSR_RT_FMU_PORT_BASE);
     }
     if (at == NULL) {

@@ -72,6 +72,18 @@ void* fmu_port(fmu_instance* f, fmi2ValueReference vr, int* kind, int* input, ch
   return NULL;
 }
 
+int fmu_port_kind(fmi2ValueReference vr, int* kind, int* input) {
+#define TSR_RT_FMU_PORT_KIND(macro, base, size, k, in)                    \
+  if (vr >= TSR_RT_FMU_VR_##macro && vr < TSR_RT_FMU_VR_##macro + (size)) { \
+    *kind = KIND_##k;                                                      \
+    *input = in;                                                           \
+    return 1;                                                              \
+  }
+  TSR_RT_FMU_PORTS(TSR_RT_FMU_PORT_KIND)
+#undef TSR_RT_FMU_PORT_KIND
+  return 0;
+}
+
 void fmu_ports_to_start(fmu_instance* f) {
   for (fmi2ValueReference vr = TSR_RT_FMU_PORT_BASE; vr < TSR_RT_FMU_VR_END; ++vr) {
     int kind = 0, input = 0;

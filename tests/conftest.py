@@ -13,6 +13,7 @@
 
 from __future__ import annotations
 
+import threading
 from pathlib import Path
 
 import pytest
@@ -38,13 +39,63 @@ def recommended() -> Scenario:
     return Scenario.recommended()
 
 
+class _CppBuild:
+    """The CMake build behind cpp_build, on a thread of its own from the end of collection: it
+    compiles on the second core while the Python tests (one core) run, and the modules that
+    need it run last (pytest_collection_modifyitems)."""
+
+    def __init__(self) -> None:
+        self._thread: threading.Thread | None = None
+        self._error: BaseException | None = None
+
+    def start(self) -> None:
+        if self._thread is None:
+            self._thread = threading.Thread(target=self._build, name="cpp_build", daemon=True)
+            self._thread.start()
+
+    def _build(self) -> None:
+        try:
+            configure_and_build(REPO, CPP_BUILD, *CPP_FLAGS)
+        except BaseException as e:  # pytest.fail's outcome too: raised again in the fixture
+            self._error = e
+
+    def wait(self) -> Path:
+        self.start()
+        assert self._thread is not None
+        self._thread.join()
+        if self._error is not None:
+            raise self._error
+        return CPP_BUILD
+
+
+_CPP_BUILD = _CppBuild()
+
+
+def _needs_cpp_build(item: pytest.Item) -> bool:
+    return "cpp_build" in getattr(item, "fixturenames", ())
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Whole modules that use cpp_build move to the end, in their order (a module's items stay
+    together, so its module-scoped fixtures are built once)."""
+    late = {item.nodeid.split("::")[0] for item in items if _needs_cpp_build(item)}
+    items[:] = ([i for i in items if i.nodeid.split("::")[0] not in late]
+                + [i for i in items if i.nodeid.split("::")[0] in late])
+
+
+def pytest_collection_finish(session: pytest.Session) -> None:
+    if not session.config.option.collectonly and any(_needs_cpp_build(i) for i in session.items):
+        _CPP_BUILD.start()
+
+
 @pytest.fixture(scope="session")
 def cpp_build() -> Path:
     """One Release build of the library and its C++ suites, shared by every test that needs
     the library built by CMake (ctest, valgrind, the install tree for the consumers); in
-    build/cpp-tests, built once per session and reused between sessions."""
-    configure_and_build(REPO, CPP_BUILD, *CPP_FLAGS)
-    return CPP_BUILD
+    build/cpp-tests, built once per session (in the background, see _CppBuild) and reused
+    between sessions."""
+    return _CPP_BUILD.wait()
 
 
 @pytest.fixture(scope="session")

@@ -372,6 +372,28 @@ def test_an_inertia_that_breaks_the_triangle_inequality_is_refused() -> None:
         assert "triangle inequality" in message
 
 
+def test_the_fastest_mode_in_the_refusal_is_numpys() -> None:
+    """The validator's fastest mode at the equilibrium (its own spectral radius of the model's
+    Jacobian) is the largest |eigenvalue| numpy finds on the reference model's Jacobian, to the
+    4 digits the message prints, for bodies over four decades of moments in any frame and
+    tethers over three decades of tension. dT = 1e3 s makes the sample rule refuse them all."""
+    from tsr_rt import Scenario
+
+    s, rng = Scenario.paper(), np.random.default_rng(11)
+    for _ in range(25):
+        q = rng.normal(size=4)
+        R = rotations.dcm(q[1:] / (abs(q[0]) + np.linalg.norm(q)))
+        J = R @ np.diag(moments_of(10.0 ** rng.uniform(0.0, 4.0, 3))) @ R.T
+        J = 0.5 * (J + J.T)
+        T = np.asarray(s.T) * 10.0 ** rng.uniform(-1.0, 2.0)
+        ref = dataclasses.replace(s, T=T)
+        lam = np.abs(np.linalg.eigvals(_ode_jacobian(ref, J, np.zeros(6)))).max()
+        kind, message = _core.validate(_with_equilibrium({"J": J.ravel().tolist(), "T": T.tolist(), "dT": 1e3}))
+        assert kind == _core.Refusal.NUMERICAL, message
+        got = float(re.search(r"\|lambda\| = ([^ ]+) 1/s", message).group(1))
+        assert got == pytest.approx(lam, rel=6e-4), message
+
+
 def test_the_substep_rule_counts_the_valid_rate_and_its_remedies_work() -> None:
     """dT = 2 s with the paper's m = 5: at the valid rate 10 rad/s a substep of 0.4 s turns 4 rad,
     past RK4's stability interval. The m the message asks for is ceil(dT (|lambda| + W) / 2), with

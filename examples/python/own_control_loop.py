@@ -61,7 +61,7 @@ def main() -> None:
             settled_at = k * s.dT
         elif err >= 1e-2:
             settled_at = None
-        x = rk4(f, x, u, s.dT / 20, 20)
+        x = rk4(f, x, u, s.dT / 10, 10)
     print(f"final |x| = {np.linalg.norm(ctrl.error_state(x[:3], x[3:])):.2e}, final dl = {u[0]:.4f} m, "
           f"settled (|x| < 1e-2 for good) at {settled_at if settled_at is not None else 'never'} s")
 

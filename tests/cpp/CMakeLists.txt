@@ -10,16 +10,21 @@ if(TSR_RT_FREESTANDING)
 else()
   set(_tsr_tests test_allocation test_qp test_controller test_inertia_estimator test_freestanding)
 endif()
+# doctest's runner, compiled once for every suite: it is the heaviest translation unit of the
+# suites, and the same bits in each.
+add_library(tsr_rt_doctest_main OBJECT doctest_main.cpp)
+# Linked to tsr_rt for its usage requirements only: a freestanding build's -fno-exceptions.
+target_link_libraries(tsr_rt_doctest_main PRIVATE tsr_rt::tsr_rt doctest::doctest)
+# doctest without exceptions: its REQUIRE family compiles, and a failed one is still reported.
+set(_tsr_doctest_defs $<$<BOOL:${TSR_RT_FREESTANDING}>:DOCTEST_CONFIG_NO_EXCEPTIONS_BUT_WITH_ALL_ASSERTS>)
+target_compile_definitions(tsr_rt_doctest_main PRIVATE ${_tsr_doctest_defs})
 foreach(_t IN LISTS _tsr_tests)
-  add_executable(${_t} ${_t}.cpp doctest_main.cpp)
+  add_executable(${_t} ${_t}.cpp $<TARGET_OBJECTS:tsr_rt_doctest_main>)
   if(TARGET tsr_rt::tsr_rt_sim)
     target_link_libraries(${_t} PRIVATE tsr_rt::tsr_rt_sim)
   endif()
   target_link_libraries(${_t} PRIVATE tsr_rt::tsr_rt doctest::doctest Threads::Threads)
-  if(TSR_RT_FREESTANDING)
-    # doctest without exceptions: its REQUIRE family compiles, and a failed one is still reported.
-    target_compile_definitions(${_t} PRIVATE DOCTEST_CONFIG_NO_EXCEPTIONS_BUT_WITH_ALL_ASSERTS)
-  endif()
+  target_compile_definitions(${_t} PRIVATE ${_tsr_doctest_defs})
   target_include_directories(${_t} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_options(${_t} PRIVATE -Wall -Wextra -Wpedantic -Wshadow)
   if(TSR_RT_WERROR)

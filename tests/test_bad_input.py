@@ -420,7 +420,11 @@ C_BAD_PARAMS = {
     "T_nan": ({"T": [0.0, NAN, 0.0]}, r"T\[1\] must be finite, got nan$"),
     "T_inf": ({"T": [0.0, INF, 0.0]}, r"T\[1\] must be finite, got inf$"),
     "sigma_eq_nan": ({"sigma_eq": [NAN, 0.0, 0.0]}, r"sigma_eq\[0\] must be finite, got nan$"),
-    "sigma_eq_huge": ({"sigma_eq": [1e154, 0.0, 0.0]}, r"sigma_eq \[1e\+154, 0, 0\] is not an equilibrium"),
+    "sigma_eq_huge": ({"sigma_eq": [1e154, 0.0, 0.0]}, r"sigma_eq \[1e\+154, 0, 0\] is not a finite MRP once "
+                      r"normalised: \|sigma_eq\|\^2 = 1e\+308 overflows its rotation; give the same attitude with "
+                      r"\|sigma_eq\| <= 1 \(its shadow, -sigma/\|sigma\|\^2\), or the computed equilibrium"),
+    "sigma_eq_overflow": ({"sigma_eq": [0.0, 1e180, 0.0]}, r"sigma_eq \[0, 1e\+180, 0\] is not a finite MRP once "
+                          r"normalised: \|sigma_eq\|\^2 = inf overflows its rotation"),
     "sigma_eq_off": ({"sigma_eq": [0.0, 0.0, 0.0]}, r"sigma_eq \[0, 0, 0\] is not an equilibrium of this geometry: "
                      r"residual tension torque \|BN0 x R\(sigma_eq\) T\| = \d+(\.\d+)? N m, above .*; use the "
                      r"computed equilibrium \(sigma_eq = \"computed\", or tsr_rt_equilibrium in C\)$"),
@@ -463,8 +467,11 @@ C_BAD_PARAMS = {
 @pytest.mark.parametrize("case", list(C_BAD_PARAMS))
 def test_c_api_create_rejects_bad_params_with_a_message(case) -> None:
     fields, message = C_BAD_PARAMS[case]
-    with pytest.raises(ValueError, match=MSG + message):
+    with pytest.raises(ValueError, match=MSG + message) as refused:
         _core.CApiController(fields)
+    # A refusal names what is wrong: a NaN in it can only be the one the caller gave.
+    given_nan = any(np.isnan(np.asarray(v, dtype=float)).any() for v in fields.values())
+    assert given_nan or "nan" not in str(refused.value).lower(), str(refused.value)
 
 
 # The kind tsr_rt_validate reports: a field's own rule for every case above but these, and
@@ -476,6 +483,7 @@ _C_KIND = {
     "tau_crossed": (C_BAD_PARAMS["tau_crossed"][0], _REFUSAL.CROSS_FIELD),
     "T_zero": ({"T": [0.0, 0.0, 0.0]}, _REFUSAL.CROSS_FIELD),
     "sigma_eq_huge": (C_BAD_PARAMS["sigma_eq_huge"][0], _REFUSAL.EQUILIBRIUM),
+    "sigma_eq_overflow": (C_BAD_PARAMS["sigma_eq_overflow"][0], _REFUSAL.EQUILIBRIUM),
     "sigma_eq_off": (C_BAD_PARAMS["sigma_eq_off"][0], _REFUSAL.EQUILIBRIUM),
     "m_too_few": ({"dT": 8.0, "m": 1}, _REFUSAL.NUMERICAL),
     "authority": ({"J": np.eye(3).ravel().tolist(), "tau_max": [20.0] * 3, "tau_min": [-20.0] * 3},

@@ -121,6 +121,26 @@ def test_simulate_outputs_valid_json_manifest_and_scenario(tmp_path, capsys) -> 
     assert Scenario.from_toml(out / "scenario.toml") == Scenario.paper()
 
 
+def test_simulate_quiet_runs_the_batch_loop_and_gives_the_same_run(tmp_path, capsys, monkeypatch) -> None:
+    """--quiet has no bar to draw, so it runs the batch C++ loop (no on_step); the run is the
+    one the stepped loop behind the bar records, array for array."""
+    import importlib
+
+    sim = importlib.import_module("tsr_rt.sim.simulate")  # the module (the package exports the function)
+    seen = []
+    real = sim.simulate
+    monkeypatch.setattr(sim, "simulate", lambda *a, **kw: seen.append(kw.get("on_step")) or real(*a, **kw))
+    for flag, out in (("--quiet", tmp_path / "q"), (None, tmp_path / "bar")):
+        assert _exit(["simulate", "--duration", "4", "--out", str(out), *([flag] if flag else [])]) == 0
+    assert seen[0] is None and callable(seen[1])
+    capsys.readouterr()
+    quiet, stepped = np.load(tmp_path / "q" / "result.npz"), np.load(tmp_path / "bar" / "result.npz")
+    assert sorted(quiet.files) == sorted(stepped.files)
+    for name in quiet.files:
+        if "time" not in name:  # the step timings are measured, not computed
+            np.testing.assert_array_equal(quiet[name], stepped[name], err_msg=name)
+
+
 def test_simulate_initial_state_flags_and_toml(tmp_path, capsys) -> None:
     out = tmp_path / "s"
     assert _exit(["simulate", "--duration", "1", "--quiet", "--out", str(out),

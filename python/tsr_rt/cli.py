@@ -49,8 +49,12 @@ def _cmd_simulate(a: argparse.Namespace, argv: list[str]) -> int:
     if steps < 1:
         raise ValueError(f"--duration must cover at least one control sample (dT = {s.dT:g} s), "
                          f"got {a.duration:g} s")
-    with bar(steps, "simulate", enabled=not a.quiet, unit="step") as pb:
-        res = simulate(s, duration=a.duration, record_prediction=a.prediction, on_step=lambda _k: pb.update(1))
+    if a.quiet:  # no bar to draw: the batch C++ loop, no Python per sample
+        res = simulate(s, duration=a.duration, record_prediction=a.prediction)
+    else:
+        with bar(steps, "simulate", unit="step") as pb:
+            res = simulate(s, duration=a.duration, record_prediction=a.prediction,
+                           on_step=lambda _k: pb.update(1))
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     res.save(out / "result.npz")

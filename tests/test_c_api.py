@@ -11,19 +11,7 @@ import tsr_rt
 from tsr_rt import _core, schema
 from tsr_rt.sim.plant import Plant
 
-
-def _fields(s: tsr_rt.Scenario) -> dict:
-    """tsr_rt_params fields of a Scenario (row-major matrices), built here independently of
-    tsr_rt.core_params.to_params so a mistake in either shows."""
-    return {
-        "J": s.J.ravel().tolist(), "C": s.C.tolist(), "alpha": s.alpha, "beta": s.beta, "l0": s.l0,
-        "T": s.T.tolist(), "sigma_eq": s.equilibrium_mrp().tolist(), "dT": s.dT, "m": s.m, "N": s.N,
-        "Q": s.Q.ravel().tolist(), "R_l": s.R_l, "R_tau": s.R_tau.ravel().tolist(), "dl_max": s.dl_max,
-        "tau_min": s.tau_min.tolist(), "tau_max": s.tau_max.tolist(),
-        "terminal_weight": s.terminal_weight, "terminal_soft": s.terminal_soft,
-        "S_l": s.S_l, "S_tau": s.S_tau.ravel().tolist(), "terminal_riccati": int(s.terminal_riccati),
-        "stage_from_one": int(s.stage_from_one), "dl_rate_max": s.dl_rate_max,
-    }
+from c_fields import c_fields
 
 
 @pytest.mark.parametrize("variant", [
@@ -36,7 +24,7 @@ def _fields(s: tsr_rt.Scenario) -> dict:
 def test_c_api_matches_python_binding(variant: dict) -> None:
     s = dataclasses.replace(tsr_rt.Scenario.paper(), **variant)
     py_ctrl = tsr_rt.Controller(s)
-    c_ctrl = _core.CApiController(_fields(s))
+    c_ctrl = _core.CApiController(c_fields(s))
     plant = Plant(s)
     sig, w = np.zeros(3), np.array([0.02, -0.03, 0.05])
     worst = 0.0
@@ -98,7 +86,7 @@ def test_create_in_caller_buffer_matches_create(variant: dict) -> None:
     """An instance laid out in a caller's buffer steps exactly like one from tsr_rt_create, and
     both report tsr_rt_footprint == tsr_rt_memsize."""
     s = dataclasses.replace(tsr_rt.Scenario.paper(), **variant)
-    fields = _fields(s)
+    fields = c_fields(s)
     need = _core.capi_memsize(fields)
     heap, caller = _core.CApiController(fields), _core.CApiController(fields, caller_buffer=True)
     assert caller.in_caller_buffer and not heap.in_caller_buffer

@@ -50,6 +50,7 @@ from tsr_rt.geometry import lever_arm
 from tsr_rt.scenario import ParameterRefusal
 
 from bodies import moments_of, nearest_body
+from c_fields import c_fields
 from rotations import tension_for, with_equilibrium
 from tiers import tiers
 
@@ -139,19 +140,6 @@ def random_scenario(rng: np.random.Generator, n_max: int = 50) -> Scenario:
             # again. Any other refusal is a failure of the generator or of the validator.
             if e.kind != _core.Refusal.NUMERICAL:
                 raise
-
-
-def c_fields(s: Scenario) -> dict:
-    """tsr_rt_params fields of a Scenario (row-major matrices)."""
-    return {
-        "J": s.J.ravel().tolist(), "C": s.C.tolist(), "alpha": s.alpha, "beta": s.beta, "l0": s.l0,
-        "T": s.T.tolist(), "sigma_eq": s.equilibrium_mrp().tolist(), "dT": s.dT, "m": s.m, "N": s.N,
-        "Q": s.Q.ravel().tolist(), "R_l": s.R_l, "R_tau": s.R_tau.ravel().tolist(), "dl_max": s.dl_max,
-        "tau_min": s.tau_min.tolist(), "tau_max": s.tau_max.tolist(),
-        "terminal_weight": s.terminal_weight, "terminal_soft": s.terminal_soft,
-        "S_l": s.S_l, "S_tau": s.S_tau.ravel().tolist(), "terminal_riccati": int(s.terminal_riccati),
-        "stage_from_one": int(s.stage_from_one), "dl_rate_max": s.dl_rate_max,
-    }
 
 
 def make_pair(s: Scenario):

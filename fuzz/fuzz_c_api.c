@@ -63,12 +63,15 @@ static void print_vec(const char* name, const double* v, int n) {
 typedef struct {
   const uint8_t* p;
   size_t n;
+  int step;  /* +1: from the start; -1: the tail reader, from the last byte backwards */
 } reader;
 
 static uint8_t rd_u8(reader* r) {
   if (r->n == 0) return 0;
   r->n--;
-  return *r->p++;
+  const uint8_t b = *r->p;
+  r->p += r->step;
+  return b;
 }
 static uint16_t rd_u16(reader* r) { return (uint16_t)(rd_u8(r) | (rd_u8(r) << 8)); }
 static uint32_t rd_u32(reader* r) { return (uint32_t)rd_u16(r) | ((uint32_t)rd_u16(r) << 16); }
@@ -106,7 +109,79 @@ static double rd_value(reader* r, double scale) {
 }
 
 /* ---- parameters ------------------------------------------------------------------- */
-static int draw_params(reader* r, tsr_rt_params* p) {
+/* Every field of tsr_rt_params, from the schema's X-macro (tsr_rt_params.h): the garbage
+ * draws, the printout and the coverage check below follow the schema, with no list here. */
+enum {
+#define FIELD_ENUM(name, kind, rows, cols) FIELD_##name,
+  TSR_RT_PARAMS_C_FIELDS(FIELD_ENUM)
+#undef FIELD_ENUM
+  N_FIELDS
+};
+
+/* Garbage ints, reduced where a huge valid value only makes every call slow. */
+static int garbage_int(int field, int iv) {
+  switch (field) {
+    case FIELD_m: return iv % 16;
+    case FIELD_N: return g_max_n > 0 ? iv % g_max_n : iv;
+    case FIELD_max_sqp_iter: return iv % 8;
+    case FIELD_qp_max_iter: return iv % 1000;
+    case FIELD_adapt_window: return iv % 100000;
+    default: return iv;
+  }
+}
+
+/* Any one element of any field: any double, any int (bools take any int too). */
+static void garbage_field(reader* r, tsr_rt_params* p) {
+  const int f = rd_u8(r) % N_FIELDS;
+  const uint8_t at = rd_u8(r);
+  const double v = rd_value(r, 100.0);
+  const int iv = (int)(int32_t)rd_u32(r);
+  switch (f) {
+#define SET_REAL(name, n) ((double*)&p->name)[at % (n)] = v
+#define SET_INT(name, n) p->name = garbage_int(FIELD_##name, iv)
+#define SET_BOOL(name, n) p->name = iv
+#define FIELD_SET(name, kind, rows, cols) \
+  case FIELD_##name:                      \
+    SET_##kind(name, (rows) * (cols));    \
+    break;
+    TSR_RT_PARAMS_C_FIELDS(FIELD_SET)
+#undef FIELD_SET
+#undef SET_REAL
+#undef SET_INT
+#undef SET_BOOL
+    default: break;
+  }
+}
+
+/* The fields that came after the first corpus, drawn from valid ranges. They read the input's
+ * tail backwards (tail), so that the committed regression inputs still decode, from the front,
+ * to the parameters and calls they were found with. A zero byte (also what an exhausted reader
+ * gives) keeps each field's default. */
+static void draw_later_fields(reader* t, tsr_rt_params* p) {
+  p->dl_min = rd_u8(t) < 200 ? 0.0 : p->dl_max * rd_range(t, 0.0, 1.0);
+  p->track_equilibrium_set = rd_u8(t) >= 200;
+  p->set_twist_weight = rd_u8(t) < 128 ? 0.0 : rd_range(t, 0.0, 1.0);
+  p->sqp_tol = rd_u8(t) < 200 ? p->sqp_tol : rd_log(t, 1e-12, 1e-3);
+  p->qp_path = rd_u8(t) % 3;
+  p->qp_warm_start = rd_u8(t) < 220;
+  p->relinearize_threshold = rd_u8(t) < 200 ? p->relinearize_threshold : rd_log(t, 1e-3, 2.0);
+  p->slack_tension = rd_u8(t) < 200 ? p->slack_tension : rd_log(t, 1e-3, 20.0);
+  p->follow_tension = rd_u8(t) < 230;
+  p->max_predicted_samples = rd_u8(t) < 200 ? p->max_predicted_samples : rd_u8(t) % 30;
+  p->tension_timeout = rd_u8(t) < 200 ? INFINITY : rd_log(t, 0.05, 10.0);
+  p->max_measured_rate = rd_u8(t) < 200 ? p->max_measured_rate : rd_log(t, 0.5, 50.0);
+  p->adaptive = rd_u8(t) >= 200;
+  p->adapt_window = rd_u8(t) < 200 ? p->adapt_window : 1 + rd_u8(t) % 30;
+  p->adapt_forgetting = rd_u8(t) < 200 ? p->adapt_forgetting : rd_range(t, 0.5, 1.0);
+  p->adapt_residual_std = rd_u8(t) < 200 ? p->adapt_residual_std : rd_log(t, 1e-3, 10.0);
+  p->adapt_rate_noise = rd_u8(t) < 200 ? p->adapt_rate_noise : (rd_u8(t) < 64 ? 0.0 : rd_log(t, 1e-6, 1e-2));
+  p->adapt_excitation = rd_u8(t) < 200 ? p->adapt_excitation : rd_range(t, 0.0, 100.0);
+  p->adapt_J_range = rd_u8(t) < 200 ? p->adapt_J_range : rd_range(t, 0.01, 1.0);
+  p->adapt_C_range = rd_u8(t) < 200 ? p->adapt_C_range : rd_log(t, 1e-3, 5.0);
+  p->adapt_max_step = rd_u8(t) < 200 ? p->adapt_max_step : rd_range(t, 0.01, 1.0);
+}
+
+static int draw_params(reader* r, reader* tail, tsr_rt_params* p) {
   tsr_rt_params_init(p);
   const uint8_t mode = rd_u8(r);
   const int keep_paper = mode < 24;  /* ~10%: the paper scenario as it is */
@@ -174,6 +249,7 @@ static int draw_params(reader* r, tsr_rt_params* p) {
     p->dl_rate_max = rd_u8(r) < 150 ? INFINITY : rd_log(r, 1e-4, 1.0);
     p->max_sqp_iter = rd_u8(r) < 230 ? 1 : 2 + rd_u8(r) % 3;
     p->qp_max_iter = rd_u8(r) < 230 ? 500 : 1 + rd_u8(r) % 20;
+    draw_later_fields(tail, p);
   }
   /* ~1 in 8: garbage in a few fields (any double, any int). */
   int garbage = 0;
@@ -211,30 +287,24 @@ static int draw_params(reader* r, tsr_rt_params* p) {
         default: p->stage_from_one = iv; break;
       }
     }
+    /* and in any field of the schema (the cases above are the first corpus's 24). */
+    const int more = rd_u8(tail) % 3;
+    for (int j = 0; j < more; ++j) garbage_field(tail, p);
   }
   return garbage;
 }
 
 static void print_params(const tsr_rt_params* p, int garbage) {
   fprintf(stderr, "params (%s):\n", garbage ? "with garbage fields" : "valid ranges");
-  print_vec("  J", p->J, 9);
-  print_vec("  C", p->C, 3);
-  fprintf(stderr, "  alpha = %.17g, beta = %.17g, l0 = %.17g\n", p->alpha, p->beta, p->l0);
-  print_vec("  T", p->T, 3);
-  print_vec("  sigma_eq", p->sigma_eq, 3);
-  fprintf(stderr, "  dT = %.17g, m = %d, N = %d\n", p->dT, p->m, p->N);
-  print_vec("  Q", p->Q, 36);
-  fprintf(stderr, "  R_l = %.17g\n", p->R_l);
-  print_vec("  R_tau", p->R_tau, 9);
-  fprintf(stderr, "  dl_max = %.17g\n", p->dl_max);
-  print_vec("  tau_min", p->tau_min, 3);
-  print_vec("  tau_max", p->tau_max, 3);
-  fprintf(stderr, "  terminal_weight = %.17g, terminal_soft = %.17g, S_l = %.17g\n", p->terminal_weight,
-          p->terminal_soft, p->S_l);
-  print_vec("  S_tau", p->S_tau, 9);
-  fprintf(stderr, "  terminal_riccati = %d, stage_from_one = %d, dl_rate_max = %.17g\n", p->terminal_riccati,
-          p->stage_from_one, p->dl_rate_max);
-  fprintf(stderr, "  max_sqp_iter = %d, qp_max_iter = %d\n", p->max_sqp_iter, p->qp_max_iter);
+#define PRINT_REAL(name, n) print_vec("  " #name, (const double*)&p->name, n)
+#define PRINT_INT(name, n) fprintf(stderr, "  " #name " = %d\n", (int)p->name)
+#define PRINT_BOOL(name, n) PRINT_INT(name, n)
+#define FIELD_PRINT(name, kind, rows, cols) PRINT_##kind(name, (rows) * (cols));
+  TSR_RT_PARAMS_C_FIELDS(FIELD_PRINT)
+#undef FIELD_PRINT
+#undef PRINT_REAL
+#undef PRINT_INT
+#undef PRINT_BOOL
 }
 
 /* ---- the model of the contract ------------------------------------------------------ */
@@ -535,6 +605,38 @@ static void contract_checks(void) {
   tsr_rt_destroy(NULL);
 }
 
+/* Every schema field takes values other than its default among the valid-range draws: a new
+ * field without a draw in draw_later_fields fails here, on every campaign and replay. */
+static void check_valid_draws_cover_the_schema(void) {
+  tsr_rt_params dflt, p;
+  tsr_rt_params_init(&dflt);
+  int varied[N_FIELDS] = {0};
+  uint8_t buf[512];
+  uint32_t x = 12345u;
+  for (int k = 0; k < 400; ++k) {
+    for (size_t i = 0; i < sizeof buf; ++i) {
+      x = x * 1664525u + 1013904223u;  /* an LCG: the same inputs on every run */
+      buf[i] = (uint8_t)(x >> 24);
+    }
+    buf[0] = (uint8_t)(24 + buf[0] % 200);  /* a valid-range mode */
+    reader r = {buf, sizeof buf, 1};
+    reader tail = {buf + sizeof buf - 1, sizeof buf, -1};
+    draw_params(&r, &tail, &p);
+#define FIELD_VARIED(name, kind, rows, cols) \
+  varied[FIELD_##name] |= memcmp(&p.name, &dflt.name, sizeof p.name) != 0;
+    TSR_RT_PARAMS_C_FIELDS(FIELD_VARIED)
+#undef FIELD_VARIED
+  }
+  if (!g_riccati) varied[FIELD_terminal_riccati] = 1;  /* drawn only with TSR_RT_FUZZ_RICCATI=1 */
+  static const char* const names[] = {
+#define FIELD_NAME(name, kind, rows, cols) #name,
+      TSR_RT_PARAMS_C_FIELDS(FIELD_NAME)
+#undef FIELD_NAME
+  };
+  for (int f = 0; f < N_FIELDS; ++f)
+    CHECK(varied[f], "the valid-range draws never vary %s: give it a draw in draw_later_fields", names[f]);
+}
+
 int LLVMFuzzerInitialize(int* argc, char*** argv) {
   (void)argc;
   (void)argv;
@@ -547,13 +649,15 @@ int LLVMFuzzerInitialize(int* argc, char*** argv) {
   const char* max_n = getenv("TSR_RT_FUZZ_MAX_N");
   g_max_n = max_n != NULL ? atoi(max_n) : 0;
   contract_checks();
+  check_valid_draws_cover_the_schema();
   return 0;
 }
 
 int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  reader r = {data, size};
+  reader r = {data, size, 1};
+  reader tail = {size > 0 ? data + size - 1 : data, size, -1};
   expect e;
-  const int garbage = draw_params(&r, &e.p);
+  const int garbage = draw_params(&r, &tail, &e.p);
   const int strict = g_strict && !garbage;
   memcpy(e.T, e.p.T, sizeof e.T);
   e.dl_prev = 0.0;

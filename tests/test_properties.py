@@ -48,13 +48,21 @@ from tsr_rt import rotations as rot
 from tsr_rt.core_params import param_vector, to_params
 from tsr_rt.geometry import lever_arm
 from tsr_rt.scenario import ParameterRefusal
+from tsr_rt.schema import BY_NAME
 
 from bodies import moments_of, nearest_body
 from c_fields import c_fields
 from rotations import tension_for, with_equilibrium
 from tiers import tiers
 
-MAX_RATE = 10.0          # ControllerConfig::max_measured_rate [rad/s]
+MAX_RATE = BY_NAME["max_measured_rate"].default  # [rad/s]: the scenarios here keep the default
+
+
+def _valid_rate(omega: np.ndarray) -> bool:
+    """|omega| <= MAX_RATE, as the controller decides it: a norm that overflows (|omega_i| near
+    1e300, drawn on purpose) is inf, hence invalid, with no overflow warning."""
+    with np.errstate(over="ignore"):
+        return bool(np.linalg.norm(omega) <= MAX_RATE)
 COUNT: Counter = Counter()   # step()/feedback() calls per API, for the report only
 STATUS: Counter = Counter()  # (api, status)
 ODD: Counter = Counter()     # valid measurements whose info.x was not finite (Python API)
@@ -175,7 +183,7 @@ class Contract:
         STATUS[(self.api, int(status))] += 1
         u = np.asarray(u)
         with np.errstate(over="ignore"):  # chaotic rates of 1e200 and more: inf, invalid
-            valid = bool(np.linalg.norm(omega) <= MAX_RATE)
+            valid = _valid_rate(omega)
         ctx = f"{self.api}: sigma={list(sigma)!r} omega={list(omega)!r} u={list(u)!r} status={status}"
         assert u.shape == (4,), ctx
         assert np.all(np.isfinite(u)), "non-finite output: " + ctx
@@ -319,7 +327,7 @@ def test_python_api_long_random_sequences(quota: int) -> None:
             else:
                 u, info = py.step(S[i], W[i], tension=tensions[i])
             k.check(S[i], W[i], u, info.status)
-            check_info(info, info.status, bool(np.linalg.norm(W[i]) <= MAX_RATE))
+            check_info(info, info.status, _valid_rate(W[i]))
     print(f"\nPython API: {steps} step() calls over {n_scen} random scenarios")
 
 
@@ -438,7 +446,7 @@ class ControllerMachine(RuleBasedStateMachine):
     def step_both(self, sigma, omega) -> None:
         u_p, info = self.py.step(sigma, omega)
         self.kp.check(sigma, omega, u_p, info.status)
-        check_info(info, info.status, bool(np.linalg.norm(omega) <= MAX_RATE))
+        check_info(info, info.status, _valid_rate(omega))
         u_c, st_c = self.c.step(sigma, omega)
         self.kc.check(sigma, omega, u_c, st_c)
         if self.in_sync:

@@ -44,25 +44,38 @@ ParamVec to_params(const Eigen::VectorXd& p) {
 
 // The data of a float64 numpy vector of 3 (native byte order, any stride), or nullptr for
 // anything else: the cheap check of the per-step fast path (no conversion, no copy).
-bool fast_vec3(const py::handle& h, Vec3& out) {
+// A vector argument of n from Python: a float64 array of shape (n,) is read as it is; anything
+// else goes through numpy.asarray once, here, with the Python API's messages naming the argument
+// (shape first, then a non-real dtype: bool, complex, strings, objects, timedelta). finite: a
+// non-finite entry raises too (the Python API's default; off, the C++ safe path takes it).
+template <int n>
+Eigen::Matrix<double, n, 1> vector_arg(const char* name, const py::handle& h, bool finite = true) {
+  Eigen::Matrix<double, n, 1> v;
   auto& api = py::detail::npy_api::get();
-  if (!api.PyArray_Check_(h.ptr())) return false;
-  const auto* a = py::detail::array_proxy(h.ptr());
-  const auto* d = py::detail::array_descriptor_proxy(a->descr);
-  if (a->nd != 1 || a->dimensions[0] != 3 || d->type_num != py::detail::npy_api::NPY_DOUBLE_ ||
-      d->byteorder == '>')
-    return false;
-  const char* p = a->data;
-  const Py_intptr_t st = a->strides[0];
-  for (int i = 0; i < 3; ++i) std::memcpy(&out(i), p + i * st, sizeof(double));
-  return true;
-}
-
-// A 3-vector from Python: the fast path, or a TypeError the Python face answers by converting
-// the argument itself (with its messages for a wrong shape or dtype) and calling again.
-Vec3 measurement(const char* name, const py::handle& h) {
-  Vec3 v;
-  if (!fast_vec3(h, v)) throw py::type_error(std::string(name) + ": not a float64 array of shape (3,)");
+  bool read = false;
+  if (api.PyArray_Check_(h.ptr())) {
+    const auto* a = py::detail::array_proxy(h.ptr());
+    const auto* d = py::detail::array_descriptor_proxy(a->descr);
+    if (a->nd == 1 && a->dimensions[0] == n && d->type_num == py::detail::npy_api::NPY_DOUBLE_ && d->byteorder != '>') {
+      for (int i = 0; i < n; ++i) std::memcpy(&v(i), a->data + i * a->strides[0], sizeof(double));
+      read = true;
+    }
+  }
+  if (!read) {
+    const py::array a = py::module_::import("numpy").attr("asarray")(h);
+    if (a.ndim() != 1 || a.shape(0) != n)
+      throw py::value_error(std::string(name) + " must have shape (" + std::to_string(n) + ",), got " +
+                            std::string(py::str(a.attr("shape"))));
+    const char kind = a.dtype().kind();
+    if (kind != 'f' && kind != 'i' && kind != 'u')
+      throw py::value_error(std::string(name) + " must be real numbers, got dtype " +
+                            std::string(py::str(a.attr("dtype"))));
+    const auto f = py::array_t<double, py::array::forcecast>::ensure(a);
+    for (int i = 0; i < n; ++i) v(i) = f.at(i);
+  }
+  if (finite && !v.allFinite())
+    throw py::value_error(std::string(name) + " must be finite, got " +
+                          std::string(py::str(py::cast(Eigen::VectorXd(v)).attr("tolist")())));
   return v;
 }
 
@@ -74,11 +87,6 @@ void assign_c(const char* name, const py::handle& v, double (&dst)[n]) {
   const auto values = v.cast<std::vector<double>>();
   if (values.size() != n) throw std::invalid_argument(std::string(name) + ": wrong size");
   std::copy(values.begin(), values.end(), dst);
-}
-
-// The Python API raises on non-finite measurements rather than taking the C++ safe path.
-void require_finite(const char* name, const Vec3& v) {
-  if (!v.allFinite()) throw py::value_error(std::string(name) + " must be finite");
 }
 
 // tsr_rt_params from Python: straight into the C struct by field name (row-major lists),
@@ -107,11 +115,8 @@ using ControlCall = Status (Controller::*)(const Vec3&, const Vec3&, Vec4&, Step
 // Returns (u, StepInfo): a new array of 4 and a copy of the step's StepInfo.
 py::tuple control_call(Controller& c, ControlCall f, const py::handle& sh, const py::handle& wh,
                        bool check_finite) {
-  const Vec3 s = measurement("sigma", sh), w = measurement("omega", wh);
-  if (check_finite) {
-    require_finite("sigma", s);
-    require_finite("omega", w);
-  }
+  // check_finite: the Python API raises on a non-finite measurement; off, the C++ safe path.
+  const Vec3 s = vector_arg<3>("sigma", sh, check_finite), w = vector_arg<3>("omega", wh, check_finite);
   py::array_t<double> u(kNu);
   Vec4 uv;
   StepInfo info;
@@ -179,6 +184,13 @@ PYBIND11_MODULE(_core, mod) {
   }, py::arg("arm"), py::arg("T"), py::arg("reference"), py::arg("twist"),
      "Smallest-rotation equilibrium of Eq. 3 from `reference`, turned by `twist` (C++).");
 
+  mod.def("read_vector", [](const char* name, const py::handle& value, int n, bool finite) -> py::object {
+    if (n == 3) return py::cast(vector_arg<3>(name, value, finite));
+    if (n == 4) return py::cast(vector_arg<4>(name, value, finite));
+    throw py::value_error("read_vector: n must be 3 or 4");
+  }, py::arg("name"), py::arg("value"), py::arg("n"), py::arg("finite") = true,
+     "The binding's reader of a vector argument (the controller's, for the Python-side baselines): a "
+     "float64 array of n, or ValueError naming `name` (shape, dtype, and finiteness if finite).");
   mod.def("error_state", [](const Vec3& sigma, const Vec3& omega, const Vec3& sigma_eq) {
     return error_state(sigma, omega, sigma_eq);
   }, py::arg("sigma"), py::arg("omega"), py::arg("sigma_eq"),
@@ -512,12 +524,14 @@ PYBIND11_MODULE(_core, mod) {
         if (d.c) out["c"] = cm;
         return out;
       })
-      .def("reset", [](Controller& c, const Vec4& u) { c.reset(u); }, py::arg("u_prev"))
+      .def("reset", [](Controller& c, const py::handle& u) { c.reset(vector_arg<4>("u_prev", u)); }, py::arg("u_prev"))
       .def("set_tension", [](Controller& c, const Vec3& T) { return c.set_tension(T); })
-      .def("set_bounds", [](Controller& c, const Vec4& lower, const Vec4& upper) {
+      .def("set_bounds", [](Controller& c, const py::handle& lower, const py::handle& upper) {
         char msg[512];
         Refusal kind = Refusal::kNone;
-        c.set_bounds(lower, upper, msg, sizeof msg, &kind);
+        // Non-finite bounds are the validator's to refuse (with its kind), not the reader's.
+        c.set_bounds(vector_arg<4>("lower", lower, false), vector_arg<4>("upper", upper, false), msg, sizeof msg,
+                     &kind);
         return py::make_tuple(kind, std::string(msg));
       }, py::arg("lower"), py::arg("upper"),
          "Controller::set_bounds: (Refusal.NONE, '') if applied, else the kind and the reason (nothing changed).")
@@ -538,13 +552,13 @@ PYBIND11_MODULE(_core, mod) {
                               Vec4(p.dl_max, p.tau_max(0), p.tau_max(1), p.tau_max(2)));
       }, "(lower, upper) of u in use, from params()")
       .def("measure_tension", [](Controller& c, const py::handle& h) {
-        const Vec3 T = measurement("tension", h);
-        require_finite("tension", T);
-        c.measure_tension(T);
-      }, py::arg("T"), "A tension measurement (float64 array of 3, LVLH [N]; else TypeError): set_tension "
-                       "when it differs from the current T; non-finite raises ValueError.")
+        c.measure_tension(vector_arg<3>("tension", h));
+      }, py::arg("T"), "A tension measurement (3 real numbers, LVLH [N]): set_tension when it differs from "
+                       "the current T; malformed or non-finite raises ValueError naming it.")
       .def_property_readonly("sigma_eq", [](const Controller& c) { return Vec3(c.sigma_eq()); })
-      .def("error_state", &Controller::error_state)
+      .def("error_state", [](const Controller& c, const py::handle& s, const py::handle& w) {
+        return c.error_state(vector_arg<3>("sigma", s), vector_arg<3>("omega", w));
+      }, py::arg("sigma"), py::arg("omega"))
       .def("plan", [](const Controller& c) {
         Eigen::MatrixXd P(c.params().N, kNu);
         for (int k = 0; k < c.params().N; ++k) P.row(k) = c.plan(k).transpose();

@@ -44,18 +44,6 @@ class StepInfo:
         return self.status == 0
 
 
-def _vec(name: str, v: ArrayLike, n: int, finite: bool = True) -> Arr:
-    a = np.asarray(v)
-    if a.shape != (n,):
-        raise ValueError(f"{name} must have shape ({n},), got {a.shape}")
-    if a.dtype.kind not in "fiu":  # float, signed or unsigned int; not bool, complex, timedelta
-        raise ValueError(f"{name} must be real numbers, got dtype {a.dtype}")
-    a = a.astype(float)
-    if finite and not np.all(np.isfinite(a)):
-        raise ValueError(f"{name} must be finite, got {a}")
-    return a
-
-
 class Controller:
     """SQP real-time-iteration NMPC of the paper (Section 3) on a Scenario.
 
@@ -82,40 +70,25 @@ class Controller:
         except (ValueError, RuntimeError) as e:  # std::invalid_argument arrives as ValueError
             raise ValueError(str(e)) from None
 
-    def _set_tension(self, tension: ArrayLike) -> None:
-        """A tension measurement (LVLH, N): given to the C++ controller when it differs from
-        its current T (C++ compares and checks it is finite)."""
-        try:
-            self._c.measure_tension(tension)
-        except TypeError:
-            self._c.measure_tension(_vec("tension", tension, 3))
-
     def step(self, sigma: ArrayLike, omega: ArrayLike, tension: ArrayLike | None = None
              ) -> tuple[Arr, "_core.StepInfo"]:
         """Feedback on the measurement, then prepare the next sample. Returns (u, info): a new
         array of 4 and the step's :class:`tsr_rt._core.StepInfo` (the fields of
         :class:`StepInfo`; ``x`` and ``status_text`` are made when read). sigma: MRP LVLH ->
-        body; omega: body rate [rad/s]; tension: measured T, LVLH [N] (None: no new one).
-        Raises ValueError on a malformed measurement, and on a non-finite one unless
-        on_invalid="status", naming it."""
+        body; omega: body rate [rad/s]; tension: measured T, LVLH [N] (None: no new one; given,
+        it is set when it differs from the controller's). Raises ValueError on a malformed
+        measurement, and on a non-finite one unless on_invalid="status", naming it (the C++
+        binding reads and checks every argument, once)."""
         if tension is not None:
-            self._set_tension(tension)
-        try:  # float64 arrays of shape (3,) go straight through; C++ checks them (finite)
-            return self._c.step(sigma, omega, self._finite)
-        except TypeError:
-            return self._c.step(_vec("sigma", sigma, 3, self._finite), _vec("omega", omega, 3, self._finite),
-                                self._finite)
+            self._c.measure_tension(tension)
+        return self._c.step(sigma, omega, self._finite)
 
     def feedback(self, sigma: ArrayLike, omega: ArrayLike, tension: ArrayLike | None = None
                  ) -> tuple[Arr, "_core.StepInfo"]:
         """Only the measurement-dependent half: QP on the prepared linearisation (as step)."""
         if tension is not None:
-            self._set_tension(tension)
-        try:
-            return self._c.feedback(sigma, omega, self._finite)
-        except TypeError:
-            return self._c.feedback(_vec("sigma", sigma, 3, self._finite), _vec("omega", omega, 3, self._finite),
-                                    self._finite)
+            self._c.measure_tension(tension)
+        return self._c.feedback(sigma, omega, self._finite)
 
     def step_predicted(self) -> tuple[Arr, "_core.StepInfo"]:
         """A sample with no navigation, then prepare the next: the controller flies its own
@@ -134,11 +107,11 @@ class Controller:
 
     def reset(self, u_prev: ArrayLike | None = None) -> None:
         """Forget the plan. ``u_prev`` is the control applied before the next step (default 0)."""
-        self._c.reset(np.zeros(4) if u_prev is None else _vec("u_prev", u_prev, 4))
+        self._c.reset(np.zeros(4) if u_prev is None else u_prev)
 
     def error_state(self, sigma: ArrayLike, omega: ArrayLike) -> Arr:
         """Eq. 4's error state [sigma_e, omega_e] with |sigma_e| <= 1."""
-        return np.array(self._c.error_state(_vec("sigma", sigma, 3), _vec("omega", omega, 3)))
+        return np.array(self._c.error_state(sigma, omega))
 
     def set_bounds(self, lower: ArrayLike, upper: ArrayLike) -> None:
         """New bounds on u = [dl m, tau_x, tau_y, tau_z N m] from the next step on, for an
@@ -147,7 +120,7 @@ class Controller:
         moves into the new box. Validated as the scenario's bounds are; raises
         :class:`~tsr_rt.scenario.ParameterRefusal` (a ValueError, with its ``kind``) and
         changes nothing if refused."""
-        kind, message = self._c.set_bounds(_vec("lower", lower, 4, False), _vec("upper", upper, 4, False))
+        kind, message = self._c.set_bounds(lower, upper)
         if message:
             raise ParameterRefusal(f"set_bounds: {message}", kind)
 

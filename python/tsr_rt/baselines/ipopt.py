@@ -29,7 +29,6 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .. import _core
-from ..controller import _vec
 from ..core_params import param_vector
 from ..equilibria import tension_tracker
 from ..scenario import Scenario
@@ -189,7 +188,7 @@ class IpoptController:
     def reset(self, u_prev: ArrayLike | None = None) -> None:
         """Forget the plan. ``u_prev`` is the control applied before the next step (default 0),
         clipped into the bounds like the C++ controller does."""
-        up = np.zeros(self._nu) if u_prev is None else _vec("u_prev", u_prev, self._nu)
+        up = np.zeros(self._nu) if u_prev is None else _core.read_vector("u_prev", u_prev, self._nu)
         self._u_prev = np.clip(up, self._u_min, self._u_max)
         self._U = np.tile(self._u_prev, (self._N, 1))  # (N, nu) guess for the next solve
         self._lam_x = np.zeros(self._nw)                 # bound multipliers, per stage [u, x]
@@ -197,7 +196,7 @@ class IpoptController:
 
     def error_state(self, sigma: ArrayLike, omega: ArrayLike) -> Arr:
         """Eq. 4's error state [sigma_e, omega_e] with |sigma_e| <= 1 (as the C++ one)."""
-        return np.array(_core.error_state(_vec("sigma", sigma, 3), _vec("omega", omega, 3),
+        return np.array(_core.error_state(_core.read_vector("sigma", sigma, 3), _core.read_vector("omega", omega, 3),
                                           self._tracker.sigma_eq))
 
     @property
@@ -212,7 +211,7 @@ class IpoptController:
     def _set_tension(self, tension: ArrayLike | None) -> None:
         if tension is None:
             return
-        T = _vec("tension", tension, 3)
+        T = _core.read_vector("tension", tension, 3)
         if not np.array_equal(T, self._tracker.tension):
             self._tracker.update(T)
             self._p = param_vector(self.scenario, T=T, sigma_eq=self._tracker.sigma_eq)

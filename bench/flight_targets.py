@@ -1,6 +1,6 @@
-"""``python -m bench targets``: the flight targets counted (README, "Flight targets").
+"""``python -m bench targets``: the flight targets counted (docs/flight-targets.md).
 
-For the x86-64 host and each target of cmake/toolchains/: the controller built as the README
+For the x86-64 host and each target of cmake/toolchains/: the controller built as docs/flight-targets.md
 says, the processor-in-the-loop programs of targets/scenarios.py run under qemu with the
 marks plugin (targets/qemu_insn), and per N the instructions per feedback, prepare and step
 (median, p99, max over the samples), the static stack bound of tsr_rt_create_in,

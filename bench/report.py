@@ -21,7 +21,7 @@ from tsr_rt.jsonable import jsonable as _jsonable
 ROOT = Path(__file__).resolve().parents[1]
 
 # Initial conditions of the paper scenario: at rest aligned with LVLH (sigma = 0, i.e. 52 deg
-# from the equilibrium, NOTES.md) plus initial body rates of a few deg/s.
+# from the equilibrium, docs/paper.md) plus initial body rates of a few deg/s.
 INITIAL_RATES_DEG_S: tuple[tuple[float, float, float], ...] = (
     (0.0, 0.0, 0.0),
     (3.0, 0.0, 0.0),

@@ -30,7 +30,7 @@ How a candidate is measured and scored
 --------------------------------------
 Every candidate and the paper-exact preset run the closed loop (``tsr_rt.simulate``, the C++
 SQP-RTI controller on the independent Python plant) for ``--duration`` s (300) from the same
-initial conditions: the paper's (at rest, LVLH-aligned, NOTES.md) plus ``--cases`` (20) random
+initial conditions: the paper's (at rest, LVLH-aligned, docs/paper.md) plus ``--cases`` (20) random
 ones (``tsr_rt.studies.compare.random_initial_conditions``: uniform random attitudes, rates of random
 direction and magnitude uniform up to 5 deg/s, fixed seed). The metrics are those of
 ``tsr_rt.studies.compare``; a run that has not settled (|x| < 1e-2 and stays) by the end counts as

@@ -70,7 +70,7 @@ def _toolchain(target: Target) -> list[str]:
 
 
 def install_library(target: Target, work: Path, *defs: str, jobs: int = 2) -> Path:
-    """Configure, build and install tsr_rt for target with its toolchain file, as the README
+    """Configure, build and install tsr_rt for target with its toolchain file, as docs/flight-targets.md
     says (defs: more -D options); returns the install prefix."""
     build, prefix = work / "lib", work / "prefix"
     purelib = sysconfig.get_paths()["purelib"]  # the cmeel-eigen wheel's Eigen

@@ -61,7 +61,7 @@ TARGETS: dict[str, Target] = {t.name: t for t in (
     Target("cortex-m4f", "arm-none-eabi", False, machine="mps2-an386", cpu="Cortex-M4F (FPv4-SP)"),
 )}
 
-# What the campaign tier's command installs (README, "Flight targets"): the cross compilers,
+# What the campaign tier's command installs (docs/flight-targets.md): the cross compilers,
 # newlib and its libstdc++, and qemu for both user and system emulation.
 APT_PACKAGES = ("g++-aarch64-linux-gnu", "g++-arm-linux-gnueabihf", "gcc-arm-none-eabi", "libnewlib-arm-none-eabi",
                 "libstdc++-arm-none-eabi-newlib", "qemu-user", "qemu-system-arm")

@@ -1,4 +1,4 @@
-"""Test-side rotation helpers, written from NOTES.md independently of tsr_rt.rotations."""
+"""Test-side rotation helpers, written from docs/paper.md independently of tsr_rt.rotations."""
 
 from __future__ import annotations
 
@@ -30,7 +30,7 @@ def skew(v):
 
 
 def mrp_dcm(s):
-    """R(sigma), LVLH -> body, from NOTES.md's MRP formula."""
+    """R(sigma), LVLH -> body, from docs/paper.md's MRP formula."""
     s = np.asarray(s, dtype=float)
     ss = float(s @ s)
     S = skew(s)

@@ -225,7 +225,7 @@ def test_c_equilibrium_paper_and_bad_input() -> None:
     st, sig = _core.capi_equilibrium(s.C, s.alpha, s.beta, s.l0, s.T)
     assert st == 0
     np.testing.assert_allclose(sig, tsr_rt.equilibrium(s), rtol=0, atol=1e-14)
-    np.testing.assert_allclose(sig, [-0.067847, 0.0, 0.219568], rtol=0, atol=1e-6)  # NOTES.md
+    np.testing.assert_allclose(sig, [-0.067847, 0.0, 0.219568], rtol=0, atol=1e-6)  # docs/paper.md
     nan = float("nan")
     for args in ((s.C, s.alpha, s.beta, s.l0, np.zeros(3)),          # no tension direction
                  (np.zeros(3), 0.0, 0.0, 0.0, s.T),                  # no lever arm

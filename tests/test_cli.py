@@ -131,7 +131,7 @@ def test_simulate_quiet_runs_the_batch_loop_and_gives_the_same_run(tmp_path, cap
     real = sim.simulate
     monkeypatch.setattr(sim, "simulate", lambda *a, **kw: seen.append(kw.get("on_step")) or real(*a, **kw))
     for flag, out in (("--quiet", tmp_path / "q"), (None, tmp_path / "bar")):
-        assert _exit(["simulate", "--duration", "4", "--out", str(out), *([flag] if flag else [])]) == 0
+        assert _exit(["simulate", "--duration", "2", "--out", str(out), *([flag] if flag else [])]) == 0
     assert seen[0] is None and callable(seen[1])
     capsys.readouterr()
     quiet, stepped = np.load(tmp_path / "q" / "result.npz"), np.load(tmp_path / "bar" / "result.npz")

@@ -3,7 +3,7 @@
 The reference is tsr_rt.baselines.IpoptController: the same OCP (cost, terminal options,
 bounds, m RK4 substeps of tsr_rt.baselines.model) solved to full convergence by CasADi + IPOPT. It is
 never the C++ code under test. Closed-loop runs use the paper scenario from rest at the
-LVLH-aligned attitude (sigma = 0, omega = 0, previous control 0), NOTES.md's initial state.
+LVLH-aligned attitude (sigma = 0, omega = 0, previous control 0), docs/paper.md's initial state.
 
 Run with ``-s`` to see the measured figures.
 """
@@ -204,7 +204,7 @@ def test_rti_closed_loop(paper, rti_run):
     k = int(round(ts / s.dT))
     assert np.all(r.x_norm[k:] < SETTLE_TOL)
     assert r.x_norm[-1] < SETTLE_TOL
-    # NOTES.md (fully converged NMPC, paper-exact cost): ~126 s, dl ~0.30 m, ~12 N m on z.
+    # docs/paper.md (fully converged NMPC, paper-exact cost): ~126 s, dl ~0.30 m, ~12 N m on z.
     assert 115.0 <= ts <= 135.0
     assert r.u[-1, 0] == pytest.approx(0.30, abs=0.02)
     assert np.abs(r.u[-1, 1:]).max() == pytest.approx(12.0, abs=0.5)

@@ -51,10 +51,17 @@ def test_python_examples_run(script, args, expect, tmp_path) -> None:
 
 def test_readme_stands_alone_and_matches_the_code() -> None:
     readme = (REPO / "README.md").read_text()
-    assert "../shared" not in readme and "NOTES.md" not in readme
+    guides = {p.name: p.read_text() for p in (REPO / "docs").glob("*.md")}
+    for name, text in {"README.md": readme, **guides}.items():
+        assert "../shared" not in text and "NOTES.md" not in text, name
+        # Bad rates return the invalid-measurement status; only non-finite input raises.
+        assert not re.search(r"rad/s\s+raises", text), name
     assert (REPO / "docs" / "paper.md").is_file() and "docs/paper.md" in readme
-    # Bad rates return the invalid-measurement status; only non-finite input raises.
-    assert not re.search(r"rad/s\s+raises", readme)
+    # Every guide is linked from the README, and every docs/ link there exists.
+    for name in guides:
+        assert f"docs/{name}" in readme, name
+    for link in re.findall(r"\(docs/([\w.-]+\.md)\)", readme):
+        assert link in guides, link
     c = tsr_rt.Controller(tsr_rt.Scenario.paper())
     _, info = c.step([0, 0, 0], [0, 11.0, 0])
     assert info.status == 4

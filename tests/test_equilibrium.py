@@ -2,7 +2,7 @@
 
 The residual torque is recomputed here from the paper's formulas (TM axis, Section 2.1 DCM)
 written out in this file, besides checking tsr_rt.equilibria.residual_torque itself. Reference
-numbers are those of NOTES.md. Fixed seeds throughout.
+numbers are those of docs/paper.md. Fixed seeds throughout.
 """
 
 from __future__ import annotations
@@ -52,7 +52,7 @@ def rot_angle(Ra, Rb):
 
 
 def euler123_deg(R):
-    """NOTES.md inverse formulas for R = R3(psi) R2(theta) R1(phi)."""
+    """docs/paper.md inverse formulas for R = R3(psi) R2(theta) R1(phi)."""
     return np.degrees([np.arctan2(-R[2, 1], R[2, 2]), np.arcsin(R[2, 0]), np.arctan2(-R[1, 0], R[0, 0])])
 
 

@@ -1,5 +1,5 @@
 """tsr_rt.rotations against independent constructions (axis-angle DCMs, elementary Euler rotations
-written out here from NOTES.md, DCM products, finite differences). Fixed seeds throughout."""
+written out here from docs/paper.md, DCM products, finite differences). Fixed seeds throughout."""
 
 from __future__ import annotations
 
@@ -181,7 +181,7 @@ def test_compose_matches_dcm_product(rng):
 
 
 # --------------------------------------------------------------------------------------
-# Euler 1-2-3 (NOTES.md convention)
+# Euler 1-2-3 (docs/paper.md convention)
 # --------------------------------------------------------------------------------------
 def _angles(rng, n, theta_max=np.radians(85.0)):
     return np.column_stack([
@@ -199,7 +199,7 @@ def test_euler_convention_matches_notes(rng):
 def test_euler_inverse_formulas_of_notes(rng):
     for ang in _angles(rng, N):
         R = R3(ang[2]) @ R2(ang[1]) @ R1(ang[0])
-        # NOTES.md: theta = asin(R[2,0]), phi = atan2(-R[2,1], R[2,2]), psi = atan2(-R[1,0], R[0,0])
+        # docs/paper.md: theta = asin(R[2,0]), phi = atan2(-R[2,1], R[2,2]), psi = atan2(-R[1,0], R[0,0])
         expect = [np.arctan2(-R[2, 1], R[2, 2]), np.arcsin(R[2, 0]), np.arctan2(-R[1, 0], R[0, 0])]
         np.testing.assert_allclose(expect, ang, rtol=0, atol=1e-12)  # the formulas are a true inverse
         np.testing.assert_allclose(rot.dcm_to_euler123(R), ang, rtol=0, atol=1e-12)
@@ -222,7 +222,7 @@ def test_euler_mrp_round_trips(rng):
 
 
 def test_paper_angles_to_mrp_values_of_notes():
-    """NOTES.md quotes both equilibria as Euler angles and as MRPs (6 decimals)."""
+    """docs/paper.md quotes both equilibria as Euler angles and as MRPs (6 decimals)."""
     got = rot.from_euler123(np.radians([-13.48, -5.78, 49.11]))
     np.testing.assert_allclose(got, [-0.067076, 0.001668, 0.219802], rtol=0, atol=1e-6)
     got = rot.from_euler123(np.radians([-13.489, -6.172, 49.016]))

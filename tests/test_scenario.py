@@ -1,6 +1,6 @@
-"""tsr_rt.Scenario: paper values (NOTES.md table), TOML round trips, validation.
+"""tsr_rt.Scenario: paper values (docs/paper.md table), TOML round trips, validation.
 
-Reference values are the numbers of NOTES.md typed in here. Fixed seeds throughout.
+Reference values are the numbers of docs/paper.md typed in here. Fixed seeds throughout.
 """
 
 from __future__ import annotations
@@ -48,7 +48,7 @@ def assert_identical(a: Scenario, b: Scenario) -> None:
 
 
 # --------------------------------------------------------------------------------------
-# paper values (NOTES.md)
+# paper values (docs/paper.md)
 # --------------------------------------------------------------------------------------
 def test_paper_values(paper):
     s = paper
@@ -75,7 +75,7 @@ def test_paper_values(paper):
 
 
 def test_paper_sigma_eq_is_reported_equilibrium(paper):
-    """The paper's Euler 1-2-3 [-13.48, -5.78, 49.11] deg; NOTES.md gives the MRP to 6 decimals."""
+    """The paper's Euler 1-2-3 [-13.48, -5.78, 49.11] deg; docs/paper.md gives the MRP to 6 decimals."""
     np.testing.assert_allclose(paper.sigma_eq, [-0.067076, 0.001668, 0.219802], rtol=0, atol=1e-6)
     phi, th, psi = np.radians([-13.48, -5.78, 49.11])
     c, s_ = np.cos, np.sin

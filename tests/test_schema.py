@@ -80,7 +80,7 @@ def test_c_api_defaults_drive_like_the_cpp_defaults() -> None:
 
 def test_paper_sigma_eq_is_the_reported_euler_angles() -> None:
     """The schema writes the paper's equilibrium as an MRP; it is the paper's Euler 1-2-3
-    angles (NOTES.md) converted by the rotations module, and its residual is 3.25e-3 N m."""
+    angles (docs/paper.md) converted by the rotations module, and its residual is 3.25e-3 N m."""
     sigma = rotations.from_euler123(np.radians(schema.PAPER_SIGMA_EQ_EULER_DEG))
     np.testing.assert_allclose(Scenario.paper().sigma_eq, sigma, rtol=0, atol=1e-15)
     residual, limit = _core.sigma_eq_residual(to_params(Scenario.paper()))

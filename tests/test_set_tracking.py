@@ -2,7 +2,7 @@
 point of the equilibrium circle nearest to the attitude instead of one fixed point of it.
 
 The circle is every attitude whose lever arm BN0 lies along R(sigma) T (Eq. 3): any twist about
-the tether line. References here come from tests/rotations.py (NOTES.md's formulas written
+the tether line. References here come from tests/rotations.py (docs/paper.md's formulas written
 independently of tsr_rt) and from physics: a twist costs no tension torque, so holding any
 point of the circle needs no thrust.
 """

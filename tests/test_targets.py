@@ -1,5 +1,5 @@
-"""The flight targets (README, "Flight targets"), campaign tier: on each of the four targets of
-cmake/toolchains/, built as the README says from this tree, the processor-in-the-loop
+"""The flight targets (docs/flight-targets.md), campaign tier: on each of the four targets of
+cmake/toolchains/, built as docs/flight-targets.md says from this tree, the processor-in-the-loop
 programs (targets/pil) of the paper scenario, the recommended preset and the paper at N = 10
 and 50 run under qemu, and
 

@@ -24,8 +24,8 @@ typedef struct tsr_rt_params {
   /* plant */
   double J[9];           /* [kg m^2] debris inertia about its centre of mass, body frame; a rigid body's inertia (symmetric positive definite, largest principal moment <= the sum of the other two) */
   double C[3];           /* [m] capture point (the TM base) in the body frame */
-  double alpha;          /* [rad] TM axis angle alpha (NOTES.md) */
-  double beta;           /* [rad] TM axis angle beta (NOTES.md) */
+  double alpha;          /* [rad] TM axis angle alpha (docs/paper.md) */
+  double beta;           /* [rad] TM axis angle beta (docs/paper.md) */
   double l0;             /* [m] initial TM length |CN0|; > 0 */
   double T[3];           /* [N] tether tension in LVLH (its direction defines the equilibrium) */
   double sigma_eq[3];    /* equilibrium attitude, MRP LVLH -> body (Eq. 3); the paper's reported value by default, whose residual torque is 3.25e-3 N m */

@@ -27,9 +27,9 @@ struct Params {
   Eigen::Matrix<double, 3, 3> J = (Eigen::Matrix<double, 3, 3>() << 1500.0, 0.0, 0.0, 0.0, 2000.0, 0.0, 0.0, 0.0, 3000.0).finished();
   // [m] capture point (the TM base) in the body frame
   Eigen::Matrix<double, 3, 1> C = (Eigen::Matrix<double, 3, 1>() << 2.0, 0.0, 0.577).finished();
-  // [rad] TM axis angle alpha (NOTES.md)
+  // [rad] TM axis angle alpha (docs/paper.md)
   double alpha = 0.03490658503988659;
-  // [rad] TM axis angle beta (NOTES.md)
+  // [rad] TM axis angle beta (docs/paper.md)
   double beta = 0.03490658503988659;
   // [m] initial TM length |CN0|
   double l0 = 1.7;

@@ -15,7 +15,7 @@ Plant::Plant(const PlantParams& p) : p_(p) {
   if (!p.J.allFinite() || !(std::abs(p.J.determinant()) > 0.0))
     throw std::invalid_argument("Plant: J must be finite and invertible");
   Jinv_ = p.J.inverse();
-  // TM axis a = [cos b sin a, cos b cos a, sin b] (NOTES.md) and the arm BN0 = C + l0 a.
+  // TM axis a = [cos b sin a, cos b cos a, sin b] (docs/paper.md) and the arm BN0 = C + l0 a.
   axis_ = Vec3(std::cos(p.beta) * std::sin(p.alpha), std::cos(p.beta) * std::cos(p.alpha), std::sin(p.beta));
   arm0_ = p.C + p.l0 * axis_;
 }

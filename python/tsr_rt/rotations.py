@@ -1,6 +1,6 @@
 """Attitude representations, once: modified Rodrigues parameters (MRP, shadow set), DCMs,
 Euler 1-2-3 angles, rotation vectors (Rodrigues' formula) and the uniform random attitude
-(conventions of NOTES.md).
+(conventions of docs/paper.md).
 
 R(sigma) is the DCM from LVLH to body: a vector's body components are R @ v_lvlh.
 The ``*_rows`` functions apply the MRP formulas to every row of an (n, 3) array at once;

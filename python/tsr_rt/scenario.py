@@ -100,7 +100,7 @@ class _ScenarioMethods:
     # --- presets --------------------------------------------------------------------
     @classmethod
     def paper(cls) -> "Scenario":
-        """Section 4 of the paper, with the values reconstructed in NOTES.md: every field at
+        """Section 4 of the paper, with the values reconstructed in docs/paper.md: every field at
         its schema default, including the paper's reported sigma_eq (residual 3.25e-3 N m)."""
         return cls(sigma_eq=_default(BY_SIGMA_EQ))
 
@@ -119,7 +119,7 @@ class _ScenarioMethods:
         (tau_F = 0 at every sample), damping with dl only (``schema.TETHER_ONLY``: horizon 60,
         equilibrium-set tracking, no Riccati terminal weight). Tension gives no torque about the
         tension line: the angular momentum along it is conserved, and no controller of this
-        preset can remove it (README, "Tether-only detumbling")."""
+        preset can remove it (docs/beyond-the-paper.md, "Tether-only detumbling")."""
         changes = {k: _value(BY_NAME[k], v) for k, v in TETHER_ONLY.items()}
         return dataclasses.replace(cls.recommended(), **changes)
 

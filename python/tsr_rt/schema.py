@@ -105,7 +105,7 @@ def _diag(*v: float) -> list[float]:
     return [float(v[i]) if i == j else 0.0 for i in range(n) for j in range(n)]
 
 
-# The paper's reported equilibrium, Euler 1-2-3 [-13.48, -5.78, 49.11] deg (NOTES.md), as the
+# The paper's reported equilibrium, Euler 1-2-3 [-13.48, -5.78, 49.11] deg (docs/paper.md), as the
 # MRP rotations.from_euler123 gives for it (tests/test_scenario.py recomputes it).
 PAPER_SIGMA_EQ_EULER_DEG = (-13.48, -5.78, 49.11)
 _PAPER_SIGMA_EQ = [-0.06707575127298279, 0.0016679625692543182, 0.21980244429055765]
@@ -118,8 +118,8 @@ PARAMS: tuple[Param, ...] = (
           "debris inertia about its centre of mass, body frame", "plant", matrix="inertia"),
     Param("C", "real", (3,), [2.0, 0.0, 0.577], "m",
           "capture point (the TM base) in the body frame", "plant"),
-    Param("alpha", "real", (), math.radians(2.0), "rad", "TM axis angle alpha (NOTES.md)", "plant"),
-    Param("beta", "real", (), math.radians(2.0), "rad", "TM axis angle beta (NOTES.md)", "plant"),
+    Param("alpha", "real", (), math.radians(2.0), "rad", "TM axis angle alpha (docs/paper.md)", "plant"),
+    Param("beta", "real", (), math.radians(2.0), "rad", "TM axis angle beta (docs/paper.md)", "plant"),
     Param("l0", "real", (), 1.7, "m", "initial TM length |CN0|", "plant", lower=0.0, lower_open=True),
     Param("T", "real", (3,), [0.0, 75.0, 0.0], "N",
           "tether tension in LVLH (its direction defines the equilibrium)", "plant"),
@@ -245,7 +245,7 @@ BY_NAME: dict[str, Param] = {p.name: p for p in PARAMS}
 
 # Scenario.tether_only(): the recommended preset with the thrusters off, damping with dl alone
 # (the paper's open problem). The TM stroke dl_max and speed limit dl_rate_max stay the
-# recommended ones. Chosen by measurement (README, "Tether-only detumbling"): the swing is slow
+# recommended ones. Chosen by measurement (docs/beyond-the-paper.md, "Tether-only detumbling"): the swing is slow
 # (period ~75 s), so a 6-s horizon, a light dl increment weight and no weight on dl itself;
 # the twist about the tether line and the angular momentum along it are out of reach of the
 # tension, so the target is the equilibrium circle and there is no Riccati terminal weight (the

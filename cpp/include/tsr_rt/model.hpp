@@ -30,7 +30,7 @@ ModelParams model_params(const Params& p) noexcept;
 // Pack into the generated code's runtime parameter vector (layout in codegen/layout.py).
 ParamVec pack_params(const ModelParams& mp) noexcept;
 
-// TM axis a and the lever BN0 = C + l0 a (Eq. 1 and NOTES.md).
+// TM axis a and the lever BN0 = C + l0 a (Eq. 1 and docs/paper.md).
 Vec3 tm_axis(double alpha, double beta) noexcept;
 
 // Discrete model x+ = F(x, u) over one sample (m RK4 substeps), and its Jacobians.

@@ -1,4 +1,4 @@
-// Modified Rodrigues parameter helpers on the control path (conventions: NOTES.md).
+// Modified Rodrigues parameter helpers on the control path (conventions: docs/paper.md).
 #pragma once
 
 #include <Eigen/Geometry>

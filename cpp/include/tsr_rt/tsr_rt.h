@@ -110,7 +110,7 @@ typedef struct tsr_rt_info {
 /* An instance: opaque, made by tsr_rt_create or tsr_rt_create_in, ended by tsr_rt_destroy. */
 typedef struct tsr_rt_controller tsr_rt_controller;
 
-/* Fill *p with the paper's scenario (NOTES.md, horizon N = 2) and its reported equilibrium,
+/* Fill *p with the paper's scenario (docs/paper.md, horizon N = 2) and its reported equilibrium,
  * and set p->struct_size and p->layout, which every create checks: start every tsr_rt_params
  * here, then change what differs.
  *   p: out; every field is written. NULL: nothing happens.

@@ -75,7 +75,7 @@ def derived(q: dict[str, ca.SX]) -> ca.SX:
     al, be = q["alpha"], q["beta"]
     axis = ca.vertcat(ca.cos(be) * ca.sin(al), ca.cos(be) * ca.cos(al), ca.sin(be))
     bn0 = q["C"] + q["l0"] * axis
-    # R(sigma) = R(sigma_e) R(sigma_eq) (NOTES.md): the equilibrium part is parameter-only.
+    # R(sigma) = R(sigma_e) R(sigma_eq) (docs/paper.md): the equilibrium part is parameter-only.
     t_eq = mrp_dcm(q["sigma_eq"]) @ q["T"]
     _, Jinv = inertia(q["J"])
     jinv = ca.vertcat(Jinv[0, 0], Jinv[1, 1], Jinv[2, 2], Jinv[0, 1], Jinv[0, 2], Jinv[1, 2])

@@ -5,8 +5,7 @@ schema parameter is an FMI parameter (start: the scenario's value); the inputs a
 measured ``sigma``, ``omega``, ``tension`` and ``valid``, the outputs ``u``, ``status``,
 ``qp_iterations``, the step times and ``sigma_eq_in_use`` (:mod:`tsr_rt.fmu.ports`). One
 communication step is one sample of dT: the outputs after ``fmi2DoStep(t, dT)`` are the
-control computed from the inputs set at t, to hold over [t, t + dT] (README, "The controller
-as an FMU").
+control computed from the inputs set at t, to hold over [t, t + dT] (docs/fmu.md).
 """
 
 from .model_description import model_description, start_values

@@ -28,7 +28,7 @@ time; the total of the nonzero status steps).
 
 ``run_compare_cli`` runs the standard comparison behind ``tsr-rt compare``: the paper preset,
 the recommended preset and variants, on the paper's initial condition (at rest aligned with
-LVLH, NOTES.md) plus K random ones (:func:`random_initial_conditions`).
+LVLH, docs/paper.md) plus K random ones (:func:`random_initial_conditions`).
 """
 
 from __future__ import annotations
@@ -74,7 +74,7 @@ METRICS: tuple[tuple[str, str, str], ...] = (
 # ---------------------------------------------------------------------------------------------
 # Initial conditions
 def paper_initial_condition() -> InitialCondition:
-    """At rest, aligned with LVLH (sigma = 0, omega = 0): 52 deg from the equilibrium (NOTES.md)."""
+    """At rest, aligned with LVLH (sigma = 0, omega = 0): 52 deg from the equilibrium (docs/paper.md)."""
     return np.zeros(3), np.zeros(3)
 
 

@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-#: The fault kinds (README, "Faults (FDIR)"), in the order the cases cycle through them.
+#: The fault kinds (docs/faults.md), in the order the cases cycle through them.
 KINDS = ("thruster_lost", "thruster_derated", "tm_stuck", "nav_outage", "tension_dropout", "slack", "snap",
          "reset_restore", "reset_cold")
 

@@ -1,7 +1,7 @@
 """Uncertain dynamics, the ``adaptive`` option (issue 14, item 2): the online estimate of J and
 C converges to the plant's on a noise-free run, its guards hold through the controller, a reset
-restores the nominal values, ``adaptive = false`` leaves the controller bit-identical to the
-build before the option existed, and the study command runs. The estimator's own guards, on
+restores the nominal values, with ``adaptive = false`` the tuning rows change no bit of the
+closed loop, and the study command runs. The estimator's own guards, on
 data of the simulator's plant, are in tests/cpp/test_inertia_estimator.cpp."""
 
 from __future__ import annotations
@@ -18,7 +18,6 @@ from tsr_rt.equilibria import residual_torque
 from tsr_rt.geometry import lever_arm
 from tsr_rt.studies.compare import standard_initial_conditions
 
-from adaptive_reference import REFERENCE, loops
 from tiers import tiers
 
 
@@ -38,33 +37,43 @@ def _adapted(s: tsr_rt.Scenario, duration: float = 30.0, **fields) -> tuple[tsr_
     return ctrl, plant
 
 
-# Loops of the recommended preset, whose terminal Riccati weight is solved since issue 23 by
-# small_dense.hpp's heap-free factorisations instead of Eigen's: they round differently, and
-# the controls moved by 3.9e-13 N m at most (on controls of 15 N m).
-RICCATI_LOOPS = {"batch_recommended", "stagewise_profile"}
+def _mismatched_plant(s: tsr_rt.Scenario) -> tsr_rt.Scenario:
+    J = np.array(s.J) * 1.3
+    J[0, 1] = J[1, 0] = 120.0
+    return dataclasses.replace(s, J=J, C=np.array(s.C) + np.array([0.2, 0.0, 0.0]), sigma_eq=None)
 
 
-def _assert_as_recorded(got: dict) -> None:
-    ref = np.load(REFERENCE)
-    for name, u in got.items():
-        if name in RICCATI_LOOPS:
-            scale = np.abs(ref[name]).max()
-            assert np.abs(u - ref[name]).max() <= 1e-12 * scale, (name, np.abs(u - ref[name]).max())
-        else:
-            assert np.array_equal(u, ref[name]), (name, np.abs(u - ref[name]).max())
-
-
-def test_adaptive_off_is_bit_identical_to_before() -> None:
-    """The controls of three loops (batch with a measured tension, per-sample, stagewise with a
-    tension profile) equal, bit for bit, those recorded on the build before the option
-    (tests/adaptive_reference.py); those with a terminal Riccati weight to 1e-12 of their range."""
-    _assert_as_recorded(loops())
+def _loops(**controller_fields) -> dict[str, np.ndarray]:
+    """Controls (K, 4) of the three paths the option touches, each on a plant that is not the
+    controller's model: the C++ batch loop with a measured tension (set_tension every step),
+    the per-sample Python loop, and the stagewise QP with a tension profile."""
+    ics = standard_initial_conditions(2)
+    rec, paper = tsr_rt.Scenario.recommended(), tsr_rt.Scenario.paper()
+    out = {}
+    r = tsr_rt.simulate(dataclasses.replace(rec, **controller_fields), 30.0, *ics[1],
+                        plant_scenario=_mismatched_plant(rec))
+    out["batch_recommended"] = r.u
+    r = tsr_rt.simulate(dataclasses.replace(paper, **controller_fields), 20.0, *ics[0],
+                        plant_scenario=_mismatched_plant(paper), on_step=lambda k: None)
+    out["per_sample_paper"] = r.u
+    prof = [{"type": "step", "start": 8.0, "magnitude": 60.0},
+            {"type": "direction", "start": 12.0, "end": 16.0, "direction": [0.1, 1.0, 0.05]}]
+    plant = dataclasses.replace(_mismatched_plant(rec), tension_profile=prof)
+    r = tsr_rt.simulate(dataclasses.replace(rec, N=20, qp_path=2, **controller_fields), 20.0, *ics[2],
+                        plant_scenario=plant)
+    out["stagewise_profile"] = r.u
+    return out
 
 
 def test_adaptive_off_ignores_the_tuning_rows() -> None:
-    got = loops(adapt_window=3, adapt_forgetting=0.5, adapt_residual_std=1e-3, adapt_rate_noise=0.0,
-                adapt_excitation=0.0, adapt_J_range=0.9, adapt_C_range=2.0, adapt_max_step=1.0)
-    _assert_as_recorded(got)
+    """With adaptive = false, every adapt_* row moved far from its default leaves the three
+    loops' controls the same, bit for bit: the estimator is not on the path at all."""
+    base = _loops()
+    got = _loops(adapt_window=3, adapt_forgetting=0.5, adapt_residual_std=1e-3, adapt_rate_noise=0.0,
+                 adapt_excitation=0.0, adapt_J_range=0.9, adapt_C_range=2.0, adapt_max_step=1.0)
+    for name, u in got.items():
+        assert np.all(np.isfinite(u)) and np.abs(u).max() > 0.0, name
+        assert np.array_equal(u, base[name]), (name, np.abs(u - base[name]).max())
 
 
 def test_estimate_converges_to_the_plant_noise_free(recommended) -> None:

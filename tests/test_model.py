@@ -31,6 +31,7 @@ from tsr_rt.scenario import Scenario  # noqa: E402
 
 from bodies import moments_of  # noqa: E402
 from rotations import tension_for  # noqa: E402
+from runs import unit as _unit
 
 N_POINTS = 1200
 M_MAX = 8
@@ -42,11 +43,6 @@ FD_H = 1e-6
 # --------------------------------------------------------------------------------------
 # random draws
 # --------------------------------------------------------------------------------------
-def _unit(rng: np.random.Generator) -> np.ndarray:
-    v = rng.normal(size=3)
-    return v / np.linalg.norm(v)
-
-
 def _rot(rng: np.random.Generator) -> np.ndarray:
     """A random proper rotation (QR of a Gaussian matrix, sign-fixed)."""
     q, r = np.linalg.qr(rng.normal(size=(3, 3)))

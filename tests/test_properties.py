@@ -54,6 +54,7 @@ from bodies import moments_of, nearest_body
 from c_fields import c_fields
 from rotations import tension_for, with_equilibrium
 from tiers import tiers
+from runs import unit as _unit
 
 MAX_RATE = BY_NAME["max_measured_rate"].default  # [rad/s]: the scenarios here keep the default
 
@@ -75,11 +76,6 @@ PROFILE = dict(derandomize=True, database=None, deadline=None, print_blob=True,
 
 def _logu(rng: np.random.Generator, lo: float, hi: float) -> float:
     return float(np.exp(rng.uniform(np.log(lo), np.log(hi))))
-
-
-def _unit(rng: np.random.Generator) -> np.ndarray:
-    v = rng.normal(size=3)
-    return v / np.linalg.norm(v)
 
 
 def _rotation(rng: np.random.Generator) -> np.ndarray:

@@ -133,6 +133,27 @@ def test_a_loop_of_the_tension_leaves_no_twist_when_tracking() -> None:
     assert out["fixed"] > 10.0
 
 
+def test_the_twist_weight_sets_how_hard_a_twist_is_resisted() -> None:
+    """On the circle, spinning slowly about the lever arm (0.2 deg/s, far from the thrust
+    bounds): the first control's torque along the arm opposes the spin, and grows strictly with
+    set_twist_weight (0: the twist angle is free and only its rate is weighted; 1: weighted as
+    Q). Without set tracking the weight changes no bit."""
+    r = Scenario.recommended()
+    arm = lever_arm(r.C, r.alpha, r.beta, r.l0)
+    axis = arm / np.linalg.norm(arm)
+    omega0 = np.radians(0.2) * axis
+    along = []
+    for weight in (0.0, 0.25, 0.5, 1.0):
+        u, info = Controller(_tracking(r, set_twist_weight=weight)).step(r.equilibrium_mrp(), omega0)
+        assert info.status == 0
+        along.append(float(u[1:] @ axis))
+    assert all(a < 0.0 for a in along), along
+    assert all(abs(b) > abs(a) for a, b in zip(along, along[1:])), along
+    fixed = [Controller(dataclasses.replace(r, set_twist_weight=w)).step(r.equilibrium_mrp(), omega0)[0]
+             for w in (0.0, 1.0)]
+    np.testing.assert_array_equal(fixed[0], fixed[1])
+
+
 def test_the_ipopt_baseline_refuses_it() -> None:
     pytest.importorskip("casadi")
     from tsr_rt.baselines.ipopt import IpoptController

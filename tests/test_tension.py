@@ -23,6 +23,8 @@ from tsr_rt.sim.plant import Plant
 from tsr_rt.metrics import SETTLE_TOL
 from tsr_rt.sim.tension import SLACK_TENSION, TensionProfile, TensionProfileError
 
+from runs import assert_clean
+
 DURATION = 400.0
 
 
@@ -32,14 +34,6 @@ def with_profile(s: Scenario, *segments: dict) -> Scenario:
 
 def arm(s: Scenario) -> np.ndarray:
     return lever_arm(s.C, s.alpha, s.beta, s.l0)
-
-
-def assert_clean(r: SimResult, s: Scenario) -> None:
-    """No NaN anywhere, every control in bounds, every status 0."""
-    for name in ("sigma", "omega", "u", "tension", "sigma_eq_t", "tension_torque"):
-        assert np.all(np.isfinite(getattr(r, name))), name
-    assert np.all(r.u >= s.u_min) and np.all(r.u <= s.u_max)
-    assert not np.any(r.status), f"nonzero statuses: {np.unique(r.status)}"
 
 
 def settled(r: SimResult) -> float:

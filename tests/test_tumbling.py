@@ -26,6 +26,8 @@ from tsr_rt import Controller, Scenario, SimResult, simulate
 from tsr_rt import rotations as rot
 from tsr_rt.metrics import SETTLE_TOL
 
+from runs import assert_clean
+
 W = math.radians(10.0)
 RATES = {
     "xyz": [W, W, W],
@@ -48,15 +50,6 @@ def _attitudes() -> dict[str, np.ndarray]:
 
 ATTITUDES = _attitudes()
 DURATION = 450.0
-
-
-def assert_clean(r: SimResult, s: Scenario) -> None:
-    for name in ("sigma", "omega", "u", "sigma_e", "cost"):
-        assert np.all(np.isfinite(getattr(r, name))), name
-    assert np.all(r.u >= s.u_min) and np.all(r.u <= s.u_max), "control out of bounds"
-    assert not np.any(r.status), f"nonzero statuses {np.unique(r.status)}"
-    assert np.all(np.linalg.norm(r.sigma, axis=1) <= 1.0 + 1e-12), "plant left the |sigma| <= 1 set"
-    assert np.all(np.linalg.norm(r.sigma_e, axis=1) <= 1.0 + 1e-12)
 
 
 class Counting(Controller):

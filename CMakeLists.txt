@@ -51,6 +51,9 @@ add_library(tsr_rt
   cpp/src/model.cpp
   cpp/src/qp.cpp
   cpp/src/stagewise_qp.cpp
+  cpp/src/stagewise_kkt.cpp
+  cpp/src/stagewise_residuals.cpp
+  cpp/src/stagewise_polish.cpp
   cpp/src/controller.cpp
   cpp/src/c_api.cpp
   cpp/src/clock.cpp

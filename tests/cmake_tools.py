@@ -73,7 +73,7 @@ def jobs() -> str:
 
 def configure_and_build(src: Path, build: Path, *defs: str, prefixes: tuple = (),
                         only_prefixes: bool = False, target: str | None = None,
-                        timeout: float = 1800) -> None:
+                        timeout: float = 1800, parallel: str | None = None) -> None:
     """cmake configure (retrying once on a stale cache) and build; fail with the log.
     CMAKE_PREFIX_PATH is `prefixes`, then prefix_path()'s defaults unless only_prefixes (a
     consumer that is given nothing but the install prefix)."""
@@ -86,7 +86,7 @@ def configure_and_build(src: Path, build: Path, *defs: str, prefixes: tuple = ()
     if res.returncode != 0:
         hint = f"{INSTALL_HINT}\n\n" if "doctest" in res.stdout else ""
         pytest.fail(f"CMake configure of {src} failed: {hint}{tail(res.stdout)}", pytrace=False)
-    build_cmd = [cmake(), "--build", build, "--parallel", jobs()]
+    build_cmd = [cmake(), "--build", build, "--parallel", parallel or jobs()]
     if target:
         build_cmd += ["--target", target]
     res = run(build_cmd, timeout=timeout)

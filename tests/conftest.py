@@ -13,6 +13,7 @@
 
 from __future__ import annotations
 
+import os
 import threading
 from pathlib import Path
 
@@ -55,7 +56,8 @@ class _CppBuild:
 
     def _build(self) -> None:
         try:
-            configure_and_build(REPO, CPP_BUILD, *CPP_FLAGS)
+            # One core fewer than the machine has: the other runs the Python tests meanwhile.
+            configure_and_build(REPO, CPP_BUILD, *CPP_FLAGS, parallel=str(max(1, (os.cpu_count() or 2) - 1)))
         except BaseException as e:  # pytest.fail's outcome too: raised again in the fixture
             self._error = e
 

@@ -653,7 +653,7 @@ def test_badly_scaled_sets_solve_on_the_stagewise_path(fields, direction, warm) 
 # With weights over 18 decades the stagewise interior point's stationarity, relative to the
 # gradient's sum, stops at the rounding of its terms (1e-7 to 1e-9): the best iterate was
 # returned as status 1 though it is the QP's solution to 1e-15. It now counts as optimal when
-# its stationarity relative to the largest term meets tol_accept (stagewise_qp.cpp).
+# its stationarity relative to the largest term meets tol_accept (stagewise_residuals.cpp).
 # - #7882 (N = 3): 2 of 120 closed-loop steps at the cap (54, 55 iterations).
 # - #7217 (N = 50, J ~ 0.01 kg m^2): fast valid measurements stalled at 23-24 iterations.
 _SET_7882 = {

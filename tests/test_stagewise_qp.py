@@ -1,4 +1,4 @@
-"""The stagewise QP (interior point with Riccati, cpp/src/stagewise_qp.cpp) against daqp.
+"""The stagewise QP (interior point with Riccati, cpp/src/stagewise_*.cpp) against daqp.
 
 Each random stagewise problem is also condensed here, in numpy, into a dense QP over the
 stacked controls (the same objective, the box and the rate rows as general rows); daqp solves

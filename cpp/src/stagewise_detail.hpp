@@ -1,0 +1,60 @@
+// What the stagewise QP's translation units share (cpp/src only, not installed): the
+// constraint layout's indices and the small kernels of the Riccati recursion.
+#pragma once
+
+#include <limits>
+
+#include "tsr_rt/small_dense.hpp"
+#include "tsr_rt/stagewise_qp.hpp"
+
+namespace tsr_rt::stagewise_detail {
+
+inline constexpr int kC = StagewiseQp::kCons;
+inline constexpr double kPolishWeight = 1e12;  // a polish penalty over the gradient scale (polish())
+inline constexpr double kInf = std::numeric_limits<double>::infinity();
+inline constexpr int kRateLo = 8, kRateHi = 9;
+
+// Cholesky of a 4x4 symmetric matrix (lower triangle written into L, the upper zero). False
+// unless positive definite.
+inline bool cholesky4(const Mat44& H, Mat44& L) noexcept {
+  L = H;
+  if (!cholesky_in_place(L)) return false;
+  L.triangularView<Eigen::StrictlyUpper>().setZero();
+  return true;
+}
+
+// Solve L y = b in place (forward substitution); works on every column of b.
+template <class M>
+inline void lower_solve(const Mat44& L, M& b) noexcept {
+  for (int c = 0; c < b.cols(); ++c)
+    for (int i = 0; i < kNu; ++i) {
+      double v = b(i, c);
+      for (int k = 0; k < i; ++k) v -= L(i, k) * b(k, c);
+      b(i, c) = v / L(i, i);
+    }
+}
+// Solve L' y = b in place (back substitution), one vector.
+inline void upper_solve_t(const Mat44& L, Vec4& b) noexcept {
+  for (int i = kNu - 1; i >= 0; --i) {
+    double v = b(i);
+    for (int k = i + 1; k < kNu; ++k) v -= L(k, i) * b(k);
+    b(i) = v / L(i, i);
+  }
+}
+
+template <class V>
+inline bool finite_vec(const V* v, int n) noexcept {
+  if (v == nullptr) return true;
+  for (int i = 0; i < n; ++i)
+    if (!v[i].allFinite()) return false;
+  return true;
+}
+template <class V>
+inline bool no_nan(const V* v, int n) noexcept {
+  if (v == nullptr) return true;
+  for (int i = 0; i < n; ++i)
+    if (v[i].hasNaN()) return false;
+  return true;
+}
+
+}  // namespace tsr_rt::stagewise_detail

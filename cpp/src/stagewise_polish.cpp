@@ -1,0 +1,90 @@
+// The stagewise QP's active-set polish: the constraints marked active as equalities, one
+// factorisation a round, accepted only at a KKT point.
+#include "tsr_rt/stagewise_qp.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "stagewise_detail.hpp"
+
+namespace tsr_rt {
+
+using namespace stagewise_detail;
+
+// The active-set polish: take the constraints marked active (w_ > 0) as equalities, drop the
+// others, and solve that equality-constrained QP with one factorisation, each active constraint
+// as a penalty of weight w_ (at least 1e12 times the gradient scale: its residual is its
+// multiplier over that weight, far below the tolerance); the multipliers come from stationarity.
+// A guess is corrected as an active-set method would, up to settings_.polish_rounds
+// factorisations in all: a violated constraint joins, an active one whose multiplier came out
+// on the other side of its component leaves. The result is accepted only if it meets the
+// convergence merit, so the polished point is then a KKT point of the QP, its unique solution,
+// whatever the guess was; otherwise the caller restores its iterate. Each factorisation counts
+// as an iteration. Why (bench/README.md, "Long horizons"): near the solution the interior point
+// reduces mu only about 7-fold an iteration (weakly active bounds, s and lam both going to 0,
+// where an MPC plan rests on a bound), and the tolerance of 1e-14 on every product then costs
+// 8-10 iterations after the active set is known; and the plan's own active set is most often
+// the solution's, which no interior point can start from.
+bool StagewiseQp::polish(const StagewiseQpData& d, int m, double bscale, double weight) noexcept {
+  const size_t nc = static_cast<size_t>(N_) * kC;
+  for (size_t i = 0; i < nc; ++i) inv_s_[i] = 0.0;
+  for (int round = 1;; ++round) {
+    ++iter_;
+    for (size_t i = 0; i < nc; ++i) rp_[i] = w_[i] > 0.0 ? g_[i] : 0.0;  // the step to g_i + a_i'dz = 0
+    if (!factor(d)) return false;
+    solve_direction(d, 0.0, false);
+    for (int k = 0; k < N_; ++k) {
+      u_[k] += du_[k];
+      x_[k + 1] += dx_[k + 1];
+    }
+    constraint_values(d);
+    for (size_t i = 0; i < nc; ++i) {
+      if (!on_[i]) continue;
+      s_[i] = std::max(g_[i], 0.0);  // a violation stays in the primal residual
+      lam_[i] = 0.0;
+    }
+    const Kkt r = kkt(d, m, bscale, true);
+    if (r.merit <= settings_.tol) return true;
+    if (round >= settings_.polish_rounds) return false;
+    bool changed = false;
+    for (size_t i = 0; i < nc; ++i) {
+      if (on_[i] && w_[i] == 0.0 && g_[i] < -settings_.tol * (1.0 + bscale)) {
+        w_[i] = weight;
+        changed = true;
+      }
+    }
+    for (size_t i = 0; i < nc; ++i) {
+      if (w_[i] > 0.0 || lam_[i] <= 0.0 || fixed_box(i)) continue;
+      const size_t j = i % kC;  // the other side of the same component or rate row
+      const size_t other = j < kNu ? i + kNu : j < 2 * kNu ? i - kNu : j == kRateLo ? i + 1 : i - 1;
+      if (w_[other] > 0.0) {
+        w_[other] = 0.0;
+        changed = true;
+      }
+    }
+    if (!changed) return false;
+  }
+}
+
+// The warm start (d.warm): the polish from the zero step, with the constraints that the plan
+// itself meets with equality as the guess (the previous solution's active set, shifted with the
+// plan). False: the iterate is back at initial_point's.
+bool StagewiseQp::warm_polish(const StagewiseQpData& d, int& m, double& bscale) noexcept {
+  for (int k = 0; k < N_; ++k) {
+    Vec4 u = Vec4::Zero();
+    for (int j = 0; j < kNu; ++j)
+      if (fixed_[static_cast<size_t>(k) * kNu + j]) u(j) = u_[k](j);  // initial_point's value
+    u_[k] = u;
+  }
+  simulate(d);
+  constraint_values(d);
+  // the objective's gradient pieces at the zero step
+  const double weight = kPolishWeight * (1.0 + stationarity(d).gscale);
+  const size_t nc = static_cast<size_t>(N_) * kC;
+  for (size_t i = 0; i < nc; ++i) w_[i] = on_[i] && g_[i] <= 1e-9 * (1.0 + bscale) ? weight : 0.0;
+  if (polish(d, m, bscale, weight)) return true;
+  initial_point(d, false, m, bscale);
+  return false;
+}
+
+}  // namespace tsr_rt

@@ -660,7 +660,7 @@ int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const int garbage = draw_params(&r, &tail, &e.p);
   const int strict = g_strict && !garbage;
   memcpy(e.T, e.p.T, sizeof e.T);
-  e.dl_prev = 0.0;
+  e.dl_prev = clampd(0.0, e.p.dl_min, e.p.dl_max);  /* the hold starts in the stroke (dl_min > 0 too) */
 
   char msg[128];
   const int msg_len = (int)(rd_u8(&r) % 100);  /* 0..99, sometimes shorter than the message */
@@ -772,7 +772,7 @@ int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         const int fin = isfinite(up[0]) && isfinite(up[1]) && isfinite(up[2]) && isfinite(up[3]);
         if (k == 0) {
           CHECK(st == TSR_RT_OK, "reset(NULL u_prev) returned %d", st);
-          e.dl_prev = 0.0;
+          e.dl_prev = clampd(0.0, e.p.dl_min, e.p.dl_max);
         } else if (fin) {
           CHECK(st == TSR_RT_OK, "reset(finite) returned %d", st);
           e.dl_prev = clampd(up[0], e.p.dl_min, e.p.dl_max);

@@ -11,7 +11,7 @@ import pytest
 from tsr_rt import Controller, Scenario, _core, simulate
 from tsr_rt.sim.plant import Plant as NumpyPlant
 from tsr_rt.sim.simulate import make_plant
-from tsr_rt.sim.tension import TensionProfile
+from tsr_rt.tension_profile import TensionProfile
 from tsr_rt.studies.montecarlo.draw import Navigation, Perturbations, draw_case
 
 TOL = 1e-10

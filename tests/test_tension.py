@@ -1,4 +1,4 @@
-"""Tension profiles (tsr_rt.sim.tension) and the closed loop under them.
+"""Tension profiles (tsr_rt.tension_profile) and the closed loop under them.
 
 The plant feels T(t) sampled at each plant substep's start (held over the substep); the
 controller gets T(t_k) each step as a measurement (``step(..., tension=T)``). Closed-loop
@@ -21,7 +21,7 @@ from tsr_rt.equilibria import equilibrium_from
 from tsr_rt.geometry import lever_arm
 from tsr_rt.sim.plant import Plant
 from tsr_rt.metrics import SETTLE_TOL
-from tsr_rt.sim.tension import SLACK_TENSION, TensionProfile, TensionProfileError
+from tsr_rt.tension_profile import SLACK_TENSION, TensionProfile, TensionProfileError
 
 from runs import assert_clean
 

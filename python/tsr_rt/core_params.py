@@ -3,7 +3,7 @@ and the checks and packings the C++ core does on them."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -11,13 +11,15 @@ from numpy.typing import ArrayLike, NDArray
 from . import _core
 from .schema import PARAMS
 
-if TYPE_CHECKING:
-    from .scenario import Scenario
 
 Arr = NDArray[np.float64]
 
+#: A tsr_rt.Scenario, or any object with the schema's fields as attributes and an
+#: ``equilibrium_mrp()``: this module sits below tsr_rt.scenario, which imports it.
+ScenarioLike = Any
 
-def to_params(scenario: "Scenario", *, T: ArrayLike | None = None, sigma_eq: ArrayLike | None = None,
+
+def to_params(scenario: ScenarioLike, *, T: ArrayLike | None = None, sigma_eq: ArrayLike | None = None,
               **overrides: Any) -> "_core.Params":
     """The C++ parameters of a scenario; the computed equilibrium stands in for sigma_eq None.
     ``T``, ``sigma_eq`` and any other field name in ``overrides`` replace the scenario's."""
@@ -34,7 +36,7 @@ def to_params(scenario: "Scenario", *, T: ArrayLike | None = None, sigma_eq: Arr
     return out
 
 
-def validate(scenario: "Scenario") -> "tuple[_core.Refusal, str]":
+def validate(scenario: ScenarioLike) -> "tuple[_core.Refusal, str]":
     """tsr_rt::validate on a scenario: (Refusal.NONE, '') when a controller can be built, else
     the kind of the rule that refuses it and the reason. A computed equilibrium (sigma_eq None)
     is not computed for this: its rule is skipped."""
@@ -46,7 +48,7 @@ def validate(scenario: "Scenario") -> "tuple[_core.Refusal, str]":
     return _core.validate(params, check_equilibrium=scenario.sigma_eq is not None)
 
 
-def param_vector(scenario: "Scenario", T: ArrayLike | None = None, sigma_eq: ArrayLike | None = None) -> Arr:
+def param_vector(scenario: ScenarioLike, T: ArrayLike | None = None, sigma_eq: ArrayLike | None = None) -> Arr:
     """The generated model's parameter vector p (packed by the C++ core); ``T`` and
     ``sigma_eq`` replace the scenario's."""
     return np.array(_core.pack_params(to_params(scenario, T=T, sigma_eq=sigma_eq)))

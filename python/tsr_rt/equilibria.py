@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -10,11 +10,29 @@ from numpy.typing import ArrayLike, NDArray
 from . import _core, rotations
 from .geometry import lever_arm
 
-if TYPE_CHECKING:
-    from .scenario import Scenario
+
+class TetherGeometry(Protocol):
+    """What an equilibrium depends on (a tsr_rt.Scenario has it; this module sits below
+    tsr_rt.scenario, which imports it)."""
+
+    C: ArrayLike
+    alpha: float
+    beta: float
+    l0: float
+    T: ArrayLike
 
 
-def equilibrium(scenario: "Scenario", twist: float | None = None,
+class TensionRule(TetherGeometry, Protocol):
+    """And what the controller's tension rule starts from."""
+
+    slack_tension: float
+    follow_tension: bool
+
+    def equilibrium_mrp(self) -> NDArray[np.float64]: ...
+
+
+
+def equilibrium(scenario: TetherGeometry, twist: float | None = None,
                 reference: ArrayLike | None = None) -> NDArray[np.float64]:
     """Solve Eq. 3, BN0 x R(sigma_eq) T = 0, on its stable branch (BN0 along +R(sigma_eq) T).
 
@@ -47,13 +65,13 @@ def equilibrium_from(arm: ArrayLike, T: ArrayLike, twist: float | None = None,
     return np.array(_core.equilibrium(arm, T, ref, float(twist or 0.0)))
 
 
-def residual_torque(scenario: "Scenario", sigma_eq: ArrayLike) -> NDArray[np.float64]:
+def residual_torque(scenario: TetherGeometry, sigma_eq: ArrayLike) -> NDArray[np.float64]:
     """Tension torque BN0 x R(sigma_eq) T at Delta-l = 0 (zero at an equilibrium)."""
     s = scenario
     return np.cross(lever_arm(s.C, s.alpha, s.beta, s.l0), rotations.dcm(sigma_eq) @ np.asarray(s.T, float))
 
 
-def tension_tracker(scenario: "Scenario") -> "_core.TensionTracker":
+def tension_tracker(scenario: TensionRule) -> "_core.TensionTracker":
     """The controller's tension rule (C++ TensionTracker) started on the scenario's T and
     equilibrium: ``update(T)`` returns the equilibrium a controller regulates to after that
     tension measurement (a new taut direction moves it, a slack tether holds it)."""

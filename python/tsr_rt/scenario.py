@@ -18,7 +18,11 @@ import numpy as np
 import tomli_w
 from numpy.typing import NDArray
 
+from .core_params import validate
+from .equilibria import equilibrium
+from .rotations import from_euler123
 from .schema import BY_NAME, PARAMS, TETHER_ONLY, Param
+from .tension_profile import normalize
 
 if TYPE_CHECKING:
     from . import _core
@@ -60,16 +64,13 @@ class _ScenarioMethods:
             object.__setattr__(self, name, _initial_vector(name, getattr(self, name)))
         self._settle_sigma_eq()
         self._validate()
-        from .sim.tension import normalize  # validates; the canonical form is what is stored
-
+        # normalize validates the profile; its canonical form is what is stored.
         object.__setattr__(self, "tension_profile",
                            normalize(self.tension_profile, self.T, self.slack_tension))
 
     def _validate(self) -> None:
         """The C++ validator on these values; ParameterRefusal (a ValueError) naming the field
         and the value, with the kind of rule broken."""
-        from .core_params import validate
-
         kind, message = validate(self)
         if message:
             first = message.split(" ")[0].split("[")[0]
@@ -128,8 +129,6 @@ class _ScenarioMethods:
         """sigma_eq, or the smallest-rotation equilibrium when sigma_eq is None."""
         if self.sigma_eq is not None:
             return np.array(self.sigma_eq)
-        from .equilibria import equilibrium
-
         return equilibrium(self)
 
     @property
@@ -305,7 +304,7 @@ for the computed one.
 Fields:
 """ + "\n".join(f"    {p.name}: {p.doc} [{p.unit or ('dimensionless' if p.kind == 'real' else p.kind)}]"
                 for p in PARAMS) + """
-    tension_profile: simulator only, T(t) as segments starting from T (tsr_rt.sim.tension)
+    tension_profile: simulator only, T(t) as segments starting from T (tsr_rt.tension_profile)
     sigma0: simulator only, initial attitude, MRP LVLH -> body (default 0: LVLH-aligned);
         in TOML also as euler0_deg, Euler 1-2-3 angles [deg]
     omega0: simulator only, initial body rate [rad/s] (default 0: at rest); in TOML also as
@@ -315,7 +314,7 @@ Fields:
 Scenario = dataclasses.make_dataclass(
     "Scenario",
     [(p.name, _python_type(p), _field(p)) for p in PARAMS] + [
-        # Simulator only: T(t) as segments (dicts) starting from T; see tsr_rt.sim.tension.
+        # Simulator only: T(t) as segments (dicts) starting from T; see tsr_rt.tension_profile.
         ("tension_profile", tuple, field(default=())),
         # Simulator only: the initial state of tsr_rt.simulate (not controller parameters).
         ("sigma0", "Arr", field(default_factory=lambda: np.zeros(3))),
@@ -373,8 +372,6 @@ def _initial_vector(name: str, value: Any) -> Arr:
 
 
 def _euler_deg_to_mrp(a: Arr) -> Arr:
-    from .rotations import from_euler123
-
     return from_euler123(np.radians(a))
 
 

@@ -4,6 +4,6 @@ tension it follows (``tension``: profiles T(t))."""
 
 from .plant import Plant
 from .simulate import Measurement, SimResult, make_plant, simulate
-from .tension import TensionProfile, TensionProfileError
+from ..tension_profile import TensionProfile, TensionProfileError
 
 __all__ = ["Measurement", "Plant", "SimResult", "TensionProfile", "TensionProfileError", "make_plant", "simulate"]

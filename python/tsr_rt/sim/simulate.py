@@ -16,7 +16,7 @@ from ..geometry import lever_arm, tm_axis
 from ..metrics import SETTLE_TOL
 from ..scenario import Scenario
 from .plant import Plant
-from .tension import TensionProfile
+from ..tension_profile import TensionProfile
 
 Arr = NDArray[np.float64]
 
@@ -123,7 +123,7 @@ def simulate(scenario: Scenario, duration: float = 200.0, sigma0: ArrayLike | No
 
     The plant integrates ``plant_scenario`` (default: ``scenario``; give a perturbed one for
     model error: the controller keeps the nominal ``scenario``). Its tension follows
-    ``plant_scenario.tension_profile`` (tsr_rt.sim.tension): T(t) is sampled at the start of each
+    ``plant_scenario.tension_profile`` (tsr_rt.tension_profile): T(t) is sampled at the start of each
     plant substep (``plant_substeps`` per sample) and held over that substep. ``plant``:
     ``"cpp"`` (default) the C++ plant, ``"numpy"`` the numpy reference (:func:`make_plant`).
 

@@ -40,7 +40,7 @@ from numpy.typing import ArrayLike, NDArray
 
 Arr = NDArray[np.float64]
 
-from ..schema import BY_NAME
+from .schema import BY_NAME
 
 SLACK_TENSION = BY_NAME["slack_tension"].default  # N: the default slack threshold (the schema's)
 

@@ -13,12 +13,10 @@
 // recursion (value function in [x_k; p_k], 10 states, with the shift p_{k+1} = u_k exploited).
 // R must be positive definite (then the reduced Hessian is, whatever Q, Q_N and S >= 0 are).
 //
-// Why an interior point (measured, bench/README.md "Long horizons"): its iteration count does
-// not grow with N (12-16 Newton steps from N = 2 to 100 on the controller's QPs), each step is
-// one O(N) Riccati factorisation and two O(N) solves; a Riccati-based active set pays a
-// refactorisation per active-set change, and those grow with N (the dense active set needs a
-// median 49, max 272, changes at N = 50). Partial condensing gains nothing here: the stage has
-// 10 states and 4 controls, so blocks of b stages cost (10 + 4b)^3 against b * 14^3.
+// An interior point, because its iteration count does not grow with N and each iteration is
+// one O(N) Riccati factorisation; an active set refactorises per change, and the changes grow
+// with N. The measurements and the alternatives weighed are in one place: bench/README.md,
+// "Why an interior point with a Riccati factorisation".
 //
 // Two active-set steps around the interior point (polish(), measured in bench/README.md "Long
 // horizons"): a warm start (StagewiseQpData::warm) first tries the constraints that the zero

@@ -20,7 +20,7 @@ using namespace stagewise_detail;
 // on the other side of its component leaves. The result is accepted only if it meets the
 // convergence merit, so the polished point is then a KKT point of the QP, its unique solution,
 // whatever the guess was; otherwise the caller restores its iterate. Each factorisation counts
-// as an iteration. Why (bench/README.md, "Long horizons"): near the solution the interior point
+// as an iteration. Why (bench/results/long-horizons.md): near the solution the interior point
 // reduces mu only about 7-fold an iteration (weakly active bounds, s and lam both going to 0,
 // where an MPC plan rests on a bound), and the tolerance of 1e-14 on every product then costs
 // 8-10 iterations after the active set is known; and the plan's own active set is most often

@@ -43,7 +43,7 @@ RK4_STEP_LIMIT = 2.0
 # a faster swing aliases and no sampled controller can damp it).
 SAMPLE_MODE_LIMIT = 3.141592653589793
 # qp_path = 0 (auto) takes the stagewise QP from this horizon on, the dense condensed one below
-# it: where the two step medians cross (bench/README.md, "Long horizons": since the stagewise
+# it: where the two step medians cross (bench/results/long-horizons.md: since the stagewise
 # warm start, dense 4.13 vs 4.33 us at N = 2 and 7.8 vs 7.4 us at N = 3, paper preset).
 STAGEWISE_FROM_N = 3
 # The stagewise path's own cap on interior-point iterations (the count does not grow with N:

@@ -15,11 +15,11 @@
 //
 // An interior point, because its iteration count does not grow with N and each iteration is
 // one O(N) Riccati factorisation; an active set refactorises per change, and the changes grow
-// with N. The measurements and the alternatives weighed are in one place: bench/README.md,
-// "Why an interior point with a Riccati factorisation".
+// with N. The measurements and the alternatives weighed are in one place:
+// bench/results/long-horizons.md, "Why an interior point with a Riccati factorisation".
 //
-// Two active-set steps around the interior point (polish(), measured in bench/README.md "Long
-// horizons"): a warm start (StagewiseQpData::warm) first tries the constraints that the zero
+// Two active-set steps around the interior point (polish(), measured in
+// bench/results/long-horizons.md): a warm start (StagewiseQpData::warm) first tries the constraints that the zero
 // step, i.e. the controller's shifted plan, meets with equality, and the interior point, once
 // mu is small, tries the constraints its iterate has settled on. Either guess is solved as an
 // equality-constrained QP by the same Riccati factorisation, corrected a few times as an active

@@ -208,15 +208,8 @@ void StagewiseQp::initial_point(const StagewiseQpData& d, bool scaled, int& m, d
 QpStatus StagewiseQp::solve(const StagewiseQpData& d) noexcept {
   iter_ = 0;
   const int N = d.N;
-  if (N < 1 || N > N_max_ || d.A == nullptr || d.B == nullptr) return QpStatus::kInvalidInput;
-  if (!finite_vec(d.A, N) || !finite_vec(d.B, N) || !finite_vec(d.c, N) || !finite_vec(d.q, N + 1) ||
-      !finite_vec(d.r, N) || !no_nan(d.lb, N) || !no_nan(d.ub, N) || !d.Q.allFinite() || !d.QN.allFinite() ||
-      !d.R.allFinite() || !d.S.allFinite() || !d.x0.allFinite() || !d.p0.allFinite())
-    return QpStatus::kInvalidInput;
+  if (!valid_input(d)) return QpStatus::kInvalidInput;
   rows_ = d.lo != nullptr && d.hi != nullptr;
-  if (rows_)
-    for (int k = 0; k < N; ++k)
-      if (std::isnan(d.lo[k]) || std::isnan(d.hi[k])) return QpStatus::kInvalidInput;
   N_ = N;
   if (!feasible(d)) return QpStatus::kInfeasible;
 
@@ -320,37 +313,62 @@ QpStatus StagewiseQp::solve(const StagewiseQpData& d) noexcept {
     }
     ++iter_;
     ++newton;
-    for (size_t i = 0; i < nc; ++i) {
-      inv_s_[i] = on_[i] ? 1.0 / s_[i] : 0.0;
-      w_[i] = lam_[i] * inv_s_[i];
-      rp_[i] = on_[i] ? g_[i] - s_[i] : 0.0;
-    }
-    if (!factor(d)) return QpStatus::kNumericalFailure;
-    // Predictor (affine scaling), then Mehrotra's centring and second-order corrector.
-    solve_direction(d, 0.0, false);
-    const double a_aff = max_step();
-    double mu_aff = 0.0;
-    for (size_t i = 0; i < nc; ++i) {
-      ds_aff_[i] = ds_[i];
-      dlam_aff_[i] = dlam_[i];
-      if (on_[i]) mu_aff += (s_[i] + a_aff * ds_[i]) * (lam_[i] + a_aff * dlam_[i]);
-    }
-    mu_aff = m > 0 ? mu_aff / m : 0.0;
-    const double ratio = mu > 0.0 ? mu_aff / mu : 0.0;
-    const double sigma = safe ? std::max(0.1, std::min(1.0, ratio * ratio * ratio)) : std::min(1.0, ratio * ratio * ratio);
-    if (m > 0) solve_direction(d, sigma * mu, !safe);
-    const double a = m > 0 ? std::min(1.0, 0.995 * max_step()) : 1.0;
-    for (int k = 0; k < N; ++k) {
-      u_[k] += a * du_[k];
-      x_[k + 1] += a * dx_[k + 1];
-    }
-    for (size_t i = 0; i < nc; ++i) {
-      if (!on_[i]) continue;
-      s_[i] += a * ds_[i];
-      lam_[i] += a * dlam_[i];
-    }
-    constraint_values(d);
+    if (!mehrotra_step(d, m, mu, safe)) return QpStatus::kNumericalFailure;
   }
+}
+
+// The data's own checks: sizes, pointers, and no NaN (bounds may be infinite).
+bool StagewiseQp::valid_input(const StagewiseQpData& d) const noexcept {
+  const int N = d.N;
+  if (N < 1 || N > N_max_ || d.A == nullptr || d.B == nullptr) return false;
+  if (!finite_vec(d.A, N) || !finite_vec(d.B, N) || !finite_vec(d.c, N) || !finite_vec(d.q, N + 1) ||
+      !finite_vec(d.r, N) || !no_nan(d.lb, N) || !no_nan(d.ub, N) || !d.Q.allFinite() || !d.QN.allFinite() ||
+      !d.R.allFinite() || !d.S.allFinite() || !d.x0.allFinite() || !d.p0.allFinite())
+    return false;
+  if (d.lo != nullptr && d.hi != nullptr)
+    for (int k = 0; k < N; ++k)
+      if (std::isnan(d.lo[k]) || std::isnan(d.hi[k])) return false;
+  return true;
+}
+
+// One interior-point iteration from the current iterate (m finite constraints, barrier mu):
+// the barrier weights, the Riccati factorisation, the affine predictor, Mehrotra's centring
+// and (unless safe: plain centred steps, centring at least 0.1) second-order corrector, and
+// the step to 0.995 of the boundary. False if the factorisation fails.
+bool StagewiseQp::mehrotra_step(const StagewiseQpData& d, int m, double mu, bool safe) noexcept {
+  const int N = d.N;
+  const size_t nc = static_cast<size_t>(N) * kC;
+  for (size_t i = 0; i < nc; ++i) {
+    inv_s_[i] = on_[i] ? 1.0 / s_[i] : 0.0;
+    w_[i] = lam_[i] * inv_s_[i];
+    rp_[i] = on_[i] ? g_[i] - s_[i] : 0.0;
+  }
+  if (!factor(d)) return false;
+  // Predictor (affine scaling), then Mehrotra's centring and second-order corrector.
+  solve_direction(d, 0.0, false);
+  const double a_aff = max_step();
+  double mu_aff = 0.0;
+  for (size_t i = 0; i < nc; ++i) {
+    ds_aff_[i] = ds_[i];
+    dlam_aff_[i] = dlam_[i];
+    if (on_[i]) mu_aff += (s_[i] + a_aff * ds_[i]) * (lam_[i] + a_aff * dlam_[i]);
+  }
+  mu_aff = m > 0 ? mu_aff / m : 0.0;
+  const double ratio = mu > 0.0 ? mu_aff / mu : 0.0;
+  const double sigma = safe ? std::max(0.1, std::min(1.0, ratio * ratio * ratio)) : std::min(1.0, ratio * ratio * ratio);
+  if (m > 0) solve_direction(d, sigma * mu, !safe);
+  const double a = m > 0 ? std::min(1.0, 0.995 * max_step()) : 1.0;
+  for (int k = 0; k < N; ++k) {
+    u_[k] += a * du_[k];
+    x_[k + 1] += a * dx_[k + 1];
+  }
+  for (size_t i = 0; i < nc; ++i) {
+    if (!on_[i]) continue;
+    s_[i] += a * ds_[i];
+    lam_[i] += a * dlam_[i];
+  }
+  constraint_values(d);
+  return true;
 }
 
 void StagewiseQp::relocate(std::ptrdiff_t delta) noexcept {

@@ -181,6 +181,11 @@ class StagewiseQp {
   void assign_u0(int k, Vec4& gu, U0Chain& chain, double& scale) noexcept;
   void resolve_u0(U0Chain& chain, double t, int from, double& scale) noexcept;
   bool warm_polish(const StagewiseQpData& d, int& m, double& bscale) noexcept;
+  // d (in): sizes, pointers and values solve() can take (no NaN; bounds may be infinite).
+  bool valid_input(const StagewiseQpData& d) const noexcept;
+  // One interior-point iteration on d (in) from the iterate (in/out): m (in) finite
+  // constraints, mu (in) the barrier, safe (in) plain centred steps. False: factor() failed.
+  bool mehrotra_step(const StagewiseQpData& d, int m, double mu, bool safe) noexcept;
 
   int N_max_ = 0;
 #if TSR_RT_EXCEPTIONS

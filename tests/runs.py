@@ -1,4 +1,4 @@
-"""Checks shared by the tests that fly closed loops, and their random draws."""
+"""Checks shared by the tests that fly closed loops."""
 
 from __future__ import annotations
 
@@ -16,9 +16,3 @@ def assert_clean(r: SimResult, s: Scenario) -> None:
     assert not np.any(r.status), f"nonzero statuses {np.unique(r.status)}"
     assert np.all(np.linalg.norm(r.sigma, axis=1) <= 1.0 + 1e-12), "plant left the |sigma| <= 1 set"
     assert np.all(np.linalg.norm(r.sigma_e, axis=1) <= 1.0 + 1e-12), "error MRP left the |sigma| <= 1 set"
-
-
-def unit(rng: np.random.Generator) -> np.ndarray:
-    """A direction uniform on the sphere."""
-    v = rng.normal(size=3)
-    return v / np.linalg.norm(v)

@@ -194,9 +194,10 @@ def test_a_set_whose_riccati_equation_fails_has_a_size_and_create_refuses_it() -
 # --------------------------------------------------------------------------------------
 def test_c_equilibrium_random_geometries() -> None:
     """Residual torque BN0 x R(sigma) T ~ 0 on the stable branch, by the smallest rotation from
-    the reference, checked with this file's own numpy (tests/rotations.py), and equal to the
+    the reference, checked with this file's own numpy (tests/rotations.py, tests/tether_reference.py), and equal to the
     Python tsr_rt.equilibrium_from on the same lever arm."""
-    from rotations import lever_arm, mrp_dcm, unit
+    from rotations import mrp_dcm, unit
+    from tether_reference import lever_arm
 
     from tsr_rt.equilibria import equilibrium_from
 

@@ -38,7 +38,7 @@ import pytest
 
 from tsr_rt import _core, rotations
 from bodies import moments_of, nearest_body
-from rotations import lever_arm
+from tether_reference import lever_arm
 from tiers import tiers
 
 STEPS = 120        # closed-loop samples per accepted set
@@ -456,7 +456,8 @@ def test_the_equilibrium_after_a_loop_of_the_tension_is_turned_by_its_solid_angl
     transport): 2 pi (1 - cos 40 deg) = 84.25 deg for a 40-deg cone. Still an equilibrium."""
     from tsr_rt import Scenario
     from tsr_rt.equilibria import tension_tracker
-    from rotations import cone_loop, mrp_dcm
+    from rotations import mrp_dcm
+    from tether_reference import cone_loop
 
     s = Scenario.recommended()
     tracker = tension_tracker(s)

@@ -30,8 +30,8 @@ from tsr_rt.core_params import param_vector  # noqa: E402
 from tsr_rt.scenario import Scenario  # noqa: E402
 
 from bodies import moments_of  # noqa: E402
-from rotations import tension_for  # noqa: E402
-from runs import unit as _unit
+from tether_reference import tension_for  # noqa: E402
+from rotations import unit as _unit
 
 N_POINTS = 1200
 M_MAX = 8

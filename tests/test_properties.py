@@ -52,9 +52,9 @@ from tsr_rt.schema import BY_NAME
 
 from bodies import moments_of, nearest_body
 from c_fields import c_fields
-from rotations import tension_for, with_equilibrium
+from tether_reference import tension_for, with_equilibrium
 from tiers import tiers
-from runs import unit as _unit
+from rotations import unit as _unit
 
 MAX_RATE = BY_NAME["max_measured_rate"].default  # [rad/s]: the scenarios here keep the default
 

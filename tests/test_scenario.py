@@ -20,7 +20,8 @@ from tsr_rt.scenario import ParameterRefusal, Scenario
 import tsr_rt
 
 from bodies import moments_of
-from rotations import lever_arm, mrp_dcm, tension_for
+from rotations import mrp_dcm
+from tether_reference import lever_arm, tension_for
 
 ARRAY_FIELDS = ("J", "C", "T", "tau_min", "tau_max", "Q", "R_tau")
 FLOAT_FIELDS = ("alpha", "beta", "l0", "dl_max", "dT", "R_l", "terminal_weight", "terminal_soft")

@@ -2,8 +2,8 @@
 point of the equilibrium circle nearest to the attitude instead of one fixed point of it.
 
 The circle is every attitude whose lever arm BN0 lies along R(sigma) T (Eq. 3): any twist about
-the tether line. References here come from tests/rotations.py (docs/paper.md's formulas written
-independently of tsr_rt) and from physics: a twist costs no tension torque, so holding any
+the tether line. References here come from tests/rotations.py and tests/tether_reference.py
+(docs/paper.md's formulas written independently of tsr_rt) and from physics: a twist costs no tension torque, so holding any
 point of the circle needs no thrust.
 """
 
@@ -14,7 +14,8 @@ import dataclasses
 import numpy as np
 import pytest
 
-from rotations import cone_loop, lever_arm, mrp_dcm, skew
+from rotations import mrp_dcm, skew
+from tether_reference import cone_loop, lever_arm
 from tsr_rt import Controller, Scenario
 from tsr_rt.sim import simulate
 from tsr_rt.studies import compare

@@ -1,7 +1,7 @@
 """Tether-only detumbling (Scenario.tether_only(): thrust bounds 0, damping with dl alone).
 
 References are physics: the swing is the angle between the lever arm and the tension line
-(0 on the equilibrium circle, computed here with tests/rotations.py), and the tension gives no
+(0 on the equilibrium circle, computed here with tests/tether_reference.py), and the tension gives no
 torque about its own line, so the angular momentum along it is conserved whatever dl does.
 """
 
@@ -10,7 +10,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rotations import lever_arm, mrp_dcm
+from rotations import mrp_dcm
+from tether_reference import lever_arm
 from tsr_rt import Scenario
 from tsr_rt.sim import simulate
 from tsr_rt.studies.tether_only import spin_start, swing_start

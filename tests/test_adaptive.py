@@ -37,12 +37,6 @@ def _adapted(s: tsr_rt.Scenario, duration: float = 30.0, **fields) -> tuple[tsr_
     return ctrl, plant
 
 
-def _mismatched_plant(s: tsr_rt.Scenario) -> tsr_rt.Scenario:
-    J = np.array(s.J) * 1.3
-    J[0, 1] = J[1, 0] = 120.0
-    return dataclasses.replace(s, J=J, C=np.array(s.C) + np.array([0.2, 0.0, 0.0]), sigma_eq=None)
-
-
 def _loops(**controller_fields) -> dict[str, np.ndarray]:
     """Controls (K, 4) of the three paths the option touches, each on a plant that is not the
     controller's model: the C++ batch loop with a measured tension (set_tension every step),
@@ -51,14 +45,14 @@ def _loops(**controller_fields) -> dict[str, np.ndarray]:
     rec, paper = tsr_rt.Scenario.recommended(), tsr_rt.Scenario.paper()
     out = {}
     r = tsr_rt.simulate(dataclasses.replace(rec, **controller_fields), 30.0, *ics[1],
-                        plant_scenario=_mismatched_plant(rec))
+                        plant_scenario=_plant(rec))
     out["batch_recommended"] = r.u
     r = tsr_rt.simulate(dataclasses.replace(paper, **controller_fields), 20.0, *ics[0],
-                        plant_scenario=_mismatched_plant(paper), on_step=lambda k: None)
+                        plant_scenario=_plant(paper), on_step=lambda k: None)
     out["per_sample_paper"] = r.u
     prof = [{"type": "step", "start": 8.0, "magnitude": 60.0},
             {"type": "direction", "start": 12.0, "end": 16.0, "direction": [0.1, 1.0, 0.05]}]
-    plant = dataclasses.replace(_mismatched_plant(rec), tension_profile=prof)
+    plant = dataclasses.replace(_plant(rec), tension_profile=prof)
     r = tsr_rt.simulate(dataclasses.replace(rec, N=20, qp_path=2, **controller_fields), 20.0, *ics[2],
                         plant_scenario=plant)
     out["stagewise_profile"] = r.u

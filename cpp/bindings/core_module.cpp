@@ -42,9 +42,8 @@ ParamVec to_params(const Eigen::VectorXd& p) {
   return p;
 }
 
-// The data of a float64 numpy vector of 3 (native byte order, any stride), or nullptr for
-// anything else: the cheap check of the per-step fast path (no conversion, no copy).
-// A vector argument of n from Python: a float64 array of shape (n,) is read as it is; anything
+// A vector argument of n from Python: a float64 array of shape (n,) (native byte order, any
+// stride) is read as it is, the per-step fast path with no conversion; anything
 // else goes through numpy.asarray once, here, with the Python API's messages naming the argument
 // (shape first, then a non-real dtype: bool, complex, strings, objects, timedelta). finite: a
 // non-finite entry raises too (the Python API's default; off, the C++ safe path takes it).

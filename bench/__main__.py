@@ -7,7 +7,8 @@ soak               that loop for --minutes (default 60) with a cycle of faults (
 peers              IPOPT, daqp vs DenseQp, acados SQP-RTI (if installed), pair by pair
 harness            issue 13: simulate 200 s wall, Controller.step overhead, Monte Carlo local and Dask
 targets            the flight targets under qemu: instructions per step, stack bound, sizes
-all                all of the above but harness; results.json and results.md in --out
+all                latency, cpp, realtime, peers; results.json and results.md in --out;
+                   --record also writes bench/results/all-YYYY-MM-DD.md to commit
 
 See bench/README.md for what every figure means.
 """
@@ -193,6 +194,8 @@ def main(argv: list[str] | None = None) -> int:
     p_all.add_argument("--duration", type=float, default=60.0, help="real-time mode seconds")
     p_all.add_argument("--load", type=int, default=1)
     p_all.add_argument("--cpu", type=int, default=0)
+    p_all.add_argument("--record", action="store_true",
+                       help="also write results.md as bench/results/all-YYYY-MM-DD.md, the dated record to commit")
 
     argv = list(sys.argv[1:] if argv is None else argv)
     if not argv or (argv[0] not in sub.choices and argv[0] not in ("-h", "--help")):
@@ -242,6 +245,8 @@ def main(argv: list[str] | None = None) -> int:
     report.write_text(out / f"{name}.md", text)
     print(text)
     _log(f"wrote {out / (name + '.json')} and {out / (name + '.md')} ({res['wall_s']:.0f} s)")
+    if getattr(args, "record", False):
+        _log(f"recorded {report.record(res, text, cmd)}")
     return exit_code
 
 

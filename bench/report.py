@@ -139,3 +139,20 @@ def write_json(path: Path, data: Any) -> None:
 def write_text(path: Path, text: str) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(text if text.endswith("\n") else text + "\n")
+
+
+RESULTS = ROOT / "bench" / "results"
+
+
+def record(res: dict[str, Any], text: str, name: str, folder: Path = RESULTS) -> Path:
+    """Write a run's markdown report as folder/NAME-YYYY-MM-DD.md (``--record``), the day the run
+    started, with the command line under its title: a dated results file to commit beside the
+    manual. A second run that day gets -2, -3, ...: a record is never overwritten, since the docs
+    cite a committed one as the evidence for their figures."""
+    day = res["machine"]["date"][:10]
+    path, k = folder / f"{name}-{day}.md", 2
+    while path.exists():
+        path, k = folder / f"{name}-{day}-{k}.md", k + 1
+    title, _, rest = text.partition("\n")
+    write_text(path, f"{title}\n\nPrinted by `{res['command']}` ({res['wall_s']:.0f} s wall).\n{rest}")
+    return path

@@ -1,5 +1,6 @@
 """Documentation (issue 15, item 5): the API reference builds without warnings, the Python
-examples run, the README stands on its own (no ../shared), and its facts match the code."""
+examples run, the README stands on its own (no ../shared), its facts match the code, and the
+bench's --record writes a dated results file."""
 
 from __future__ import annotations
 
@@ -95,3 +96,23 @@ def test_ci_runs_the_readmes_test_commands_and_they_install_the_targets_tools() 
     assert campaign[0] in ci
     missing = [p for p in APT_PACKAGES if f" {p} " not in campaign[0]]
     assert missing == [], missing
+
+
+# ---------------------------------------------------------------------------------------------
+def test_bench_record_writes_a_dated_results_file(tmp_path, capsys) -> None:
+    """`python -m bench all --record` (parsed here, not run: that is minutes of timing) copies its
+    results.md to bench/results/all-YYYY-MM-DD.md with the command, never over an earlier one."""
+    from bench import __main__ as bench_main, report
+
+    with pytest.raises(SystemExit) as e:
+        bench_main.main(["all", "--record", "--help"])
+    assert e.value.code == 0 and "--record" in capsys.readouterr().out
+    assert report.RESULTS == REPO / "bench" / "results"
+    res = {"machine": {"date": "2026-12-21T09:30:00+00:00"}, "command": "python -m bench all --record",
+           "wall_s": 149.2}
+    text = "# tsr_rt bench\n\nMachine: ...\n\n## Targets\n"
+    first = report.record(res, text, "all", tmp_path)
+    second = report.record(res, text, "all", tmp_path)
+    assert (first.name, second.name) == ("all-2026-12-21.md", "all-2026-12-21-2.md")
+    assert first.read_text() == ("# tsr_rt bench\n\nPrinted by `python -m bench all --record` (149 s wall).\n\n"
+                                 "Machine: ...\n\n## Targets\n")

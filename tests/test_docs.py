@@ -66,9 +66,9 @@ def test_readme_stands_alone_and_matches_the_code() -> None:
     c = tsr_rt.Controller(tsr_rt.Scenario.paper())
     _, info = c.step([0, 0, 0], [0, 11.0, 0])
     assert info.status == 4
-    # The memory table is tsr_rt_memsize on this code.
+    # The memory table of docs/validation.md is tsr_rt_memsize on this code.
     rows = re.findall(r"^\| (\d+)(?: \(paper\))? \| (dense|stagewise) \| (\d+) \| (\d+) \| (\d+) \|$",
-                      readme, re.M)
+                      guides["validation.md"], re.M)
     assert len(rows) == 5, rows
     for n, _, plain, rate, dense in rows:
         assert _core.capi_memsize({"N": int(n)}) == int(plain)

@@ -1,12 +1,16 @@
-"""Documentation (issue 15, item 5): the API reference builds without warnings, the Python
-examples run, the README stands on its own (no ../shared), its facts match the code, and the
-bench's --record writes a dated results file."""
+"""Documentation (issue 15, item 5; issue 25, item 8): the API reference builds without warnings,
+the Python examples run, the README stands on its own (it points to nothing outside the
+repository), its facts match the code, no doc or source comment names a path that is not in the
+tree, and the bench's --record writes a dated results file."""
 
 from __future__ import annotations
 
+import ast
+import io
 import re
 import subprocess
 import sys
+import tokenize
 from pathlib import Path
 
 import pytest
@@ -53,7 +57,8 @@ def test_python_examples_run(script, args, expect, tmp_path) -> None:
 def test_readme_stands_alone_and_matches_the_code() -> None:
     readme = (REPO / "README.md").read_text()
     guides = {p.name: p.read_text() for p in (REPO / "docs").glob("*.md")}
-    for name, text in {"README.md": readme, **guides}.items():
+    others = {name: (REPO / name).read_text() for name in ("bench/README.md", "CHANGELOG.md")}
+    for name, text in {"README.md": readme, **guides, **others}.items():
         assert "../shared" not in text and "NOTES.md" not in text, name
         # Bad rates return the invalid-measurement status; only non-finite input raises.
         assert not re.search(r"rad/s\s+raises", text), name
@@ -96,6 +101,144 @@ def test_ci_runs_the_readmes_test_commands_and_they_install_the_targets_tools() 
     assert campaign[0] in ci
     missing = [p for p in APT_PACKAGES if f" {p} " not in campaign[0]]
     assert missing == [], missing
+
+
+# ---------------------------------------------------------------------------------------------
+# No dangling path (issue 25, item 8): every file path named in a doc, or in a comment or
+# docstring of the sources, is in the tree.
+
+# Where a comment is read: the folders of the sources, and the kinds of file they hold.
+_SOURCE_DIRS = ("cpp/", "python/", "tests/", "bench/", "codegen/", "fuzz/", "examples/", "targets/")
+_SOURCE_KINDS = (".py", ".c", ".h", ".cpp", ".hpp", ".cc")
+# A path-looking token: names joined by "/". Not after a name character, "/", "~", "$", ":",
+# "." or "@", so that absolute paths (/tmp/x), URLs (https://host/x), ~/x, $VAR/x and host:x are
+# not read as paths of the tree. Glob and placeholder characters are taken into the token, so
+# that `cmake/toolchains/*.cmake` is one token (and skipped), not a dangling `cmake/toolchains/`.
+_TOKEN = re.compile(r"(?<![\w/~$:.@%-])([\w.*?{}<>+-]+(?:/[\w.*?{}<>+-]*)+)")
+# A pattern or a placeholder, not a path: glob characters, <what>, or a word in capitals that
+# stands for a value (all-YYYY-MM-DD.md, presets/NAME.toml, DIR/x).
+_PATTERN = re.compile(r"[*?{}<>]|(?<![A-Za-z])(?:YYYY|MM|DD|NAME|DIR|MODE|PRESET)(?![A-Za-z])")
+# A markdown link's target, which resolves from the folder of the file that holds it.
+_LINK = re.compile(r"\]\(([^)\s]+)\)")
+_C_LEXEMES = re.compile(r'//[^\n]*|/\*.*?\*/|"(?:\\.|[^"\\\n])*"|\'(?:\\.|[^\'\\\n])*\'', re.S)
+
+# (file, token) pairs that may name a path that is not in the tree, each with its reason. An
+# entry no longer needed fails the test, so this list only shrinks.
+_ALLOWED = {
+    ("CHANGELOG.md", "tests/data/adaptive_off_reference.npz"): "the history names the file that a change removed",
+    ("targets/pil/pil.c", "tests/targets.py"): "to fix in the source: the header is written by targets/scenarios.py",
+    ("targets/pil/pil.c", "bench/qemu_insn"): "to fix in the source: the plugin is targets/qemu_insn",
+}
+
+
+def _tree() -> tuple[set[str], set[str]]:
+    """The files git tracks, and those it would (untracked, not ignored: a file being written
+    counts before its commit), as they are on disk; and every folder that holds one. Ignored
+    output (build/, out/) is not in the tree, so no doc can point into it as if it were."""
+    listed = subprocess.run(["git", "-C", str(REPO), "ls-files", "-co", "--exclude-standard"],
+                            capture_output=True, text=True, check=True).stdout.splitlines()
+    files = {f for f in listed if f and (REPO / f).is_file()}
+    dirs = {p.as_posix() for f in files for p in Path(f).parents if p != Path(".")}
+    return files, dirs
+
+
+def _resolve(folder: Path, path: str) -> str | None:
+    """folder/path with . and .. taken out; None if it leaves the repository."""
+    parts: list[str] = []
+    for part in (*folder.parts, *path.strip("/").split("/")):
+        if part == "..":
+            if not parts:
+                return None
+            parts.pop()
+        elif part not in (".", ""):
+            parts.append(part)
+    return "/".join(parts)
+
+
+def _pieces(rel: str, text: str) -> list[tuple[int, str]]:
+    """(first line, text) of what is read: a doc whole; a source's comments and docstrings."""
+    if rel.endswith(".md"):
+        return [(1, text)]
+    if rel.endswith(".py"):
+        out = [(tok.start[0], tok.string) for tok in tokenize.generate_tokens(io.StringIO(text).readline)
+               if tok.type == tokenize.COMMENT]
+        for node in ast.walk(ast.parse(text)):
+            if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)):
+                doc = node.body[0] if node.body else None
+                if isinstance(doc, ast.Expr) and isinstance(doc.value, ast.Constant) and isinstance(doc.value.value, str):
+                    out.append((doc.lineno, doc.value.value))
+        return sorted(out)
+    # C and C++: the comments, with string and character literals stepped over.
+    return [(text.count("\n", 0, m.start()) + 1, m.group(0)) for m in _C_LEXEMES.finditer(text)
+            if m.group(0).startswith("/")]
+
+
+def dangling_paths(rel: str, text: str, files: set[str], dirs: set[str]) -> list[tuple[int, str]]:
+    """(line, path) of every path that text, the content of file rel, names and the tree lacks.
+
+    A token is a path of the tree when its first name is a top-level entry (`docs/paper.md`) or an
+    entry of rel's own folder (`results/targets.md` in bench/README.md, `sim/plant.py` in a module of
+    python/tsr_rt); it must then exist from the root or from rel's folder. Any other token
+    (`rad/s`, `tsr_rt/tsr_rt.h` as included, `resources/start_values.txt` inside the FMU archive)
+    is not a claim about the tree. A markdown link must exist from rel's folder, as it renders."""
+    exists = lambda p: p is not None and (p in files or p in dirs)  # noqa: E731
+    folder = Path(rel).parent
+    top = {f.split("/")[0] for f in files}
+    here = {f[len(folder.as_posix()) + 1:].split("/")[0] for f in files
+            if folder != Path(".") and f.startswith(folder.as_posix() + "/")}
+    bad: list[tuple[int, str]] = []
+    for line, piece in _pieces(rel, text):
+        at = lambda pos: line + piece.count("\n", 0, pos)  # noqa: E731
+        for m in _TOKEN.finditer(piece):
+            for token in m.group(1).rstrip(".,:;").split(","):
+                if not token or _PATTERN.search(token):
+                    continue
+                first = token.split("/")[0]
+                if first in (".", ".."):
+                    if not exists(_resolve(folder, token)):
+                        bad.append((at(m.start()), token))
+                elif first in top or first in here:
+                    if not (exists(_resolve(Path("."), token)) or exists(_resolve(folder, token))):
+                        bad.append((at(m.start()), token))
+        if rel.endswith(".md"):
+            for m in _LINK.finditer(piece):
+                target = m.group(1).split("#")[0]
+                if target and not re.match(r"[a-z]+:", target) and not exists(_resolve(folder, target)):
+                    bad.append((at(m.start()), target))
+    return bad
+
+
+def _read_by_the_path_test(files: set[str]) -> list[str]:
+    return sorted(f for f in files if f.endswith(".md")
+                  or (f.startswith(_SOURCE_DIRS) and f.endswith(_SOURCE_KINDS)))
+
+
+def test_no_doc_or_comment_names_a_path_that_is_not_in_the_tree() -> None:
+    files, dirs = _tree()
+    found = {(rel, line, path) for rel in _read_by_the_path_test(files)
+             for line, path in dangling_paths(rel, (REPO / rel).read_text(), files, dirs)}
+    dangling = sorted(f"{rel}:{line}: {path}" for rel, line, path in found if (rel, path) not in _ALLOWED)
+    assert dangling == [], "paths that are not in the tree:\n" + "\n".join(dangling)
+    stale = sorted(k for k in _ALLOWED if k not in {(rel, path) for rel, _, path in found})
+    assert stale == [], f"allowed paths no longer named (take them off _ALLOWED): {stale}"
+
+
+def test_the_path_recogniser() -> None:
+    files = {"docs/a.md", "docs/figures/f.png", "bench/README.md", "bench/results/r.md", "cpp/src/x.cpp"}
+    dirs = {"docs", "docs/figures", "bench", "bench/results", "cpp", "cpp/src"}
+    bad = lambda rel, text: [p for _, p in dangling_paths(rel, text, files, dirs)]  # noqa: E731
+    assert bad("README.md", "see docs/a.md, cpp/src/ and `cpp/src/x.cpp`.") == []
+    assert bad("README.md", "see docs/b.md and cpp/src/y.cpp") == ["docs/b.md", "cpp/src/y.cpp"]
+    # Not claims about the tree: URLs, absolute and ignored paths, units, archive members, globs.
+    assert bad("README.md", "https://x.org/docs/b.md /tmp/docs/b.md build/lib rad/s "
+                            "resources/start_values.txt cpp/src/*.cpp docs/{a,b}.md docs/all-YYYY-MM-DD.md") == []
+    # From the file's own folder: a bare token, and links as they render.
+    assert bad("bench/README.md", "results/r.md results/q.md") == ["results/q.md"]
+    assert bad("docs/a.md", "![f](figures/f.png) [a](../bench/README.md)") == []
+    assert bad("docs/a.md", "![f](docs/figures/f.png) [r](#anchor) [u](https://x.org/y)") == ["docs/figures/f.png"]
+    # In sources, only comments and docstrings are read.
+    assert bad("cpp/src/x.cpp", 'f("docs/b.md"); // see docs/c.md\n/* and docs/d.md */') == ["docs/c.md", "docs/d.md"]
+    assert bad("bench/x.py", '"""docs/b.md"""\nx = "docs/c.md"  # docs/d.md\n') == ["docs/b.md", "docs/d.md"]
 
 
 # ---------------------------------------------------------------------------------------------

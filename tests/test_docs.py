@@ -126,8 +126,6 @@ _C_LEXEMES = re.compile(r'//[^\n]*|/\*.*?\*/|"(?:\\.|[^"\\\n])*"|\'(?:\\.|[^\'\\
 # entry no longer needed fails the test, so this list only shrinks.
 _ALLOWED = {
     ("CHANGELOG.md", "tests/data/adaptive_off_reference.npz"): "the history names the file that a change removed",
-    ("targets/pil/pil.c", "tests/targets.py"): "to fix in the source: the header is written by targets/scenarios.py",
-    ("targets/pil/pil.c", "bench/qemu_insn"): "to fix in the source: the plugin is targets/qemu_insn",
 }
 
 

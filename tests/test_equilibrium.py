@@ -88,7 +88,7 @@ def test_paper_smallest_rotation_equilibrium_values():
 
 
 def test_paper_reported_equilibrium_residual():
-    """The paper's [-13.48, -5.78, 49.11] deg: on the circle up to rounding (NOTES: 3e-3 N m)."""
+    """The paper's [-13.48, -5.78, 49.11] deg: on the circle up to rounding (docs/paper.md: 3.25e-3 N m)."""
     s = Scenario.paper()
     R_paper = R3(np.radians(49.11)) @ R2(np.radians(-5.78)) @ R1(np.radians(-13.48))
     np.testing.assert_allclose(R_of(s.sigma_eq), R_paper, rtol=0, atol=1e-12)

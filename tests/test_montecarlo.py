@@ -3,7 +3,7 @@ processes and on a local Dask cluster, outputs.
 
 The Dask part needs the optional extra ``dask[distributed]``; without it that test is skipped
 with a message. Short durations keep this fast: the full 1,000-case campaign is run by
-``tsr-rt montecarlo`` (README), not here.
+``tsr-rt montecarlo`` (docs/simulation.md), not here.
 """
 
 from __future__ import annotations

@@ -120,7 +120,7 @@ class _ScenarioMethods:
         (tau_F = 0 at every sample), damping with dl only (``schema.TETHER_ONLY``: horizon 60,
         equilibrium-set tracking, no Riccati terminal weight). Tension gives no torque about the
         tension line: the angular momentum along it is conserved, and no controller of this
-        preset can remove it (docs/beyond-the-paper.md, "Tether-only detumbling")."""
+        preset can remove it (docs/studies.md, "Tether-only detumbling")."""
         changes = {k: _value(BY_NAME[k], v) for k, v in TETHER_ONLY.items()}
         return dataclasses.replace(cls.recommended(), **changes)
 

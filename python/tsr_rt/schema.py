@@ -245,7 +245,7 @@ BY_NAME: dict[str, Param] = {p.name: p for p in PARAMS}
 
 # Scenario.tether_only(): the recommended preset with the thrusters off, damping with dl alone
 # (the paper's open problem). The TM stroke dl_max and speed limit dl_rate_max stay the
-# recommended ones. Chosen by measurement (docs/beyond-the-paper.md, "Tether-only detumbling"): the swing is slow
+# recommended ones. Chosen by measurement (docs/studies.md, "Tether-only detumbling"): the swing is slow
 # (period ~75 s), so a 6-s horizon, a light dl increment weight and no weight on dl itself;
 # the twist about the tether line and the angular momentum along it are out of reach of the
 # tension, so the target is the equilibrium circle and there is no Riccati terminal weight (the

@@ -1,6 +1,6 @@
 /* Processor-in-the-loop: a closed loop with the controller and the plant both on the target.
  *
- * The scenario (PIL_SCENARIO, a header that tests/targets.py writes from a tsr_rt.Scenario:
+ * The scenario (PIL_SCENARIO, a header that targets/build.py writes from a tsr_rt.Scenario:
  * every parameter, and the number of samples) runs from rest at the LVLH attitude, each
  * sample as a flight task would: tsr_rt_feedback at the measurement, tsr_rt_prepare after
  * the control is out. The instance lives in a static buffer through tsr_rt_create_in.
@@ -12,7 +12,7 @@
  * and its message and exits 1.
  *
  * tsr_rt_pil_mark() is called before tsr_rt_feedback, between it and tsr_rt_prepare, and
- * after tsr_rt_prepare: the instruction counter (bench/qemu_insn) reads its count at each
+ * after tsr_rt_prepare: the instruction counter (targets/qemu_insn) reads its count at each
  * call, so the three marks of a sample bound its feedback and its prepare. Two marks in a
  * row first measure what a mark itself adds. */
 #include <stdint.h>

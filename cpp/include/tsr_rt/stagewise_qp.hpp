@@ -16,7 +16,7 @@
 // An interior point, because its iteration count does not grow with N and each iteration is
 // one O(N) Riccati factorisation; an active set refactorises per change, and the changes grow
 // with N. The measurements and the alternatives weighed are in one place:
-// bench/results/long-horizons.md, "Why an interior point with a Riccati factorisation".
+// docs/design.md, "Why an interior point with a Riccati factorisation".
 //
 // Two active-set steps around the interior point (polish(), measured in
 // bench/results/long-horizons.md): a warm start (StagewiseQpData::warm) first tries the constraints that the zero

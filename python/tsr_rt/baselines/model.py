@@ -154,7 +154,7 @@ class Model:
         (the chain rule applied to Eqs. 7-8), keeps m a runtime parameter, and is the cheapest
         exact route measured: the symbolic Jacobian of the whole 5-substep RK4 is ~62k
         instructions, that of one substep ~9.5k (x5 = ~48k when chained), while 20 ODE Jacobians
-        plus the 6x6-by-6x10 products cost a fraction of that (bench/README.md has the figures).
+        plus the 6x6-by-6x10 products cost a fraction of that.
         The model functions take the derived vector q = tsr_derived(p), which the C++ Model
         computes once per parameter change, so no call repeats the sin/cos, the inverse inertia
         or R(sigma_eq) T.

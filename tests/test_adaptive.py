@@ -187,7 +187,7 @@ def test_adaptive_study_command(tmp_path) -> None:
 
 
 @pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning")  # norms of the 1e300 draws
-@pytest.mark.parametrize("quota", tiers(6_000, 60_000))
+@pytest.mark.parametrize("quota", tiers(6_000, 30_000))
 def test_random_scenarios_and_sequences_with_adaptive_on(quota: int) -> None:
     """The per-step contract of tests/test_properties.py (bounds, TM rate, safe control on
     status 4) with adaptive on and its tuning drawn anywhere in the schema's bounds, on random

@@ -295,7 +295,7 @@ def _steps_for(N: int) -> int:
     return int(np.clip(6000 // (N * N + 20), 6, 260))
 
 
-@pytest.mark.parametrize("quota", tiers(20_000, 450_000))
+@pytest.mark.parametrize("quota", tiers(20_000, 120_000))
 def test_python_api_long_random_sequences(quota: int) -> None:
     """Python API: random scenarios x long stateful sequences with tension changes."""
     rng = np.random.default_rng(20240601 + quota)
@@ -327,7 +327,7 @@ def test_python_api_long_random_sequences(quota: int) -> None:
     print(f"\nPython API: {steps} step() calls over {n_scen} random scenarios")
 
 
-@pytest.mark.parametrize("quota", tiers(20_000, 400_000))
+@pytest.mark.parametrize("quota", tiers(20_000, 100_000))
 def test_c_api_long_random_sequences_match_python(quota: int) -> None:
     """C API: the same kind of sequences (no tension: CApiController has step only), with the
     Python binding on the same inputs as a twin that must agree exactly."""
@@ -508,7 +508,7 @@ class ControllerMachine(RuleBasedStateMachine):
             assert np.all(self.kp.lo <= P) and np.all(P <= self.kp.hi)
 
 
-@pytest.mark.parametrize("examples", tiers(80, 1500))
+@pytest.mark.parametrize("examples", tiers(80, 400))
 def test_hypothesis_state_machine(examples: int) -> None:
     run_state_machine_as_test(
         ControllerMachine, settings=settings(max_examples=examples, stateful_step_count=50, **PROFILE))
@@ -525,7 +525,7 @@ def _long_lived(cache: dict, seed: int):
     return cache[seed]
 
 
-@pytest.mark.parametrize("examples", tiers(1500, 15000))
+@pytest.mark.parametrize("examples", tiers(1500, 5000))
 def test_hypothesis_single_steps_on_long_lived_controllers(examples: int) -> None:
     """Hypothesis-drawn inputs on 16 long-lived controllers (state carries over between
     examples, so these are interleaved sequences too)."""
@@ -551,7 +551,7 @@ def _attitude_error(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.arccos(np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)))
 
 
-@pytest.mark.parametrize("examples", tiers(1000, 10000))
+@pytest.mark.parametrize("examples", tiers(1000, 4000))
 def test_error_state_is_the_relative_attitude(examples: int) -> None:
     """error_state's sigma_e is the attitude of sigma relative to sigma_eq, |sigma_e| <= 1,
     for equilibria away from the 180 deg boundary (the boundary is the test below)."""

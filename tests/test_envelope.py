@@ -30,7 +30,11 @@ controller's, not a model mismatch. The default tier runs a small draw; the camp
 from __future__ import annotations
 
 import collections
+import concurrent.futures
 import dataclasses
+import functools
+import multiprocessing
+import os
 import re
 
 import numpy as np
@@ -41,6 +45,7 @@ from bodies import moments_of, nearest_body
 from tether_reference import lever_arm
 from tiers import tiers
 
+_NOT_FINITE = re.compile(r"(?i)(?<!or )(?<![a-z+-])[-+]?(nan|inf)(?![a-z])")
 STEPS = 120        # closed-loop samples per accepted set
 RECOVERY = 30      # samples after the chaos, all of which must be status 0
 MIN_OK = 0.99      # fraction of status-0 steps an accepted set must reach
@@ -209,49 +214,67 @@ class Run:
         return self.loop(RECOVERY, np.zeros(3))[0]
 
 
+def _one_set(seed: int, i: int) -> tuple[str, tuple]:
+    """Set i of the draw seeded `seed`, judged: ("refused", (kind, message)), or an accepted
+    set's outcome ("ok", "dead", "fast", "unrecoverable"; with (diverged, diverged early)
+    and, for a failure, (i, fields, statuses)). Its own generator, so any set reruns alone."""
+    rng = np.random.default_rng([seed, i])
+    fields = draw(rng)
+    p = _params(fields)
+    # sigma_eq: the drawn geometry's equilibrium (a stale one is refused: tested elsewhere).
+    try:
+        _set_equilibrium(p)
+    except ValueError:
+        pass  # no equilibrium: the validator must refuse the set
+    kind, message = _core.validate(p)
+    if kind != _core.Refusal.NONE:
+        try:
+            _core.Controller(p)
+        except ValueError as e:  # the controller refuses it with the same message
+            assert message[:40] in str(e), (i, message, str(e))
+        else:
+            raise AssertionError(f"set #{i}: validate refuses ({message}) but the controller is built")
+        return "refused", (_kind(kind.name, message), message)
+    try:
+        run = Run(p, rng)
+    except ValueError as e:  # refused at construction, after validation: the DARE has no solution
+        message = str(e).removeprefix("tsr_rt::Controller: ")
+        return "refused", (_kind("(build)", message), message)
+    st, valid = run.loop(STEPS, run.perturbation(rng.normal(size=3)))
+    st, valid = np.array(st), np.array(valid)
+    diverged = (not valid.all(), not valid[:10].all())
+    if np.mean(st[valid] == 0) < MIN_OK:
+        return "dead", (diverged, (i, fields, collections.Counter(st.tolist())))
+    fast = run.probe()
+    if any(s != 0 for s in fast):
+        return "fast", (diverged, (i, fields, collections.Counter(fast)))
+    run.chaos()
+    rec = run.recover()
+    if any(s != 0 for s in rec):
+        return "unrecoverable", (diverged, (i, fields, collections.Counter(rec)))
+    return "ok", (diverged, None)
+
+
 def campaign(n_sets: int, seed: int) -> dict:
+    """The judged sets 0..n_sets-1 of the draw `seed`, in counts; the sets run on every core
+    (each is independent of the others), in order of i in the lists."""
     out = {"sets": n_sets, "refused": 0, "accepted": 0, "diverged": 0, "diverged_early": 0, "dead": [], "fast": [],
-           "unrecoverable": [],
-           "kinds": collections.Counter()}
-    for i in range(n_sets):
-        rng = np.random.default_rng([seed, i])  # per set: any set reproduces by (seed, i) alone
-        fields = draw(rng)
-        p = _params(fields)
-        # sigma_eq: the drawn geometry's equilibrium (a stale one is refused: tested elsewhere).
-        try:
-            _set_equilibrium(p)
-        except ValueError:
-            pass  # no equilibrium: the validator must refuse the set
-        kind, message = _core.validate(p)
-        if kind != _core.Refusal.NONE:
+           "unrecoverable": [], "kinds": collections.Counter(), "messages": []}
+    workers = min(os.cpu_count() or 1, 4)
+    with concurrent.futures.ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork")) as pool:
+        judged = list(pool.map(functools.partial(_one_set, seed), range(n_sets), chunksize=8))
+    for outcome, payload in judged:
+        if outcome == "refused":
             out["refused"] += 1
-            out["kinds"][_kind(kind.name, message)] += 1
-            with pytest.raises(ValueError, match=re.escape(message[:40])):
-                _core.Controller(p)  # the controller refuses it with the same message
-            continue
-        try:
-            run = Run(p, rng)
-        except ValueError as e:  # refused at construction, after validation: the DARE has no solution
-            out["refused"] += 1
-            out["kinds"][_kind("(build)", str(e).removeprefix("tsr_rt::Controller: "))] += 1
+            out["kinds"][payload[0]] += 1
+            out["messages"].append(payload[1])
             continue
         out["accepted"] += 1
-        st, valid = run.loop(STEPS, run.perturbation(rng.normal(size=3)))
-        st, valid = np.array(st), np.array(valid)
-        if not valid.all():
-            out["diverged"] += 1
-            out["diverged_early"] += int(not valid[:10].all())
-        if np.mean(st[valid] == 0) < MIN_OK:
-            out["dead"].append((i, fields, collections.Counter(st.tolist())))
-            continue
-        fast = run.probe()
-        if any(s != 0 for s in fast):
-            out["fast"].append((i, fields, collections.Counter(fast)))
-            continue
-        run.chaos()
-        rec = run.recover()
-        if any(s != 0 for s in rec):
-            out["unrecoverable"].append((i, fields, collections.Counter(rec)))
+        (diverged, early), failure = payload
+        out["diverged"] += int(diverged)
+        out["diverged_early"] += int(early)
+        if outcome != "ok":
+            out[outcome].append(failure)
     return out
 
 
@@ -276,6 +299,10 @@ def test_every_set_is_refused_with_a_message_or_works(n_sets) -> None:
     assert not r["dead"], _report(r)
     assert not r["fast"], _report(r)
     assert not r["unrecoverable"], _report(r)
+    # Every drawn field is finite, so a nan or inf in a message is a computed quantity that
+    # overflowed: a refusal says what is not finite and why instead ("or +inf" is a rule's text).
+    printed = [m for m in r["messages"] if _NOT_FINITE.search(m)]
+    assert not printed, printed[:5]
 
 
 # --- the findings of the adversarial review, one plain regression each --------------------------

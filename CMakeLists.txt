@@ -54,6 +54,9 @@ add_library(tsr_rt
   cpp/src/stagewise_kkt.cpp
   cpp/src/stagewise_residuals.cpp
   cpp/src/stagewise_polish.cpp
+  cpp/src/ocp_qp.cpp
+  cpp/src/condensed_ocp_qp.cpp
+  cpp/src/stagewise_ocp_qp.cpp
   cpp/src/controller.cpp
   cpp/src/c_api.cpp
   cpp/src/clock.cpp

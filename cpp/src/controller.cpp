@@ -148,7 +148,7 @@ Controller::Controller(const ValidParams& valid, Arena* arena) noexcept(!TSR_RT_
   terminal_weights();
   // Validated: only now is anything sized by the parameters laid out.
   rows_ = std::isfinite(p.dl_rate_max) ? p.N : 0;  // the TM rate limit rows, when enabled
-  stagewise_ = p.qp_path == 2 || (p.qp_path == 0 && p.N >= kStagewiseFromN);
+  qp_path_ = p.qp_path == 2 || (p.qp_path == 0 && p.N >= kStagewiseFromN) ? 2 : 1;
 #if TSR_RT_EXCEPTIONS
   if (arena == nullptr) {
     Arena sizing;
@@ -164,64 +164,22 @@ Controller::Controller(const ValidParams& valid, Arena* arena) noexcept(!TSR_RT_
     if (arena->exhausted()) build_error_ = BuildError::kArenaTooSmall;
   }
   if (build_error_ != BuildError::kNone) return;
-  // Row k: dl(k) - dl(k-1) (row 0 against the applied u_prev, which sits in the bounds).
-  for (int k = 0; k < (stagewise_ ? 0 : rows_); ++k) {
-    Arows_[static_cast<size_t>(k) + static_cast<size_t>(kNu * k) * rows_] = 1.0;
-    if (k > 0) Arows_[static_cast<size_t>(k) + static_cast<size_t>(kNu * (k - 1)) * rows_] = -1.0;
-  }
-  qp_.settings().max_iter = p.qp_max_iter;
-  sqp_.settings().max_iter = std::min(p.qp_max_iter, kStagewiseMaxIter);
-  // The stagewise QP in deviations from the plan: x_0 = dx_0 (set by each solve), p_0 = 0
-  // (u_prev is exact), no defects (the plan's trajectory is the model's).
-  sd_.N = p.N;
-  sd_.A = A_.data();
-  sd_.B = B_.data();
-  sd_.R = R_;
-  sd_.S = S_;
-  sd_.q = qs_.data();
-  sd_.r = rs_.data();
-  sd_.lb = lbs_.data();
-  sd_.ub = ubs_.data();
-  sd_.lo = rows_ > 0 ? lbA_.data() : nullptr;
-  sd_.hi = rows_ > 0 ? ubA_.data() : nullptr;
+  with_qp([&](auto& qp) { qp.set_max_iter(p.qp_max_iter); });
   reset();
 }
 
-// Every buffer sized by the parameters, in one pass over `arena` (a sizing pass counts).
+// Every buffer sized by the parameters, in one pass over `arena` (a sizing pass counts): the
+// plan and its linearisation, then the QP path's own.
 void Controller::layout(Arena& arena) noexcept {
   const std::size_t start = arena.used();
   buffers_ = arena.cursor();
   const size_t N = static_cast<size_t>(p_.N);
-  const size_t n = static_cast<size_t>(n_);
-  const size_t rows = static_cast<size_t>(rows_);
-  // Only the chosen path's buffers: the dense ones grow as N^2, the stagewise ones as N.
-  const size_t Nd = stagewise_ ? 0 : N, nd = stagewise_ ? 0 : n, Ns = stagewise_ ? N : 0;
-  if (stagewise_)
-    sqp_ = StagewiseQp(p_.N, arena);
-  else
-    qp_ = DenseQp(n_, p_.N, arena);
   xbar_ = Span<Vec6>::make(arena, N + 1, Vec6::Zero());
   ubar_ = Span<Vec4>::make(arena, N, Vec4::Zero());
   A_ = Span<Mat66>::make(arena, N, Mat66::Zero());
   B_ = Span<Mat64>::make(arena, N, Mat64::Zero());
-  Phi_ = Span<Mat66>::make(arena, Nd + 1, Mat66::Zero());
-  Lam_ = Span<Mat66>::make(arena, Nd + 1, Mat66::Zero());
-  Gam_ = Span<Mat64>::make(arena, Nd + 1, Mat64::Zero());
-  Y_ = Span<Mat64>::make(arena, Nd + 1, Mat64::Zero());
-  H_ = Span<double>::make(arena, nd * nd, 0.0);
-  g0_ = Span<double>::make(arena, nd, 0.0);
-  M_ = Span<double>::make(arena, nd * kNx, 0.0);
-  g_ = Span<double>::make(arena, nd, 0.0);
-  lb_ = Span<double>::make(arena, nd, 0.0);
-  ub_ = Span<double>::make(arena, nd, 0.0);
-  dz_ = Span<double>::make(arena, n, 0.0);
-  Arows_ = Span<double>::make(arena, rows * nd, 0.0);
-  lbA_ = Span<double>::make(arena, rows, 0.0);
-  ubA_ = Span<double>::make(arena, rows, 0.0);
-  qs_ = Span<Vec6>::make(arena, Ns + (stagewise_ ? 1 : 0), Vec6::Zero());
-  rs_ = Span<Vec4>::make(arena, Ns, Vec4::Zero());
-  lbs_ = Span<Vec4>::make(arena, Ns, Vec4::Zero());
-  ubs_ = Span<Vec4>::make(arena, Ns, Vec4::Zero());
+  dz_ = Span<double>::make(arena, static_cast<size_t>(n_), 0.0);
+  with_qp([&](auto& qp) { qp.layout(p_.N, rows_, arena); });
   buffer_bytes_ = arena.used() - start;
 }
 
@@ -289,7 +247,6 @@ void Controller::stage_weight() noexcept {
     T.topLeftCorner<3, 3>() = Mat3::Identity() - (1.0 - std::sqrt(p_.set_twist_weight)) * b * b.transpose();
     Q_ = T * p_.Q * T.transpose();
   }
-  sd_.Q = Q_;
 }
 
 // Everything weighting x(N), from the terminal options and P_riccati_.
@@ -297,7 +254,6 @@ void Controller::terminal_weights() noexcept {
   P_ = p_.terminal_weight * Q_ + p_.terminal_soft * Mat66::Identity() + P_riccati_;
   PN_ = P_ + (p_.stage_from_one ? Q_ : Mat66::Zero());
   x_last_free_ = PN_.isZero(0.0);
-  sd_.QN = PN_;
 }
 
 // Policy on a bad measurement: hold the TM length, no thrust (both clipped into the bounds).
@@ -316,7 +272,7 @@ void Controller::reset(const Vec4& u_prev) noexcept {
   }
   u_prev_ = u_prev.allFinite() ? clip(u_prev) : clip(Vec4::Zero());
   for (auto& u : ubar_) u = u_prev_;
-  qp_.clear_warm_start();  // a reset instance must behave exactly like a fresh one
+  with_qp([](auto& qp) { qp.clear_warm_start(); });  // a reset instance must behave exactly like a fresh one
   have_last_ = false;
   prepared_ = false;
   predicted_run_ = 0;
@@ -428,123 +384,29 @@ void Controller::linearize(const Vec6& x0) noexcept {
   }
 }
 
-// Condensing (single shooting): dx_k = Phi_k dx_0 + sum_j Gam_kj du_j. The QP in du is
-// 1/2 du' H du + (g0 + M dx_0)' du, half of Eq. 9's second-order model (same minimiser).
-void Controller::condense() noexcept {
-  const int N = p_.N;
-  const int n = n_;
-  const Mat66& Q = Q_;
-  const Mat44& R = R_;
-  auto W = [&](int k) -> const Mat66& { return k == N ? PN_ : Q; };
-  const Mat44& S = S_;
-  // Phi forward; adjoints of the state gradient and of its dx_0 sensitivity backward.
-  Phi_[0].setIdentity();
-  for (int k = 0; k < N; ++k) Phi_[k + 1].noalias() = A_[k] * Phi_[k];
-  Vec6 lam = W(N) * xbar_[N];
-  Lam_[N].noalias() = W(N) * Phi_[N];
-  for (int k = N - 1; k >= 0; --k) {
-    const int i = k;  // gradient of control block i comes from the adjoint at i+1
-    Eigen::Map<Vec4> gi(g0_.data() + kNu * i);
-    gi.noalias() = B_[i].transpose() * lam;
-    Eigen::Matrix<double, kNu, kNx> Mb = B_[i].transpose() * Lam_[k + 1];
-    for (int c = 0; c < kNx; ++c)
-      for (int r = 0; r < kNu; ++r) M_[static_cast<size_t>(kNu * i + r) + static_cast<size_t>(c) * n] = Mb(r, c);
-    if (k >= 1) {
-      lam = W(k) * xbar_[k] + A_[k].transpose() * lam;
-      Lam_[k].noalias() = W(k) * Phi_[k];
-      Lam_[k].noalias() += A_[k].transpose() * Lam_[k + 1];
-    }
-  }
-  // Hessian block column j: Gam_{k,j} forward, then Y backward, H_ij = B_i' Y_{i+1}.
-  Eigen::Map<Eigen::MatrixXd> H(H_.data(), n, n);
-  for (int j = 0; j < N; ++j) {
-    Gam_[j + 1] = B_[j];
-    for (int k = j + 1; k < N; ++k) Gam_[k + 1].noalias() = A_[k] * Gam_[k];
-    Y_[N].noalias() = W(N) * Gam_[N];
-    for (int k = N - 1; k >= j + 1; --k) {
-      Y_[k].noalias() = W(k) * Gam_[k];
-      Y_[k].noalias() += A_[k].transpose() * Y_[k + 1];
-    }
-    for (int i = j; i < N; ++i) {
-      const Mat44 Hij = B_[i].transpose() * Y_[i + 1];
-      H.block<kNu, kNu>(kNu * i, kNu * j) = Hij;
-      H.block<kNu, kNu>(kNu * j, kNu * i) = Hij.transpose();
-    }
-  }
-  // Increment penalty: sum_k (u_k - u_{k-1})' R (u_k - u_{k-1}), u_{-1} = u_prev, and the
-  // deviation from the equilibrium control (Delta-l = 0, tau_F = 0): u_k' S u_k.
-  for (int k = 0; k < N; ++k) {
-    H.block<kNu, kNu>(kNu * k, kNu * k) += (k < N - 1 ? 2.0 : 1.0) * R + S;
-    if (k + 1 < N) {
-      H.block<kNu, kNu>(kNu * k, kNu * (k + 1)) -= R;
-      H.block<kNu, kNu>(kNu * (k + 1), kNu * k) -= R;
-    }
-  }
-  increment_terms();
-  qp_.factorize(n, H_.data());
-}
-
-// The gradient terms of the increment and control weights, the box and the rate rows along
-// the plan: the same numbers for both paths (the dense path adds them to its condensed g0).
-void Controller::increment_terms() noexcept {
-  const int N = p_.N;
-  const double step = p_.dl_rate_max * p_.dT;
-  for (int k = 0; k < N; ++k) {
-    const Vec4 dk = ubar_[k] - (k == 0 ? u_prev_ : ubar_[k - 1]);
-    Vec4 r = R_ * dk + S_ * ubar_[k];
-    if (k + 1 < N) r.noalias() -= R_ * (ubar_[k + 1] - ubar_[k]);
-    if (rows_ > 0) {
-      const double prev = k == 0 ? u_prev_(0) : ubar_[k - 1](0);
-      lbA_[static_cast<size_t>(k)] = -step - (ubar_[k](0) - prev);
-      ubA_[static_cast<size_t>(k)] = step - (ubar_[k](0) - prev);
-    }
-    const Vec4 lo = u_min_ - ubar_[k], hi = u_max_ - ubar_[k];
-    if (stagewise_) {
-      rs_[k] = r;
-      lbs_[k] = lo;
-      ubs_[k] = hi;
-    } else {
-      Eigen::Map<Vec4>(g0_.data() + kNu * k) += r;
-      Eigen::Map<Vec4>(lb_.data() + kNu * k) = lo;
-      Eigen::Map<Vec4>(ub_.data() + kNu * k) = hi;
-    }
-  }
-}
-
-// The stagewise QP needs no condensing: state gradients W_k xbar_k and the terms above.
-void Controller::stage_data() noexcept {
-  const int N = p_.N;
-  qs_[0].setZero();  // x_0 is fixed
-  for (int k = 1; k < N; ++k) qs_[k].noalias() = Q_ * xbar_[k];
-  qs_[N].noalias() = PN_ * xbar_[N];
-  increment_terms();
+OcpView Controller::ocp() const noexcept {
+  OcpView v;
+  v.N = p_.N;
+  v.rows = rows_;
+  v.xbar = xbar_.data();
+  v.ubar = ubar_.data();
+  v.A = A_.data();
+  v.B = B_.data();
+  v.Q = &Q_;
+  v.QN = &PN_;
+  v.R = &R_;
+  v.S = &S_;
+  v.u_prev = u_prev_;
+  v.u_min = u_min_;
+  v.u_max = u_max_;
+  v.rate_step = p_.dl_rate_max * p_.dT;
+  v.planned = have_last_;
+  return v;
 }
 
 void Controller::build_qp() noexcept {
-  if (stagewise_)
-    stage_data();
-  else
-    condense();
-}
-
-// One QP solve at the measured deviation dx0 from the linearisation point; writes dz_.
-QpStatus Controller::solve_qp(const Vec6& dx0, bool warm) noexcept {
-  if (stagewise_) {
-    sd_.x0 = dx0;
-    sd_.warm = warm && have_last_;  // a plan to take the active set from
-    const QpStatus qs = sqp_.solve(sd_);
-    if (qs == QpStatus::kOptimal || qs == QpStatus::kIterationLimit)
-      for (int k = 0; k < p_.N; ++k) Eigen::Map<Vec4>(dz_.data() + kNu * k) = sqp_.u(k);
-    return qs;
-  }
-  const int n = n_;
-  Eigen::Map<const Eigen::MatrixXd> M(M_.data(), n, kNx);
-  Eigen::Map<Eigen::VectorXd> g(g_.data(), n);
-  g = Eigen::Map<const Eigen::VectorXd>(g0_.data(), n);
-  g.noalias() += M * dx0;
-  return rows_ > 0 ? qp_.solve(rows_, g_.data(), lb_.data(), ub_.data(), Arows_.data(), lbA_.data(), ubA_.data(),
-                               dz_.data(), warm)
-                   : qp_.solve(0, g_.data(), lb_.data(), ub_.data(), nullptr, nullptr, nullptr, dz_.data(), warm);
+  const OcpView v = ocp();
+  with_qp([&](auto& qp) { qp.build(v); });
 }
 
 Status Controller::prepare(StepInfo* info) noexcept {
@@ -601,7 +463,7 @@ void Controller::drop_plan(Vec4& u) noexcept {
   // The plan was built for a state we no longer trust: start afresh at the next good one.
   u_prev_ = u;
   for (auto& ub : ubar_) ub = u;
-  qp_.clear_warm_start();
+  with_qp([](auto& qp) { qp.clear_warm_start(); });
   have_last_ = false;
   prepared_ = false;
 }
@@ -696,13 +558,16 @@ Status Controller::control_at(const Vec6& x0, Vec4& u, StepInfo& info) noexcept 
   Status status = Status::kOk;
   // The plan moved one stage since the last solve: so does its active set.
   const bool warm = p_.qp_warm_start;
-  // (The stagewise path finds it in the shifted plan itself: the bounds the zero step meets.)
-  if (have_last_ && warm && !stagewise_) qp_.shift_warm_start(kNu, rows_ > 0 ? 1 : 0);
+  with_qp([&](auto& qp) { qp.shift_warm_start(ocp(), warm); });
   for (int it = 0; it < p_.max_sqp_iter; ++it) {
-    const QpStatus qs = solve_qp(x0 - xbar_[0], warm);
+    const Vec6 dx0 = x0 - xbar_[0];
+    const QpStatus qs = with_qp([&](auto& qp) {
+      const QpStatus s = qp.solve(ocp(), dx0, warm, dz_.data());
+      info.qp_iterations += qp.iterations();
+      return s;
+    });
     info.qp_status = qs;
     info.cost = std::numeric_limits<double>::quiet_NaN();  // no prediction unless optimal
-    info.qp_iterations += stagewise_ ? sqp_.iterations() : qp_.iterations();
     if (qs == QpStatus::kInvalidInput && !info.relinearized) {
       // The prepared data went non-finite (a prediction that overflowed): linearise at the
       // measurement instead, once.

@@ -131,28 +131,13 @@ bool Controller::restore(const void* in, std::size_t size, char* msg, std::size_
 
 void Controller::relocate(std::ptrdiff_t delta) noexcept {
   if (delta == 0) return;
-  for (Span<Vec6>* s : {&xbar_, &qs_}) s->relocate(delta);
-  for (Span<Vec4>* s : {&ubar_, &rs_, &lbs_, &ubs_}) s->relocate(delta);
+  xbar_.relocate(delta);
+  ubar_.relocate(delta);
   A_.relocate(delta);
-  for (Span<Mat64>* s : {&B_, &Gam_, &Y_}) s->relocate(delta);
-  for (Span<Mat66>* s : {&Phi_, &Lam_}) s->relocate(delta);
-  for (Span<double>* s : {&H_, &g0_, &M_, &g_, &lb_, &ub_, &dz_, &Arows_, &lbA_, &ubA_}) s->relocate(delta);
-  qp_.relocate(delta);
-  sqp_.relocate(delta);
-  // The stagewise QP's description points into the buffers too.
-  auto move = [delta](auto*& p) {
-    using T = std::remove_pointer_t<std::remove_reference_t<decltype(p)>>;
-    if (p != nullptr) p = reinterpret_cast<T*>(reinterpret_cast<const unsigned char*>(p) + delta);
-  };
-  move(sd_.A);
-  move(sd_.B);
-  move(sd_.c);
-  move(sd_.q);
-  move(sd_.r);
-  move(sd_.lb);
-  move(sd_.ub);
-  move(sd_.lo);
-  move(sd_.hi);
+  B_.relocate(delta);
+  dz_.relocate(delta);
+  condensed_qp_.relocate(delta);
+  stagewise_qp_.relocate(delta);
 }
 
 }  // namespace tsr_rt

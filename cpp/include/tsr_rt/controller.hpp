@@ -4,10 +4,9 @@
 // returns the control; prepare() then linearises along the shifted solution for the next
 // sample. step() does both. Nothing on this path allocates or throws.
 //
-// The QP comes in two forms of the same OCP (Params::qp_path): condensed onto the controls
-// and solved by the dense dual active set (DenseQp: cheapest at short horizons, O(N^3)), or
-// stagewise and solved by the Riccati interior point (StagewiseQp: O(N)). Auto picks the
-// dense one below N = kStagewiseFromN; only the chosen path's buffers are laid out.
+// The QP comes in two forms of the same OCP (Params::qp_path; ocp_qp.hpp): condensed and dense
+// below N = kStagewiseFromN under auto, stagewise above. The controller is the SQP-RTI loop; it
+// reaches the chosen form only through with_qp(), and only that form's buffers are laid out.
 //
 // The target is sigma_eq (Eq. 3), moved by each new tension direction (TensionTracker). With
 // Params::track_equilibrium_set it is instead the point of the equilibrium circle (any twist
@@ -27,13 +26,15 @@
 #include <cstdint>
 
 #include "tsr_rt/arena.hpp"
+#include "tsr_rt/condensed_ocp_qp.hpp"
 #include "tsr_rt/config.hpp"
 #include "tsr_rt/heap_block.hpp"
 #include "tsr_rt/inertia_estimator.hpp"
 #include "tsr_rt/model.hpp"
+#include "tsr_rt/ocp_qp.hpp"
 #include "tsr_rt/qp.hpp"
 #include "tsr_rt/span.hpp"
-#include "tsr_rt/stagewise_qp.hpp"
+#include "tsr_rt/stagewise_ocp_qp.hpp"
 #include "tsr_rt/tension_tracker.hpp"
 #include "tsr_rt/types.hpp"
 #include "tsr_rt/validate.hpp"
@@ -159,7 +160,7 @@ class Controller {
   // equilibrium of the nominal lever arm).
   void reset(const Vec4& u_prev = Vec4::Zero()) noexcept;
 
-  // Linearise and condense along the shifted plan. Needs no measurement. With adaptive, first
+  // Linearise along the shifted plan and build the QP path's QP. Needs no measurement. With adaptive, first
   // the estimator update of the interval the last feedback closed (its time is counted in
   // info->prepare_time); an interval whose prepare() is skipped is not used.
   Status prepare(StepInfo* info = nullptr) noexcept;
@@ -222,22 +223,22 @@ class Controller {
   bool predicted_states(Vec6* x) noexcept;
 
   // The QP path in use: 1 dense condensed, 2 stagewise (qp_path resolved for this N).
-  int qp_path() const noexcept { return stagewise_ ? 2 : 1; }
+  int qp_path() const noexcept { return qp_path_; }
 
-  // Stagewise path only: the QP solved by the last feedback() (its data point into the
-  // controller's buffers), valid until the next prepare(); its solution is what the controller
-  // used. For replaying a step's QP (tsr_rt._core.Controller.stagewise_qp) and checks.
-  const StagewiseQpData& stagewise_qp() const noexcept { return sd_; }
+  // Stagewise path only (empty on the dense path): the QP solved by the last feedback(), valid
+  // until the next prepare(); its solution is what the controller used. For replaying a
+  // step's QP (tsr_rt._core.Controller.stagewise_qp) and checks.
+  const StagewiseQpData& stagewise_qp() const noexcept { return stagewise_qp_.data(); }
 
   // Dense path only (null on the stagewise path):
   // the QP solved by the last feedback(), valid until the next prepare(): minimise
   // 1/2 z'Hz + g'z s.t. lb <= z <= ub, z = control corrections (4N, stacked u(0..N-1)),
   // H column-major 4N x 4N. z is the solution the controller used. For benchmarks and checks.
   int qp_size() const noexcept { return n_; }
-  const double* qp_hessian() const noexcept { return stagewise_ ? nullptr : H_.data(); }
-  const double* qp_gradient() const noexcept { return stagewise_ ? nullptr : g_.data(); }
-  const double* qp_lower() const noexcept { return stagewise_ ? nullptr : lb_.data(); }
-  const double* qp_upper() const noexcept { return stagewise_ ? nullptr : ub_.data(); }
+  const double* qp_hessian() const noexcept { return condensed_qp_.hessian(); }
+  const double* qp_gradient() const noexcept { return condensed_qp_.gradient(); }
+  const double* qp_lower() const noexcept { return condensed_qp_.lower(); }
+  const double* qp_upper() const noexcept { return condensed_qp_.upper(); }
   const double* qp_solution() const noexcept { return dz_.data(); }
 
   // Terminal weight from the discrete Riccati equation (zero unless terminal_riccati).
@@ -268,11 +269,13 @@ class Controller {
   Controller(const ValidParams& p, Arena* arena) noexcept(!TSR_RT_EXCEPTIONS);
   void layout(Arena& arena) noexcept;
   void linearize(const Vec6& x0) noexcept;
-  void build_qp() noexcept;   // condense() or stage_data(), the path's QP from the linearisation
-  void increment_terms() noexcept;  // Delta-u / S gradient terms, bounds and rate rows (both paths)
-  void condense() noexcept;
-  void stage_data() noexcept;
-  QpStatus solve_qp(const Vec6& dx0, bool warm) noexcept;
+  // The QP path in use (the one place that picks it): f(condensed_qp_) or f(stagewise_qp_).
+  template <class F>
+  decltype(auto) with_qp(F&& f) noexcept {
+    return qp_path_ == 2 ? f(stagewise_qp_) : f(condensed_qp_);
+  }
+  OcpView ocp() const noexcept;  // the linearised OCP as it is now, for the QP path
+  void build_qp() noexcept;      // the path's QP from the linearisation
   Vec4 clip(const Vec4& u) const noexcept;
   Vec4 clip_output(const Vec4& u) const noexcept;  // bounds and the TM rate limit vs u_prev
   // track_equilibrium_set: move sigma_eq to the point of the circle nearest to the attitude
@@ -281,8 +284,8 @@ class Controller {
   // a prepared linearisation stays valid once its states are re-expressed.
   void retarget(const Vec3& sigma) noexcept;
   bool solve_riccati(Mat66& P) noexcept;  // the terminal Riccati equation on the model as it is
-  void stage_weight() noexcept;           // Q_ and sd_.Q (set tracking: the twist scaled)
-  void terminal_weights() noexcept;       // P_, PN_, x_last_free_ and sd_.QN from the options
+  void stage_weight() noexcept;           // Q_ (set tracking: the twist scaled)
+  void terminal_weights() noexcept;       // P_, PN_ and x_last_free_ from the options
   ModelParams model_params_now() const noexcept;  // p_ with the estimate's J and C
   void apply_estimate() noexcept;  // the model, the tracker's arm and sigma_eq follow the estimate
   Vec4 safe_control() const noexcept;
@@ -306,27 +309,21 @@ class Controller {
   Mat66 P_riccati_ = Mat66::Zero();
   bool x_last_free_ = false;  // no weight on x(N): its linearisation is not needed
   int rows_ = 0;  // general QP rows: the TM rate limit, one per stage, when enabled
-  bool stagewise_ = false;  // the QP path (Params::qp_path resolved for N)
+  int qp_path_ = 1;  // the QP path: 1 condensed, 2 stagewise (Params::qp_path resolved for N)
 #if TSR_RT_EXCEPTIONS
   HeapBlock owned_;              // every buffer below, unless they live in a caller's arena
 #endif
   BuildError build_error_ = BuildError::kNone;
   std::size_t buffer_bytes_ = 0;  // bytes of the layout below (the QP's included)
   unsigned char* buffers_ = nullptr;  // where that layout starts: [buffers_, + buffer_bytes_)
-  DenseQp qp_;         // dense path
-  StagewiseQp sqp_;    // stagewise path
-  StagewiseQpData sd_;  // the stagewise QP, pointing into the buffers below
+  CondensedOcpQp condensed_qp_;  // the QP paths: only the one in use is laid out
+  StagewiseOcpQp stagewise_qp_;
   // Trajectory and linearisation (laid out at construction).
   Span<Vec6> xbar_;   // N+1
   Span<Vec4> ubar_;   // N
   Span<Mat66> A_;     // N
   Span<Mat64> B_;     // N
-  Span<Mat66> Phi_, Lam_;  // N+1
-  Span<Mat64> Gam_, Y_;    // N+1 (one column block at a time)
-  Span<double> H_, g0_, M_, g_, lb_, ub_, dz_;
-  Span<double> Arows_, lbA_, ubA_;
-  Span<Vec6> qs_;          // stagewise: N+1 state gradients W_k xbar_k
-  Span<Vec4> rs_, lbs_, ubs_;  // stagewise: N control gradients and box bounds
+  Span<double> dz_;   // 4N: the last QP's correction of the plan
   Vec4 u_prev_ = Vec4::Zero();
   Vec6 x_last_ = Vec6::Zero();
   bool have_last_ = false;

@@ -421,10 +421,10 @@ C_BAD_PARAMS = {
     "T_inf": ({"T": [0.0, INF, 0.0]}, r"T\[1\] must be finite, got inf$"),
     "sigma_eq_nan": ({"sigma_eq": [NAN, 0.0, 0.0]}, r"sigma_eq\[0\] must be finite, got nan$"),
     "sigma_eq_huge": ({"sigma_eq": [1e154, 0.0, 0.0]}, r"sigma_eq \[1e\+154, 0, 0\] is not a finite MRP once "
-                      r"normalised: \|sigma_eq\|\^2 = 1e\+308 overflows its rotation; give the same attitude with "
+                      r"normalised: its rotation's \(1 \+ \|sigma_eq\|\^2\)\^2 overflows a double; give the same attitude with "
                       r"\|sigma_eq\| <= 1 \(its shadow, -sigma/\|sigma\|\^2\), or the computed equilibrium"),
     "sigma_eq_overflow": ({"sigma_eq": [0.0, 1e180, 0.0]}, r"sigma_eq \[0, 1e\+180, 0\] is not a finite MRP once "
-                          r"normalised: \|sigma_eq\|\^2 = inf overflows its rotation"),
+                          r"normalised: its rotation's \(1 \+ \|sigma_eq\|\^2\)\^2 overflows a double"),
     "sigma_eq_off": ({"sigma_eq": [0.0, 0.0, 0.0]}, r"sigma_eq \[0, 0, 0\] is not an equilibrium of this geometry: "
                      r"residual tension torque \|BN0 x R\(sigma_eq\) T\| = \d+(\.\d+)? N m, above .*; use the "
                      r"computed equilibrium \(sigma_eq = \"computed\", or tsr_rt_equilibrium in C\)$"),

@@ -232,10 +232,10 @@ Refusal check(const Params& p, char* msg, std::size_t len, bool check_equilibriu
     const double s2 = p.sigma_eq.squaredNorm();
     if (!std::isfinite((1.0 + s2) * (1.0 + s2)))
       return refuse(Refusal::kEquilibrium, msg, len,
-                    "sigma_eq [%s, %s, %s] is not a finite MRP once normalised: |sigma_eq|^2 = %.3g overflows "
-                    "its rotation; give the same attitude with |sigma_eq| <= 1 (its shadow, -sigma/|sigma|^2), "
+                    "sigma_eq [%s, %s, %s] is not a finite MRP once normalised: its rotation's (1 + |sigma_eq|^2)^2 "
+                    "overflows a double; give the same attitude with |sigma_eq| <= 1 (its shadow, -sigma/|sigma|^2), "
                     "or the computed equilibrium (sigma_eq = \"computed\", or tsr_rt_equilibrium in C)",
-                    Num(p.sigma_eq(0)).text, Num(p.sigma_eq(1)).text, Num(p.sigma_eq(2)).text, s2);
+                    Num(p.sigma_eq(0)).text, Num(p.sigma_eq(1)).text, Num(p.sigma_eq(2)).text);
     const double residual = sigma_eq_residual(p), limit = sigma_eq_residual_limit(p);
     if (!(residual <= limit))
       // The way out is named with the rule, so that every face (C, C++, Python, TOML) gives

@@ -1,4 +1,5 @@
-# libFuzzer harness over the C API (fuzz_c_api.c). Needs clang (libFuzzer, ASan, UBSan):
+# libFuzzer harness over the C API (fuzz_c_api.c), and the C++ suites on the same instrumented
+# library. Needs clang (libFuzzer, ASan, UBSan):
 #   cmake -S fuzz -B build/fuzz -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
 #         -DCMAKE_PREFIX_PATH="$(python -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')"
 #   cmake --build build/fuzz -j
@@ -23,6 +24,11 @@ set(TSR_FUZZ_FLAGS "-O2 -g -fno-omit-frame-pointer -fsanitize=address,undefined 
 string(APPEND CMAKE_C_FLAGS " ${TSR_FUZZ_FLAGS} -fsanitize=fuzzer-no-link")
 string(APPEND CMAKE_CXX_FLAGS " ${TSR_FUZZ_FLAGS} -fsanitize=fuzzer-no-link")
 
+# The C++ suites (tests/cpp) on this same instrumented library, built only when asked for
+# (EXCLUDE_FROM_ALL): the campaign tier runs them under the sanitizers without compiling the
+# library a second time. Needs doctest (Debian's doctest-dev).
+option(TSR_RT_FUZZ_WITH_SUITES "Also the C++ suites, on the instrumented library" ON)
+set(TSR_RT_BUILD_TESTS ${TSR_RT_FUZZ_WITH_SUITES} CACHE BOOL "Build the C++ tests (needs doctest)" FORCE)
 add_subdirectory(${CMAKE_CURRENT_SOURCE_DIR}/.. tsr_rt EXCLUDE_FROM_ALL)
 
 add_executable(tsr_rt_fuzz fuzz_c_api.c)

@@ -18,6 +18,10 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[1]
 CPP_BUILD = REPO / "build" / "cpp-tests"
+# clang's ASan + UBSan build of fuzz/CMakeLists.txt: the fuzz harness and the C++ suites share
+# its instrumented library (TSR_RT_FUZZ_BUILD_DIR to build elsewhere).
+SANITIZER_BUILD = Path(os.environ.get("TSR_RT_FUZZ_BUILD_DIR", REPO / "build" / "fuzz"))
+CLANG_HINT = "apt-get install -y clang libclang-rt-14-dev"
 CPP_FLAGS = ["-DCMAKE_BUILD_TYPE=Release", "-DTSR_RT_BUILD_TESTS=ON", "-DTSR_RT_WERROR=ON"]
 INSTALL_HINT = (
     "install the C++ test dependencies: `apt-get install -y doctest-dev` and "
@@ -92,3 +96,23 @@ def configure_and_build(src: Path, build: Path, *defs: str, prefixes: tuple = ()
     res = run(build_cmd, timeout=timeout)
     if res.returncode != 0:
         pytest.fail(f"build of {src} failed:\n{tail(res.stdout)}", pytrace=False)
+
+
+def sanitizer_build(*targets: str) -> Path:
+    """Configure SANITIZER_BUILD with clang and build `targets` there; returns the build
+    directory (the library's tree, tests/cpp included, is its `tsr_rt` folder)."""
+    clang, clangxx = shutil.which("clang"), shutil.which("clang++")
+    if clang is None or clangxx is None:
+        pytest.fail(f"clang not found: the sanitizer build needs clang with libFuzzer: `{CLANG_HINT}`", pytrace=False)
+    cmd = [cmake(), "-S", REPO / "fuzz", "-B", SANITIZER_BUILD, f"-DCMAKE_C_COMPILER={clang}",
+           f"-DCMAKE_CXX_COMPILER={clangxx}", "-DCMAKE_PREFIX_PATH=" + prefix_path()]
+    res = run(cmd, timeout=600)
+    if res.returncode != 0:
+        pytest.fail(f"configuring fuzz/ failed (is libclang-rt-14-dev installed? `{CLANG_HINT}`; doctest-dev?):\n"
+                    + tail(res.stdout, 80), pytrace=False)
+    res = run([cmake(), "--build", SANITIZER_BUILD, "--parallel", jobs(), "--target", *targets], timeout=1800)
+    if res.returncode != 0:
+        hint = "" if "fuzzer" not in res.stdout else f" (libFuzzer runtime missing? `{CLANG_HINT}`)"
+        pytest.fail(f"building {', '.join(targets)} in {SANITIZER_BUILD} failed{hint}:\n" + tail(res.stdout, 80),
+                    pytrace=False)
+    return SANITIZER_BUILD

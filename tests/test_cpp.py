@@ -2,9 +2,10 @@
 
 Default tier: the shared Release build (conftest.cpp_build, warnings as errors), short runs.
 Campaign tier (`-m campaign`): the same build with the long cases (TSR_RT_CAMPAIGN_SIZE, N = 50
-included), the suites (short runs) under AddressSanitizer + UndefinedBehaviorSanitizer (gcc's
-runtimes; any report aborts the binary), and the QP suite plus the short controller cases under valgrind
-memcheck. Build trees live in build/cpp-tests* (git-ignored, reused between runs). A missing
+included), the suites (short runs) under AddressSanitizer + UndefinedBehaviorSanitizer (clang's
+runtimes, in the fuzz harness's instrumented build; any report aborts the binary), and the QP
+suite plus the short controller cases under valgrind memcheck. Build trees live in
+build/cpp-tests and build/fuzz (git-ignored, reused between runs). A missing
 cmake, doctest or valgrind is a failure, not a skip.
 """
 
@@ -16,13 +17,15 @@ from pathlib import Path
 
 import pytest
 
-from cmake_tools import CPP_FLAGS, REPO, configure_and_build, ctest, run, tail
+from cmake_tools import ctest, jobs, run, sanitizer_build, tail
 from tiers import campaign_size
 
 
 def _ctest(build: Path, campaign: bool) -> None:
     env = {**os.environ, "TSR_RT_CAMPAIGN_SIZE": f"{campaign_size():g}" if campaign else "0"}
-    res = run([ctest(), "--output-on-failure", "--timeout", "1800"], timeout=3600, cwd=build, env=env)
+    # The suites side by side, one a core: each is a single thread.
+    res = run([ctest(), "--output-on-failure", "--timeout", "1800", "--parallel", jobs()], timeout=3600, cwd=build,
+              env=env)
     if res.returncode != 0:
         pytest.fail(f"ctest failed in {build}:\n{tail(res.stdout, 400)}", pytrace=False)
     print(tail(res.stdout, 20))
@@ -39,13 +42,11 @@ def test_cpp_suite_long_cases(cpp_build: Path) -> None:
 
 @pytest.mark.campaign
 def test_cpp_suite_sanitized() -> None:
-    build = REPO / "build" / "cpp-tests-asan"
-    flags = "-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer"
-    configure_and_build(REPO, build, *CPP_FLAGS, f"-DCMAKE_CXX_FLAGS={flags}", f"-DCMAKE_C_FLAGS={flags}",
-                        "-DCMAKE_EXE_LINKER_FLAGS=-fsanitize=address,undefined")
-    # The default tier's sizes: the sanitizers look for memory and UB errors, which the short
-    # runs reach; the N = 50 loops under ASan would take ~10 minutes.
-    _ctest(build, campaign=False)
+    # clang's ASan + UBSan tree of the fuzz harness (one instrumented library for both; Eigen's
+    # assertions on, no NDEBUG). The default tier's sizes: the sanitizers look for memory and
+    # UB errors, which the short runs reach; the N = 50 loops under ASan would take ~10 minutes.
+    build = sanitizer_build("tsr_rt_cpp_suites")
+    _ctest(build / "tsr_rt", campaign=False)
 
 
 @pytest.mark.campaign

@@ -30,8 +30,8 @@ from pathlib import Path
 
 import pytest
 
-from cmake_tools import cmake as find_cmake
-from cmake_tools import prefix_path
+from cmake_tools import SANITIZER_BUILD as BUILD
+from cmake_tools import sanitizer_build
 from tiers import sized
 
 pytestmark = pytest.mark.campaign
@@ -39,8 +39,6 @@ pytestmark = pytest.mark.campaign
 REPO = Path(__file__).resolve().parents[1]
 FUZZ = REPO / "fuzz"
 REGRESSIONS = FUZZ / "regressions"
-APT = "apt-get install -y clang libclang-rt-14-dev"
-BUILD = Path(os.environ.get("TSR_RT_FUZZ_BUILD_DIR", REPO / "build" / "fuzz"))
 SECONDS = int(os.environ.get("TSR_RT_FUZZ_SECONDS", "0")) or sized(90)
 
 OPEN_REASONS: dict[str, str] = {}  # file name -> why it is still expected to crash
@@ -57,21 +55,9 @@ def _tail(text: str, n: int = 80) -> str:
 
 @pytest.fixture(scope="module")
 def fuzzer() -> Path:
-    clang, clangxx = shutil.which("clang"), shutil.which("clang++")
-    if clang is None or clangxx is None:
-        pytest.fail(f"clang not found: the fuzz harness needs clang with libFuzzer: `{APT}`", pytrace=False)
-    cmake = find_cmake()
     t0 = time.perf_counter()
-    r = _run([cmake, "-S", str(FUZZ), "-B", str(BUILD), f"-DCMAKE_C_COMPILER={clang}",
-              f"-DCMAKE_CXX_COMPILER={clangxx}", "-DCMAKE_PREFIX_PATH=" + prefix_path()], 600)
-    if r.returncode != 0:
-        pytest.fail(f"configuring fuzz/ failed (is libclang-rt-14-dev installed? `{APT}`):\n"
-                    + _tail(r.stdout), pytrace=False)
-    r = _run([cmake, "--build", str(BUILD), "--target", "tsr_rt_fuzz", "-j", str(os.cpu_count() or 2)], 1800)
-    exe = BUILD / "tsr_rt_fuzz"
-    if r.returncode != 0 or not exe.is_file():
-        hint = "" if "fuzzer" not in r.stdout else f" (libFuzzer runtime missing? `{APT}`)"
-        pytest.fail(f"building the fuzz harness failed{hint}:\n" + _tail(r.stdout), pytrace=False)
+    exe = sanitizer_build("tsr_rt_fuzz") / "tsr_rt_fuzz"
+    assert exe.is_file(), exe
     print(f"\nfuzz harness built in {time.perf_counter() - t0:.1f} s: {exe}")
     return exe
 

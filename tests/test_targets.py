@@ -17,6 +17,8 @@ a missing one is a failure with that hint, never a skip."""
 
 from __future__ import annotations
 
+import concurrent.futures
+import os
 from pathlib import Path
 
 import numpy as np
@@ -32,6 +34,13 @@ ROOTS = list(stack.ROOTS)
 CLOCK_HOOK = "_ZN6tsr_rt9clock_nowEv"
 
 
+def _on_every_core(fn, items) -> list:
+    """fn over items, one emulator per core at a time: each run is a single-threaded qemu (the
+    soft-float Cortex-M4F's recommended transient alone takes minutes)."""
+    with concurrent.futures.ThreadPoolExecutor(os.cpu_count() or 1) as pool:
+        return list(pool.map(fn, items))
+
+
 def _built(target, tmp_path_factory) -> dict[str, Path]:
     missing = missing_tools(target)
     if missing:
@@ -45,9 +54,14 @@ def _built(target, tmp_path_factory) -> dict[str, Path]:
 
 
 @pytest.fixture(scope="module")
-def host_runs(tmp_path_factory) -> dict[str, build.PilRun]:
-    exes = _built(HOST, tmp_path_factory)
-    return {name: build.parse(build.run(HOST, exe)) for name, exe in exes.items()}
+def host_runs(install_prefix, tmp_path_factory) -> dict[str, build.PilRun]:
+    # The reference library is the hosted Release build the C++ suites use (conftest.cpp_build,
+    # installed): the same sources and flags that a hosted install_library would compile again.
+    try:
+        exes = build.build_programs(HOST, install_prefix, tmp_path_factory.mktemp(HOST.name), pil_scenarios())
+    except build.BuildError as e:
+        pytest.fail(str(e), pytrace=False)
+    return dict(zip(exes, _on_every_core(lambda exe: build.parse(build.run(HOST, exe)), exes.values())))
 
 
 @pytest.fixture(scope="module", params=sorted(TARGETS))
@@ -73,8 +87,10 @@ def test_image_has_no_heap_exceptions_or_rtti(target_exes) -> None:
 
 def test_pil_matches_the_host(target_exes, host_runs) -> None:
     target, exes = target_exes
-    for name, (scenario, samples) in pil_scenarios().items():
-        got, ref = build.parse(build.run(target, exes[name])), host_runs[name]
+    scenarios = pil_scenarios()
+    runs = _on_every_core(lambda name: build.parse(build.run(target, exes[name])), scenarios)
+    for (name, (scenario, samples)), got in zip(scenarios.items(), runs):
+        ref = host_runs[name]
         assert len(got.status) == samples
         np.testing.assert_array_equal(got.status, ref.status, err_msg=f"{target.name} {name}")
         scale = np.maximum(np.abs(ref.u).max(axis=0), 1e-12)
@@ -92,8 +108,7 @@ def test_pil_matches_the_host(target_exes, host_runs) -> None:
 def test_counts_repeat_and_the_stack_bound_holds(target_exes, plugin, tmp_path) -> None:
     target, exes = target_exes
     exe = exes["paper_short"]
-    a = counts.count(target, exe, plugin, tmp_path / "a.log")
-    b = counts.count(target, exe, plugin, tmp_path / "b.log")
+    a, b = _on_every_core(lambda log: counts.count(target, exe, plugin, log), [tmp_path / "a.log", tmp_path / "b.log"])
     np.testing.assert_array_equal(a.step, b.step)
     np.testing.assert_array_equal(a.feedback, b.feedback)
     assert (a.feedback > 0).all() and (a.prepare > 0).all()

@@ -30,6 +30,26 @@ foreach(_t IN LISTS _tsr_tests)
   if(TSR_RT_WERROR)
     target_compile_options(${_t} PRIVATE -Werror)
   endif()
-  add_test(NAME cpp.${_t} COMMAND ${_t})
+  if(_t STREQUAL "test_controller")
+    # Its two longest closed-loop cases as a ctest entry of their own, so that `ctest -j` runs
+    # them beside the rest (under the sanitizers they take most of the suite's time). The
+    # filter is by name (no commas: doctest splits on them); the count keeps a renamed case
+    # from leaving the entry empty.
+    set(_long "outputs stay within bounds over closed loops,N = 50*chaotic measurements*")
+    add_test(NAME cpp.${_t}.long COMMAND ${_t} "--test-case=${_long}")
+    # COST: a fresh tree has no timings for ctest to order by; the longest entries go first.
+    set_tests_properties(cpp.${_t}.long PROPERTIES TIMEOUT 600 COST 3
+                         PASS_REGULAR_EXPRESSION "test cases: +2 \\| +2 passed")
+    add_test(NAME cpp.${_t} COMMAND ${_t} "--test-case-exclude=${_long}")
+  else()
+    add_test(NAME cpp.${_t} COMMAND ${_t})
+  endif()
   set_tests_properties(cpp.${_t} PROPERTIES TIMEOUT 600)
+  if(_t STREQUAL "test_allocation")
+    set_tests_properties(cpp.${_t} PROPERTIES COST 2)
+  endif()
 endforeach()
+# All of the suites by one name: a tree that builds the library EXCLUDE_FROM_ALL (fuzz/) asks
+# for this target.
+add_custom_target(tsr_rt_cpp_suites)
+add_dependencies(tsr_rt_cpp_suites ${_tsr_tests})

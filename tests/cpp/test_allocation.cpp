@@ -196,16 +196,18 @@ TEST_CASE("allocation hook: counts what it should (so the zero-count tests can f
     }
     vec_deletes = g_delete_count.load();
     const long before = g_new_count.load();
-    int* a = new int[7];
+    // Through volatile pointers: clang may elide a new/delete pair it sees whole (C++14 lets
+    // it), which would count nothing here.
+    int* volatile a = new int[7];
     delete[] a;
     arr = g_new_count.load() - before;
     struct alignas(64) Big {
       double d[8];
     };
-    Big* b = new Big;
+    Big* volatile b = new Big;
     delete b;
     aligned = g_new_count.load() - before - arr;
-    int* n = new (std::nothrow) int(3);
+    int* volatile n = new (std::nothrow) int(3);
     delete n;
     nothrow_ = g_new_count.load() - before - arr - aligned;
   }

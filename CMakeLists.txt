@@ -171,6 +171,14 @@ if(SKBUILD)
   target_compile_definitions(_core PRIVATE TSR_RT_VERSION="${PROJECT_VERSION}"
                                            TSR_RT_GIT_COMMIT="${TSR_RT_GIT_COMMIT}")
   install(TARGETS _core DESTINATION tsr_rt)
+  # The tests' and the bench's bindings (the C API from Python, the QP solvers on given data):
+  # only in a test build (the README's test command), never in the product wheel.
+  option(TSR_RT_PYTHON_TESTING "Build tsr_rt._testing, the bindings the tests use" OFF)
+  if(TSR_RT_PYTHON_TESTING)
+    pybind11_add_module(_testing cpp/bindings/testing_module.cpp)
+    target_link_libraries(_testing PRIVATE tsr_rt)
+    install(TARGETS _testing DESTINATION tsr_rt)
+  endif()
 endif()
 
 # The FMI 2.0 co-simulation binary (cpp/fmu/): the controller behind the FMI functions, in

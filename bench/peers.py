@@ -17,7 +17,7 @@ state (Eq. 4) of the plant at sample k, du_k = u_k - u_{k-1}, u_{-1} = 0.
     every sample; its time is the wall time around the CasADi solver call.
 (b) the condensed QP of each tsr_rt step (``Controller.last_qp()`` between ``feedback`` and
     ``prepare``), solved cold from the same data by daqp and by the project's own
-    ``tsr_rt._core.DenseQp``, both called from Python; each solver is timed ``reps`` times per
+    ``tsr_rt._testing.DenseQp``, both called from Python; each solver is timed ``reps`` times per
     QP, interleaved, and the minimum kept (the Python call overhead is in both).
 (c) acados SQP-RTI (``bench/acados_peer.py``) when installed, else skipped with the reason.
 """
@@ -53,7 +53,7 @@ def tsr_own_run(N: int, sig0, w0, steps: int, qp_reps: int = 0) -> dict[str, Any
     """tsr_rt drives the plant. With qp_reps > 0, every step's condensed QP is also solved by
     DenseQp and daqp (b)."""
     import tsr_rt
-    from tsr_rt import _core
+    from tsr_rt import _core, _testing
     from tsr_rt.sim.simulate import make_plant
 
     s = _scen(N)
@@ -67,7 +67,7 @@ def tsr_own_run(N: int, sig0, w0, steps: int, qp_reps: int = 0) -> dict[str, Any
     if qp_reps:
         import daqp
         n = 4 * N
-        dense = _core.DenseQp(n, 0)
+        dense = _testing.DenseQp(n, 0)
         A0, e0 = np.zeros((0, n)), np.zeros(0)
     clock = time.perf_counter_ns
     for _ in range(steps):

@@ -27,6 +27,12 @@ from tiers import campaign_size
 
 def pytest_configure(config: pytest.Config) -> None:
     campaign_size()  # a bad knob is a usage error before anything runs
+    try:
+        import tsr_rt._testing  # noqa: F401
+    except ImportError as e:
+        raise pytest.UsageError(
+            f"tsr_rt._testing is missing ({e}): the tests need the test build, "
+            "pip install \".[test]\" -Ccmake.define.TSR_RT_PYTHON_TESTING=ON (the README's test command)") from None
 
 
 @pytest.fixture(scope="session")

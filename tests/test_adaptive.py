@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import tsr_rt
-from tsr_rt import _core, rotations
+from tsr_rt import _core, _testing, rotations
 from tsr_rt.equilibria import residual_torque
 from tsr_rt.geometry import lever_arm
 from tsr_rt.studies.compare import standard_initial_conditions
@@ -158,7 +158,7 @@ def test_guards_through_the_controller_nan_and_huge_inputs(recommended) -> None:
 
 
 def test_c_api_takes_the_option() -> None:
-    c = _core.CApiController({"adaptive": 1, "N": 10})
+    c = _testing.CApiController({"adaptive": 1, "N": 10})
     for _ in range(30):
         u, st = c.step(np.zeros(3), np.array([0.01, 0.02, 0.0]))
         assert st == 0 and np.all(np.isfinite(u))

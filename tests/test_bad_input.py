@@ -5,7 +5,7 @@ Python API (tsr_rt.Controller, tsr_rt.Scenario): non-finite or malformed argumen
 ValueError naming the argument, before anything reaches C++, and leave the controller as it
 was; inconsistent scenarios raise ValueError at construction naming the field.
 
-C API (tsr_rt.h, driven through tsr_rt._core.CApiController): a bad measurement returns
+C API (tsr_rt.h, driven through tsr_rt._testing.CApiController): a bad measurement returns
 TSR_RT_INVALID_MEASUREMENT (4) with the safe control (hold dl, zero thrust, clipped into the
 bounds) and the next good measurement recovers with TSR_RT_OK; bad parameters make
 tsr_rt_create return TSR_RT_INVALID_PARAMS (101) with a message (CApiController raises
@@ -25,7 +25,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from tsr_rt import Controller, Scenario, _core
+from tsr_rt import _core, _testing, Controller, Scenario
 from tsr_rt.geometry import tm_axis
 
 NAN, INF = float("nan"), float("inf")
@@ -355,7 +355,7 @@ C_BAD_MEASUREMENTS = {
 @pytest.mark.parametrize("case", list(C_BAD_MEASUREMENTS))
 def test_c_api_bad_measurement_status_4_safe_control_recovery(case) -> None:
     sigma, omega = C_BAD_MEASUREMENTS[case]
-    c = _core.CApiController()
+    c = _testing.CApiController()
     u_prev = _c_warm(c)
     assert u_prev[0] > 0.0
     for _ in range(2):  # repeated bad measurements keep holding the same dl
@@ -369,7 +369,7 @@ def test_c_api_bad_measurement_status_4_safe_control_recovery(case) -> None:
 def test_c_api_safe_control_is_clipped_into_bounds_excluding_zero_thrust() -> None:
     """With a thrust box that excludes 0 the 'zero thrust' of the safe control is clipped
     to the nearest bound; with dl_rate_max the held dl is also within the rate limit."""
-    c = _core.CApiController({"tau_min": [1.0, -3.0, -2.0], "tau_max": [2.0, -1.0, 2.0],
+    c = _testing.CApiController({"tau_min": [1.0, -3.0, -2.0], "tau_max": [2.0, -1.0, 2.0],
                               "dl_rate_max": 0.05})
     u_prev = np.array(c.step(S_GOOD, W_GOOD)[0])
     u, st = c.step(S_GOOD, np.array([NAN, 0.0, 0.0]))
@@ -382,7 +382,7 @@ def test_c_api_safe_control_is_clipped_into_bounds_excluding_zero_thrust() -> No
 @pytest.mark.parametrize("sigma", [[1e300, 0.0, 0.0], [1e300, -1e300, 1e300], [-1.7e308, 1.7e308, 0.0]],
                          ids=["1e300_x", "1e300_xyz", "dbl_max"])
 def test_c_api_huge_finite_sigma_is_valid(sigma) -> None:
-    c, twin = _core.CApiController(), _core.CApiController()
+    c, twin = _testing.CApiController(), _testing.CApiController()
     for _ in range(3):
         u, st = c.step(np.array(sigma), W_GOOD)
         u_zero, _ = twin.step(np.zeros(3), W_GOOD)
@@ -468,7 +468,7 @@ C_BAD_PARAMS = {
 def test_c_api_create_rejects_bad_params_with_a_message(case) -> None:
     fields, message = C_BAD_PARAMS[case]
     with pytest.raises(ValueError, match=MSG + message) as refused:
-        _core.CApiController(fields)
+        _testing.CApiController(fields)
     # A refusal names what is wrong: a NaN in it can only be the one the caller gave.
     given_nan = any(np.isnan(np.asarray(v, dtype=float)).any() for v in fields.values())
     assert given_nan or "nan" not in str(refused.value).lower(), str(refused.value)
@@ -497,21 +497,21 @@ def test_c_api_validate_gives_the_kind_and_the_message_of_create(case) -> None:
     """tsr_rt_validate: the kind of refusal (its C code is the C++ Refusal's value) and
     exactly the message tsr_rt_create gives; "" for an accepted set."""
     fields, kind = _C_KIND[case]
-    code, reason = _core.capi_validate(fields)
+    code, reason = _testing.capi_validate(fields)
     assert code == int(kind)
     if kind == _REFUSAL.NONE:
         assert reason == ""
-        _core.CApiController(fields)
+        _testing.CApiController(fields)
         return
     with pytest.raises(ValueError) as refused:
-        _core.CApiController(fields)
+        _testing.CApiController(fields)
     assert str(refused.value) == "invalid parameters: " + reason
 
 
 def test_c_api_accepts_its_documented_edge_values() -> None:
     """Edges the C API allows on purpose: dl_max = 0 (0 <= dl <= 0), tau_min == tau_max,
     dl_rate_max = +inf (no limit). Each runs with outputs exactly on the bounds."""
-    c = _core.CApiController({"dl_max": 0.0, "tau_min": [1.0, -2.0, 0.5], "tau_max": [1.0, -2.0, 0.5],
+    c = _testing.CApiController({"dl_max": 0.0, "tau_min": [1.0, -2.0, 0.5], "tau_max": [1.0, -2.0, 0.5],
                               "dl_rate_max": INF})
     for _ in range(3):
         u, st = c.step(S_GOOD, W_GOOD)
@@ -522,22 +522,22 @@ def test_c_api_accepts_its_documented_edge_values() -> None:
 @pytest.mark.parametrize("field", ["terminal_weight", "terminal_soft"])
 def test_c_api_create_rejects_infinite_terminal_weights(field) -> None:
     with pytest.raises(ValueError, match=MSG + r"terminal"):
-        _core.CApiController({field: INF})
+        _testing.CApiController({field: INF})
 
 
 def test_c_api_rejects_infinite_terminal_weight() -> None:
     with pytest.raises(ValueError, match=r"terminal_weight must be finite, got inf$"):
-        _core.CApiController({"terminal_weight": INF})
+        _testing.CApiController({"terminal_weight": INF})
 
 
 def test_c_api_create_rejects_zero_tension() -> None:
     with pytest.raises(ValueError, match=MSG):
-        _core.CApiController({"T": [0.0, 0.0, 0.0]})
+        _testing.CApiController({"T": [0.0, 0.0, 0.0]})
 
 
 def test_c_api_create_message_is_the_status_text_and_the_reason() -> None:
     with pytest.raises(ValueError) as e:
-        _core.CApiController({"N": 0})
+        _testing.CApiController({"N": 0})
     head, _, reason = str(e.value).partition(": ")
     assert head == "invalid parameters"  # tsr_rt_status_string(TSR_RT_INVALID_PARAMS)
     assert reason == "N must be >= 1, got 0"  # what tsr_rt_create wrote
@@ -549,7 +549,7 @@ def test_python_status_path_matches_the_c_api(sigma, omega) -> None:
     """Controller(..., on_invalid="status"): a non-finite measurement gives what the C API
     gives, status 4 and the same safe control, and the next good measurement recovers."""
     s = Scenario.paper()
-    py, c = Controller(s, on_invalid="status"), _core.CApiController()
+    py, c = Controller(s, on_invalid="status"), _testing.CApiController()
     for _ in range(5):
         u_py, info = py.step(S_GOOD, W_GOOD)
         u_c, st = c.step(S_GOOD, W_GOOD)

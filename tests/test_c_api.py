@@ -1,4 +1,4 @@
-"""The C API (tsr_rt.h), driven through _core.CApiController, against the Python binding."""
+"""The C API (tsr_rt.h), driven through _testing.CApiController, against the Python binding."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import tsr_rt
-from tsr_rt import _core, schema
+from tsr_rt import _core, _testing, schema
 from tsr_rt.sim.plant import Plant
 
 from c_fields import c_fields
@@ -24,7 +24,7 @@ from c_fields import c_fields
 def test_c_api_matches_python_binding(variant: dict) -> None:
     s = dataclasses.replace(tsr_rt.Scenario.paper(), **variant)
     py_ctrl = tsr_rt.Controller(s)
-    c_ctrl = _core.CApiController(c_fields(s))
+    c_ctrl = _testing.CApiController(c_fields(s))
     plant = Plant(s)
     sig, w = np.zeros(3), np.array([0.02, -0.03, 0.05])
     worst = 0.0
@@ -41,7 +41,7 @@ def test_c_api_matches_python_binding(variant: dict) -> None:
 def test_c_api_paper_defaults_are_the_paper_scenario() -> None:
     """tsr_rt_params_init() (C++ Params{}) against Scenario.paper(): identical controls."""
     s = tsr_rt.Scenario.paper()
-    py_ctrl, c_ctrl = tsr_rt.Controller(s), _core.CApiController()
+    py_ctrl, c_ctrl = tsr_rt.Controller(s), _testing.CApiController()
     plant = Plant(s)
     sig, w = np.zeros(3), np.zeros(3)
     for _ in range(100):
@@ -58,11 +58,11 @@ def test_c_api_paper_defaults_are_the_paper_scenario() -> None:
 ])
 def test_c_api_rejects_bad_params_with_a_message(field: str, value, words: str) -> None:
     with pytest.raises(ValueError, match="invalid parameters.*" + words):
-        _core.CApiController({field: value})
+        _testing.CApiController({field: value})
 
 
 def test_c_api_bad_measurement_is_safe() -> None:
-    c = _core.CApiController()
+    c = _testing.CApiController()
     u, status = c.step(np.array([np.nan, 0.0, 0.0]), np.zeros(3))
     assert status == 4  # TSR_RT_INVALID_MEASUREMENT
     assert np.all(np.isfinite(u)) and u[0] == 0.0 and np.all(u[1:] == 0.0)
@@ -87,8 +87,8 @@ def test_create_in_caller_buffer_matches_create(variant: dict) -> None:
     both report tsr_rt_footprint == tsr_rt_memsize."""
     s = dataclasses.replace(tsr_rt.Scenario.paper(), **variant)
     fields = c_fields(s)
-    need = _core.capi_memsize(fields)
-    heap, caller = _core.CApiController(fields), _core.CApiController(fields, caller_buffer=True)
+    need = _testing.capi_memsize(fields)
+    heap, caller = _testing.CApiController(fields), _testing.CApiController(fields, caller_buffer=True)
     assert caller.in_caller_buffer and not heap.in_caller_buffer
     assert heap.footprint == caller.footprint == need > 0
     plant = Plant(s)
@@ -104,66 +104,66 @@ def test_create_in_caller_buffer_matches_create(variant: dict) -> None:
 def test_memsize_is_zero_for_invalid_params_and_grows_with_N() -> None:
     for bad in ({"N": 0}, {"N": 101}, {"l0": -1.0}, {"dT": 0.0}, {"m": 0}, {"tau_min": [20.0, -15.0, -15.0]},
                 {"J": [1.0, 0, 0, 0, -1.0, 0, 0, 0, 1.0]}, {"T": [0.0, 0.0, 0.0]}):
-        assert _core.capi_memsize(bad) == 0, bad
+        assert _testing.capi_memsize(bad) == 0, bad
     # It grows with N on each QP path; the auto path lays out the dense one below
     # STAGEWISE_FROM_N and the stagewise one from it, whose memory is linear in N.
     switch = schema.STAGEWISE_FROM_N
     for path in (1, 2):
-        sizes = [_core.capi_memsize({"N": N, "qp_path": path}) for N in range(1, schema.MAX_HORIZON + 1)]
+        sizes = [_testing.capi_memsize({"N": N, "qp_path": path}) for N in range(1, schema.MAX_HORIZON + 1)]
         assert all(b > a for a, b in zip(sizes, sizes[1:])), path
         assert all(n % 8 == 0 for n in sizes)
     for N in range(1, schema.MAX_HORIZON + 1):
-        assert _core.capi_memsize({"N": N}) == _core.capi_memsize({"N": N, "qp_path": 1 if N < switch else 2}), N
-    stage = [_core.capi_memsize({"N": N}) for N in (50, 100)]
+        assert _testing.capi_memsize({"N": N}) == _testing.capi_memsize({"N": N, "qp_path": 1 if N < switch else 2}), N
+    stage = [_testing.capi_memsize({"N": N}) for N in (50, 100)]
     assert stage[1] < 2.1 * stage[0]  # linear, not quadratic
-    assert _core.capi_memsize({"N": 50, "qp_path": 1}) > 5 * stage[0]  # the dense one is not
+    assert _testing.capi_memsize({"N": 50, "qp_path": 1}) > 5 * stage[0]  # the dense one is not
     # The speed-limit rows add, on the dense path, a (N x 4N) matrix and two N vectors of
     # doubles; on the stagewise path the two vectors only.
     for N in (1, 7, 30):
-        plain = _core.capi_memsize({"N": N, "qp_path": 1, "dl_rate_max": float("inf")})
-        assert _core.capi_memsize({"N": N, "qp_path": 1, "dl_rate_max": 0.1}) - plain == 8 * (4 * N * N + 2 * N)
+        plain = _testing.capi_memsize({"N": N, "qp_path": 1, "dl_rate_max": float("inf")})
+        assert _testing.capi_memsize({"N": N, "qp_path": 1, "dl_rate_max": 0.1}) - plain == 8 * (4 * N * N + 2 * N)
     for N in (1, switch, 50, schema.MAX_HORIZON):
-        plain = _core.capi_memsize({"N": N, "qp_path": 2, "dl_rate_max": float("inf")})
-        assert _core.capi_memsize({"N": N, "qp_path": 2, "dl_rate_max": 0.1}) - plain == 8 * 2 * N
+        plain = _testing.capi_memsize({"N": N, "qp_path": 2, "dl_rate_max": float("inf")})
+        assert _testing.capi_memsize({"N": N, "qp_path": 2, "dl_rate_max": 0.1}) - plain == 8 * 2 * N
 
 
 def test_memory_bytes_is_truthful() -> None:
     """Controller.memory_bytes (C++ Controller(cfg), its own heap block) and tsr_rt_memsize
     (the C instance) differ by a constant: the wrapper object, nothing that depends on N."""
     diffs = {tsr_rt.Controller(dataclasses.replace(tsr_rt.Scenario.paper(), N=N)).memory_bytes
-             - _core.capi_memsize({"N": N}) for N in (1, 2, 10, 33, 50, 100)}
+             - _testing.capi_memsize({"N": N}) for N in (1, 2, 10, 33, 50, 100)}
     assert len(diffs) == 1 and abs(diffs.pop()) <= 64
 
 
 @pytest.mark.parametrize("offset", [1, 4, 8])
 def test_create_in_rejects_a_misaligned_buffer(offset: int) -> None:
-    need = _core.capi_memsize()
-    st, out_null, msg = _core.capi_create_in({}, offset, need + 64)
+    need = _testing.capi_memsize()
+    st, out_null, msg = _testing.capi_create_in({}, offset, need + 64)
     assert st == 104 and out_null  # TSR_RT_BUFFER_MISALIGNED, *out = NULL
     assert "aligned to 16 bytes" in msg
-    assert _core.capi_status_string(104) == "buffer misaligned"
+    assert _testing.capi_status_string(104) == "buffer misaligned"
 
 
 def test_create_in_rejects_a_small_buffer_and_takes_an_exact_one() -> None:
-    need = _core.capi_memsize()
+    need = _testing.capi_memsize()
     for size in (0, 1, need // 2, need - 1):
-        st, out_null, msg = _core.capi_create_in({}, 0, size)
+        st, out_null, msg = _testing.capi_create_in({}, 0, size)
         assert st == 103 and out_null, (size, st)  # TSR_RT_BUFFER_TOO_SMALL
         assert f"{need} bytes needed" in msg and f"{size} given" in msg
-    assert _core.capi_status_string(103) == "buffer too small"
+    assert _testing.capi_status_string(103) == "buffer too small"
     for size in (need, need + 1, 2 * need):
-        assert _core.capi_create_in({}, 0, size) == (0, False, "")
-        assert _core.capi_create_in({}, 16, size)[0] == 0  # any 16-aligned address
+        assert _testing.capi_create_in({}, 0, size) == (0, False, "")
+        assert _testing.capi_create_in({}, 16, size)[0] == 0  # any 16-aligned address
 
 
 def test_create_in_validates_before_the_size() -> None:
     """Bad parameters are reported as such whatever the buffer (a bad N must not size one)."""
     for size in (0, 10**6):
-        st, out_null, msg = _core.capi_create_in({"N": 101}, 0, size)
+        st, out_null, msg = _testing.capi_create_in({"N": 101}, 0, size)
         assert st == 101 and out_null and msg == "N must be <= 100, got 101"
-    st, out_null, msg = _core.capi_create_in({}, 0, 10**6, msg_len=8)
+    st, out_null, msg = _testing.capi_create_in({}, 0, 10**6, msg_len=8)
     assert st == 0 and not out_null and msg == ""
-    st, out_null, msg = _core.capi_create_in({"N": 0}, 0, 10**6, msg_len=8)
+    st, out_null, msg = _testing.capi_create_in({"N": 0}, 0, 10**6, msg_len=8)
     assert st == 101 and out_null and msg == "N must "  # truncated to msg_len - 1 characters
 
 
@@ -174,18 +174,18 @@ def test_a_set_whose_riccati_equation_fails_has_a_size_and_create_refuses_it() -
     terminal weight; tsr_rt_create and tsr_rt_create_in, which solve it, refuse it."""
     paper = tsr_rt.Scenario.paper()
     T = np.array([0.0, 1e9, 0.0])
-    st, sigma_eq = _core.capi_equilibrium(paper.C, paper.alpha, paper.beta, paper.l0, T)
+    st, sigma_eq = _testing.capi_equilibrium(paper.C, paper.alpha, paper.beta, paper.l0, T)
     assert st == 0
     twin = {"J": (np.eye(3) * 1e9).ravel().tolist(), "T": T.tolist(), "sigma_eq": sigma_eq.tolist()}
     fields = {**twin, "terminal_riccati": 1}
-    _core.CApiController(twin)
-    assert _core.capi_validate(fields) == (0, "")
-    need = _core.capi_memsize(fields)
-    assert need == _core.capi_memsize(twin) > 0
+    _testing.CApiController(twin)
+    assert _testing.capi_validate(fields) == (0, "")
+    need = _testing.capi_memsize(fields)
+    assert need == _testing.capi_memsize(twin) > 0
     refusal = "tsr_rt::Controller: terminal Riccati equation has no usable solution"
     with pytest.raises(ValueError, match="^invalid parameters: " + refusal):
-        _core.CApiController(fields)
-    st, out_null, msg = _core.capi_create_in(fields, 0, need)
+        _testing.CApiController(fields)
+    st, out_null, msg = _testing.capi_create_in(fields, 0, need)
     assert st == 101 and out_null and msg.startswith(refusal)
 
 
@@ -207,7 +207,7 @@ def test_c_equilibrium_random_geometries() -> None:
         alpha, beta, l0 = rng.uniform(-np.pi, np.pi), rng.uniform(-np.pi / 2, np.pi / 2), rng.uniform(0.1, 3.0)
         T = rng.uniform(0.5, 300.0) * unit(rng)
         ref = None if k % 3 == 0 else rng.uniform(0, 1) * unit(rng)
-        st, sig = _core.capi_equilibrium(C, alpha, beta, l0, T, ref)
+        st, sig = _testing.capi_equilibrium(C, alpha, beta, l0, T, ref)
         assert st == 0
         arm = lever_arm(C, alpha, beta, l0)
         R, Rref = mrp_dcm(sig), mrp_dcm(np.zeros(3) if ref is None else ref)
@@ -223,7 +223,7 @@ def test_c_equilibrium_random_geometries() -> None:
 
 def test_c_equilibrium_paper_and_bad_input() -> None:
     s = tsr_rt.Scenario.paper()
-    st, sig = _core.capi_equilibrium(s.C, s.alpha, s.beta, s.l0, s.T)
+    st, sig = _testing.capi_equilibrium(s.C, s.alpha, s.beta, s.l0, s.T)
     assert st == 0
     np.testing.assert_allclose(sig, tsr_rt.equilibrium(s), rtol=0, atol=1e-14)
     np.testing.assert_allclose(sig, [-0.067847, 0.0, 0.219568], rtol=0, atol=1e-6)  # docs/paper.md
@@ -232,7 +232,7 @@ def test_c_equilibrium_paper_and_bad_input() -> None:
                  (np.zeros(3), 0.0, 0.0, 0.0, s.T),                  # no lever arm
                  (s.C, nan, s.beta, s.l0, s.T), (s.C, s.alpha, s.beta, float("inf"), s.T),
                  (s.C, s.alpha, s.beta, s.l0, np.array([nan, 1.0, 0.0]))):
-        st, sig = _core.capi_equilibrium(*args)
+        st, sig = _testing.capi_equilibrium(*args)
         assert st == 100 and np.all(np.isnan(sig))  # TSR_RT_INVALID_ARGUMENT, output untouched
-    st, sig = _core.capi_equilibrium(s.C, s.alpha, s.beta, s.l0, s.T, np.array([0.0, nan, 0.0]))
+    st, sig = _testing.capi_equilibrium(s.C, s.alpha, s.beta, s.l0, s.T, np.array([0.0, nan, 0.0]))
     assert st == 100 and np.all(np.isnan(sig))

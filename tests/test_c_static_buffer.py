@@ -53,12 +53,12 @@ def test_static_buffer_makes_no_heap_call(static_buffer: Path, N: int) -> None:
 
 def test_static_buffer_memsize_matches_python(static_buffer: Path) -> None:
     """The program's tsr_rt_memsize table against the binding's, for N = 1, 2, 10, 50."""
-    from tsr_rt import _core
+    from tsr_rt import _core, _testing
 
     res = run([static_buffer, "--memsize"], timeout=60)
     assert res.returncode == 0, res.stdout
     rows = re.findall(r"N=(\d+): (\d+) bytes \(with the TM speed limit rows: (\d+)\)", res.stdout)
     assert [int(r[0]) for r in rows] == [1, 2, 10, 50], res.stdout
     for N, plain, rows_ in rows:
-        assert int(plain) == _core.capi_memsize({"N": int(N), "dl_rate_max": float("inf")})
-        assert int(rows_) == _core.capi_memsize({"N": int(N), "dl_rate_max": 0.1}) > int(plain)
+        assert int(plain) == _testing.capi_memsize({"N": int(N), "dl_rate_max": float("inf")})
+        assert int(rows_) == _testing.capi_memsize({"N": int(N), "dl_rate_max": 0.1}) > int(plain)

@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 
 import tsr_rt
-from tsr_rt import _core
+from tsr_rt import _core, _testing
 
 from cmake_tools import REPO
 
@@ -76,9 +76,9 @@ def test_readme_stands_alone_and_matches_the_code() -> None:
                       guides["validation.md"], re.M)
     assert len(rows) == 5, rows
     for n, _, plain, rate, dense in rows:
-        assert _core.capi_memsize({"N": int(n)}) == int(plain)
-        assert _core.capi_memsize({"N": int(n), "dl_rate_max": 0.1}) == int(rate)
-        assert _core.capi_memsize({"N": int(n), "qp_path": 1}) == int(dense)
+        assert _testing.capi_memsize({"N": int(n)}) == int(plain)
+        assert _testing.capi_memsize({"N": int(n), "dl_rate_max": 0.1}) == int(rate)
+        assert _testing.capi_memsize({"N": int(n), "qp_path": 1}) == int(dense)
     # The C header's call sequence calls tsr_rt_create with its four arguments.
     header = (REPO / "cpp" / "include" / "tsr_rt" / "tsr_rt.h").read_text()
     for call in re.findall(r"tsr_rt_create\(([^;]*)\);", header.split("#ifndef")[0]):
@@ -95,7 +95,9 @@ def test_ci_runs_the_readmes_test_commands_and_they_install_the_targets_tools() 
     commands = [ln.strip() for ln in readme.splitlines() if ln.startswith("    apt-get ")]
     campaign = [c for c in commands if "-m campaign" in c]
     assert len(campaign) == 1, commands
-    assert any("pip install \".[test]\" && python -m pytest" in c for c in commands), commands
+    # The default tier's install is the test build (tsr_rt._testing; conftest refuses without it).
+    assert any("pip install \".[test]\" -Ccmake.define.TSR_RT_PYTHON_TESTING=ON && python -m pytest" in c
+               for c in commands), commands
     for c in commands[:2]:
         assert c in ci, c
     assert campaign[0] in ci

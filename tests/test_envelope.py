@@ -40,7 +40,7 @@ import re
 import numpy as np
 import pytest
 
-from tsr_rt import _core, rotations
+from tsr_rt import _core, _testing, rotations
 from bodies import moments_of, nearest_body
 from tether_reference import lever_arm
 from tiers import tiers
@@ -716,7 +716,7 @@ def _replayed_kkt(ctrl: "_core.Controller") -> tuple[int, float]:
     from test_stagewise_qp import Stagewise
     from tsr_rt.schema import STAGEWISE_MAX_ITER
 
-    d = ctrl.stagewise_qp()
+    d = _testing.stagewise_qp(ctrl)
     N = d["A"].shape[0] // 6
     qp = Stagewise([d["A"][6 * k:6 * k + 6] for k in range(N)], [d["B"][6 * k:6 * k + 6] for k in range(N)],
                    list(d["c"]) if "c" in d else None, d["Q"], d["QN"], d["R"], d["S"], d["q"], d["r"],
@@ -764,4 +764,4 @@ def test_fast_valid_measurements_on_a_badly_scaled_long_horizon_give_kkt_points(
 def test_the_stagewise_qp_of_a_dense_path_controller_is_refused() -> None:
     p = _with_equilibrium({"qp_path": 1})
     with pytest.raises(ValueError, match="dense path"):
-        _core.Controller(p).stagewise_qp()
+        _testing.stagewise_qp(_core.Controller(p))

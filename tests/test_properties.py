@@ -1,5 +1,5 @@
 """Property tests over step(): the Python API (tsr_rt.Controller) and the C API (tsr_rt.h via
-tsr_rt._core.CApiController), on random valid scenarios and random, adversarial, stateful
+tsr_rt._testing.CApiController), on random valid scenarios and random, adversarial, stateful
 measurement sequences (issue 6, item 2).
 
 Properties checked on EVERY step() call:
@@ -43,7 +43,7 @@ from hypothesis import strategies as st
 from hypothesis.stateful import (RuleBasedStateMachine, initialize, invariant, precondition, rule,
                                  run_state_machine_as_test)
 
-from tsr_rt import Controller, Scenario, _core
+from tsr_rt import _core, _testing, Controller, Scenario
 from tsr_rt import rotations as rot
 from tsr_rt.core_params import param_vector, to_params
 from tsr_rt.geometry import lever_arm
@@ -156,7 +156,7 @@ def make_pair(s: Scenario):
             COUNT["rejected: Riccati did not converge"] += 1
             return None
         raise AssertionError(f"a validated Scenario was rejected by Controller(): {e}") from None
-    return py, _core.CApiController(c_fields(s))
+    return py, _testing.CApiController(c_fields(s))
 
 
 # --- the per-step contract ----------------------------------------------------------------------

@@ -1,4 +1,4 @@
-"""Randomised and targeted tests of the dense Goldfarb-Idnani QP solver (tsr_rt._core.DenseQp).
+"""Randomised and targeted tests of the dense Goldfarb-Idnani QP solver (tsr_rt._testing.DenseQp).
 
 Problem:  min 1/2 z'Hz + g'z   s.t.  lb <= z <= ub,  lbA <= A z <= ubA.
 
@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 daqp = pytest.importorskip("daqp")
-core = pytest.importorskip("tsr_rt._core")
+from tsr_rt import _testing  # noqa: E402 (after the optional peers above)
 
 OPTIMAL, ITER_LIMIT, INFEASIBLE, NUM_FAIL, INVALID = 0, 1, 2, 3, 4
 TOL = 1e-9  # agreement with daqp and KKT residuals (relative)
@@ -27,7 +27,7 @@ INF = np.inf
 # helpers
 # --------------------------------------------------------------------------------------
 def new_solver():
-    return core.DenseQp(N_MAX, M_MAX)
+    return _testing.DenseQp(N_MAX, M_MAX)
 
 
 def rand_spd(rng, n, cond=30.0):

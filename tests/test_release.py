@@ -1,14 +1,15 @@
 """Release basics (issue 15, item 1): one version number, the license and its metadata,
-py.typed, ``tsr-rt --version``, a BUILD_SHARED_LIBS build and a wheel that works in a fresh
-venv (the last two build the C++ library: campaign tier)."""
+py.typed, ``tsr-rt --version``, a BUILD_SHARED_LIBS build, and the sdist and its manylinux
+wheel working in fresh venvs (the last two build the C++ library: campaign tier)."""
 
 from __future__ import annotations
 
 import importlib.metadata as md
 import re
-import subprocess
 import sys
+import tarfile
 import venv
+import zipfile
 from pathlib import Path
 
 import pytest
@@ -77,26 +78,57 @@ def test_shared_library_build(tmp_path: Path) -> None:
     assert res.returncode == 0 and "settling time: 125.7 s" in res.stdout, res.stdout
 
 
+def _fresh_venv(where: Path) -> Path:
+    """A new venv with pip; returns its python."""
+    venv.create(where, with_pip=True)
+    return where / "bin" / "python"
+
+
 @pytest.mark.campaign
-def test_wheel_installs_and_runs_in_a_fresh_venv(tmp_path: Path) -> None:
-    """`pip wheel .` builds one wheel; installed in a new venv, the package imports, reports
-    the version and runs `tsr-rt simulate`."""
+def test_sdist_and_manylinux_wheel_install_and_run_in_fresh_venvs(tmp_path: Path) -> None:
+    """The release path, one compile: the sdist (scikit-build-core's PEP 517 hook, in a venv of
+    its own), `pip wheel` of that sdist (unpacked outside any git tree: it builds without git),
+    `auditwheel repair` of the wheel to a manylinux one, and that wheel installed in a fresh
+    venv, where the package imports, reports the version and runs `tsr-rt simulate`."""
+    tool = _fresh_venv(tmp_path / "sdist-venv")
+    res = run([tool, "-m", "pip", "install", "-q", "scikit-build-core>=0.11"], timeout=600)
+    assert res.returncode == 0, tail(res.stdout)
+    dist = tmp_path / "dist"
+    res = run([tool, "-c", f"import scikit_build_core.build as b; print(b.build_sdist({str(dist)!r}))"], timeout=600,
+              cwd=REPO)
+    assert res.returncode == 0, tail(res.stdout)
+    (sdist,) = dist.glob("tsr_rt-*.tar.gz")
+    assert sdist.name == f"tsr_rt-{tsr_rt.__version__}.tar.gz"
+    with tarfile.open(sdist) as tar:
+        names = {n.split("/", 1)[1] for n in tar.getnames() if "/" in n}
+    assert {"CMakeLists.txt", "pyproject.toml", "LICENSE", "cpp/generated/tsr_model.c"} <= names, sorted(names)[:40]
+    assert not any(n == ".git" or n.startswith((".git/", "build/")) for n in names), sorted(names)[:40]
+
     wheels = tmp_path / "wheels"
-    res = run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-w", wheels, REPO], timeout=1800)
+    res = run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-w", wheels, sdist], timeout=1800, cwd=tmp_path)
     assert res.returncode == 0, tail(res.stdout)
     (whl,) = wheels.glob("tsr_rt-*.whl")
-    assert f"tsr_rt-{tsr_rt.__version__}-" in whl.name
-    env = tmp_path / "venv"
-    venv.create(env, with_pip=True)
-    py = env / "bin" / "python"
-    res = run([py, "-m", "pip", "install", "-q", whl], timeout=1200)
+    repaired = tmp_path / "repaired"
+    res = run([sys.executable, "-m", "auditwheel", "repair", "-w", repaired, whl], timeout=600, cwd=tmp_path)
+    assert res.returncode == 0, tail(res.stdout)
+    (manylinux,) = repaired.glob("tsr_rt-*.whl")
+    platform = manylinux.name.removesuffix(".whl").split("-")[-1]
+    assert platform.startswith("manylinux_") and platform.endswith("_x86_64"), manylinux.name
+    print(f"\n{sdist.name} -> {manylinux.name}")
+    with zipfile.ZipFile(manylinux) as z:
+        names = z.namelist()
+    # The product wheel: the extension, and no test bindings.
+    assert any(n.startswith("tsr_rt/_core.") for n in names), names
+    assert not any(n.startswith("tsr_rt/_testing") for n in names), [n for n in names if "_testing" in n]
+
+    py = _fresh_venv(tmp_path / "venv")
+    res = run([py, "-m", "pip", "install", "-q", manylinux], timeout=1200)
     assert res.returncode == 0, tail(res.stdout)
     res = run([py, "-c", "import tsr_rt, pathlib; print(tsr_rt.__version__); "
                          "print((pathlib.Path(tsr_rt.__file__).parent / 'py.typed').is_file())"],
               timeout=120, cwd=tmp_path)
     assert res.stdout.split() == [tsr_rt.__version__, "True"], res.stdout
-    res = run([env / "bin" / "tsr-rt", "simulate", "--duration", "5", "--quiet", "--out", tmp_path / "o"],
+    res = run([tmp_path / "venv" / "bin" / "tsr-rt", "simulate", "--duration", "5", "--quiet", "--out", tmp_path / "o"],
               timeout=300, cwd=tmp_path)
     assert res.returncode == 0, res.stdout
     assert (tmp_path / "o" / "manifest.json").is_file()
-    subprocess.run([py, "-m", "pip", "--version"], check=True, capture_output=True)

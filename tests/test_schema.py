@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from codegen import params as gen
-from tsr_rt import _core, rotations, schema
+from tsr_rt import _core, _testing, rotations, schema
 from tsr_rt.core_params import to_params
 from tsr_rt.scenario import Scenario
 
@@ -69,7 +69,7 @@ def test_defaults_agree_in_every_face(p) -> None:
 
 def test_c_api_defaults_drive_like_the_cpp_defaults() -> None:
     """tsr_rt_params_init (C) and Params{} (C++) give the same controls, bit for bit."""
-    c_api, cpp = _core.CApiController(), _core.Controller(_core.Params())
+    c_api, cpp = _testing.CApiController(), _core.Controller(_core.Params())
     sigma, omega = np.array([0.1, -0.05, 0.2]), np.array([0.02, -0.01, 0.03])
     for _ in range(20):
         u_c, st = c_api.step(sigma, omega)

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 daqp = pytest.importorskip("daqp")
-core = pytest.importorskip("tsr_rt._core")
+from tsr_rt import _testing  # noqa: E402
 
 from test_qp import Qp, kkt_errors  # noqa: E402  (tests/ is on the path)
 
@@ -31,7 +31,7 @@ class Stagewise:
         self.N = len(A)
 
     def solve(self, **kw):
-        return core.stagewise_qp_solve(
+        return _testing.stagewise_qp_solve(
             np.vstack(self.A), np.vstack(self.B), self.Q, self.QN, self.R, self.S, self.q, self.r,
             self.lb, self.ub, self.x0, self.p0, lo=self.lo, hi=self.hi, c=self.c, **kw)
 

@@ -1,12 +1,14 @@
 // The stagewise QP's layout and its interior-point driver (the starting point, the Mehrotra
-// iteration, the restart, stall and accept policy); the Riccati KKT factor and solve are in
-// stagewise_kkt.cpp, the residuals in stagewise_residuals.cpp, the polish in stagewise_polish.cpp.
+// iteration, acting on the termination policy of stagewise_termination.hpp); the Riccati KKT
+// factor and solve are in stagewise_kkt.cpp, the residuals in stagewise_residuals.cpp, the
+// polish in stagewise_polish.cpp.
 #include "tsr_rt/stagewise_qp.hpp"
 
 #include <algorithm>
 #include <cmath>
 
 #include "stagewise_detail.hpp"
+#include "stagewise_termination.hpp"
 
 namespace tsr_rt {
 
@@ -217,103 +219,42 @@ QpStatus StagewiseQp::solve(const StagewiseQpData& d) noexcept {
   double bscale = 0.0;
   initial_point(d, false, m, bscale);
   if (d.warm && settings_.polish_rounds > 0 && warm_polish(d, m, bscale)) return QpStatus::kOptimal;
-  bool restarted = false;
   const double tol = settings_.tol;
-  // Iterations without a better merit, once the best is near the solution, before it is returned.
-  constexpr int kStall = 3;
-  double best = std::numeric_limits<double>::infinity();
-  int since_best = 0;
-  constexpr int kCrawl = 10;
-  double progress = std::numeric_limits<double>::infinity();
-  int since_progress = 0;
-  bool best_ok = false;
-  bool safe = false;  // no second-order corrector, centring at least 0.1
-  double polish_next = std::numeric_limits<double>::infinity();  // mu below which to polish again
-  constexpr int kPolishTries = 2;
-  int polish_tries = 0;
-  int newton = 0;  // interior-point iterations (iter_ also counts the polish's factorisations)
+  Termination term(settings_);
   for (;;) {
     const Kkt r = kkt(d, m, bscale, false);
-    const double mu = r.mu, st = r.st, rp = r.rp, comp = r.comp, gscale = r.gscale, merit = r.merit;
-    if (!std::isfinite(st) || !std::isfinite(mu)) return QpStatus::kNumericalFailure;
-    const size_t nc = static_cast<size_t>(N) * kC;
-    if (merit <= tol) return QpStatus::kOptimal;
-    // Progress of the unit-multiplier start: merit halved at least every kCrawl iterations. A
-    // start whose merit crawls (weights over many decades: 29 iterations at merit 1.000 on
-    // envelope set #2823 of seed 10016) is as stuck as one that stalls. kCrawl = 10 by the
-    // envelope campaign: 6 restarted set #6438's slow but working start (8 capped steps), 15
-    // left #2823 6 capped steps; tsr_rt_bench's iteration counts are the same with 6 and 10.
-    if (merit < 0.5 * progress) {
-      progress = merit;
-      since_progress = 0;
-    } else {
-      ++since_progress;
-    }
-    if (!restarted && since_progress >= kCrawl && best > 1e4 * settings_.tol_accept) {
-      restarted = true;
-      if (merit < best) {
-        best = merit;
-        keep_best(true);
-      }
+    if (!std::isfinite(r.st) || !std::isfinite(r.mu)) return QpStatus::kNumericalFailure;
+    if (r.merit <= tol) return QpStatus::kOptimal;
+    bool improved = false;
+    const Termination::Verdict v = term.assess(r.merit, r.st_terms, r.rp, r.comp, r.gscale, bscale, improved);
+    if (improved) keep_best(true);
+    if (v == Termination::Verdict::kRestart) {
       initial_point(d, true, m, bscale);
-      since_best = 0;
       continue;
     }
-    if (merit < best) {
-      best = merit;
-      // acceptable: stationarity (to the size of its terms: weights over 18 decades leave
-      // the plain one at 1e-7 of rounding, envelope sets #7882 and #7217 of seed 10016) and the
-      // primal residual to tol_accept, complementarity to 1e-2 tol_accept (a multiplier of 1e-5
-      // on a constraint inactive by 1e-6)
-      best_ok = r.st_terms <= settings_.tol_accept && rp <= settings_.tol_accept * (1.0 + bscale) &&
-                comp <= 1e-2 * settings_.tol_accept * (1.0 + gscale);
-      since_best = 0;
-      keep_best(true);
-    } else if (++since_best >= kStall && best > 1e4 * settings_.tol_accept) {
-      if (!restarted) {
-        // Far from the solution and not improving from unit multipliers: start again from the
-        // point centred on the gradient's scale (initial_point), once; the cap counts both, and
-        // the best iterate of either is what a capped solve returns.
-        restarted = true;
-        initial_point(d, true, m, bscale);
-        since_best = 0;
-        continue;
-      }
-      // Mehrotra's corrector can cycle between the two sides of a narrow rate-row slab. Go on
-      // with plain centred Newton steps.
-      safe = true;
-    }
-    if (since_best >= kStall && best <= 1e4 * settings_.tol_accept) {
-      // Rounding has taken over (the barrier weights reach 1e20 near the solution and the
-      // Newton steps degrade the multipliers): return the best iterate, optimal only if it
-      // meets the acceptable tolerance.
+    if (v == Termination::Verdict::kReturnBest) {
       keep_best(false);
       constraint_values(d);
-      return best_ok ? QpStatus::kOptimal : QpStatus::kIterationLimit;
+      return term.best_ok() ? QpStatus::kOptimal : QpStatus::kIterationLimit;
     }
-    // The polish once mu is small (the active set is then mostly settled), at the best iterate
-    // (just saved: a failed polish restores it exactly), and once more after mu fell 100-fold.
-    // Its rounds do not count against max_iter (the interior point's own budget is unchanged):
-    // a solve makes at most max_iter + 3 polish_rounds factorisations.
-    if (settings_.polish_rounds > 0 && since_best == 0 && mu <= settings_.polish_mu * (1.0 + gscale) &&
-        mu <= polish_next && polish_tries < kPolishTries) {
-      polish_next = 1e-2 * mu;
-      ++polish_tries;
-      const double weight = kPolishWeight * (1.0 + gscale);
+    // The polish at the best iterate (just saved: a failed polish restores it exactly).
+    if (term.polish_now(r.mu, r.gscale)) {
+      const double weight = kPolishWeight * (1.0 + r.gscale);
+      const size_t nc = static_cast<size_t>(N) * kC;
       for (size_t i = 0; i < nc; ++i) w_[i] = on_[i] && s_[i] < lam_[i] ? weight : 0.0;
       if (polish(d, m, bscale, weight)) return QpStatus::kOptimal;
       keep_best(false);
       constraint_values(d);
       kkt(d, m, bscale, false);  // the gradient pieces of the restored iterate
     }
-    if (newton >= settings_.max_iter) {
+    if (term.capped()) {
       keep_best(false);
       constraint_values(d);
-      return best_ok ? QpStatus::kOptimal : QpStatus::kIterationLimit;
+      return term.best_ok() ? QpStatus::kOptimal : QpStatus::kIterationLimit;
     }
     ++iter_;
-    ++newton;
-    if (!mehrotra_step(d, m, mu, safe)) return QpStatus::kNumericalFailure;
+    term.stepped();
+    if (!mehrotra_step(d, m, r.mu, term.safe())) return QpStatus::kNumericalFailure;
   }
 }
 

@@ -1,0 +1,113 @@
+// The stagewise interior point's termination policy over one solve: from the history of the
+// scaled KKT merit, when to restart from the point centred on the gradient's scale, when to go
+// on with plain centred steps, when rounding has taken over and the best iterate is returned,
+// and when the active-set polish is tried. StagewiseQp::solve consults it once per iterate and
+// carries out what it says (the iterate, the restart, the polish are the solver's); it holds
+// no pointer and allocates nothing.
+#pragma once
+
+#include <limits>
+
+#include "tsr_rt/stagewise_qp.hpp"
+
+namespace tsr_rt {
+namespace stagewise_detail {
+
+class Termination {
+ public:
+  // What solve() does with the iterate just assessed (besides keeping it when it improved).
+  enum class Verdict { kStep, kRestart, kReturnBest };
+
+  explicit Termination(const StagewiseQpSettings& s) noexcept : s_(s) {}
+
+  // The iterate's merit and residuals (StagewiseQp::Kkt's, and the largest |bound| bscale).
+  // improved (out): it is the best so far, to be kept. Returns what to do next.
+  Verdict assess(double merit, double st_terms, double rp, double comp, double gscale, double bscale,
+                 bool& improved) noexcept {
+    improved = false;
+    const double far = 1e4 * s_.tol_accept;  // the best is not yet near the solution
+    // Progress of the unit-multiplier start: merit halved at least every kCrawl iterations. A
+    // start whose merit crawls (weights over many decades: 29 iterations at merit 1.000 on
+    // envelope set #2823 of seed 10016) is as stuck as one that stalls. kCrawl = 10 by the
+    // envelope campaign: 6 restarted set #6438's slow but working start (8 capped steps), 15
+    // left #2823 6 capped steps; tsr_rt_bench's iteration counts are the same with 6 and 10.
+    if (merit < 0.5 * progress_) {
+      progress_ = merit;
+      since_progress_ = 0;
+    } else {
+      ++since_progress_;
+    }
+    if (!restarted_ && since_progress_ >= kCrawl && best_ > far) {
+      restarted_ = true;
+      if (merit < best_) {
+        best_ = merit;
+        improved = true;
+      }
+      since_best_ = 0;
+      return Verdict::kRestart;
+    }
+    if (merit < best_) {
+      best_ = merit;
+      // acceptable: stationarity (to the size of its terms: weights over 18 decades leave
+      // the plain one at 1e-7 of rounding, envelope sets #7882 and #7217 of seed 10016) and the
+      // primal residual to tol_accept, complementarity to 1e-2 tol_accept (a multiplier of 1e-5
+      // on a constraint inactive by 1e-6)
+      best_ok_ = st_terms <= s_.tol_accept && rp <= s_.tol_accept * (1.0 + bscale) &&
+                 comp <= 1e-2 * s_.tol_accept * (1.0 + gscale);
+      since_best_ = 0;
+      improved = true;
+    } else if (++since_best_ >= kStall && best_ > far) {
+      if (!restarted_) {
+        // Far from the solution and not improving from unit multipliers: start again from the
+        // point centred on the gradient's scale, once; the cap counts both, and the best
+        // iterate of either is what a capped solve returns.
+        restarted_ = true;
+        since_best_ = 0;
+        return Verdict::kRestart;
+      }
+      // Mehrotra's corrector can cycle between the two sides of a narrow rate-row slab. Go on
+      // with plain centred Newton steps.
+      safe_ = true;
+    }
+    // Rounding has taken over (the barrier weights reach 1e20 near the solution and the
+    // Newton steps degrade the multipliers): the best iterate, optimal only if acceptable.
+    if (since_best_ >= kStall && best_ <= far) return Verdict::kReturnBest;
+    return Verdict::kStep;
+  }
+
+  // The polish's turn, counted: once mu is small (the active set is then mostly settled), at
+  // an iterate that just improved (a failed polish restores it exactly), and once more after
+  // mu fell 100-fold. Its rounds do not count against max_iter.
+  bool polish_now(double mu, double gscale) noexcept {
+    if (s_.polish_rounds <= 0 || since_best_ != 0 || mu > s_.polish_mu * (1.0 + gscale) || mu > polish_next_ ||
+        polish_tries_ >= kPolishTries)
+      return false;
+    polish_next_ = 1e-2 * mu;
+    ++polish_tries_;
+    return true;
+  }
+
+  bool capped() const noexcept { return newton_ >= s_.max_iter; }  // the interior point's budget spent
+  void stepped() noexcept { ++newton_; }
+  bool safe() const noexcept { return safe_; }        // no second-order corrector, centring >= 0.1
+  bool best_ok() const noexcept { return best_ok_; }  // the best iterate counts as optimal
+
+ private:
+  static constexpr int kStall = 3;        // iterations without a better merit, near the solution
+  static constexpr int kCrawl = 10;       // iterations to halve the merit from the first start
+  static constexpr int kPolishTries = 2;  // polishes per solve
+  const StagewiseQpSettings& s_;
+  double best_ = std::numeric_limits<double>::infinity();
+  int since_best_ = 0;
+  double progress_ = std::numeric_limits<double>::infinity();
+  int since_progress_ = 0;
+  bool restarted_ = false;
+  bool best_ok_ = false;
+  bool safe_ = false;
+  double polish_next_ = std::numeric_limits<double>::infinity();  // mu below which to polish again
+  int polish_tries_ = 0;
+  int newton_ = 0;  // interior-point iterations (iter_ also counts the polish's factorisations)
+};
+
+}  // namespace stagewise_detail
+}  // namespace tsr_rt

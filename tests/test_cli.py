@@ -121,24 +121,46 @@ def test_simulate_outputs_valid_json_manifest_and_scenario(tmp_path, capsys) -> 
     assert Scenario.from_toml(out / "scenario.toml") == Scenario.paper()
 
 
-def test_simulate_quiet_runs_the_batch_loop_and_gives_the_same_run(tmp_path, capsys, monkeypatch) -> None:
-    """--quiet has no bar to draw, so it runs the batch C++ loop (no on_step); the run is the
-    one the stepped loop behind the bar records, array for array."""
+def test_simulate_runs_the_batch_loop_with_and_without_the_bar(tmp_path, capsys, monkeypatch) -> None:
+    """Both run the batch C++ loop (no on_step): --quiet in one call, the bar's run in chunks
+    that move it; the two runs are the same, array for array, and the stepped loop's too."""
     import importlib
 
     sim = importlib.import_module("tsr_rt.sim.simulate")  # the module (the package exports the function)
-    seen = []
-    real = sim.simulate
-    monkeypatch.setattr(sim, "simulate", lambda *a, **kw: seen.append(kw.get("on_step")) or real(*a, **kw))
+    seen, calls = [], []
+    real, batch = sim.simulate, sim._run_batch
+    monkeypatch.setattr(sim, "simulate", lambda *a, **kw: seen.append((kw.get("on_step"), kw.get("progress")))
+                        or real(*a, **kw))
+    monkeypatch.setattr(sim, "_run_batch", lambda *a, **kw: calls.append(a[-1]) or batch(*a, **kw))
     for flag, out in (("--quiet", tmp_path / "q"), (None, tmp_path / "bar")):
         assert _exit(["simulate", "--duration", "2", "--out", str(out), *([flag] if flag else [])]) == 0
-    assert seen[0] is None and callable(seen[1])
+    assert seen[0] == (None, None) and seen[1][0] is None and callable(seen[1][1])
+    assert calls[0] is None and callable(calls[1])  # both took the batch loop
     capsys.readouterr()
-    quiet, stepped = np.load(tmp_path / "q" / "result.npz"), np.load(tmp_path / "bar" / "result.npz")
-    assert sorted(quiet.files) == sorted(stepped.files)
+    quiet, chunked = np.load(tmp_path / "q" / "result.npz"), np.load(tmp_path / "bar" / "result.npz")
+    stepped = tsr_rt.simulate(Scenario.paper(), duration=2.0, on_step=lambda _k: None)
+    assert sorted(quiet.files) == sorted(chunked.files)
     for name in quiet.files:
         if "time" not in name:  # the step timings are measured, not computed
-            np.testing.assert_array_equal(quiet[name], stepped[name], err_msg=name)
+            np.testing.assert_array_equal(quiet[name], chunked[name], err_msg=name)
+    for name in ("u", "sigma", "omega", "status", "qp_iterations"):
+        np.testing.assert_array_equal(quiet[name], getattr(stepped, name), err_msg=name)
+
+
+def test_simulate_progress_chunks_give_the_one_call_run() -> None:
+    """simulate(progress=...) runs the batch loop in ~1 % chunks: the counts rise to K, and the
+    run (a tension profile and navigation noise included) is the one-call run, bit for bit."""
+    from tsr_rt.studies.montecarlo.draw import Navigation, Perturbations
+
+    s = dataclasses.replace(Scenario.recommended(),
+                            tension_profile=[{"type": "step", "start": 3.0, "T": [0.0, 60.0, 5.0]}])
+    done: list[int] = []
+    nav = lambda: Navigation(3, Perturbations())  # noqa: E731
+    one = tsr_rt.simulate(s, duration=10.0, measurement=nav())
+    chunked = tsr_rt.simulate(s, duration=10.0, measurement=nav(), progress=done.append)
+    assert done == sorted(done) and done[-1] == 100 and len(done) == 100
+    for name in ("u", "sigma", "omega", "status", "qp_iterations", "sigma_eq_t", "cost", "slack"):
+        np.testing.assert_array_equal(getattr(one, name), getattr(chunked, name), err_msg=name)
 
 
 def test_simulate_initial_state_flags_and_toml(tmp_path, capsys) -> None:

@@ -286,6 +286,8 @@ PYBIND11_MODULE(_core, mod) {
     out.status = status.mutable_data();
     out.qp_iterations = iters.mutable_data();
     out.slack = slack.mutable_data();
+    Vec6 end_state;
+    out.end_state = end_state.data();
     int done;
     {
       py::gil_scoped_release release;
@@ -303,12 +305,14 @@ PYBIND11_MODULE(_core, mod) {
     d["status"] = status;
     d["qp_iterations"] = iters;
     d["slack"] = slack;
+    d["end_state"] = end_state;
     return d;
   }, py::arg("controller"), py::arg("plant"), py::arg("K"), py::arg("sigma0"), py::arg("omega0"),
      py::arg("plant_tension") = py::none(), py::arg("measured_tension") = py::none(),
      py::arg("sigma_noise") = py::none(), py::arg("omega_noise") = py::none(),
      "tsr_rt::run_closed_loop over K samples: a dict of the recorded arrays (K rows; 'samples' < K "
-     "when a measurement turned non-finite and the run stopped there). plant_tension: (K*substeps, 3); "
+     "when a measurement turned non-finite and the run stopped there) and 'end_state', the true "
+     "[sigma, omega] where it ended (a next chunk's start). plant_tension: (K*substeps, 3); "
      "measured_tension, sigma_noise, omega_noise: (K, 3); None: off (closed_loop.hpp).");
 
   // --- controller --------------------------------------------------------------------

@@ -42,14 +42,21 @@ int run_closed_loop(Controller& controller, Plant& plant, const ClosedLoopInput&
   Vec3 sigma = in.sigma0, omega = in.omega0;
   Vec4 u;
   StepInfo info;
+  auto ended = [&](int samples) noexcept {
+    if (out.end_state != nullptr) {
+      put(out.end_state, 0, sigma);
+      put(out.end_state, 1, omega);
+    }
+    return samples;
+  };
   for (int k = 0; k < in.samples; ++k) {
     // The measurement: the truth through the navigation noise.
     const Vec3 sm = in.sigma_noise ? mrp::shortest(mrp::compose(row3(in.sigma_noise, k), sigma)) : sigma;
     const Vec3 wm = in.omega_noise ? Vec3(omega + row3(in.omega_noise, k)) : omega;
-    if (!sm.allFinite() || !wm.allFinite()) return k;
+    if (!sm.allFinite() || !wm.allFinite()) return ended(k);
     if (in.measured_tension) {
       const Vec3 Tm = row3(in.measured_tension, k);
-      if (!Tm.allFinite()) return k;
+      if (!Tm.allFinite()) return ended(k);
       controller.measure_tension(Tm);
     }
     controller.step(sm, wm, u, info);
@@ -65,7 +72,7 @@ int run_closed_loop(Controller& controller, Plant& plant, const ClosedLoopInput&
     out.slack[k] = info.slack;
     plant.advance(sigma, omega, u, in.plant_tension ? in.plant_tension + 3 * n * k : nullptr);
   }
-  return in.samples;
+  return ended(in.samples);
 }
 
 }  // namespace tsr_rt

@@ -49,12 +49,12 @@ def _cmd_simulate(a: argparse.Namespace, argv: list[str]) -> int:
     if steps < 1:
         raise ValueError(f"--duration must cover at least one control sample (dT = {s.dT:g} s), "
                          f"got {a.duration:g} s")
-    if a.quiet:  # no bar to draw: the batch C++ loop, no Python per sample
+    if a.quiet:  # no bar to draw: the batch C++ loop in one call
         res = simulate(s, duration=a.duration, record_prediction=a.prediction)
-    else:
+    else:  # the batch loop in chunks of ~1 %, the bar moved after each
         with bar(steps, "simulate", unit="step") as pb:
             res = simulate(s, duration=a.duration, record_prediction=a.prediction,
-                           on_step=lambda _k: pb.update(1))
+                           progress=lambda done: pb.update(done - pb.n))
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     res.save(out / "result.npz")

@@ -32,7 +32,8 @@ struct ClosedLoopInput {
   const double* omega_noise = nullptr;
 };
 
-// Where the run is recorded: caller-owned arrays of K rows (row-major); none may be nullptr.
+// Where the run is recorded: caller-owned arrays of K rows (row-major); none may be nullptr
+// but end_state.
 struct ClosedLoopRecord {
   double* sigma = nullptr;          // K x 3: true MRP at each sample
   double* omega = nullptr;          // K x 3: true body rate at each sample [rad/s]
@@ -44,6 +45,10 @@ struct ClosedLoopRecord {
   int* status = nullptr;            // K: StepInfo::status
   int* qp_iterations = nullptr;     // K: StepInfo::qp_iterations
   bool* slack = nullptr;            // K: StepInfo::slack
+  // 6, optional (nullptr: not written): the true [sigma, omega] where the run ended, after the
+  // last sample's advance (or at the sample where it stopped): a next run's sigma0, omega0, so
+  // that a run in chunks is the same run.
+  double* end_state = nullptr;
 };
 
 // Arrays for a ClosedLoopRecord of K rows, owned: allocated at construction (and only there).

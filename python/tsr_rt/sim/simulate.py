@@ -114,7 +114,8 @@ def simulate(scenario: Scenario, duration: float = 200.0, sigma0: ArrayLike | No
              omega0: ArrayLike | None = None, *, controller: Controller | None = None,
              plant_substeps: int = 20, plant_scenario: Scenario | None = None,
              measurement: Measurement | None = None, plant: str = "cpp", record_prediction: bool = False,
-             on_step: Callable[[int], None] | None = None) -> SimResult:
+             on_step: Callable[[int], None] | None = None,
+             progress: Callable[[int], None] | None = None) -> SimResult:
     """Run the closed loop for ``duration`` seconds from sigma0 and omega0 [rad/s] (default:
     the scenario's ``sigma0`` and ``omega0``, which are 0, LVLH-aligned at rest, unless set),
     previous control 0. ``controller`` may be any object with
@@ -139,8 +140,10 @@ def simulate(scenario: Scenario, duration: float = 200.0, sigma0: ArrayLike | No
     (``tsr_rt._core.closed_loop``: no Python per sample); otherwise the loop steps from Python.
 
     ``record_prediction``: keep ``controller.predicted_states()`` after each step
-    (``SimResult.predicted``). ``on_step(k)``: called after step k (progress bars). Either one
-    takes the loop stepped from Python.
+    (``SimResult.predicted``). ``on_step(k)``: called after step k. Either one takes the loop
+    stepped from Python. ``progress(done)``: called with the samples done so far after each
+    chunk of about 1 % of the run (progress bars); the batch loop then runs in those chunks,
+    which give the same run as one call.
     """
     s = scenario
     ps = s if plant_scenario is None else plant_scenario
@@ -169,29 +172,45 @@ def simulate(scenario: Scenario, duration: float = 200.0, sigma0: ArrayLike | No
              and (measurement is None or hasattr(measurement, "noise_arrays"))
              and not record_prediction and on_step is None)
     if batch:
-        rec = _run_batch(ctrl, pl, K, sig, w, T_sub, T_k, feed_tension, measurement)
+        rec = _run_batch(ctrl, pl, K, sig, w, T_sub, T_k, feed_tension, measurement, progress)
     else:
         rec = _run_per_sample(s, ctrl, pl, K, sig, w, T_sub, T_k, feed_tension, measurement,
-                              record_prediction, on_step)
+                              record_prediction, on_step, progress)
     return _result(s, ps, rec, T_k, pl.switches)
 
 
 def _run_batch(ctrl: Controller, pl: "_core.Plant", K: int, sig: Arr, w: Arr, T_sub: Arr | None, T_k: Arr,
-               feed_tension: bool, measurement: Any) -> dict[str, Arr]:
-    """The whole closed loop in one C++ call; the noise of ``measurement`` drawn in advance."""
+               feed_tension: bool, measurement: Any, progress: Callable[[int], None] | None = None) -> dict[str, Arr]:
+    """The closed loop in C++ calls, no Python per sample: one call, or with ``progress`` chunks
+    of about 1 % of the run, each starting where the last ended (the controller and the plant
+    carry their own state across); the noise of ``measurement`` drawn in advance."""
     sn = wn = None
     Tm = T_k if feed_tension else None
     if measurement is not None:
         sn, wn, Tm = measurement.noise_arrays(K, T_k)
-    r = _core.closed_loop(ctrl._c, pl, K, sig, w, T_sub, Tm, sn, wn)
-    if r["samples"] < K:  # as the per-sample path: the controller refuses a non-finite measurement
-        raise ValueError(f"sigma, omega or tension must be finite (measurement at sample {r['samples']} is not)")
-    return r
+    n = pl.substeps
+    chunk = K if progress is None else max(1, -(-K // 100))
+    parts: list[dict[str, Arr]] = []
+    for a in range(0, K, chunk):
+        b = min(K, a + chunk)
+        part = (lambda arr, lo=a, hi=b: None if arr is None else arr[lo:hi])
+        r = _core.closed_loop(ctrl._c, pl, b - a, sig, w, None if T_sub is None else T_sub[a * n:b * n],
+                              part(Tm), part(sn), part(wn))
+        if r["samples"] < b - a:  # as the per-sample path: the controller refuses a non-finite measurement
+            raise ValueError(f"sigma, omega or tension must be finite (measurement at sample {a + r['samples']} is not)")
+        parts.append(r)
+        sig, w = r["end_state"][:3], r["end_state"][3:]
+        if progress is not None:
+            progress(b)
+    if len(parts) == 1:
+        return parts[0]
+    return {k: np.concatenate([p[k] for p in parts]) for k in parts[0] if k not in ("samples", "end_state")}
 
 
 def _run_per_sample(s: Scenario, ctrl: Any, pl: Any, K: int, sig: Arr, w: Arr, T_sub: Arr | None, T_k: Arr,
                     feed_tension: bool, measurement: Measurement | None, record_prediction: bool = False,
-                    on_step: Callable[[int], None] | None = None) -> dict[str, Arr]:
+                    on_step: Callable[[int], None] | None = None,
+                    progress: Callable[[int], None] | None = None) -> dict[str, Arr]:
     """The closed loop stepped from Python: any controller, any measurement hook, either plant."""
     # A controller without ``sigma_eq`` is recorded with the C++ controller's tension rule.
     tracker = None if hasattr(ctrl, "sigma_eq") else tension_tracker(s)
@@ -228,6 +247,8 @@ def _run_per_sample(s: Scenario, ctrl: Any, pl: Any, K: int, sig: Arr, w: Arr, T
         sig, w = pl.advance(sig, w, u, None if T_sub is None else T_sub[k * n:(k + 1) * n])
         if on_step is not None:
             on_step(k)
+        if progress is not None and ((k + 1) % max(1, -(-K // 100)) == 0 or k + 1 == K):
+            progress(k + 1)
     shapes = {"sigma": 3, "omega": 3, "u": 4, "sigma_eq": 3}
     out = {k: (np.array(v, dtype=float).reshape(-1, shapes[k]) if k in shapes else np.array(v))
            for k, v in rec.items()}

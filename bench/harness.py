@@ -3,6 +3,8 @@
 - ``simulate`` of the paper scenario, 200 s (the C++ batch loop: controller, plant and
   recording in one call), wall time of the whole call (Controller construction and the
   derived arrays included): the median and the best of ``--sim-reps`` runs after a warm-up;
+- the same run in the CLI's chunks (``progress=``, ~1 % each) and the ``tsr-rt simulate``
+  command's whole process, each per simulated sample;
 - the Python overhead of ``Controller.step``: per call, the wall time of the Python call
   (``time.perf_counter_ns`` around it) minus the C++ step's own time measured inside the same
   call (``info.feedback_time + info.prepare_time``), over a paper closed loop stepped from
@@ -48,9 +50,33 @@ def time_simulate(reps: int) -> dict[str, Any]:
         res = tsr_rt.simulate(s, 200.0)
         walls.append(time.perf_counter() - t0)
     summ = res.summary()
-    return {"reps": reps, "wall_s": _spread(walls), "settling_time_s": summ["settling_time_s"],
-            "final_dl_m": summ["final_dl_m"],
+    # The CLI's loop: the same batch loop in chunks of ~1 % that move its progress bar.
+    chunked = []
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        tsr_rt.simulate(s, 200.0, progress=lambda _done: None)
+        chunked.append(time.perf_counter() - t0)
+    return {"reps": reps, "samples": len(res.t), "wall_s": _spread(walls), "chunked_wall_s": _spread(chunked),
+            "settling_time_s": summ["settling_time_s"], "final_dl_m": summ["final_dl_m"],
             "cpp_step_sum_s": float(np.sum(res.prepare_time + res.feedback_time))}
+
+
+def time_cli(reps: int) -> dict[str, Any]:
+    """Wall time [s] of the command ``tsr-rt simulate --duration 200 --out DIR`` (with its bar):
+    the process whole, interpreter start, import, figures and files included."""
+    import subprocess
+    import sys
+    import tempfile
+    from pathlib import Path
+
+    exe = Path(sys.executable).with_name("tsr-rt")
+    walls = []
+    with tempfile.TemporaryDirectory() as d:
+        for _ in range(reps):
+            t0 = time.perf_counter()
+            subprocess.run([str(exe), "simulate", "--duration", "200", "--out", d], check=True, capture_output=True)
+            walls.append(time.perf_counter() - t0)
+    return {"reps": reps, "samples": 2000, "wall_s": _spread(walls)}
 
 
 def time_step_overhead(samples: int) -> dict[str, Any]:
@@ -120,6 +146,8 @@ def run_harness(sim_reps: int, step_samples: int, mc_cases: int, mc_duration: fl
     res: dict[str, Any] = {"uptime_start": report.load_average()}
     log("simulate ...")
     res["simulate"] = time_simulate(sim_reps)
+    log("tsr-rt simulate ...")
+    res["cli"] = time_cli(max(1, sim_reps // 5))
     log("step overhead ...")
     res["step"] = time_step_overhead(step_samples)
     if mc_cases > 0:
@@ -134,6 +162,12 @@ def harness_markdown(r: dict[str, Any]) -> str:
     rows = [["simulate, paper, 200 s (wall, median / best)", "<= 25 ms",
              f"{sim['wall_s']['median'] * 1e3:.1f} / {sim['wall_s']['min'] * 1e3:.1f} ms "
              f"(settling {sim['settling_time_s']:.1f} s, final dl {sim['final_dl_m']:.4f} m)"],
+            ["simulate per sample: one call / the CLI's chunks of ~1 % (median)", "measured",
+             f"{sim['wall_s']['median'] / sim['samples'] * us:.2f} / "
+             f"{sim['chunked_wall_s']['median'] / sim['samples'] * us:.2f} us"],
+            ["tsr-rt simulate --duration 200, whole process, per sample (median)", "measured",
+             f"{r['cli']['wall_s']['median'] / r['cli']['samples'] * us:.1f} us "
+             f"({r['cli']['wall_s']['median']:.2f} s: start, import, figures and files included)"],
             ["Controller.step overhead over the C++ step (median / p90)", "<= 2 us",
              f"{st['overhead_s']['median'] * us:.2f} / {st['overhead_s']['p90'] * us:.2f} us "
              f"(C++ step median {st['cpp_step_s']['median'] * us:.2f} us, {st['samples']} calls)"]]

@@ -56,7 +56,10 @@ def euler123_deg(R):
     return np.degrees([np.arctan2(-R[2, 1], R[2, 2]), np.arcsin(R[2, 0]), np.arctan2(-R[1, 0], R[0, 0])])
 
 
-def random_scenario(rng) -> Scenario:
+def random_geometry(rng) -> Scenario:
+    """The paper scenario with a random capture point, TM angles, length and tension (and no
+    sigma_eq): the equilibrium's inputs only, unlike test_properties.random_scenario's whole
+    valid envelope."""
     return dataclasses.replace(
         Scenario.paper(),
         C=rng.uniform(-3, 3, size=3), alpha=rng.uniform(-np.pi, np.pi), beta=rng.uniform(-np.pi / 2, np.pi / 2),
@@ -117,7 +120,7 @@ def test_paper_equilibrium_is_smallest_rotation():
 def test_random_geometries_residual_and_branch():
     rng = np.random.default_rng(42)
     for _ in range(300):
-        s = random_scenario(rng)
+        s = random_geometry(rng)
         seq = equilibrium(s)
         arm = arm_of(s)
         tau = torque(arm, s.T, seq)
@@ -166,7 +169,7 @@ def test_parallel_and_antiparallel_tension():
 def test_twist_keeps_eq3_and_turns_about_tether():
     rng = np.random.default_rng(11)
     for _ in range(100):
-        s = random_scenario(rng)
+        s = random_geometry(rng)
         arm = arm_of(s)
         R0 = R_of(equilibrium(s))
         for tw in rng.uniform(-2 * np.pi, 2 * np.pi, size=4):
@@ -198,7 +201,7 @@ def test_twist_traces_whole_circle():
 def test_reference_attitude():
     rng = np.random.default_rng(13)
     for _ in range(100):
-        s = random_scenario(rng)
+        s = random_geometry(rng)
         arm = arm_of(s)
         ref = rng.uniform(0, 1) * unit(rng)
         Rref = R_of(ref)

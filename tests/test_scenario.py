@@ -97,7 +97,9 @@ def test_computed_equilibrium_when_sigma_eq_none(paper):
 # --------------------------------------------------------------------------------------
 # TOML
 # --------------------------------------------------------------------------------------
-def _random_scenario(rng) -> Scenario:
+def _random_toml_scenario(rng) -> Scenario:
+    """A scenario whose every field is an awkward float (a random body, a -0.0 and a 1e-300 in C,
+    random weights): what the TOML writer must carry exactly, not a valid-envelope draw."""
     q, r = np.linalg.qr(rng.normal(size=(3, 3)))
     a = rng.uniform(250, 2000, 3)  # second moments: a body's principal moments
     J = q @ np.diag(moments_of(a)) @ q.T
@@ -128,7 +130,7 @@ def test_toml_round_trip_paper(tmp_path, paper):
 def test_toml_round_trip_random_exact(tmp_path):
     rng = np.random.default_rng(99)
     for k in range(30):
-        s = _random_scenario(rng)
+        s = _random_toml_scenario(rng)
         p = tmp_path / f"s{k}.toml"
         s.to_toml(p)
         back = Scenario.from_toml(p)

@@ -30,6 +30,15 @@ void StagewiseOcpQp::set_max_iter(int qp_max_iter) noexcept {
 
 void StagewiseOcpQp::build(const OcpView& ocp) noexcept {
   const int N = ocp.N;
+  // The dynamics and the weights as they are now: set tracking and the adaptive estimate move
+  // them only before a build (prepare(), or a feedback that linearises afresh), never between
+  // a build and its solves, so a solve copies nothing but x_0.
+  d_.A = ocp.A;
+  d_.B = ocp.B;
+  d_.Q = *ocp.Q;
+  d_.QN = *ocp.QN;
+  d_.R = *ocp.R;
+  d_.S = *ocp.S;
   q_[0].setZero();  // x_0 is fixed
   for (int k = 1; k < N; ++k) q_[k].noalias() = *ocp.Q * ocp.xbar[k];
   q_[N].noalias() = *ocp.QN * ocp.xbar[N];
@@ -46,14 +55,6 @@ void StagewiseOcpQp::build(const OcpView& ocp) noexcept {
 }
 
 QpStatus StagewiseOcpQp::solve(const OcpView& ocp, const Vec6& dx0, bool warm, double* dz) noexcept {
-  // The weights and the dynamics as they are now (set tracking and the adaptive estimate move
-  // them between builds).
-  d_.A = ocp.A;
-  d_.B = ocp.B;
-  d_.Q = *ocp.Q;
-  d_.QN = *ocp.QN;
-  d_.R = *ocp.R;
-  d_.S = *ocp.S;
   d_.x0 = dx0;
   d_.warm = warm && ocp.planned;  // a plan to take the active set from
   const QpStatus qs = qp_.solve(d_);
@@ -68,8 +69,8 @@ void StagewiseOcpQp::relocate(std::ptrdiff_t delta) noexcept {
   ubA_.relocate(delta);
   q_.relocate(delta);
   for (Span<Vec4>* s : {&r_, &lb_, &ub_}) s->relocate(delta);
-  // The description points into those buffers, and at the controller's A and B (set afresh
-  // by each solve, moved here too so that data() stays valid after a restore).
+  // The description points into those buffers, and at the controller's A and B (set by each
+  // build), so that a restored instance solves its prepared QP.
   auto move = [delta](auto*& p) {
     using T = std::remove_pointer_t<std::remove_reference_t<decltype(p)>>;
     if (p != nullptr) p = reinterpret_cast<T*>(reinterpret_cast<const unsigned char*>(p) + delta);

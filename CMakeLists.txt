@@ -41,13 +41,15 @@ if(NOT Eigen3_FOUND)
   message(FATAL_ERROR "tsr_rt needs Eigen 3.3 or newer (headers only). ${TSR_RT_EIGEN_INSTALL_HINT}")
 endif()
 
-add_library(tsr_model_c OBJECT cpp/generated/tsr_model.c)
-target_include_directories(tsr_model_c PUBLIC cpp/generated)
-# Generated code: unused-variable warnings are the generator's, not ours.
-target_compile_options(tsr_model_c PRIVATE -w)
+# The controller's scalar type (cpp/include/tsr_rt/real.hpp): double, or float for the
+# single-precision FPUs (Cortex-M4F and the like). Its interfaces are double either way.
+set(TSR_RT_REAL "double" CACHE STRING "The controller's scalar type: double or float")
+set_property(CACHE TSR_RT_REAL PROPERTY STRINGS double float)
+if(NOT TSR_RT_REAL MATCHES "^(double|float)$")
+  message(FATAL_ERROR "TSR_RT_REAL must be double or float, got '${TSR_RT_REAL}'")
+endif()
 
-# The controller alone: what a flight consumer links.
-add_library(tsr_rt
+set(TSR_RT_CORE_SOURCES
   cpp/src/model.cpp
   cpp/src/qp.cpp
   cpp/src/stagewise_qp.cpp
@@ -66,54 +68,95 @@ add_library(tsr_rt
   cpp/src/tension_tracker.cpp
   cpp/src/inertia_estimator.cpp
   cpp/src/snapshot.cpp
-  cpp/src/checksum.cpp
-  $<TARGET_OBJECTS:tsr_model_c>)
-target_include_directories(tsr_rt PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/generated>
-  $<INSTALL_INTERFACE:include>)
-set_target_properties(tsr_rt PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
-# A C program linking this C++ library (static: always; shared: harmless) needs the C++
-# runtime on its link line.
-target_link_libraries(tsr_rt INTERFACE $<$<LINK_LANGUAGE:C>:stdc++> $<$<LINK_LANGUAGE:C>:m>)
-# Eigen is header-only and appears only in the C++ headers: the installed package carries it
-# when its consumer finds Eigen (tsr_rtConfig.cmake), so a C consumer of tsr_rt.h needs none.
-target_link_libraries(tsr_rt PUBLIC $<BUILD_INTERFACE:Eigen3::Eigen>
-                                    $<INSTALL_INTERFACE:$<TARGET_NAME_IF_EXISTS:Eigen3::Eigen>>)
-target_compile_definitions(tsr_rt PRIVATE TSR_RT_VERSION_STRING="${PROJECT_VERSION}"
-                                          $<$<BOOL:${TSR_RT_STEADY_CLOCK}>:TSR_RT_STEADY_CLOCK>)
-# One section a function and a datum, so that a consumer's --gc-sections keeps only what it
-# calls (a flight image of create_in + step carries neither tsr_rt_create nor its malloc).
-target_compile_options(tsr_rt PRIVATE -ffunction-sections -fdata-sections)
-target_compile_options(tsr_model_c PRIVATE -ffunction-sections -fdata-sections)
-if(TSR_RT_FREESTANDING)
-  # PUBLIC: the installed headers then offer the non-throwing API only (config.hpp), to
-  # every consumer compiled against this build.
-  target_compile_options(tsr_rt PUBLIC $<$<COMPILE_LANGUAGE:CXX>:-fno-exceptions -fno-rtti>)
-  # Function-local statics without __cxa_guard_* (libstdc++'s locks): the library has no
-  # threads of its own, and an instance is used from one thread at a time (tsr_rt.h).
-  target_compile_options(tsr_rt PRIVATE $<$<COMPILE_LANGUAGE:CXX>:-fno-threadsafe-statics>)
-  # The messages' numbers through the library's own formatter (format.hpp): no heap behind them.
-  target_compile_definitions(tsr_rt PRIVATE TSR_RT_OWN_FORMAT)
-endif()
-# The project's own code builds clean with this subset (TSR_RT_WERROR=ON makes it an error in
-# the tests). -Wconversion/-Wsign-conversion are not in it: they flag the int/size_t index
-# arithmetic of the dense QP and the std::vector buffers, which is range-checked at construction.
-target_compile_options(tsr_rt PRIVATE -Wall -Wextra -Wpedantic -Wshadow)
-if(TSR_RT_WERROR)
-  target_compile_options(tsr_rt PRIVATE -Werror)
-endif()
+  cpp/src/checksum.cpp)
+
+# tsr_rt_add_core(<target> <double|float>): the controller alone, what a flight consumer
+# links, in one precision: the generated model (an object library <target>_model) and the C++
+# core. The wheel's build makes both precisions, for tsr_rt._core and tsr_rt._core_f32.
+function(tsr_rt_add_core target real)
+  set(model ${target}_model)
+  add_library(${model} OBJECT cpp/generated/tsr_model.c)
+  target_include_directories(${model} PUBLIC cpp/generated)
+  # Generated code: unused-variable warnings are the generator's, not ours.
+  target_compile_options(${model} PRIVATE -w -ffunction-sections -fdata-sections)
+  add_library(${target} ${TSR_RT_CORE_SOURCES} $<TARGET_OBJECTS:${model}>)
+  target_include_directories(${target} PUBLIC
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/generated>
+    $<INSTALL_INTERFACE:include>)
+  set_target_properties(${target} PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
+  # A C program linking this C++ library (static: always; shared: harmless) needs the C++
+  # runtime on its link line.
+  target_link_libraries(${target} INTERFACE $<$<LINK_LANGUAGE:C>:stdc++> $<$<LINK_LANGUAGE:C>:m>)
+  # Eigen is header-only and appears only in the C++ headers: the installed package carries it
+  # when its consumer finds Eigen (tsr_rtConfig.cmake), so a C consumer of tsr_rt.h needs none.
+  target_link_libraries(${target} PUBLIC $<BUILD_INTERFACE:Eigen3::Eigen>
+                                         $<INSTALL_INTERFACE:$<TARGET_NAME_IF_EXISTS:Eigen3::Eigen>>)
+  target_compile_definitions(${target} PRIVATE TSR_RT_VERSION_STRING="${PROJECT_VERSION}"
+                                               $<$<BOOL:${TSR_RT_STEADY_CLOCK}>:TSR_RT_STEADY_CLOCK>)
+  # One section a function and a datum, so that a consumer's --gc-sections keeps only what it
+  # calls (a flight image of create_in + step carries neither tsr_rt_create nor its malloc).
+  target_compile_options(${target} PRIVATE -ffunction-sections -fdata-sections)
+  if(SKBUILD)
+    # Inside a Python module nothing of the library is exported: _core and _core_f32 load into
+    # one process, and an exported inline variable (a header's constexpr table) is a GNU unique
+    # symbol, bound process-wide even under RTLD_LOCAL: the float module would read the double
+    # one's table.
+    set_target_properties(${target} ${model} PROPERTIES CXX_VISIBILITY_PRESET hidden C_VISIBILITY_PRESET hidden
+                                                        VISIBILITY_INLINES_HIDDEN ON)
+  endif()
+  if(real STREQUAL "float")
+    # PUBLIC: a C++ consumer's headers must see the same Real. GCC's
+    # -fsingle-precision-constant makes the sources' unsuffixed literals float, and
+    # -Wdouble-promotion (an error with TSR_RT_WERROR) flags any double arithmetic left; the
+    # generated C computes in casadi_real, with <tgmath.h> picking sinf and cosf.
+    if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+      message(FATAL_ERROR "TSR_RT_REAL=float builds with GCC (-fsingle-precision-constant), got ${CMAKE_CXX_COMPILER_ID}")
+    endif()
+    target_compile_definitions(${target} PUBLIC TSR_RT_REAL_FLOAT)
+    target_compile_options(${target} PRIVATE -fsingle-precision-constant -Wdouble-promotion)
+    target_compile_definitions(${model} PRIVATE casadi_real=float)
+    target_compile_options(${model} PRIVATE -fsingle-precision-constant -include tgmath.h)
+  endif()
+  if(TSR_RT_FREESTANDING)
+    # PUBLIC: the installed headers then offer the non-throwing API only (config.hpp), to
+    # every consumer compiled against this build.
+    target_compile_options(${target} PUBLIC $<$<COMPILE_LANGUAGE:CXX>:-fno-exceptions -fno-rtti>)
+    # Function-local statics without __cxa_guard_* (libstdc++'s locks): the library has no
+    # threads of its own, and an instance is used from one thread at a time (tsr_rt.h).
+    target_compile_options(${target} PRIVATE $<$<COMPILE_LANGUAGE:CXX>:-fno-threadsafe-statics>)
+    # The messages' numbers through the library's own formatter (format.hpp): no heap behind them.
+    target_compile_definitions(${target} PRIVATE TSR_RT_OWN_FORMAT)
+  endif()
+  # The project's own code builds clean with this subset (TSR_RT_WERROR=ON makes it an error in
+  # the tests). -Wconversion/-Wsign-conversion are not in it: they flag the int/size_t index
+  # arithmetic of the dense QP and the std::vector buffers, which is range-checked at construction.
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow)
+  if(TSR_RT_WERROR)
+    target_compile_options(${target} PRIVATE -Werror)
+  endif()
+endfunction()
+
+tsr_rt_add_core(tsr_rt ${TSR_RT_REAL})
 add_library(tsr_rt::tsr_rt ALIAS tsr_rt)
 
 # The simulator: the C++ plant (Eqs. 1-2) and the batch closed loop, for Python and the tests.
-if(TSR_RT_BUILD_SIM)
-  add_library(tsr_rt_sim cpp/src/plant.cpp cpp/src/closed_loop.cpp)
-  target_link_libraries(tsr_rt_sim PUBLIC tsr_rt)
-  target_compile_options(tsr_rt_sim PRIVATE -Wall -Wextra -Wpedantic -Wshadow)
+# The plant is double whatever the controller's precision (a float controller runs against
+# the double plant); tsr_rt_add_sim(<target> <core>) builds it against one core.
+function(tsr_rt_add_sim target core)
+  add_library(${target} cpp/src/plant.cpp cpp/src/closed_loop.cpp)
+  target_link_libraries(${target} PUBLIC ${core})
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow)
   if(TSR_RT_WERROR)
-    target_compile_options(tsr_rt_sim PRIVATE -Werror)
+    target_compile_options(${target} PRIVATE -Werror)
   endif()
-  set_target_properties(tsr_rt_sim PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
+  set_target_properties(${target} PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
+  if(SKBUILD)
+    set_target_properties(${target} PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+  endif()
+endfunction()
+if(TSR_RT_BUILD_SIM)
+  tsr_rt_add_sim(tsr_rt_sim tsr_rt)
   add_library(tsr_rt::tsr_rt_sim ALIAS tsr_rt_sim)
   set(_tsr_rt_installed tsr_rt tsr_rt_sim)
 else()
@@ -148,8 +191,21 @@ endif()
 if(SKBUILD)
   find_package(Python COMPONENTS Interpreter Development.Module REQUIRED)
   find_package(pybind11 CONFIG REQUIRED)
+  # The float controller beside the double one (Controller(..., precision="float32")): its
+  # own core, plant and module, so that a GNC engineer sees float's effect before flight.
+  option(TSR_RT_PYTHON_FLOAT32 "Build tsr_rt._core_f32, the float controller for Python" ON)
+  set(_tsr_rt_modules _core)
   pybind11_add_module(_core cpp/bindings/core_module.cpp)
   target_link_libraries(_core PRIVATE tsr_rt_sim)
+  target_compile_definitions(_core PRIVATE TSR_RT_MODULE=_core)
+  if(TSR_RT_PYTHON_FLOAT32)
+    tsr_rt_add_core(tsr_rt_f32 float)
+    tsr_rt_add_sim(tsr_rt_sim_f32 tsr_rt_f32)
+    pybind11_add_module(_core_f32 cpp/bindings/core_module.cpp)
+    target_link_libraries(_core_f32 PRIVATE tsr_rt_sim_f32)
+    target_compile_definitions(_core_f32 PRIVATE TSR_RT_MODULE=_core_f32)
+    list(APPEND _tsr_rt_modules _core_f32)
+  endif()
   # The commit the module was built from, when the source is a git checkout ("" otherwise):
   # the run manifests record it. "-dirty" marks uncommitted changes.
   set(TSR_RT_GIT_COMMIT "")
@@ -168,9 +224,11 @@ if(SKBUILD)
       set(TSR_RT_GIT_COMMIT "")
     endif()
   endif()
-  target_compile_definitions(_core PRIVATE TSR_RT_VERSION="${PROJECT_VERSION}"
-                                           TSR_RT_GIT_COMMIT="${TSR_RT_GIT_COMMIT}")
-  install(TARGETS _core DESTINATION tsr_rt)
+  foreach(_m IN LISTS _tsr_rt_modules)
+    target_compile_definitions(${_m} PRIVATE TSR_RT_VERSION="${PROJECT_VERSION}"
+                                             TSR_RT_GIT_COMMIT="${TSR_RT_GIT_COMMIT}")
+  endforeach()
+  install(TARGETS ${_tsr_rt_modules} DESTINATION tsr_rt)
   # The tests' and the bench's bindings (the C API from Python, the QP solvers on given data):
   # only in a test build (the README's test command), never in the product wheel.
   option(TSR_RT_PYTHON_TESTING "Build tsr_rt._testing, the bindings the tests use" OFF)

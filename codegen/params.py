@@ -45,7 +45,7 @@ def _num(v: float) -> str:
 
 def _cxx_num(v: float) -> str:
     if math.isinf(v):
-        return ("" if v > 0 else "-") + "std::numeric_limits<double>::infinity()"
+        return ("" if v > 0 else "-") + "std::numeric_limits<Real>::infinity()"
     return _num(v)
 
 
@@ -125,9 +125,9 @@ def _cxx_type(p) -> str:
     if p.kind == "bool":
         return "bool"
     if not p.shape:
-        return "double"
+        return "Real"
     rows, cols = (p.shape[0], 1) if len(p.shape) == 1 else p.shape
-    return f"Eigen::Matrix<double, {rows}, {cols}>"
+    return f"Eigen::Matrix<Real, {rows}, {cols}>"
 
 
 def _cxx_default(p) -> str:
@@ -153,13 +153,14 @@ def cxx_header(schema: ModuleType) -> str:
         "#include <limits>",
         "",
         '#include "tsr_rt_params.h"',
+        '#include "tsr_rt/real.hpp"',
         "",
         "namespace tsr_rt {",
         "",
     ]
     for k, v in schema.LIMITS.items():
         const = "k" + "".join(w.capitalize() for w in k.lower().split("_"))
-        ctype = "int" if isinstance(v, int) else "double"
+        ctype = "int" if isinstance(v, int) else "Real"
         lines.append(f"inline constexpr {ctype} {const} = TSR_RT_{k};")
     lines += ["", "// Every parameter of the problem, SI units and radians.", "struct Params {"]
     for p in schema.PARAMS:
@@ -178,9 +179,9 @@ def cxx_header(schema: ModuleType) -> str:
         "  const char* unit;",
         "  ParamKind kind;",
         "  int rows, cols;        // 1 x 1 for a scalar",
-        "  double lower;          // -inf for none",
+        "  Real lower;            // -inf for none",
         "  bool lower_open;       // lower bound is strict",
-        "  double upper;          // +inf for none",
+        "  Real upper;            // +inf for none",
         "  bool allow_inf;        // +inf admitted (meaning \"off\")",
         "  MatrixRule matrix;",
         "};",

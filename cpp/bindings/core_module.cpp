@@ -1,4 +1,6 @@
-// pybind11 bindings: tsr_rt._core, the product's. Parameters are validated here, by
+// pybind11 bindings: tsr_rt._core, the product's, and tsr_rt._core_f32, the same bindings on the
+// float controller (TSR_RT_REAL_FLOAT; its classes are module-local, so both load side by side).
+// What crosses to Python is double: the per-step paths convert here, once each way. Parameters are validated here, by
 // tsr_rt::validate. What only the tests and the bench use is tsr_rt._testing (testing_module.cpp).
 #include <pybind11/eigen.h>
 #include <pybind11/numpy.h>
@@ -35,7 +37,7 @@ namespace {
 
 ParamVec to_params(const Eigen::VectorXd& p) {
   if (p.size() != kNp) throw std::invalid_argument("p must have " + std::to_string(kNp) + " entries");
-  return p;
+  return p.cast<Real>();
 }
 
 // A vector argument of n from Python: a float64 array of shape (n,) (native byte order, any
@@ -74,6 +76,19 @@ Eigen::Matrix<double, n, 1> vector_arg(const char* name, const py::handle& h, bo
   return v;
 }
 
+// A vector argument as the controller's scalar (the one conversion of a float build).
+template <int n>
+Eigen::Matrix<Real, n, 1> real_arg(const char* name, const py::handle& h, bool finite = true) {
+  return vector_arg<n>(name, h, finite).template cast<Real>();
+}
+
+// A control out to Python: a new float64 array of 4.
+py::array_t<double> control_out(const Vec4& uv) {
+  py::array_t<double> u(kNu);
+  for (int i = 0; i < kNu; ++i) u.mutable_data()[i] = static_cast<double>(uv(i));
+  return u;
+}
+
 using ControlCall = Status (Controller::*)(const Vec3&, const Vec3&, Vec4&, StepInfo&) noexcept;
 
 // Controller::step or feedback from Python. sigma, omega (in): float64 arrays of shape (3,)
@@ -83,23 +98,19 @@ using ControlCall = Status (Controller::*)(const Vec3&, const Vec3&, Vec4&, Step
 py::tuple control_call(Controller& c, ControlCall f, const py::handle& sh, const py::handle& wh,
                        bool check_finite) {
   // check_finite: the Python API raises on a non-finite measurement; off, the C++ safe path.
-  const Vec3 s = vector_arg<3>("sigma", sh, check_finite), w = vector_arg<3>("omega", wh, check_finite);
-  py::array_t<double> u(kNu);
+  const Vec3 s = real_arg<3>("sigma", sh, check_finite), w = real_arg<3>("omega", wh, check_finite);
   Vec4 uv;
   StepInfo info;
   (c.*f)(s, w, uv, info);
-  std::memcpy(u.mutable_data(), uv.data(), sizeof(double) * kNu);
-  return py::make_tuple(std::move(u), py::cast(std::move(info)));
+  return py::make_tuple(control_out(uv), py::cast(std::move(info)));
 }
 
 // Controller::step_predicted or feedback_predicted from Python: (u, StepInfo) as control_call.
 py::tuple predicted_call(Controller& c, Status (Controller::*f)(Vec4&, StepInfo&) noexcept) {
-  py::array_t<double> u(kNu);
   Vec4 uv;
   StepInfo info;
   (c.*f)(uv, info);
-  std::memcpy(u.mutable_data(), uv.data(), sizeof(double) * kNu);
-  return py::make_tuple(std::move(u), py::cast(std::move(info)));
+  return py::make_tuple(control_out(uv), py::cast(std::move(info)));
 }
 
 // An optional C-contiguous float64 array of `rows` x `cols` from Python (None: empty).
@@ -118,7 +129,13 @@ py::array_t<double, py::array::c_style | py::array::forcecast> rows_of(const py:
 
 }  // namespace
 
-PYBIND11_MODULE(_core, mod) {
+#if defined(TSR_RT_REAL_FLOAT)
+#define TSR_RT_LOCAL py::module_local(),
+#else
+#define TSR_RT_LOCAL
+#endif
+
+PYBIND11_MODULE(TSR_RT_MODULE, mod) {
   mod.doc() = "tsr_rt compiled core: generated model, dense QP, SQP-RTI controller";
   mod.attr("__version__") = TSR_RT_VERSION;
   mod.attr("__commit__") = TSR_RT_GIT_COMMIT;  // "" when not built from a git checkout
@@ -129,6 +146,7 @@ PYBIND11_MODULE(_core, mod) {
   mod.attr("MAX_SUBSTEPS") = kMaxSubsteps;
   mod.attr("SIGMA_EQ_RESIDUAL_TOL") = kSigmaEqResidualTol;
   mod.attr("PARAM_LAYOUT") = TSR_P_NAMES;
+  mod.attr("REAL_BYTES") = tsr_rt_real_bytes();
 
   // --- model -------------------------------------------------------------------------
   mod.def("ode", [](const Vec6& x, const Vec4& u, const Eigen::VectorXd& p) {
@@ -163,7 +181,7 @@ PYBIND11_MODULE(_core, mod) {
   }, py::arg("sigma"), py::arg("omega"), py::arg("sigma_eq"),
      "Eq. 4's error state [sigma_e (|sigma_e| <= 1), omega] (C++, as the controller computes it).");
 
-  py::class_<TensionTracker>(mod, "TensionTracker",
+  py::class_<TensionTracker>(mod, "TensionTracker", TSR_RT_LOCAL
                              "The controller's tension rule (C++ TensionTracker): equilibrium and slack.")
       .def(py::init([](const Vec3& arm, const Vec3& T, const Vec3& sigma_eq, double slack_tension,
                        bool follow) {
@@ -190,7 +208,7 @@ PYBIND11_MODULE(_core, mod) {
   mod.def("qp_status_text", [](int s) { return to_string(static_cast<QpStatus>(s)); });
 
   // --- what one step did: tsr_rt::StepInfo as it is (no tuple, no dataclass per step) ---
-  py::class_<StepInfo>(mod, "StepInfo",
+  py::class_<StepInfo>(mod, "StepInfo", TSR_RT_LOCAL
                        "What one control step did (C++ tsr_rt::StepInfo). Times are seconds, measured in "
                        "C++ (steady clock); status 0 is ok (status_text says what else).")
       .def_property_readonly("status", [](const StepInfo& i) { return static_cast<int>(i.status); })
@@ -218,8 +236,8 @@ PYBIND11_MODULE(_core, mod) {
       });
 
   // --- the C++ plant and the batch closed loop ----------------------------------------
-  py::class_<Plant>(mod, "Plant", "The debris (Eqs. 1-2) with its own fixed-step RK4 (C++ tsr_rt::Plant).")
-      .def(py::init([](const Mat3& J, const Vec3& C, double alpha, double beta, double l0, const Vec3& T,
+  py::class_<Plant>(mod, "Plant", TSR_RT_LOCAL "The debris (Eqs. 1-2) with its own fixed-step RK4 (C++ tsr_rt::Plant).")
+      .def(py::init([](const Mat3d& J, const Vec3d& C, double alpha, double beta, double l0, const Vec3d& T,
                        double dT, int substeps) {
              PlantParams p;
              p.J = J;
@@ -234,7 +252,7 @@ PYBIND11_MODULE(_core, mod) {
            }),
            py::arg("J"), py::arg("C"), py::arg("alpha"), py::arg("beta"), py::arg("l0"), py::arg("T"),
            py::arg("dT"), py::arg("substeps"))
-      .def("advance", [](Plant& p, Vec3 s, Vec3 w, const Vec4& u, const py::object& T, double duration) {
+      .def("advance", [](Plant& p, Vec3d s, Vec3d w, const Vec4d& u, const py::object& T, double duration) {
         const int n = p.params().substeps;
         std::vector<double> Ts;
         if (!T.is_none()) {  // one vector held throughout, or one per substep
@@ -253,7 +271,7 @@ PYBIND11_MODULE(_core, mod) {
       .def_property_readonly("substeps", [](const Plant& p) { return p.params().substeps; })
       .def_property_readonly("switches", &Plant::switches, "shadow-set switches so far");
 
-  mod.def("closed_loop", [](Controller& c, Plant& plant, int K, const Vec3& sigma0, const Vec3& omega0,
+  mod.def("closed_loop", [](Controller& c, Plant& plant, int K, const Vec3d& sigma0, const Vec3d& omega0,
                             const py::object& plant_tension, const py::object& measured_tension,
                             const py::object& sigma_noise, const py::object& omega_noise) {
     if (K < 0) throw py::value_error("K must be >= 0");
@@ -286,7 +304,7 @@ PYBIND11_MODULE(_core, mod) {
     out.status = status.mutable_data();
     out.qp_iterations = iters.mutable_data();
     out.slack = slack.mutable_data();
-    Vec6 end_state;
+    Vec6d end_state;
     out.end_state = end_state.data();
     int done;
     {
@@ -317,7 +335,7 @@ PYBIND11_MODULE(_core, mod) {
 
   // --- controller --------------------------------------------------------------------
   // One class per parameter set, its fields bound by name from the schema's field list.
-  py::class_<Params> params(mod, "Params", "tsr_rt::Params: every parameter (docs/parameters.md); "
+  py::class_<Params> params(mod, "Params", TSR_RT_LOCAL "tsr_rt::Params: every parameter (docs/parameters.md); "
                                           "default-constructed it is the paper's scenario.");
   params.def(py::init<>());
 #define TSR_RT_BIND_FIELD(name, index) params.def_readwrite(#name, &Params::name);
@@ -330,7 +348,7 @@ PYBIND11_MODULE(_core, mod) {
   mod.attr("PARAM_FIELDS") = py::tuple(names);
   mod.attr("PARAMS_LAYOUT") = TSR_RT_PARAMS_LAYOUT;
 
-  py::enum_<Refusal>(mod, "Refusal", "tsr_rt::Refusal: the kind of rule validate() refused a parameter "
+  py::enum_<Refusal>(mod, "Refusal", TSR_RT_LOCAL "tsr_rt::Refusal: the kind of rule validate() refused a parameter "
                                      "set by (the C API's tsr_rt_refusal).")
       .value("NONE", Refusal::kNone, "accepted")
       .value("FIELD", Refusal::kField, "one field's own rule (docs/parameters.md)")
@@ -348,10 +366,10 @@ PYBIND11_MODULE(_core, mod) {
   mod.def("sigma_eq_residual", [](const Params& p) {
     return py::make_tuple(sigma_eq_residual(p), sigma_eq_residual_limit(p));
   }, py::arg("params"), "(|BN0 x R(sigma_eq) T| [N m], the largest validate() accepts).");
-  mod.def("pack_params", [](const Params& p) { return Eigen::VectorXd(pack_params(model_params(p))); },
+  mod.def("pack_params", [](const Params& p) { return Eigen::VectorXd(pack_params(model_params(p)).cast<double>()); },
           py::arg("params"), "The generated model's parameter vector (layout PARAM_LAYOUT) of params.");
 
-  py::class_<Controller>(mod, "Controller")
+  py::class_<Controller>(mod, "Controller", TSR_RT_LOCAL "tsr_rt::Controller")
       .def(py::init<const Params&>(), py::arg("params"))
       // step/feedback: (u, StepInfo); see control_call.
       .def("step", [](Controller& c, const py::handle& s, const py::handle& w, bool check_finite) {
@@ -368,13 +386,13 @@ PYBIND11_MODULE(_core, mod) {
       .def("prepare", [](Controller& c) {
         StepInfo info; c.prepare(&info); return info.prepare_time;
       })
-      .def("reset", [](Controller& c, const py::handle& u) { c.reset(vector_arg<4>("u_prev", u)); }, py::arg("u_prev"))
+      .def("reset", [](Controller& c, const py::handle& u) { c.reset(real_arg<4>("u_prev", u)); }, py::arg("u_prev"))
       .def("set_tension", [](Controller& c, const Vec3& T) { return c.set_tension(T); })
       .def("set_bounds", [](Controller& c, const py::handle& lower, const py::handle& upper) {
         char msg[512];
         Refusal kind = Refusal::kNone;
         // Non-finite bounds are the validator's to refuse (with its kind), not the reader's.
-        c.set_bounds(vector_arg<4>("lower", lower, false), vector_arg<4>("upper", upper, false), msg, sizeof msg,
+        c.set_bounds(real_arg<4>("lower", lower, false), real_arg<4>("upper", upper, false), msg, sizeof msg,
                      &kind);
         return py::make_tuple(kind, std::string(msg));
       }, py::arg("lower"), py::arg("upper"),
@@ -396,33 +414,34 @@ PYBIND11_MODULE(_core, mod) {
                               Vec4(p.dl_max, p.tau_max(0), p.tau_max(1), p.tau_max(2)));
       }, "(lower, upper) of u in use, from params()")
       .def("measure_tension", [](Controller& c, const py::handle& h) {
-        c.measure_tension(vector_arg<3>("tension", h));
+        c.measure_tension(real_arg<3>("tension", h));
       }, py::arg("T"), "A tension measurement (3 real numbers, LVLH [N]): set_tension when it differs from "
                        "the current T; malformed or non-finite raises ValueError naming it.")
-      .def_property_readonly("sigma_eq", [](const Controller& c) { return Vec3(c.sigma_eq()); })
+      .def_property_readonly("sigma_eq", [](const Controller& c) { return Vec3d(c.sigma_eq().cast<double>()); })
       .def("error_state", [](const Controller& c, const py::handle& s, const py::handle& w) {
-        return c.error_state(vector_arg<3>("sigma", s), vector_arg<3>("omega", w));
+        return Vec6d(c.error_state(real_arg<3>("sigma", s), real_arg<3>("omega", w)).cast<double>());
       }, py::arg("sigma"), py::arg("omega"))
       .def("plan", [](const Controller& c) {
         Eigen::MatrixXd P(c.params().N, kNu);
-        for (int k = 0; k < c.params().N; ++k) P.row(k) = c.plan(k).transpose();
+        for (int k = 0; k < c.params().N; ++k) P.row(k) = c.plan(k).transpose().cast<double>();
         return P;
       })
       .def("predicted_states", [](Controller& c) -> py::object {
         std::vector<Vec6> x(static_cast<size_t>(c.params().N + 1));
         if (!c.predicted_states(x.data())) return py::none();
         Eigen::MatrixXd X(c.params().N + 1, kNx);
-        for (int k = 0; k <= c.params().N; ++k) X.row(k) = x[static_cast<size_t>(k)].transpose();
+        for (int k = 0; k <= c.params().N; ++k) X.row(k) = x[static_cast<size_t>(k)].transpose().cast<double>();
         return py::cast(X);
       }, "x(0..N) of the last feedback's solution, (N+1, 6) error states; None before one.")
       .def_property_readonly("qp_path", &Controller::qp_path, "1 dense condensed, 2 stagewise")
       .def("last_qp", [](const Controller& c) {
         if (c.qp_path() != 1) throw std::runtime_error("last_qp: the condensed QP exists on the dense path only (qp_path = 1)");
         const int n = c.qp_size();
-        using V = Eigen::VectorXd;
-        return py::make_tuple(Eigen::MatrixXd(Eigen::Map<const Eigen::MatrixXd>(c.qp_hessian(), n, n)),
-                              V(Eigen::Map<const V>(c.qp_gradient(), n)), V(Eigen::Map<const V>(c.qp_lower(), n)),
-                              V(Eigen::Map<const V>(c.qp_upper(), n)), V(Eigen::Map<const V>(c.qp_solution(), n)));
+        using M = Eigen::Matrix<Real, Eigen::Dynamic, Eigen::Dynamic>;
+        using V = Eigen::Matrix<Real, Eigen::Dynamic, 1>;
+        auto vec = [n](const Real* v) { return Eigen::VectorXd(Eigen::Map<const V>(v, n).cast<double>()); };
+        return py::make_tuple(Eigen::MatrixXd(Eigen::Map<const M>(c.qp_hessian(), n, n).cast<double>()),
+                              vec(c.qp_gradient()), vec(c.qp_lower()), vec(c.qp_upper()), vec(c.qp_solution()));
       }, "(H, g, lb, ub, z) of the QP solved by the last feedback; valid until the next prepare.")
       .def_property_readonly("inertia_estimate", [](const Controller& c) { return Mat3(c.inertia_estimate()); },
                              "J the model uses [kg m^2]: Params.J, or with adaptive the guarded estimate.")
@@ -432,7 +451,7 @@ PYBIND11_MODULE(_core, mod) {
         return py::make_tuple(c.estimator().ls_inertia(), c.estimator().ls_capture_point());
       }, "(J [kg m^2], C [m]) of the estimator's least-squares state, before its guards (diagnostics).")
       .def_property_readonly("estimator_covariance", [](const Controller& c) {
-        return Eigen::Matrix<double, 9, 9>(c.estimator().covariance());
+        return Eigen::Matrix<double, 9, 9>(c.estimator().covariance().cast<double>());
       }, "9 x 9 covariance of the least-squares estimate in scaled units (J entries over the nominal "
          "J's largest principal moment, then C [m]).")
       .def_property_readonly("estimator_counts", [](const Controller& c) {

@@ -8,65 +8,66 @@
 #include <limits>
 
 #include "tsr_rt_params.h"
+#include "tsr_rt/real.hpp"
 
 namespace tsr_rt {
 
 inline constexpr int kMaxHorizon = TSR_RT_MAX_HORIZON;
 inline constexpr int kMaxSubsteps = TSR_RT_MAX_SUBSTEPS;
-inline constexpr double kSigmaEqResidualTol = TSR_RT_SIGMA_EQ_RESIDUAL_TOL;
-inline constexpr double kSymmetryTol = TSR_RT_SYMMETRY_TOL;
-inline constexpr double kInertiaTriangleTol = TSR_RT_INERTIA_TRIANGLE_TOL;
-inline constexpr double kRk4StepLimit = TSR_RT_RK4_STEP_LIMIT;
-inline constexpr double kSampleModeLimit = TSR_RT_SAMPLE_MODE_LIMIT;
+inline constexpr Real kSigmaEqResidualTol = TSR_RT_SIGMA_EQ_RESIDUAL_TOL;
+inline constexpr Real kSymmetryTol = TSR_RT_SYMMETRY_TOL;
+inline constexpr Real kInertiaTriangleTol = TSR_RT_INERTIA_TRIANGLE_TOL;
+inline constexpr Real kRk4StepLimit = TSR_RT_RK4_STEP_LIMIT;
+inline constexpr Real kSampleModeLimit = TSR_RT_SAMPLE_MODE_LIMIT;
 inline constexpr int kStagewiseFromN = TSR_RT_STAGEWISE_FROM_N;
 inline constexpr int kStagewiseMaxIter = TSR_RT_STAGEWISE_MAX_ITER;
 
 // Every parameter of the problem, SI units and radians.
 struct Params {
   // [kg m^2] debris inertia about its centre of mass, body frame
-  Eigen::Matrix<double, 3, 3> J = (Eigen::Matrix<double, 3, 3>() << 1500.0, 0.0, 0.0, 0.0, 2000.0, 0.0, 0.0, 0.0, 3000.0).finished();
+  Eigen::Matrix<Real, 3, 3> J = (Eigen::Matrix<Real, 3, 3>() << 1500.0, 0.0, 0.0, 0.0, 2000.0, 0.0, 0.0, 0.0, 3000.0).finished();
   // [m] capture point (the TM base) in the body frame
-  Eigen::Matrix<double, 3, 1> C = (Eigen::Matrix<double, 3, 1>() << 2.0, 0.0, 0.577).finished();
+  Eigen::Matrix<Real, 3, 1> C = (Eigen::Matrix<Real, 3, 1>() << 2.0, 0.0, 0.577).finished();
   // [rad] TM axis angle alpha (docs/paper.md)
-  double alpha = 0.03490658503988659;
+  Real alpha = 0.03490658503988659;
   // [rad] TM axis angle beta (docs/paper.md)
-  double beta = 0.03490658503988659;
+  Real beta = 0.03490658503988659;
   // [m] initial TM length |CN0|
-  double l0 = 1.7;
+  Real l0 = 1.7;
   // [N] tether tension in LVLH (its direction defines the equilibrium)
-  Eigen::Matrix<double, 3, 1> T = (Eigen::Matrix<double, 3, 1>() << 0.0, 75.0, 0.0).finished();
+  Eigen::Matrix<Real, 3, 1> T = (Eigen::Matrix<Real, 3, 1>() << 0.0, 75.0, 0.0).finished();
   // equilibrium attitude, MRP LVLH -> body (Eq. 3); the paper's reported value by default, whose residual torque is 3.25e-3 N m
-  Eigen::Matrix<double, 3, 1> sigma_eq = (Eigen::Matrix<double, 3, 1>() << -0.06707575127298279, 0.0016679625692543182, 0.21980244429055765).finished();
+  Eigen::Matrix<Real, 3, 1> sigma_eq = (Eigen::Matrix<Real, 3, 1>() << -0.06707575127298279, 0.0016679625692543182, 0.21980244429055765).finished();
   // [m] TM stroke, lower end: dl_min <= dl <= dl_max (0: the paper's; above 0 for a TM held or stuck out, e.g. by set_bounds)
-  double dl_min = 0.0;
+  Real dl_min = 0.0;
   // [m] TM stroke: dl_min <= dl <= dl_max
-  double dl_max = 1.0;
+  Real dl_max = 1.0;
   // [N m] thruster torque lower bounds
-  Eigen::Matrix<double, 3, 1> tau_min = (Eigen::Matrix<double, 3, 1>() << -15.0, -15.0, -15.0).finished();
+  Eigen::Matrix<Real, 3, 1> tau_min = (Eigen::Matrix<Real, 3, 1>() << -15.0, -15.0, -15.0).finished();
   // [N m] thruster torque upper bounds
-  Eigen::Matrix<double, 3, 1> tau_max = (Eigen::Matrix<double, 3, 1>() << 15.0, 15.0, 15.0).finished();
+  Eigen::Matrix<Real, 3, 1> tau_max = (Eigen::Matrix<Real, 3, 1>() << 15.0, 15.0, 15.0).finished();
   // [m/s] TM speed limit |dl(n) - dl(n-1)| <= dl_rate_max dT as hard QP rows; inf = off
-  double dl_rate_max = std::numeric_limits<double>::infinity();
+  Real dl_rate_max = std::numeric_limits<Real>::infinity();
   // [s] MPC sample time
-  double dT = 0.1;
+  Real dT = 0.1;
   // RK4 substeps per sample (substep dT/m)
   int m = 5;
   // [samples] prediction horizon
   int N = 2;
   // stage weight on x = [sigma_e, omega_e]
-  Eigen::Matrix<double, 6, 6> Q = (Eigen::Matrix<double, 6, 6>() << 12000.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 15000.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 10000.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 2500.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 2500.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 2500.0).finished();
+  Eigen::Matrix<Real, 6, 6> Q = (Eigen::Matrix<Real, 6, 6>() << 12000.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 15000.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 10000.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 2500.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 2500.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 2500.0).finished();
   // [1/m^2] weight on dl increments
-  double R_l = 5.0;
+  Real R_l = 5.0;
   // [1/(N m)^2] weight on thrust increments
-  Eigen::Matrix<double, 3, 3> R_tau = (Eigen::Matrix<double, 3, 3>() << 0.001, 0.0, 0.0, 0.0, 0.001, 0.0, 0.0, 0.0, 0.001).finished();
+  Eigen::Matrix<Real, 3, 3> R_tau = (Eigen::Matrix<Real, 3, 3>() << 0.001, 0.0, 0.0, 0.0, 0.001, 0.0, 0.0, 0.0, 0.001).finished();
   // [1/m^2] weight on dl itself (its deviation from the equilibrium value 0)
-  double S_l = 0.0;
+  Real S_l = 0.0;
   // [1/(N m)^2] weight on the thrust itself
-  Eigen::Matrix<double, 3, 3> S_tau = (Eigen::Matrix<double, 3, 3>() << 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0).finished();
+  Eigen::Matrix<Real, 3, 3> S_tau = (Eigen::Matrix<Real, 3, 3>() << 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0).finished();
   // adds terminal_weight * Q on x(N)
-  double terminal_weight = 0.0;
+  Real terminal_weight = 0.0;
   // soft terminal condition x(N) = 0: adds terminal_soft * I on x(N)
-  double terminal_soft = 0.0;
+  Real terminal_soft = 0.0;
   // adds the discrete Riccati solution at the equilibrium on x(N)
   bool terminal_riccati = false;
   // stage cost on x(1..N) instead of Eq. 9's x(0..N-1)
@@ -74,11 +75,11 @@ struct Params {
   // regulate to the nearest point of the equilibrium circle (any twist about the tether line), re-chosen every sample from the predicted attitude, instead of the fixed sigma_eq; Q's weight on the twist is scaled by set_twist_weight
   bool track_equilibrium_set = false;
   // with track_equilibrium_set: the fraction of Q's attitude weight kept on the twist about the lever arm (0 free, 1 as Q)
-  double set_twist_weight = 0.0;
+  Real set_twist_weight = 0.0;
   // SQP iterations per step; 1 = real-time iteration
   int max_sqp_iter = 1;
   // with max_sqp_iter > 1: stop when max |du| is below this
-  double sqp_tol = 1e-10;
+  Real sqp_tol = 1e-10;
   // cap per QP solve: active-set changes on the dense path; on the stagewise path the interior-point iterations, at most STAGEWISE_MAX_ITER
   int qp_max_iter = 500;
   // QP of each step: 0 auto (dense below N = STAGEWISE_FROM_N, stagewise from it), 1 dense condensed (dual active set, O(N^3)), 2 stagewise (interior point with a Riccati recursion, O(N)); both give the same solution
@@ -86,35 +87,35 @@ struct Params {
   // start each QP from the last active set, shifted one stage; false solves every QP cold
   bool qp_warm_start = true;
   // max |sigma_e - predicted| before feedback re-linearises at the measurement
-  double relinearize_threshold = 0.25;
+  Real relinearize_threshold = 0.25;
   // [N] below this |T| the tether counts as slack: the equilibrium is held, thrusters only
-  double slack_tension = 1.0;
+  Real slack_tension = 1.0;
   // a new tension direction moves sigma_eq to the nearest equilibrium of that direction
   bool follow_tension = true;
   // [samples] samples in a row with no navigation (feedback_predicted) that the controller flies on its own prediction (status 6); past them the safe control (status 7); 0: none
   int max_predicted_samples = 10;
   // [s] longest a tension measurement stays current: past it (no set_tension or measure_tension for longer) the controller keeps the last one and reports it stale (status 8, info.tension_stale); inf = never stale
-  double tension_timeout = std::numeric_limits<double>::infinity();
+  Real tension_timeout = std::numeric_limits<Real>::infinity();
   // [rad/s] a measured |omega| above this is invalid (status 4, safe control)
-  double max_measured_rate = 10.0;
+  Real max_measured_rate = 10.0;
   // estimate J (all six entries) and C online by recursive least squares on Euler's equation, from the measured sigma, omega and tension and the applied control, and give the model the estimate and the equilibrium of its lever arm (on the prepared path)
   bool adaptive = false;
   // [samples] Euler's equation is integrated (trapezoid per sample) over this many sample intervals; one estimator update per window
   int adapt_window = 10;
   // forgetting factor per update (memory about 1/(1 - this) windows); the covariance trace never exceeds the prior's, so a still debris cannot wind it up
-  double adapt_forgetting = 0.99;
+  Real adapt_forgetting = 0.99;
   // [N m s] standard deviation of the residual of Euler's equation integrated over one window, besides the rate noise: integration error and the tension and attitude measurement errors
-  double adapt_residual_std = 0.3;
+  Real adapt_residual_std = 0.3;
   // [rad/s] standard deviation of the measured body rate, per axis: the window's weight counts the noise it puts on J (omega_end - omega_start), and adapt_excitation gates on it; 0 = noise-free
-  double adapt_rate_noise = 0.0001;
+  Real adapt_rate_noise = 0.0001;
   // a window updates the estimate only if its rate regressor (Frobenius norm of the J columns, rad/s) is at least this times adapt_rate_noise: no update and no forgetting while the debris is too still to show J
-  double adapt_excitation = 10.0;
+  Real adapt_excitation = 10.0;
   // trust region: every entry of the J the model uses stays within +/- this times the largest principal moment of the nominal J; the prior standard deviation is half of it
-  double adapt_J_range = 0.5;
+  Real adapt_J_range = 0.5;
   // [m] trust region: every axis of the C the model uses stays within +/- this of the nominal C; the prior standard deviation is half of it
-  double adapt_C_range = 0.5;
+  Real adapt_C_range = 0.5;
   // largest change per update of any entry of the J and C the model uses, as a fraction of its trust region (the least-squares estimate itself is not held back)
-  double adapt_max_step = 0.2;
+  Real adapt_max_step = 0.2;
 };
 
 enum class ParamKind { kReal, kInt, kBool };
@@ -126,59 +127,59 @@ struct ParamSpec {
   const char* unit;
   ParamKind kind;
   int rows, cols;        // 1 x 1 for a scalar
-  double lower;          // -inf for none
+  Real lower;            // -inf for none
   bool lower_open;       // lower bound is strict
-  double upper;          // +inf for none
+  Real upper;            // +inf for none
   bool allow_inf;        // +inf admitted (meaning "off")
   MatrixRule matrix;
 };
 
 inline constexpr ParamSpec kParamSpecs[] = {
-    {"J", "kg m^2", ParamKind::kReal, 3, 3, -std::numeric_limits<double>::infinity(), false, std::numeric_limits<double>::infinity(), false, MatrixRule::kRigidBodyInertia},
-    {"C", "m", ParamKind::kReal, 3, 1, -std::numeric_limits<double>::infinity(), false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
-    {"alpha", "rad", ParamKind::kReal, 1, 1, -std::numeric_limits<double>::infinity(), false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
-    {"beta", "rad", ParamKind::kReal, 1, 1, -std::numeric_limits<double>::infinity(), false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
-    {"l0", "m", ParamKind::kReal, 1, 1, 0.0, true, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
-    {"T", "N", ParamKind::kReal, 3, 1, -std::numeric_limits<double>::infinity(), false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
-    {"sigma_eq", "", ParamKind::kReal, 3, 1, -std::numeric_limits<double>::infinity(), false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
-    {"dl_min", "m", ParamKind::kReal, 1, 1, 0.0, false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
-    {"dl_max", "m", ParamKind::kReal, 1, 1, 0.0, false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
-    {"tau_min", "N m", ParamKind::kReal, 3, 1, -std::numeric_limits<double>::infinity(), false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
-    {"tau_max", "N m", ParamKind::kReal, 3, 1, -std::numeric_limits<double>::infinity(), false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
-    {"dl_rate_max", "m/s", ParamKind::kReal, 1, 1, 0.0, true, std::numeric_limits<double>::infinity(), true, MatrixRule::kNone},
-    {"dT", "s", ParamKind::kReal, 1, 1, 0.0, true, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
+    {"J", "kg m^2", ParamKind::kReal, 3, 3, -std::numeric_limits<Real>::infinity(), false, std::numeric_limits<Real>::infinity(), false, MatrixRule::kRigidBodyInertia},
+    {"C", "m", ParamKind::kReal, 3, 1, -std::numeric_limits<Real>::infinity(), false, std::numeric_limits<Real>::infinity(), false, MatrixRule::kNone},
+    {"alpha", "rad", ParamKind::kReal, 1, 1, -std::numeric_limits<Real>::infinity(), false, std::numeric_limits<Real>::infinity(), false, MatrixRule::kNone},
+    {"beta", "rad", ParamKind::kReal, 1, 1, -std::numeric_limits<Real>::infinity(), false, std::numeric_limits<Real>::infinity(), false, MatrixRule::kNone},
+    {"l0", "m", ParamKind::kReal, 1, 1, 0.0, true, std::numeric_limits<Real>::infinity(), false, MatrixRule::kNone},
+    {"T", "N", ParamKind::kReal, 3, 1, -std::numeric_limits<Real>::infinity(), false, std::numeric_limits<Real>::infinity(), false, MatrixRule::kNone},
+    {"sigma_eq", "", ParamKind::kReal, 3, 1, -std::numeric_limits<Real>::infinity(), false, std::numeric_limits<Real>::infinity(), false, MatrixRule::kNone},
+    {"dl_min", "m", ParamKind::kReal, 1, 1, 0.0, false, std::numeric_limits<Real>::infinity(), false, MatrixRule::kNone},
+    {"dl_max", "m", ParamKind::kReal, 1, 1, 0.0, false, std::numeric_limits<Real>::infinity(), false, MatrixRule::kNone},
+    {"tau_min", "N m", ParamKind::kReal, 3, 1, -std::numeric_limits<Real>::infinity(), false, std::numeric_limits<Real>::infinity(), false, MatrixRule::kNone},
+    {"tau_max", "N m", ParamKind::kReal, 3, 1, -std::numeric_limits<Real>::infinity(), false, std::numeric_limits<Real>::infinity(), false, MatrixRule::kNone},
+    {"dl_rate_max", "m/s", ParamKind::kReal, 1, 1, 0.0, true, std::numeric_limits<Real>::infinity(), true, MatrixRule::kNone},
+    {"dT", "s", ParamKind::kReal, 1, 1, 0.0, true, std::numeric_limits<Real>::infinity(), false, MatrixRule::kNone},
     {"m", "", ParamKind::kInt, 1, 1, 1.0, false, TSR_RT_MAX_SUBSTEPS, false, MatrixRule::kNone},
     {"N", "samples", ParamKind::kInt, 1, 1, 1.0, false, TSR_RT_MAX_HORIZON, false, MatrixRule::kNone},
-    {"Q", "", ParamKind::kReal, 6, 6, -std::numeric_limits<double>::infinity(), false, std::numeric_limits<double>::infinity(), false, MatrixRule::kSymmetricPositiveSemidefinite},
-    {"R_l", "1/m^2", ParamKind::kReal, 1, 1, 0.0, true, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
-    {"R_tau", "1/(N m)^2", ParamKind::kReal, 3, 3, -std::numeric_limits<double>::infinity(), false, std::numeric_limits<double>::infinity(), false, MatrixRule::kSymmetricPositiveDefinite},
-    {"S_l", "1/m^2", ParamKind::kReal, 1, 1, 0.0, false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
-    {"S_tau", "1/(N m)^2", ParamKind::kReal, 3, 3, -std::numeric_limits<double>::infinity(), false, std::numeric_limits<double>::infinity(), false, MatrixRule::kSymmetricPositiveSemidefinite},
-    {"terminal_weight", "", ParamKind::kReal, 1, 1, 0.0, false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
-    {"terminal_soft", "", ParamKind::kReal, 1, 1, 0.0, false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
-    {"terminal_riccati", "", ParamKind::kBool, 1, 1, -std::numeric_limits<double>::infinity(), false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
-    {"stage_from_one", "", ParamKind::kBool, 1, 1, -std::numeric_limits<double>::infinity(), false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
-    {"track_equilibrium_set", "", ParamKind::kBool, 1, 1, -std::numeric_limits<double>::infinity(), false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
+    {"Q", "", ParamKind::kReal, 6, 6, -std::numeric_limits<Real>::infinity(), false, std::numeric_limits<Real>::infinity(), false, MatrixRule::kSymmetricPositiveSemidefinite},
+    {"R_l", "1/m^2", ParamKind::kReal, 1, 1, 0.0, true, std::numeric_limits<Real>::infinity(), false, MatrixRule::kNone},
+    {"R_tau", "1/(N m)^2", ParamKind::kReal, 3, 3, -std::numeric_limits<Real>::infinity(), false, std::numeric_limits<Real>::infinity(), false, MatrixRule::kSymmetricPositiveDefinite},
+    {"S_l", "1/m^2", ParamKind::kReal, 1, 1, 0.0, false, std::numeric_limits<Real>::infinity(), false, MatrixRule::kNone},
+    {"S_tau", "1/(N m)^2", ParamKind::kReal, 3, 3, -std::numeric_limits<Real>::infinity(), false, std::numeric_limits<Real>::infinity(), false, MatrixRule::kSymmetricPositiveSemidefinite},
+    {"terminal_weight", "", ParamKind::kReal, 1, 1, 0.0, false, std::numeric_limits<Real>::infinity(), false, MatrixRule::kNone},
+    {"terminal_soft", "", ParamKind::kReal, 1, 1, 0.0, false, std::numeric_limits<Real>::infinity(), false, MatrixRule::kNone},
+    {"terminal_riccati", "", ParamKind::kBool, 1, 1, -std::numeric_limits<Real>::infinity(), false, std::numeric_limits<Real>::infinity(), false, MatrixRule::kNone},
+    {"stage_from_one", "", ParamKind::kBool, 1, 1, -std::numeric_limits<Real>::infinity(), false, std::numeric_limits<Real>::infinity(), false, MatrixRule::kNone},
+    {"track_equilibrium_set", "", ParamKind::kBool, 1, 1, -std::numeric_limits<Real>::infinity(), false, std::numeric_limits<Real>::infinity(), false, MatrixRule::kNone},
     {"set_twist_weight", "", ParamKind::kReal, 1, 1, 0.0, false, 1.0, false, MatrixRule::kNone},
-    {"max_sqp_iter", "", ParamKind::kInt, 1, 1, 1.0, false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
-    {"sqp_tol", "", ParamKind::kReal, 1, 1, 0.0, false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
-    {"qp_max_iter", "", ParamKind::kInt, 1, 1, 1.0, false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
+    {"max_sqp_iter", "", ParamKind::kInt, 1, 1, 1.0, false, std::numeric_limits<Real>::infinity(), false, MatrixRule::kNone},
+    {"sqp_tol", "", ParamKind::kReal, 1, 1, 0.0, false, std::numeric_limits<Real>::infinity(), false, MatrixRule::kNone},
+    {"qp_max_iter", "", ParamKind::kInt, 1, 1, 1.0, false, std::numeric_limits<Real>::infinity(), false, MatrixRule::kNone},
     {"qp_path", "", ParamKind::kInt, 1, 1, 0.0, false, 2.0, false, MatrixRule::kNone},
-    {"qp_warm_start", "", ParamKind::kBool, 1, 1, -std::numeric_limits<double>::infinity(), false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
-    {"relinearize_threshold", "", ParamKind::kReal, 1, 1, 0.0, false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
-    {"slack_tension", "N", ParamKind::kReal, 1, 1, 0.0, false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
-    {"follow_tension", "", ParamKind::kBool, 1, 1, -std::numeric_limits<double>::infinity(), false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
-    {"max_predicted_samples", "samples", ParamKind::kInt, 1, 1, 0.0, false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
-    {"tension_timeout", "s", ParamKind::kReal, 1, 1, 0.0, true, std::numeric_limits<double>::infinity(), true, MatrixRule::kNone},
-    {"max_measured_rate", "rad/s", ParamKind::kReal, 1, 1, 0.0, true, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
-    {"adaptive", "", ParamKind::kBool, 1, 1, -std::numeric_limits<double>::infinity(), false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
-    {"adapt_window", "samples", ParamKind::kInt, 1, 1, 1.0, false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
+    {"qp_warm_start", "", ParamKind::kBool, 1, 1, -std::numeric_limits<Real>::infinity(), false, std::numeric_limits<Real>::infinity(), false, MatrixRule::kNone},
+    {"relinearize_threshold", "", ParamKind::kReal, 1, 1, 0.0, false, std::numeric_limits<Real>::infinity(), false, MatrixRule::kNone},
+    {"slack_tension", "N", ParamKind::kReal, 1, 1, 0.0, false, std::numeric_limits<Real>::infinity(), false, MatrixRule::kNone},
+    {"follow_tension", "", ParamKind::kBool, 1, 1, -std::numeric_limits<Real>::infinity(), false, std::numeric_limits<Real>::infinity(), false, MatrixRule::kNone},
+    {"max_predicted_samples", "samples", ParamKind::kInt, 1, 1, 0.0, false, std::numeric_limits<Real>::infinity(), false, MatrixRule::kNone},
+    {"tension_timeout", "s", ParamKind::kReal, 1, 1, 0.0, true, std::numeric_limits<Real>::infinity(), true, MatrixRule::kNone},
+    {"max_measured_rate", "rad/s", ParamKind::kReal, 1, 1, 0.0, true, std::numeric_limits<Real>::infinity(), false, MatrixRule::kNone},
+    {"adaptive", "", ParamKind::kBool, 1, 1, -std::numeric_limits<Real>::infinity(), false, std::numeric_limits<Real>::infinity(), false, MatrixRule::kNone},
+    {"adapt_window", "samples", ParamKind::kInt, 1, 1, 1.0, false, std::numeric_limits<Real>::infinity(), false, MatrixRule::kNone},
     {"adapt_forgetting", "", ParamKind::kReal, 1, 1, 0.0, true, 1.0, false, MatrixRule::kNone},
-    {"adapt_residual_std", "N m s", ParamKind::kReal, 1, 1, 0.0, true, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
-    {"adapt_rate_noise", "rad/s", ParamKind::kReal, 1, 1, 0.0, false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
-    {"adapt_excitation", "", ParamKind::kReal, 1, 1, 0.0, false, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
+    {"adapt_residual_std", "N m s", ParamKind::kReal, 1, 1, 0.0, true, std::numeric_limits<Real>::infinity(), false, MatrixRule::kNone},
+    {"adapt_rate_noise", "rad/s", ParamKind::kReal, 1, 1, 0.0, false, std::numeric_limits<Real>::infinity(), false, MatrixRule::kNone},
+    {"adapt_excitation", "", ParamKind::kReal, 1, 1, 0.0, false, std::numeric_limits<Real>::infinity(), false, MatrixRule::kNone},
     {"adapt_J_range", "", ParamKind::kReal, 1, 1, 0.0, true, 1.0, false, MatrixRule::kNone},
-    {"adapt_C_range", "m", ParamKind::kReal, 1, 1, 0.0, true, std::numeric_limits<double>::infinity(), false, MatrixRule::kNone},
+    {"adapt_C_range", "m", ParamKind::kReal, 1, 1, 0.0, true, std::numeric_limits<Real>::infinity(), false, MatrixRule::kNone},
     {"adapt_max_step", "", ParamKind::kReal, 1, 1, 0.0, true, 1.0, false, MatrixRule::kNone},
 };
 inline constexpr int kNumParams = 46;

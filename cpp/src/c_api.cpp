@@ -56,10 +56,19 @@ namespace {
 
 using namespace tsr_rt;
 
-bool finite(const double* v, int n) {
-  for (int i = 0; i < n; ++i)
-    if (!std::isfinite(v[i])) return false;
-  return true;
+// n doubles of the caller's as the controller's scalar: the one conversion on the way in. A
+// float build checks finiteness after it, so a double beyond float's range reads as inf and
+// is refused like one, and no double arithmetic is left on a single-precision FPU.
+template <int n>
+Eigen::Matrix<Real, n, 1> real_in(const double* a) noexcept {
+  Eigen::Matrix<Real, n, 1> v;
+  for (int i = 0; i < n; ++i) v(i) = static_cast<Real>(a[i]);
+  return v;
+}
+
+template <int n>
+bool finite(const double* a) noexcept {
+  return real_in<n>(a).allFinite();
 }
 
 void write_msg(char* msg, int len, const char* text) noexcept {
@@ -68,20 +77,20 @@ void write_msg(char* msg, int len, const char* text) noexcept {
 
 // C fields to C++ and back, one overload per kind; matrices are row-major in C.
 template <int R, int C>
-void from_c(const double* a, Eigen::Matrix<double, R, C>& m) noexcept {
+void from_c(const double* a, Eigen::Matrix<Real, R, C>& m) noexcept {
   for (int i = 0; i < R; ++i)
-    for (int j = 0; j < C; ++j) m(i, j) = a[i * C + j];
+    for (int j = 0; j < C; ++j) m(i, j) = static_cast<Real>(a[i * C + j]);
 }
-void from_c(double a, double& v) noexcept { v = a; }
+void from_c(double a, Real& v) noexcept { v = static_cast<Real>(a); }
 void from_c(int a, int& v) noexcept { v = a; }
 void from_c(int a, bool& v) noexcept { v = a != 0; }
 
 template <int R, int C>
-void to_c(const Eigen::Matrix<double, R, C>& m, double* a) noexcept {
+void to_c(const Eigen::Matrix<Real, R, C>& m, double* a) noexcept {
   for (int i = 0; i < R; ++i)
-    for (int j = 0; j < C; ++j) a[i * C + j] = m(i, j);
+    for (int j = 0; j < C; ++j) a[i * C + j] = static_cast<double>(m(i, j));
 }
-void to_c(double v, double& a) noexcept { a = v; }
+void to_c(Real v, double& a) noexcept { a = static_cast<double>(v); }
 void to_c(int v, int& a) noexcept { a = v; }
 void to_c(bool v, int& a) noexcept { a = v ? 1 : 0; }
 
@@ -175,11 +184,11 @@ void to_info(const StepInfo& s, tsr_rt_info* out) {
   out->slack = s.slack ? 1 : 0;
   out->predicted = s.predicted;
   out->tension_stale = s.tension_stale ? 1 : 0;
-  out->tension_age = s.tension_age;
-  out->cost = s.cost;
-  out->prepare_time = s.prepare_time;
-  out->feedback_time = s.feedback_time;
-  for (int i = 0; i < 6; ++i) out->x[i] = s.x(i);
+  out->tension_age = static_cast<double>(s.tension_age);
+  out->cost = static_cast<double>(s.cost);
+  out->prepare_time = static_cast<double>(s.prepare_time);
+  out->feedback_time = static_cast<double>(s.feedback_time);
+  for (int i = 0; i < 6; ++i) out->x[i] = static_cast<double>(s.x(i));
 }
 
 // feedback_predicted or step_predicted behind the C API's checks and conversions.
@@ -189,7 +198,7 @@ tsr_rt_status predicted_call(tsr_rt_controller* c, Status (Controller::*f)(Vec4&
   Vec4 uo;
   StepInfo si;
   const Status s = (c->ctrl.*f)(uo, si);
-  for (int i = 0; i < 4; ++i) u[i] = uo(i);
+  for (int i = 0; i < 4; ++i) u[i] = static_cast<double>(uo(i));
   to_info(si, info);
   return static_cast<tsr_rt_status>(s);
 }
@@ -276,8 +285,8 @@ tsr_rt_status tsr_rt_feedback(tsr_rt_controller* c, const double sigma[3], const
   if (c == nullptr || sigma == nullptr || omega == nullptr || u == nullptr) return TSR_RT_INVALID_ARGUMENT;
   Vec4 uo;
   StepInfo si;
-  const Status s = c->ctrl.feedback(Eigen::Map<const Vec3>(sigma), Eigen::Map<const Vec3>(omega), uo, si);
-  for (int i = 0; i < 4; ++i) u[i] = uo(i);
+  const Status s = c->ctrl.feedback(real_in<3>(sigma), real_in<3>(omega), uo, si);
+  for (int i = 0; i < 4; ++i) u[i] = static_cast<double>(uo(i));
   to_info(si, info);
   return static_cast<tsr_rt_status>(s);
 }
@@ -294,7 +303,7 @@ tsr_rt_status tsr_rt_prepare(tsr_rt_controller* c, tsr_rt_info* info) {
   if (c == nullptr) return TSR_RT_INVALID_ARGUMENT;
   StepInfo si;
   const Status s = c->ctrl.prepare(&si);
-  if (info != nullptr) info->prepare_time = si.prepare_time;
+  if (info != nullptr) info->prepare_time = static_cast<double>(si.prepare_time);
   return static_cast<tsr_rt_status>(s);
 }
 
@@ -303,22 +312,22 @@ tsr_rt_status tsr_rt_step(tsr_rt_controller* c, const double sigma[3], const dou
   if (c == nullptr || sigma == nullptr || omega == nullptr || u == nullptr) return TSR_RT_INVALID_ARGUMENT;
   Vec4 uo;
   StepInfo si;
-  const Status s = c->ctrl.step(Eigen::Map<const Vec3>(sigma), Eigen::Map<const Vec3>(omega), uo, si);
-  for (int i = 0; i < 4; ++i) u[i] = uo(i);
+  const Status s = c->ctrl.step(real_in<3>(sigma), real_in<3>(omega), uo, si);
+  for (int i = 0; i < 4; ++i) u[i] = static_cast<double>(uo(i));
   to_info(si, info);
   return static_cast<tsr_rt_status>(s);
 }
 
 tsr_rt_status tsr_rt_reset(tsr_rt_controller* c, const double u_prev[4]) {
   if (c == nullptr) return TSR_RT_INVALID_ARGUMENT;
-  if (u_prev != nullptr && !finite(u_prev, 4)) return TSR_RT_INVALID_ARGUMENT;
-  c->ctrl.reset(u_prev ? Vec4(Eigen::Map<const Vec4>(u_prev)) : Vec4::Zero());
+  if (u_prev != nullptr && !finite<4>(u_prev)) return TSR_RT_INVALID_ARGUMENT;
+  c->ctrl.reset(u_prev ? real_in<4>(u_prev) : Vec4::Zero());
   return TSR_RT_OK;
 }
 
 tsr_rt_status tsr_rt_set_tension(tsr_rt_controller* c, const double T[3]) {
-  if (c == nullptr || T == nullptr || !finite(T, 3)) return TSR_RT_INVALID_ARGUMENT;
-  c->ctrl.set_tension(Eigen::Map<const Vec3>(T));
+  if (c == nullptr || T == nullptr || !finite<3>(T)) return TSR_RT_INVALID_ARGUMENT;
+  c->ctrl.set_tension(real_in<3>(T));
   return TSR_RT_OK;
 }
 
@@ -328,7 +337,7 @@ tsr_rt_status tsr_rt_set_bounds(tsr_rt_controller* c, const double lower[4], con
     write_msg(msg, msg_len, "c, lower or upper is NULL");
     return TSR_RT_INVALID_ARGUMENT;
   }
-  const bool ok = c->ctrl.set_bounds(Eigen::Map<const Vec4>(lower), Eigen::Map<const Vec4>(upper),
+  const bool ok = c->ctrl.set_bounds(real_in<4>(lower), real_in<4>(upper),
                                      msg_len > 0 ? msg : nullptr, msg_len > 0 ? static_cast<std::size_t>(msg_len) : 0);
   if (ok) write_msg(msg, msg_len, "");
   return ok ? TSR_RT_OK : TSR_RT_INVALID_PARAMS;
@@ -353,13 +362,13 @@ tsr_rt_status tsr_rt_restore(tsr_rt_controller* c, const void* buf, size_t size,
 
 tsr_rt_status tsr_rt_measure_tension(tsr_rt_controller* c, const double T[3]) {
   if (c == nullptr || T == nullptr) return TSR_RT_INVALID_ARGUMENT;
-  return c->ctrl.measure_tension(Eigen::Map<const Vec3>(T)) ? TSR_RT_OK : TSR_RT_INVALID_ARGUMENT;
+  return c->ctrl.measure_tension(real_in<3>(T)) ? TSR_RT_OK : TSR_RT_INVALID_ARGUMENT;
 }
 
 tsr_rt_status tsr_rt_sigma_eq(const tsr_rt_controller* c, double sigma_eq[3]) {
   if (c == nullptr || sigma_eq == nullptr) return TSR_RT_INVALID_ARGUMENT;
   const Vec3& s = c->ctrl.sigma_eq();
-  for (int i = 0; i < 3; ++i) sigma_eq[i] = s(i);
+  for (int i = 0; i < 3; ++i) sigma_eq[i] = static_cast<double>(s(i));
   return TSR_RT_OK;
 }
 
@@ -394,19 +403,22 @@ unsigned long tsr_rt_footprint(const tsr_rt_controller* c) {
 tsr_rt_status tsr_rt_equilibrium(const double C[3], double alpha, double beta, double l0, const double T[3],
                                  const double reference[3], double sigma_eq_out[3]) {
   if (C == nullptr || T == nullptr || sigma_eq_out == nullptr) return TSR_RT_INVALID_ARGUMENT;
-  if (!finite(C, 3) || !finite(T, 3) || !std::isfinite(alpha) || !std::isfinite(beta) || !std::isfinite(l0) ||
-      (reference != nullptr && !finite(reference, 3)))
+  const double angles[3] = {alpha, beta, l0};
+  if (!finite<3>(C) || !finite<3>(T) || !finite<3>(angles) || (reference != nullptr && !finite<3>(reference)))
     return TSR_RT_INVALID_ARGUMENT;
-  const Vec3 arm = Eigen::Map<const Vec3>(C) + l0 * tm_axis(alpha, beta);
-  const Vec3 ref = reference != nullptr ? Vec3(Eigen::Map<const Vec3>(reference)) : Vec3::Zero();
-  const Vec3 tension = Eigen::Map<const Vec3>(T);
+  const Vec3 a = real_in<3>(angles);
+  const Vec3 arm = real_in<3>(C) + a(2) * tm_axis(a(0), a(1));
+  const Vec3 ref = reference != nullptr ? real_in<3>(reference) : Vec3::Zero();
+  const Vec3 tension = real_in<3>(T);
   Vec3 sigma;
-  if (!equilibrium(arm, tension, ref, 0.0, sigma)) return TSR_RT_INVALID_ARGUMENT;
-  for (int i = 0; i < 3; ++i) sigma_eq_out[i] = sigma(i);
+  if (!equilibrium(arm, tension, ref, 0, sigma)) return TSR_RT_INVALID_ARGUMENT;
+  for (int i = 0; i < 3; ++i) sigma_eq_out[i] = static_cast<double>(sigma(i));
   return TSR_RT_OK;
 }
 
 const char* tsr_rt_version(void) { return TSR_RT_VERSION_STRING; }
+
+size_t tsr_rt_real_bytes(void) { return sizeof(tsr_rt::Real); }
 
 void tsr_rt_set_clock(double (*now)(void)) { tsr_rt::set_clock(now); }
 

@@ -24,7 +24,7 @@ struct Fnv {
     const auto* b = static_cast<const unsigned char*>(data);
     for (std::size_t i = 0; i < n; ++i) h = (h ^ b[i]) * 0x01000193u;
   }
-  void add(double v) noexcept { bytes(&v, sizeof v); }
+  void add(Real v) noexcept { bytes(&v, sizeof v); }
   void add(int v) noexcept { bytes(&v, sizeof v); }
   void add(bool v) noexcept {
     const unsigned char b = v ? 1 : 0;
@@ -32,7 +32,7 @@ struct Fnv {
   }
   template <class M>
   void add(const M& m) noexcept {
-    bytes(m.data(), static_cast<std::size_t>(m.size()) * sizeof(double));
+    bytes(m.data(), static_cast<std::size_t>(m.size()) * sizeof(Real));
   }
 };
 

@@ -19,6 +19,7 @@ ClockFn g_clock = nullptr;
 
 void set_clock(ClockFn now) noexcept { g_clock = now; }
 ClockFn clock_hook() noexcept { return g_clock; }
-double clock_now() noexcept { return g_clock != nullptr ? g_clock() : 0.0; }
+double clock_now() noexcept { return g_clock != nullptr ? g_clock() : double{0}; }
+Real seconds_since(double t0) noexcept { return static_cast<Real>(clock_now() - t0); }
 
 }  // namespace tsr_rt

@@ -7,12 +7,11 @@ namespace tsr_rt {
 
 namespace {
 
-Vec3 row3(const double* a, int k) noexcept { return Vec3(a[3 * k], a[3 * k + 1], a[3 * k + 2]); }
+Vec3d row3(const double* a, int k) noexcept { return Vec3d(a[3 * k], a[3 * k + 1], a[3 * k + 2]); }
 
-void put(double* a, int k, const Vec3& v) noexcept {
-  a[3 * k] = v.x();
-  a[3 * k + 1] = v.y();
-  a[3 * k + 2] = v.z();
+template <class V>
+void put(double* a, int k, const V& v) noexcept {
+  for (int i = 0; i < 3; ++i) a[3 * k + i] = static_cast<double>(v(i));
 }
 
 }  // namespace
@@ -39,8 +38,10 @@ ClosedLoopRecord ClosedLoopStorage::record() noexcept {
 int run_closed_loop(Controller& controller, Plant& plant, const ClosedLoopInput& in,
                     const ClosedLoopRecord& out) noexcept {
   const int n = plant.params().substeps;
-  Vec3 sigma = in.sigma0, omega = in.omega0;
-  Vec4 u;
+  // The plant and the measurement are double; the controller's Real is converted at its calls.
+  Vec3d sigma = in.sigma0, omega = in.omega0;
+  Vec4d u = Vec4d::Zero();
+  Vec4 uc;
   StepInfo info;
   auto ended = [&](int samples) noexcept {
     if (out.end_state != nullptr) {
@@ -51,22 +52,23 @@ int run_closed_loop(Controller& controller, Plant& plant, const ClosedLoopInput&
   };
   for (int k = 0; k < in.samples; ++k) {
     // The measurement: the truth through the navigation noise.
-    const Vec3 sm = in.sigma_noise ? mrp::shortest(mrp::compose(row3(in.sigma_noise, k), sigma)) : sigma;
-    const Vec3 wm = in.omega_noise ? Vec3(omega + row3(in.omega_noise, k)) : omega;
+    const Vec3d sm = in.sigma_noise ? mrp::shortest(mrp::compose(row3(in.sigma_noise, k), sigma)) : sigma;
+    const Vec3d wm = in.omega_noise ? Vec3d(omega + row3(in.omega_noise, k)) : omega;
     if (!sm.allFinite() || !wm.allFinite()) return ended(k);
     if (in.measured_tension) {
-      const Vec3 Tm = row3(in.measured_tension, k);
+      const Vec3d Tm = row3(in.measured_tension, k);
       if (!Tm.allFinite()) return ended(k);
-      controller.measure_tension(Tm);
+      controller.measure_tension(Tm.cast<Real>());
     }
-    controller.step(sm, wm, u, info);
+    controller.step(sm.cast<Real>(), wm.cast<Real>(), uc, info);
+    u = uc.cast<double>();
     put(out.sigma, k, sigma);
     put(out.omega, k, omega);
     put(out.sigma_eq, k, controller.sigma_eq());
     for (int i = 0; i < kNu; ++i) out.u[kNu * k + i] = u(i);
-    out.prepare_time[k] = info.prepare_time;
-    out.feedback_time[k] = info.feedback_time;
-    out.cost[k] = info.cost;
+    out.prepare_time[k] = static_cast<double>(info.prepare_time);
+    out.feedback_time[k] = static_cast<double>(info.feedback_time);
+    out.cost[k] = static_cast<double>(info.cost);
     out.status[k] = static_cast<int>(info.status);
     out.qp_iterations[k] = info.qp_iterations;
     out.slack[k] = info.slack;

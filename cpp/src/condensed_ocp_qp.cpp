@@ -2,6 +2,9 @@
 
 namespace tsr_rt {
 
+using MatX = Eigen::Matrix<Real, Eigen::Dynamic, Eigen::Dynamic>;
+using VecX = Eigen::Matrix<Real, Eigen::Dynamic, 1>;
+
 void CondensedOcpQp::layout(int N, int rows, Arena& arena) noexcept {
   const std::size_t Ns = static_cast<std::size_t>(N), n = static_cast<std::size_t>(kNu * N);
   const std::size_t r = static_cast<std::size_t>(rows);
@@ -10,15 +13,15 @@ void CondensedOcpQp::layout(int N, int rows, Arena& arena) noexcept {
   Lam_ = Span<Mat66>::make(arena, Ns + 1, Mat66::Zero());
   Gam_ = Span<Mat64>::make(arena, Ns + 1, Mat64::Zero());
   Y_ = Span<Mat64>::make(arena, Ns + 1, Mat64::Zero());
-  H_ = Span<double>::make(arena, n * n, 0.0);
-  g0_ = Span<double>::make(arena, n, 0.0);
-  M_ = Span<double>::make(arena, n * kNx, 0.0);
-  g_ = Span<double>::make(arena, n, 0.0);
-  lb_ = Span<double>::make(arena, n, 0.0);
-  ub_ = Span<double>::make(arena, n, 0.0);
-  Arows_ = Span<double>::make(arena, r * n, 0.0);
-  lbA_ = Span<double>::make(arena, r, 0.0);
-  ubA_ = Span<double>::make(arena, r, 0.0);
+  H_ = Span<Real>::make(arena, n * n, 0.0);
+  g0_ = Span<Real>::make(arena, n, 0.0);
+  M_ = Span<Real>::make(arena, n * kNx, 0.0);
+  g_ = Span<Real>::make(arena, n, 0.0);
+  lb_ = Span<Real>::make(arena, n, 0.0);
+  ub_ = Span<Real>::make(arena, n, 0.0);
+  Arows_ = Span<Real>::make(arena, r * n, 0.0);
+  lbA_ = Span<Real>::make(arena, r, 0.0);
+  ubA_ = Span<Real>::make(arena, r, 0.0);
   if (arena.sizing() || arena.exhausted()) return;
   // Row k: dl(k) - dl(k-1) (row 0 against the applied u_prev, which sits in the bounds).
   for (int k = 0; k < rows; ++k) {
@@ -46,7 +49,7 @@ void CondensedOcpQp::build(const OcpView& ocp) noexcept {
     const int i = k;  // gradient of control block i comes from the adjoint at i+1
     Eigen::Map<Vec4> gi(g0_.data() + kNu * i);
     gi.noalias() = B[i].transpose() * lam;
-    Eigen::Matrix<double, kNu, kNx> Mb = B[i].transpose() * Lam_[k + 1];
+    Eigen::Matrix<Real, kNu, kNx> Mb = B[i].transpose() * Lam_[k + 1];
     for (int c = 0; c < kNx; ++c)
       for (int r = 0; r < kNu; ++r) M_[static_cast<std::size_t>(kNu * i + r) + static_cast<std::size_t>(c) * n] = Mb(r, c);
     if (k >= 1) {
@@ -56,7 +59,7 @@ void CondensedOcpQp::build(const OcpView& ocp) noexcept {
     }
   }
   // Hessian block column j: Gam_{k,j} forward, then Y backward, H_ij = B_i' Y_{i+1}.
-  Eigen::Map<Eigen::MatrixXd> H(H_.data(), n, n);
+  Eigen::Map<MatX> H(H_.data(), n, n);
   for (int j = 0; j < N; ++j) {
     Gam_[j + 1] = B[j];
     for (int k = j + 1; k < N; ++k) Gam_[k + 1].noalias() = A[k] * Gam_[k];
@@ -98,11 +101,11 @@ void CondensedOcpQp::shift_warm_start(const OcpView& ocp, bool warm) noexcept {
   if (ocp.planned && warm) qp_.shift_warm_start(kNu, ocp.rows > 0 ? 1 : 0);
 }
 
-QpStatus CondensedOcpQp::solve(const OcpView& ocp, const Vec6& dx0, bool warm, double* dz) noexcept {
+QpStatus CondensedOcpQp::solve(const OcpView& ocp, const Vec6& dx0, bool warm, Real* dz) noexcept {
   const int n = kNu * ocp.N, rows = ocp.rows;
-  Eigen::Map<const Eigen::MatrixXd> M(M_.data(), n, kNx);
-  Eigen::Map<Eigen::VectorXd> g(g_.data(), n);
-  g = Eigen::Map<const Eigen::VectorXd>(g0_.data(), n);
+  Eigen::Map<const MatX> M(M_.data(), n, kNx);
+  Eigen::Map<VecX> g(g_.data(), n);
+  g = Eigen::Map<const VecX>(g0_.data(), n);
   g.noalias() += M * dx0;
   return rows > 0 ? qp_.solve(rows, g_.data(), lb_.data(), ub_.data(), Arows_.data(), lbA_.data(), ubA_.data(), dz,
                                warm)
@@ -113,7 +116,7 @@ void CondensedOcpQp::relocate(std::ptrdiff_t delta) noexcept {
   qp_.relocate(delta);
   for (Span<Mat66>* s : {&Phi_, &Lam_}) s->relocate(delta);
   for (Span<Mat64>* s : {&Gam_, &Y_}) s->relocate(delta);
-  for (Span<double>* s : {&H_, &g0_, &M_, &g_, &lb_, &ub_, &Arows_, &lbA_, &ubA_}) s->relocate(delta);
+  for (Span<Real>* s : {&H_, &g0_, &M_, &g_, &lb_, &ub_, &Arows_, &lbA_, &ubA_}) s->relocate(delta);
 }
 
 }  // namespace tsr_rt

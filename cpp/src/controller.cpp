@@ -21,8 +21,7 @@
 namespace tsr_rt {
 
 namespace {
-double seconds_since(double t0) noexcept { return clock_now() - t0; }
-bool all_finite(const double* v, int n) noexcept {
+bool all_finite(const Real* v, int n) noexcept {
   for (int i = 0; i < n; ++i)
     if (!std::isfinite(v[i])) return false;
   return true;
@@ -69,7 +68,7 @@ void throw_if_unusable(BuildError e) {
   if (e != BuildError::kNone) throw std::invalid_argument(std::string("tsr_rt::Controller: ") + to_string(e));
 }
 #endif
-Mat44 blockdiag(double a, const Mat3& B) noexcept {
+Mat44 blockdiag(Real a, const Mat3& B) noexcept {
   Mat44 M = Mat44::Zero();
   M(0, 0) = a;
   M.bottomRightCorner<3, 3>() = B;
@@ -178,7 +177,7 @@ void Controller::layout(Arena& arena) noexcept {
   ubar_ = Span<Vec4>::make(arena, N, Vec4::Zero());
   A_ = Span<Mat66>::make(arena, N, Mat66::Zero());
   B_ = Span<Mat64>::make(arena, N, Mat64::Zero());
-  dz_ = Span<double>::make(arena, static_cast<size_t>(n_), 0.0);
+  dz_ = Span<Real>::make(arena, static_cast<size_t>(n_), 0.0);
   with_qp([&](auto& qp) { qp.layout(p_.N, rows_, arena); });
   buffer_bytes_ = arena.used() - start;
 }
@@ -190,7 +189,7 @@ Vec4 Controller::clip(const Vec4& u) const noexcept {
 Vec4 Controller::clip_output(const Vec4& u) const noexcept {
   Vec4 c = clip(u);
   if (rows_ > 0) {
-    const double step = p_.dl_rate_max * p_.dT;
+    const Real step = p_.dl_rate_max * p_.dT;
     c(0) = std::min(std::max(c(0), u_prev_(0) - step), u_prev_(0) + step);
     c(0) = std::min(std::max(c(0), u_min_(0)), u_max_(0));  // u_prev is in bounds
   }
@@ -220,7 +219,7 @@ bool Controller::solve_riccati(Mat66& P_out) noexcept {
     const Mat66 Hn = Hk + Ak.transpose() * Hk * WA;
     Gk = (Gk + Ak * WG * Ak.transpose()).eval();
     Ak = (Ak * WA).eval();
-    converged = (Hn - Hk).cwiseAbs().maxCoeff() <= 1e-13 * Hn.cwiseAbs().maxCoeff();
+    converged = (Hn - Hk).cwiseAbs().maxCoeff() <= Precision::kRiccatiStep * Hn.cwiseAbs().maxCoeff();
     Hk = 0.5 * (Hn + Hn.transpose());
   }
   const Mat66& P = Hk;
@@ -229,7 +228,7 @@ bool Controller::solve_riccati(Mat66& P_out) noexcept {
   Mat46 GinvBtPA = B.transpose() * P * A;
   cholesky_solve(G, GinvBtPA);
   const Mat66 res = Q_ + A.transpose() * P * A - A.transpose() * P * B * GinvBtPA - P;
-  if (!(converged && P.allFinite() && res.cwiseAbs().maxCoeff() <= 1e-8 * std::max(1.0, P.cwiseAbs().maxCoeff())))
+  if (!(converged && P.allFinite() && res.cwiseAbs().maxCoeff() <= Precision::kRiccatiResidual * std::max(1.0, P.cwiseAbs().maxCoeff())))
     return false;
   P_out = P;
   return true;
@@ -374,7 +373,7 @@ void Controller::linearize(const Vec6& x0) noexcept {
     // Keep the prediction in the |sigma| <= 1 set (fast spins would otherwise run off towards
     // the MRP singularity): the shadow map and its Jacobian compose exactly with the step.
     const Vec3 s = xbar_[k + 1].head<3>();
-    const double s2 = s.squaredNorm();
+    const Real s2 = s.squaredNorm();
     if (s2 > 1.0) {
       const Mat3 D = (2.0 * s * s.transpose() - s2 * Mat3::Identity()) / (s2 * s2);
       A_[k].topRows<3>() = (D * A_[k].topRows<3>()).eval();
@@ -440,9 +439,9 @@ Status Controller::prepare(StepInfo* info) noexcept {
 
 // Eq. 9 (+ terminal terms) along the QP's linear prediction: cheap, and it is the
 // quantity the QP minimised. Call right after a QP solve, before the plan is updated.
-double Controller::predicted_cost(const Vec6& x0) noexcept {
+Real Controller::predicted_cost(const Vec6& x0) noexcept {
   const int N = p_.N;
-  double J = p_.stage_from_one ? 0.0 : x0.dot(Q_ * x0);
+  Real J = p_.stage_from_one ? 0.0 : x0.dot(Q_ * x0);
   Vec6 dx = x0 - xbar_[0];
   Vec4 up = u_prev_;
   for (int k = 0; k < N; ++k) {
@@ -567,7 +566,7 @@ Status Controller::control_at(const Vec6& x0, Vec4& u, StepInfo& info) noexcept 
       return s;
     });
     info.qp_status = qs;
-    info.cost = std::numeric_limits<double>::quiet_NaN();  // no prediction unless optimal
+    info.cost = std::numeric_limits<Real>::quiet_NaN();  // no prediction unless optimal
     if (qs == QpStatus::kInvalidInput && !info.relinearized) {
       // The prepared data went non-finite (a prediction that overflowed): linearise at the
       // measurement instead, once.
@@ -593,7 +592,7 @@ Status Controller::control_at(const Vec6& x0, Vec4& u, StepInfo& info) noexcept 
       break;
     }
     info.cost = predicted_cost(x0);
-    double step_max = 0.0;
+    Real step_max = 0.0;
     for (int k = 0; k < p_.N; ++k) {
       const Eigen::Map<const Vec4> d(dz_.data() + kNu * k);
       ubar_[k] = clip(ubar_[k] + d);  // exact in-bounds value; clip only removes rounding
@@ -617,7 +616,7 @@ Status Controller::control_at(const Vec6& x0, Vec4& u, StepInfo& info) noexcept 
   }
   const Vec4 planned = ubar_[0];
   u = clip_output(planned);
-  info.clipped = info.clipped || (u - planned).cwiseAbs().maxCoeff() > 1e-9;
+  info.clipped = info.clipped || (u - planned).cwiseAbs().maxCoeff() > Precision::kClipTol;
   info.status = status;
   // Shift the plan for the next sample; the last move is repeated.
   for (int k = 0; k + 1 < p_.N; ++k) ubar_[k] = ubar_[k + 1];

@@ -8,13 +8,13 @@ namespace tsr_rt {
 
 namespace {
 // Active rotation (rotates vectors) by `angle` about the unit `axis`.
-Mat3 rotation(const Vec3& axis, double angle) noexcept {
+Mat3 rotation(const Vec3& axis, Real angle) noexcept {
   const Mat3 K = mrp::skew(axis);
   return Mat3::Identity() + std::sin(angle) * K + (1.0 - std::cos(angle)) * (K * K);
 }
 }  // namespace
 
-bool equilibrium(const Vec3& arm, const Vec3& T, const Vec3& reference, double twist,
+bool equilibrium(const Vec3& arm, const Vec3& T, const Vec3& reference, Real twist,
                  Vec3& sigma) noexcept {
   if (!arm.allFinite() || !T.allFinite() || !reference.allFinite() || !std::isfinite(twist)) return false;
   // Directions taken scaled: a finite vector whose norm overflows (|T| ~ 1e308) has one too.
@@ -23,8 +23,8 @@ bool equilibrium(const Vec3& arm, const Vec3& T, const Vec3& reference, double t
   const Mat3 R_ref = mrp::dcm(reference);
   const Vec3 v = R_ref * unit_direction(T);  // tether direction in body axes at the reference attitude
   const Vec3 axis = v.cross(b);
-  const double s = axis.norm();
-  const double c = std::min(1.0, std::max(-1.0, v.dot(b)));
+  const Real s = axis.norm();
+  const Real c = std::min(1.0, std::max(-1.0, v.dot(b)));
   Mat3 R_d;
   if (s < 1e-12) {
     if (c > 0.0) {

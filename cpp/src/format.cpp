@@ -1,5 +1,7 @@
 #include "tsr_rt/format.hpp"
 
+#include "tsr_rt/real.hpp"
+
 #include <cmath>
 #include <cstdint>
 #ifndef TSR_RT_OWN_FORMAT
@@ -35,34 +37,51 @@ void put_unsigned(Sink& s, std::uint64_t v, unsigned base, int width, bool zero)
   while (k > 0) s.put(digits[--k]);
 }
 
-// 10^k as a double: exact for 0 <= k <= 22.
-double pow10(int k) noexcept {
-  double r = 1.0;
-  for (int i = 0; i < k; ++i) r *= 10.0;
+// The numbers are formatted in the controller's scalar (real.hpp): a float build keeps no
+// double arithmetic, its messages included. Per precision: the largest k with 10^k exact, the
+// digits that tell every value apart, and where the subnormals start (with the power of ten
+// that lifts them, within an ulp of its decimal value).
+#if defined(TSR_RT_REAL_FLOAT)
+constexpr int kExactPow10 = 10;
+constexpr int kMaxDigits = 9;
+constexpr Real kTiny = 1e-30;
+constexpr int kTinyShift = 20;
+#else
+constexpr int kExactPow10 = 22;
+constexpr int kMaxDigits = 17;
+constexpr Real kTiny = 1e-280;
+constexpr int kTinyShift = 200;
+#endif
+
+// 10^k: exact for 0 <= k <= kExactPow10.
+Real pow10(int k) noexcept {
+  Real r = 1;
+  for (int i = 0; i < k; ++i) r *= 10;
   return r;
 }
 
 // a (> 0, finite) * 10^-k, as one correctly rounded operation where 10^|k| is exact.
-double scale_down(double a, int k) noexcept {
-  if (k >= 0) return k <= 22 ? a / pow10(k) : a / pow10(22) / pow10(k - 22);
-  return -k <= 22 ? a * pow10(-k) : a * pow10(22) * pow10(-k - 22);
+Real scale_down(Real a, int k) noexcept {
+  const int x = kExactPow10;
+  if (k >= 0) return k <= x ? a / pow10(k) : a / pow10(x) / pow10(k - x);
+  return -k <= x ? a * pow10(-k) : a * pow10(x) * pow10(-k - x);
 }
 
-// The p significant digits of a (> 0, finite, 1 <= p <= 17): digits (out, most significant
-// first) and the decimal exponent of the first one.
-void significant(double a, int p, char* digits, int& exp10) noexcept {
+// The p significant digits of a (> 0, finite, 1 <= p <= kMaxDigits): digits (out, most
+// significant first) and the decimal exponent of the first one.
+void significant(Real a, int p, char* digits, int& exp10) noexcept {
   // A subnormal holds fewer bits than the digits asked for after any scaling that keeps it
-  // subnormal: bring it into the normal range first (1e200 is within an ulp of 10^200).
+  // subnormal: bring it into the normal range first.
   int shift = 0;
-  if (a < 1e-280) {
-    a *= 1e200;
-    shift = -200;
+  if (a < kTiny) {
+    a *= pow10(kTinyShift / 2) * pow10(kTinyShift / 2);
+    shift = -kTinyShift;
   }
   int e = static_cast<int>(std::floor(std::log10(a)));
   std::uint64_t n = 0;
-  const double top = pow10(p), bottom = pow10(p - 1);
+  const Real top = pow10(p), bottom = pow10(p - 1);
   for (int tries = 0; tries < 3; ++tries) {  // log10 can be one off near powers of ten
-    const double m = std::nearbyint(scale_down(a, e - p + 1));
+    const Real m = std::nearbyint(scale_down(a, e - p + 1));
     if (m >= top) {
       ++e;
       continue;
@@ -82,20 +101,20 @@ void significant(double a, int p, char* digits, int& exp10) noexcept {
   exp10 = e + shift;
 }
 
-void put_special(Sink& s, double v) noexcept {
+void put_special(Sink& s, Real v) noexcept {
   if (std::signbit(v)) s.put('-');
   s.put(std::isnan(v) ? "nan" : "inf");
 }
 
 // %.pg
-void put_g(Sink& s, double v, int p) noexcept {
+void put_g(Sink& s, Real v, int p) noexcept {
   if (!std::isfinite(v)) return put_special(s, v);
   if (p == 0) p = 1;
-  if (p > 17) p = 17;
+  if (p > kMaxDigits) p = kMaxDigits;
   if (std::signbit(v)) s.put('-');
-  const double a = std::abs(v);
-  if (a == 0.0) return s.put('0');
-  char d[17];
+  const Real a = std::abs(v);
+  if (a == 0) return s.put('0');
+  char d[kMaxDigits];
   int x = 0;
   significant(a, p, d, x);
   int last = p - 1;  // trailing zeros go
@@ -124,12 +143,12 @@ void put_g(Sink& s, double v, int p) noexcept {
   }
 }
 
-// %.pf, for the magnitudes messages print (below 1e17); larger ones as %g.
-void put_f(Sink& s, double v, int p) noexcept {
+// %.pf, for the magnitudes messages print (10^p |v| below 1e18); larger ones as %g.
+void put_f(Sink& s, Real v, int p) noexcept {
   if (!std::isfinite(v)) return put_special(s, v);
-  if (std::abs(v) >= 1e17 || p > 9) return put_g(s, v, 17);
+  if (p > 9 || !(std::abs(v) * pow10(p) < Real(1e18))) return put_g(s, v, kMaxDigits);
   if (std::signbit(v)) s.put('-');
-  const double scaled = std::nearbyint(std::abs(v) * pow10(p));
+  const Real scaled = std::nearbyint(std::abs(v) * pow10(p));
   const std::uint64_t n = static_cast<std::uint64_t>(scaled), unit = static_cast<std::uint64_t>(pow10(p));
   put_unsigned(s, n / unit, 10, 1, false);
   if (p > 0) {
@@ -186,8 +205,9 @@ int vformat(char* out, std::size_t len, const char* fmt, va_list args) noexcept 
         put_unsigned(s, v, *f == 'x' ? 16 : 10, width, zero);
         break;
       }
-      case 'g': put_g(s, va_arg(args, double), precision < 0 ? 6 : precision); break;
-      case 'f': put_f(s, va_arg(args, double), precision < 0 ? 6 : precision); break;
+      // A Real reaches here promoted to double (varargs); back to Real is the one conversion.
+      case 'g': put_g(s, static_cast<Real>(va_arg(args, double)), precision < 0 ? 6 : precision); break;
+      case 'f': put_f(s, static_cast<Real>(va_arg(args, double)), precision < 0 ? 6 : precision); break;
       case '%': s.put('%'); break;
       case '\0': --f; break;  // a lone '%' at the end
       default: s.put('?'); break;
@@ -220,7 +240,7 @@ void copy_message(char* out, std::size_t len, const char* text) noexcept {
   out[i] = '\0';
 }
 
-int print_message(char* out, std::size_t len, const char* fmt, ...) noexcept {
+int print_message_c(char* out, std::size_t len, const char* fmt, ...) noexcept {
   va_list args;
   va_start(args, fmt);
   const int n = vprint_message(out, len, fmt, args);
@@ -228,7 +248,7 @@ int print_message(char* out, std::size_t len, const char* fmt, ...) noexcept {
   return n;
 }
 
-bool fail_message(char* out, std::size_t len, const char* fmt, ...) noexcept {
+bool fail_message_c(char* out, std::size_t len, const char* fmt, ...) noexcept {
   if (out == nullptr || len == 0) return false;
   va_list args;
   va_start(args, fmt);

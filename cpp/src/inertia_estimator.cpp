@@ -16,8 +16,8 @@ namespace tsr_rt {
 namespace {
 
 // J v = Phi(v) [Jxx, Jyy, Jzz, Jxy, Jxz, Jyz] for a symmetric J.
-Eigen::Matrix<double, 3, 6> inertia_regressor(const Vec3& v) noexcept {
-  Eigen::Matrix<double, 3, 6> F;
+Eigen::Matrix<Real, 3, 6> inertia_regressor(const Vec3& v) noexcept {
+  Eigen::Matrix<Real, 3, 6> F;
   F << v.x(), 0.0, 0.0, v.y(), v.z(), 0.0,
        0.0, v.y(), 0.0, v.x(), 0.0, v.z(),
        0.0, 0.0, v.z(), 0.0, v.x(), v.y();
@@ -42,7 +42,7 @@ void InertiaEstimator::reset(const Params& p) noexcept {
   theta_nom_ = theta_of(p.J, p.C);
   // Scaled so that the J and C columns of the regressor are of one size: J entries in units of
   // the largest nominal principal moment, C in metres.
-  const double j_scale = Eigen::SelfAdjointEigenSolver<Mat3>(p.J, Eigen::EigenvaluesOnly).eigenvalues()(2);
+  const Real j_scale = Eigen::SelfAdjointEigenSolver<Mat3>(p.J, Eigen::EigenvaluesOnly).eigenvalues()(2);
   scale_ << Vec3::Constant(j_scale), Vec3::Constant(j_scale), Vec3::Ones();
   range_ << Vec3::Constant(p.adapt_J_range), Vec3::Constant(p.adapt_J_range), Vec3::Constant(p.adapt_C_range);
   p0_ = (0.5 * range_).cwiseAbs2();
@@ -97,7 +97,7 @@ EstimatorEvent InertiaEstimator::add_interval(const IntervalData& d, const Param
     return EstimatorEvent::kRejected;
   }
   const Vec3 ba = mrp::dcm(d.sigma_a) * d.T_a, bb = mrp::dcm(d.sigma_b) * d.T_b;
-  const double h = 0.5 * dT_;
+  const Real h = 0.5 * dT_;
   Mat39 Y;
   Y.leftCols<6>() = inertia_regressor(d.omega_b - d.omega_a) +
                     h * (mrp::skew(d.omega_a) * inertia_regressor(d.omega_a) +
@@ -136,17 +136,17 @@ EstimatorEvent InertiaEstimator::update(const Params& now) noexcept {
   if (!cholesky_in_place(S)) return fallback();
   Mat39 PHt_t = HP;  // (P H' S^-1)' = S^-1 H P, P symmetric
   cholesky_solve(S, PHt_t);
-  const Eigen::Matrix<double, 9, 3> K = PHt_t.transpose();
+  const Eigen::Matrix<Real, 9, 3> K = PHt_t.transpose();
   Vec9 delta_ls = delta_ls_ + K * e;
   Mat9 P = P_ - K.lazyProduct(HP);
   P = (0.5 * (P + P.transpose())).eval();
   // Forget, but never beyond the prior's trace: no wind-up when the excitation fades.
-  const double tr = P.trace(), tr0 = p0_.sum();
+  const Real tr = P.trace(), tr0 = p0_.sum();
   if (tr > 0.0) P *= std::max(1.0, std::min(1.0 / forgetting_, tr0 / tr));
   if (!delta_ls.allFinite() || !P.allFinite() || !(P.diagonal().minCoeff() >= 0.0)) return fallback();
   // What the model uses: towards delta_ls by at most max_step of the trust region, inside it.
   Vec9 step = delta_ls - delta_used_;
-  const double ratio = step.cwiseAbs().cwiseQuotient(range_).maxCoeff() / max_step_;
+  const Real ratio = step.cwiseAbs().cwiseQuotient(range_).maxCoeff() / max_step_;
   if (ratio > 1.0) step /= ratio;
   const Vec9 delta_used = (delta_used_ + step).cwiseMax(-range_).cwiseMin(range_);
   const Vec9 theta = theta_nom_ + scale_.cwiseProduct(delta_used);

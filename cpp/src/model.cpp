@@ -3,12 +3,15 @@
 #include <algorithm>
 #include <cmath>
 
+// The generated code's scalar is the controller's (the model object is compiled with
+// casadi_real=float in a float build: CMakeLists.txt's tsr_rt_add_core).
+#define casadi_real ::tsr_rt::Real
 #include "tsr_model.h"
 #include "tsr_rt/mrp.hpp"
 
 namespace tsr_rt {
 
-Vec3 tm_axis(double alpha, double beta) noexcept {
+Vec3 tm_axis(Real alpha, Real beta) noexcept {
   return Vec3(std::cos(beta) * std::sin(alpha), std::cos(beta) * std::cos(alpha), std::sin(beta));
 }
 
@@ -41,7 +44,7 @@ ParamVec pack_params(const ModelParams& mp) noexcept {
   p.segment<3>(TSR_P_T) = mp.T;
   p.segment<3>(TSR_P_SIGMA_EQ) = mp.sigma_eq;
   p(TSR_P_DT) = mp.dT;
-  p(TSR_P_M) = static_cast<double>(mp.m);
+  p(TSR_P_M) = static_cast<Real>(mp.m);
   return p;
 }
 
@@ -49,23 +52,23 @@ void Model::set_params(const ModelParams& mp) noexcept { set_param_vector(pack_p
 
 void Model::set_param_vector(const ParamVec& p) noexcept {
   p_ = p;
-  const double m = std::round(p(TSR_P_M));
+  const Real m = std::round(p(TSR_P_M));
   m_ = (std::isfinite(m) && m >= 1.0) ? static_cast<int>(std::min(m, 1e6)) : 1;
-  p_(TSR_P_M) = static_cast<double>(m_);
-  const double* arg[TSR_SZ_ARG] = {p_.data()};
-  double* res[TSR_SZ_RES] = {q_.data()};
+  p_(TSR_P_M) = static_cast<Real>(m_);
+  const Real* arg[TSR_SZ_ARG] = {p_.data()};
+  Real* res[TSR_SZ_RES] = {q_.data()};
   tsr_derived(arg, res, iw_.data(), w_.data(), 0);
 }
 
 void Model::ode(const Vec6& x, const Vec4& u, Vec6& xdot) noexcept {
-  const double* arg[TSR_SZ_ARG] = {x.data(), u.data(), q_.data()};
-  double* res[TSR_SZ_RES] = {xdot.data()};
+  const Real* arg[TSR_SZ_ARG] = {x.data(), u.data(), q_.data()};
+  Real* res[TSR_SZ_RES] = {xdot.data()};
   tsr_ode(arg, res, iw_.data(), w_.data(), 0);
 }
 
 void Model::ode_jac(const Vec6& x, const Vec4& u, Vec6& xdot, Mat66& fx, Mat64& fu) noexcept {
-  const double* arg[TSR_SZ_ARG] = {x.data(), u.data(), q_.data()};
-  double* res[TSR_SZ_RES] = {xdot.data(), fx.data(), fu.data()};  // dense, column-major
+  const Real* arg[TSR_SZ_ARG] = {x.data(), u.data(), q_.data()};
+  Real* res[TSR_SZ_RES] = {xdot.data(), fx.data(), fu.data()};  // dense, column-major
   tsr_ode_jac(arg, res, iw_.data(), w_.data(), 0);
 }
 
@@ -78,8 +81,8 @@ bool past_shadow_switch(const Vec6& y) noexcept { return y.head<3>().squaredNorm
 
 void Model::step(const Vec6& x, const Vec4& u, Vec6& xn) noexcept {
   Vec6 cur = x;
-  const double* arg[TSR_SZ_ARG] = {cur.data(), u.data(), q_.data()};
-  double* res[TSR_SZ_RES] = {xn.data()};
+  const Real* arg[TSR_SZ_ARG] = {cur.data(), u.data(), q_.data()};
+  Real* res[TSR_SZ_RES] = {xn.data()};
   for (int k = 0; k < m_; ++k) {
     tsr_substep(arg, res, iw_.data(), w_.data(), 0);
     if (past_shadow_switch(xn)) xn.head<3>() = mrp::shortest(xn.head<3>());
@@ -96,17 +99,17 @@ void Model::step(const Vec6& x, const Vec4& u, Vec6& xn) noexcept {
 // (fx Ss summed over j = 0..5, then + fu), so the result is the same bit for bit. In the first
 // substep S = [I 0] and the first stage's D is [fx fu] exactly: that product is skipped.
 void Model::step_jac(const Vec6& x, const Vec4& u, Vec6& xn, Mat66& A, Mat64& B) noexcept {
-  using Mat6x10 = Eigen::Matrix<double, kNx, kNx + kNu>;
-  const double h = q_[TSR_NQ - 1];  // dT / m
-  const double h2 = 0.5 * h, h6 = h / 6.0;
+  using Mat6x10 = Eigen::Matrix<Real, kNx, kNx + kNu>;
+  const Real h = q_[TSR_NQ - 1];  // dT / m
+  const Real h2 = 0.5 * h, h6 = h / 6.0;
   Vec6 y = x, ys, k, ksum;
   Mat66 fx;
   Mat64 fu;
   Mat6x10 S, Ss, acc;
   S.setZero();
   S.leftCols<kNx>().setIdentity();
-  const double* arg[TSR_SZ_ARG] = {nullptr, u.data(), q_.data()};
-  double* res[TSR_SZ_RES] = {k.data(), fx.data(), fu.data()};
+  const Real* arg[TSR_SZ_ARG] = {nullptr, u.data(), q_.data()};
+  Real* res[TSR_SZ_RES] = {k.data(), fx.data(), fu.data()};
   auto jacobians_at = [&](const Vec6& at) {
     arg[0] = at.data();
     tsr_ode_jac(arg, res, iw_.data(), w_.data(), 0);
@@ -117,8 +120,8 @@ void Model::step_jac(const Vec6& x, const Vec4& u, Vec6& xn, Mat66& A, Mat64& B)
   // expression per column, the same bits.
   auto d_col = [&](const Mat6x10& from, int c) -> Vec6 {
     Vec6 d;
-    const double* v = from.data() + kNx * c;
-    const double* f = fx.data();
+    const Real* v = from.data() + kNx * c;
+    const Real* f = fx.data();
     for (int r = 0; r < kNx; ++r) d[r] = f[r] * v[0];
     for (int j = 1; j < kNx; ++j)
       for (int r = 0; r < kNx; ++r) d[r] = f[r + kNx * j] * v[j] + d[r];
@@ -140,7 +143,7 @@ void Model::step_jac(const Vec6& x, const Vec4& u, Vec6& xn, Mat66& A, Mat64& B)
       }
     }
     // Stages 2 and 3, both at the half step: acc += 2 D, Ss = S + (h/2, then h) D.
-    for (const double h_next : {h2, h}) {
+    for (const Real h_next : {h2, h}) {
       ys = y + h2 * k;
       jacobians_at(ys);
       ksum += 2.0 * k;
@@ -161,7 +164,7 @@ void Model::step_jac(const Vec6& x, const Vec4& u, Vec6& xn, Mat66& A, Mat64& B)
     y += h6 * ksum;
     if (past_shadow_switch(y)) {  // as step(), with the map's Jacobian composed into S
       const Vec3 sg = y.head<3>();
-      const double s2 = sg.squaredNorm();
+      const Real s2 = sg.squaredNorm();
       const Mat3 D = (2.0 * sg * sg.transpose() - s2 * Mat3::Identity()) / (s2 * s2);
       S.topRows<3>() = (D * S.topRows<3>()).eval();
       y.head<3>() = mrp::shortest(sg);

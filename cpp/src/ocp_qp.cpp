@@ -10,7 +10,7 @@ StageTerms stage_terms(const OcpView& ocp, int k) noexcept {
   t.r = R * dk + *ocp.S * ubar[k];
   if (k + 1 < ocp.N) t.r.noalias() -= R * (ubar[k + 1] - ubar[k]);
   if (ocp.rows > 0) {
-    const double prev = k == 0 ? ocp.u_prev(0) : ubar[k - 1](0);
+    const Real prev = k == 0 ? ocp.u_prev(0) : ubar[k - 1](0);
     t.rate_lo = -ocp.rate_step - (ubar[k](0) - prev);
     t.rate_hi = ocp.rate_step - (ubar[k](0) - prev);
   }

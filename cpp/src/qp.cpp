@@ -7,9 +7,9 @@
 namespace tsr_rt {
 
 namespace {
-constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr Real kInf = std::numeric_limits<Real>::infinity();
 
-inline void givens(double a, double b, double& c, double& s, double& h) noexcept {
+inline void givens(Real a, Real b, Real& c, Real& s, Real& h) noexcept {
   h = std::hypot(a, b);
   if (h == 0.0) {
     c = 1.0;
@@ -20,7 +20,7 @@ inline void givens(double a, double b, double& c, double& s, double& h) noexcept
   }
 }
 
-inline bool finite_or_null(const double* v, int k, bool allow_inf) noexcept {
+inline bool finite_or_null(const Real* v, int k, bool allow_inf) noexcept {
   if (v == nullptr) return true;
   for (int i = 0; i < k; ++i) {
     if (std::isnan(v[i])) return false;
@@ -96,15 +96,15 @@ std::size_t DenseQp::required_bytes(int n_max, int m_max) noexcept {
 void DenseQp::layout(Arena& arena) noexcept {
   const std::size_t start = arena.used();
   const size_t n = static_cast<size_t>(n_max_), nm = n + static_cast<size_t>(m_max_);
-  J0_ = Span<double>::make(arena, n * n, 0.0);
-  J_ = Span<double>::make(arena, n * n, 0.0);
-  R_ = Span<double>::make(arena, n * n, 0.0);
-  d_ = Span<double>::make(arena, n, 0.0);
-  zdir_ = Span<double>::make(arena, n, 0.0);
-  r_ = Span<double>::make(arena, n, 0.0);
-  u_ = Span<double>::make(arena, n, 0.0);
-  y_ = Span<double>::make(arena, nm, 0.0);
-  work_ = Span<double>::make(arena, n, 0.0);
+  J0_ = Span<Real>::make(arena, n * n, 0.0);
+  J_ = Span<Real>::make(arena, n * n, 0.0);
+  R_ = Span<Real>::make(arena, n * n, 0.0);
+  d_ = Span<Real>::make(arena, n, 0.0);
+  zdir_ = Span<Real>::make(arena, n, 0.0);
+  r_ = Span<Real>::make(arena, n, 0.0);
+  u_ = Span<Real>::make(arena, n, 0.0);
+  y_ = Span<Real>::make(arena, nm, 0.0);
+  work_ = Span<Real>::make(arena, n, 0.0);
   act_c_ = Span<int>::make(arena, n, 0);
   act_side_ = Span<int>::make(arena, n, 0);
   warm_c_ = Span<int>::make(arena, n, 0);
@@ -117,7 +117,7 @@ void DenseQp::layout(Arena& arena) noexcept {
   if (active_.data() == nullptr) n_max_ = m_max_ = 0;
 }
 
-QpStatus DenseQp::factorize(int n, const double* H) noexcept {
+QpStatus DenseQp::factorize(int n, const Real* H) noexcept {
   factored_ = false;
   if (n < 1 || n > n_max_ || H == nullptr || !finite_or_null(H, n * n, false)) {
     return QpStatus::kInvalidInput;
@@ -125,10 +125,10 @@ QpStatus DenseQp::factorize(int n, const double* H) noexcept {
   if (n != n_) warm_q_ = 0;
   n_ = n;
   // Cholesky H = L L' into J_ (lower triangle), then J0 = L^-T.
-  double* L = J_.data();
+  Real* L = J_.data();
   for (int j = 0; j < n; ++j) {
     for (int i = j; i < n; ++i) {
-      double v = 0.5 * (H[i + j * n] + H[j + i * n]);
+      Real v = 0.5 * (H[i + j * n] + H[j + i * n]);
       for (int k = 0; k < j; ++k) v -= L[i + k * n] * L[j + k * n];
       if (i == j) {
         if (!(v > 0.0)) return QpStatus::kNumericalFailure;
@@ -139,11 +139,11 @@ QpStatus DenseQp::factorize(int n, const double* H) noexcept {
     }
   }
   // Solve L' X = I column by column: X = L^-T is upper triangular.
-  double* X = J0_.data();
+  Real* X = J0_.data();
   std::fill(X, X + n * n, 0.0);
   for (int c = 0; c < n; ++c) {
     for (int i = c; i >= 0; --i) {
-      double v = (i == c) ? 1.0 : 0.0;
+      Real v = (i == c) ? 1.0 : 0.0;
       for (int k = i + 1; k <= c; ++k) v -= L[k + i * n] * X[k + c * n];
       X[i + c * n] = v / L[i + i * n];
     }
@@ -153,10 +153,10 @@ QpStatus DenseQp::factorize(int n, const double* H) noexcept {
 }
 
 // (J' n_c)_col where n_c = side * a_c.
-double DenseQp::normal_dot_J(int c, int side, int col) const noexcept {
+Real DenseQp::normal_dot_J(int c, int side, int col) const noexcept {
   const int n = n_;
-  const double* Jc = J_.data() + static_cast<size_t>(col) * n;
-  double v;
+  const Real* Jc = J_.data() + static_cast<size_t>(col) * n;
+  Real v;
   if (c < n) {
     v = Jc[c];
   } else {
@@ -168,10 +168,10 @@ double DenseQp::normal_dot_J(int c, int side, int col) const noexcept {
 }
 
 // side * (a_c' z - bound); >= 0 when the constraint side is satisfied.
-double DenseQp::slack(int c, int side, const double* z) const noexcept {
+Real DenseQp::slack(int c, int side, const Real* z) const noexcept {
   const int n = n_;
-  double az;
-  double lo, hi;
+  Real az;
+  Real lo, hi;
   if (c < n) {
     az = z[c];
     lo = lb_ ? lb_[c] : -kInf;
@@ -186,7 +186,7 @@ double DenseQp::slack(int c, int side, const double* z) const noexcept {
   return side > 0 ? az - lo : hi - az;
 }
 
-bool DenseQp::pick_violated(const double* z, int& c, int& side, double& s) const noexcept {
+bool DenseQp::pick_violated(const Real* z, int& c, int& side, Real& s) const noexcept {
   const int n = n_;
   auto is_active = [&](int ci) { return active_[static_cast<size_t>(ci)] != 0; };
   // Looks at constraint ci (side sd, or both if sd == 0). A side counts as violated when its
@@ -195,10 +195,10 @@ bool DenseQp::pick_violated(const double* z, int& c, int& side, double& s) const
   // active ones, with a bound near zero, must not be taken as violated by rounding noise; a
   // dependent row counts as proof of infeasibility). Candidates are ranked by distance,
   // slack / |a|.
-  double best = 0.0;
+  Real best = 0.0;
   bool found = false;
   auto consider = [&](int ci, int sd_only) {
-    double az = 0.0, mag = 0.0, inv_norm = 1.0, lo, hi;
+    Real az = 0.0, mag = 0.0, inv_norm = 1.0, lo, hi;
     if (ci < n) {
       az = z[ci];
       mag = std::fabs(az);
@@ -206,9 +206,9 @@ bool DenseQp::pick_violated(const double* z, int& c, int& side, double& s) const
       hi = ub_ ? ub_[ci] : kInf;
     } else {
       const int row = ci - n;
-      double a2 = 0.0;
+      Real a2 = 0.0;
       for (int l = 0; l < n; ++l) {
-        const double a = A_[row + static_cast<size_t>(l) * m_];
+        const Real a = A_[row + static_cast<size_t>(l) * m_];
         az += a * z[l];
         mag += std::fabs(a * z[l]);
         a2 += a * a;
@@ -219,10 +219,10 @@ bool DenseQp::pick_violated(const double* z, int& c, int& side, double& s) const
     }
     for (int sd = 1; sd >= -1; sd -= 2) {
       if (sd_only != 0 && sd != sd_only) continue;
-      const double b = sd > 0 ? lo : hi;
+      const Real b = sd > 0 ? lo : hi;
       if (std::isinf(b)) continue;  // no bound on this side
-      const double sv = sd > 0 ? az - b : b - az;
-      const double thr = -settings_.tol_primal * std::max({1.0, std::fabs(b), mag});
+      const Real sv = sd > 0 ? az - b : b - az;
+      const Real thr = -settings_.tol_primal * std::max({1.0, std::fabs(b), mag});
       if (sv < thr && sv * inv_norm < best) {
         best = sv * inv_norm;
         c = ci;
@@ -245,25 +245,25 @@ bool DenseQp::pick_violated(const double* z, int& c, int& side, double& s) const
   return found;
 }
 
-void DenseQp::add_constraint(int c, int side, double mult) noexcept {
+void DenseQp::add_constraint(int c, int side, Real mult) noexcept {
   const int n = n_;
   // d = J' n_c is in d_ already. Rotate d[q+1..n-1] into d[q], applying the rotations to J.
-  double* J = J_.data();
+  Real* J = J_.data();
   for (int j = n - 1; j > q_; --j) {
-    double cs, sn, h;
+    Real cs, sn, h;
     givens(d_[j - 1], d_[j], cs, sn, h);
     if (sn == 0.0) continue;
     d_[j - 1] = h;
     d_[j] = 0.0;
-    double* Ja = J + static_cast<size_t>(j - 1) * n;
-    double* Jb = J + static_cast<size_t>(j) * n;
+    Real* Ja = J + static_cast<size_t>(j - 1) * n;
+    Real* Jb = J + static_cast<size_t>(j) * n;
     for (int l = 0; l < n; ++l) {
-      const double a = Ja[l], b = Jb[l];
+      const Real a = Ja[l], b = Jb[l];
       Ja[l] = cs * a + sn * b;
       Jb[l] = -sn * a + cs * b;
     }
   }
-  double* Rq = R_.data() + static_cast<size_t>(q_) * n;
+  Real* Rq = R_.data() + static_cast<size_t>(q_) * n;
   for (int i = 0; i <= q_; ++i) Rq[i] = d_[i];
   act_c_[q_] = c;
   act_side_[q_] = side;
@@ -274,8 +274,8 @@ void DenseQp::add_constraint(int c, int side, double mult) noexcept {
 
 void DenseQp::drop_constraint(int k) noexcept {
   const int n = n_;
-  double* R = R_.data();
-  double* J = J_.data();
+  Real* R = R_.data();
+  Real* J = J_.data();
   active_[static_cast<size_t>(act_c_[k])] = 0;
   for (int j = k; j < q_ - 1; ++j) {
     act_c_[j] = act_c_[j + 1];
@@ -287,36 +287,36 @@ void DenseQp::drop_constraint(int k) noexcept {
   // R is now upper Hessenberg from column k: restore triangular form with row rotations,
   // applied to the matching columns of J.
   for (int j = k; j < q_; ++j) {
-    double cs, sn, h;
+    Real cs, sn, h;
     givens(R[j + j * n], R[(j + 1) + j * n], cs, sn, h);
     R[j + j * n] = h;
     R[(j + 1) + j * n] = 0.0;
     if (sn == 0.0) continue;
     for (int l = j + 1; l < q_; ++l) {
-      const double a = R[j + l * n], b = R[(j + 1) + l * n];
+      const Real a = R[j + l * n], b = R[(j + 1) + l * n];
       R[j + l * n] = cs * a + sn * b;
       R[(j + 1) + l * n] = -sn * a + cs * b;
     }
-    double* Ja = J + static_cast<size_t>(j) * n;
-    double* Jb = J + static_cast<size_t>(j + 1) * n;
+    Real* Ja = J + static_cast<size_t>(j) * n;
+    Real* Jb = J + static_cast<size_t>(j + 1) * n;
     for (int l = 0; l < n; ++l) {
-      const double a = Ja[l], b = Jb[l];
+      const Real a = Ja[l], b = Jb[l];
       Ja[l] = cs * a + sn * b;
       Jb[l] = -sn * a + cs * b;
     }
   }
 }
 
-QpStatus DenseQp::solve(int n, int m, const double* H, const double* g, const double* lb,
-                        const double* ub, const double* A, const double* lbA, const double* ubA,
-                        double* z, bool warm_start) noexcept {
+QpStatus DenseQp::solve(int n, int m, const Real* H, const Real* g, const Real* lb,
+                        const Real* ub, const Real* A, const Real* lbA, const Real* ubA,
+                        Real* z, bool warm_start) noexcept {
   const QpStatus f = factorize(n, H);
   if (f != QpStatus::kOptimal) return f;
   return solve(m, g, lb, ub, A, lbA, ubA, z, warm_start);
 }
 
-QpStatus DenseQp::solve(int m, const double* g, const double* lb, const double* ub,
-                        const double* A, const double* lbA, const double* ubA, double* z,
+QpStatus DenseQp::solve(int m, const Real* g, const Real* lb, const Real* ub,
+                        const Real* A, const Real* lbA, const Real* ubA, Real* z,
                         bool warm_start) noexcept {
   iter_ = 0;
   const int n = n_;
@@ -350,14 +350,14 @@ QpStatus DenseQp::solve(int m, const double* g, const double* lb, const double* 
 
   // Unconstrained minimiser z = -J0 J0' g.
   std::copy(J0_.begin(), J0_.begin() + static_cast<size_t>(n) * n, J_.begin());
-  const double* J = J_.data();
+  const Real* J = J_.data();
   for (int k = 0; k < n; ++k) {
-    double v = 0.0;
+    Real v = 0.0;
     for (int l = 0; l <= k; ++l) v += J[l + k * n] * g[l];
     work_[k] = v;
   }
   for (int l = 0; l < n; ++l) {
-    double v = 0.0;
+    Real v = 0.0;
     for (int k = l; k < n; ++k) v += J[l + k * n] * work_[k];
     z[l] = -v;
   }
@@ -367,41 +367,41 @@ QpStatus DenseQp::solve(int m, const double* g, const double* lb, const double* 
   int degenerate = 0;
   QpStatus status = QpStatus::kOptimal;
   int c = -1, side = 1;
-  double sp = 0.0;
+  Real sp = 0.0;
   while (pick_violated(z, c, side, sp)) {
-    double up = 0.0;  // multiplier of the constraint being added
+    Real up = 0.0;  // multiplier of the constraint being added
     for (;;) {
       if (++iter_ > settings_.max_iter) {
         status = QpStatus::kIterationLimit;
         goto done;
       }
       // d = J' n_c; primal direction in the null space of the active set; dual direction.
-      double dnorm2 = 0.0;
+      Real dnorm2 = 0.0;
       for (int k = 0; k < n; ++k) {
         d_[k] = normal_dot_J(c, side, k);
         dnorm2 += d_[k] * d_[k];
       }
-      double null2 = 0.0;
+      Real null2 = 0.0;
       for (int k = q_; k < n; ++k) null2 += d_[k] * d_[k];
       for (int l = 0; l < n; ++l) {
-        double v = 0.0;
+        Real v = 0.0;
         for (int k = q_; k < n; ++k) v += J_[l + static_cast<size_t>(k) * n] * d_[k];
         zdir_[l] = v;
       }
       for (int i = q_ - 1; i >= 0; --i) {
-        double v = d_[i];
+        Real v = d_[i];
         for (int k = i + 1; k < q_; ++k) v -= R_[i + static_cast<size_t>(k) * n] * r_[k];
         r_[i] = v / R_[i + static_cast<size_t>(i) * n];
       }
       // Dual (partial) step: the first active multiplier to reach zero.
-      double rmax = 0.0;
+      Real rmax = 0.0;
       for (int k = 0; k < q_; ++k) rmax = std::max(rmax, std::fabs(r_[k]));
-      double t1 = kInf;
+      Real t1 = kInf;
       int kdrop = -1;
       for (int k = 0; k < q_; ++k) {
-        if (r_[k] > 1e-14 * std::max(1.0, rmax)) {
+        if (r_[k] > Precision::kQpRatioTol * std::max(1.0, rmax)) {
           // u_k can be a rounding error below zero; a negative step would undo progress.
-          const double t = std::max(u_[k], 0.0) / r_[k];
+          const Real t = std::max(u_[k], 0.0) / r_[k];
           if (t < t1) {
             t1 = t;
             kdrop = k;
@@ -410,7 +410,7 @@ QpStatus DenseQp::solve(int m, const double* g, const double* lb, const double* 
       }
       // Primal (full) step: the length that makes the new constraint active.
       const bool dependent = null2 <= settings_.tol_dependent * settings_.tol_dependent * dnorm2;
-      double t2 = kInf;
+      Real t2 = kInf;
       // n_c' zdir = |d[q:]|^2. After a partial step that tied with the full one, sp can be
       // zero or a rounding error above it: the constraint is then added with a zero step.
       if (!dependent) t2 = std::max(-sp, 0.0) / null2;
@@ -421,7 +421,7 @@ QpStatus DenseQp::solve(int m, const double* g, const double* lb, const double* 
         status = sp < 0.0 ? QpStatus::kInfeasible : QpStatus::kNumericalFailure;
         goto done;
       }
-      const double t = std::min(t1, t2);
+      const Real t = std::min(t1, t2);
       if (t == 0.0) {
         if (++degenerate > max_degenerate) {
           status = QpStatus::kNumericalFailure;
@@ -468,15 +468,15 @@ namespace tsr_rt {
 
 void DenseQp::relocate(std::ptrdiff_t delta) noexcept {
   // The borrowed problem data point into the owner's buffers, in the same block.
-  auto move = [delta](const double*& p) {
-    if (p != nullptr) p = reinterpret_cast<const double*>(reinterpret_cast<const unsigned char*>(p) + delta);
+  auto move = [delta](const Real*& p) {
+    if (p != nullptr) p = reinterpret_cast<const Real*>(reinterpret_cast<const unsigned char*>(p) + delta);
   };
   move(lb_);
   move(ub_);
   move(A_);
   move(lbA_);
   move(ubA_);
-  for (Span<double>* s : {&J0_, &J_, &R_, &d_, &zdir_, &r_, &u_, &y_, &work_}) s->relocate(delta);
+  for (Span<Real>* s : {&J0_, &J_, &R_, &d_, &zdir_, &r_, &u_, &y_, &work_}) s->relocate(delta);
   for (Span<int>* s : {&act_c_, &act_side_, &warm_c_, &warm_side_, &tmp_c_, &tmp_side_}) s->relocate(delta);
   active_.relocate(delta);
 }

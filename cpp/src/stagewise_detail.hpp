@@ -10,8 +10,8 @@
 namespace tsr_rt::stagewise_detail {
 
 inline constexpr int kC = StagewiseQp::kCons;
-inline constexpr double kPolishWeight = 1e12;  // a polish penalty over the gradient scale (polish())
-inline constexpr double kInf = std::numeric_limits<double>::infinity();
+inline constexpr Real kPolishWeight = Precision::kIpPolishWeight;  // a polish penalty over the gradient scale (polish())
+inline constexpr Real kInf = std::numeric_limits<Real>::infinity();
 inline constexpr int kRateLo = 8, kRateHi = 9;
 
 // Cholesky of a 4x4 symmetric matrix (lower triangle written into L, the upper zero). False
@@ -28,7 +28,7 @@ template <class M>
 inline void lower_solve(const Mat44& L, M& b) noexcept {
   for (int c = 0; c < b.cols(); ++c)
     for (int i = 0; i < kNu; ++i) {
-      double v = b(i, c);
+      Real v = b(i, c);
       for (int k = 0; k < i; ++k) v -= L(i, k) * b(k, c);
       b(i, c) = v / L(i, i);
     }
@@ -36,7 +36,7 @@ inline void lower_solve(const Mat44& L, M& b) noexcept {
 // Solve L' y = b in place (back substitution), one vector.
 inline void upper_solve_t(const Mat44& L, Vec4& b) noexcept {
   for (int i = kNu - 1; i >= 0; --i) {
-    double v = b(i);
+    Real v = b(i);
     for (int k = i + 1; k < kNu; ++k) v -= L(k, i) * b(k);
     b(i) = v / L(i, i);
   }

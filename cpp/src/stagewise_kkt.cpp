@@ -13,7 +13,7 @@ using namespace stagewise_detail;
 
 // M = R + (rate-row barrier weights) e0 e0' at stage k: what couples u_k to p_k.
 Mat44 StagewiseQp::coupling(const StagewiseQpData& d, int k) const noexcept {
-  const double* w = w_.data() + static_cast<size_t>(k) * kC;
+  const Real* w = w_.data() + static_cast<size_t>(k) * kC;
   Mat44 M = d.R;
   M(0, 0) += w[kRateLo] + w[kRateHi];
   return M;
@@ -30,7 +30,7 @@ bool StagewiseQp::factor(const StagewiseQpData& d) noexcept {
   for (int k = N_ - 1; k >= 0; --k) {
     const Mat66& A = d.A[k];
     const Mat64& B = d.B[k];
-    const double* w = w_.data() + static_cast<size_t>(k) * kC;
+    const Real* w = w_.data() + static_cast<size_t>(k) * kC;
     // H_uu = M + E with M = R + wr e0 e0' (what couples u to p: H_up = -M, H_pp = M) and
     // E = S + box weights + [B; I]' P_{k+1} [B; I], both positive semidefinite.
     const Mat46 F = B.transpose() * Pxx + Ppx;
@@ -97,18 +97,18 @@ bool StagewiseQp::factor(const StagewiseQpData& d) noexcept {
 // Newton direction for the current iterate: the Riccati factor of factor(), a backward pass
 // for the gradient and a forward pass. sigma_mu: the centring target; corrector: add Mehrotra's
 // second-order term ds_aff .* dlam_aff. Writes du_, dx_, ds_, dlam_.
-void StagewiseQp::solve_direction(const StagewiseQpData& d, double sigma_mu, bool corrector) noexcept {
+void StagewiseQp::solve_direction(const StagewiseQpData& d, Real sigma_mu, bool corrector) noexcept {
   // t_i: what constraint i adds to the gradient along its normal (0 for an absent one:
   // its w, rp and inv_s are 0).
   const size_t nc = static_cast<size_t>(N_) * kC;
   for (size_t i = 0; i < nc; ++i) {
-    const double corr = corrector ? ds_aff_[i] * dlam_aff_[i] : 0.0;
+    const Real corr = corrector ? ds_aff_[i] * dlam_aff_[i] : 0.0;
     t_[i] = w_[i] * rp_[i] + (corr - sigma_mu) * inv_s_[i];
   }
   Vec6 vx = gx_[N_];
   Vec4 vp = Vec4::Zero();
   for (int k = N_ - 1; k >= 0; --k) {
-    const double* t = t_.data() + static_cast<size_t>(k) * kC;
+    const Real* t = t_.data() + static_cast<size_t>(k) * kC;
     // The u-gradient is h - gp, with gp the p-gradient (the part M couples: R (u - p) and the
     // rate rows) and h the rest; kept apart so that no large rate term cancels.
     Vec4 gp = gp_[k];
@@ -159,8 +159,8 @@ void StagewiseQp::solve_direction(const StagewiseQpData& d, double sigma_mu, boo
   for (int k = 0; k < N_; ++k) {
     const size_t b = static_cast<size_t>(k) * kC;
     const Vec4& du = du_[k];
-    const double dinc = du(0) - (k == 0 ? 0.0 : du_[k - 1](0));
-    double a_dz[kC];
+    const Real dinc = du(0) - (k == 0 ? 0.0 : du_[k - 1](0));
+    Real a_dz[kC];
     for (int j = 0; j < kNu; ++j) {
       a_dz[j] = du(j);
       a_dz[kNu + j] = -du(j);
@@ -170,14 +170,14 @@ void StagewiseQp::solve_direction(const StagewiseQpData& d, double sigma_mu, boo
     for (int j = 0; j < kC; ++j) {
       const size_t i = b + j;
       ds_[i] = a_dz[j] + rp_[i];
-      const double corr = corrector ? ds_aff_[i] * dlam_aff_[i] : 0.0;
+      const Real corr = corrector ? ds_aff_[i] * dlam_aff_[i] : 0.0;
       dlam_[i] = on_[i] ? -(s_[i] * lam_[i] - sigma_mu + corr + lam_[i] * ds_[i]) * inv_s_[i] : 0.0;
     }
   }
 }
 
-double StagewiseQp::max_step() const noexcept {
-  double a = 1.0;
+Real StagewiseQp::max_step() const noexcept {
+  Real a = 1.0;
   const size_t nc = static_cast<size_t>(N_) * kC;
   for (size_t i = 0; i < nc; ++i) {
     if (!on_[i]) continue;

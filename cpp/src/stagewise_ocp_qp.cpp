@@ -8,8 +8,8 @@ namespace tsr_rt {
 void StagewiseOcpQp::layout(int N, int rows, Arena& arena) noexcept {
   const std::size_t Ns = static_cast<std::size_t>(N), r = static_cast<std::size_t>(rows);
   qp_ = StagewiseQp(N, arena);
-  lbA_ = Span<double>::make(arena, r, 0.0);
-  ubA_ = Span<double>::make(arena, r, 0.0);
+  lbA_ = Span<Real>::make(arena, r, 0.0);
+  ubA_ = Span<Real>::make(arena, r, 0.0);
   q_ = Span<Vec6>::make(arena, Ns + 1, Vec6::Zero());
   r_ = Span<Vec4>::make(arena, Ns, Vec4::Zero());
   lb_ = Span<Vec4>::make(arena, Ns, Vec4::Zero());
@@ -54,7 +54,7 @@ void StagewiseOcpQp::build(const OcpView& ocp) noexcept {
   }
 }
 
-QpStatus StagewiseOcpQp::solve(const OcpView& ocp, const Vec6& dx0, bool warm, double* dz) noexcept {
+QpStatus StagewiseOcpQp::solve(const OcpView& ocp, const Vec6& dx0, bool warm, Real* dz) noexcept {
   d_.x0 = dx0;
   d_.warm = warm && ocp.planned;  // a plan to take the active set from
   const QpStatus qs = qp_.solve(d_);

@@ -25,7 +25,7 @@ using namespace stagewise_detail;
 // where an MPC plan rests on a bound), and the tolerance of 1e-14 on every product then costs
 // 8-10 iterations after the active set is known; and the plan's own active set is most often
 // the solution's, which no interior point can start from.
-bool StagewiseQp::polish(const StagewiseQpData& d, int m, double bscale, double weight) noexcept {
+bool StagewiseQp::polish(const StagewiseQpData& d, int m, Real bscale, Real weight) noexcept {
   const size_t nc = static_cast<size_t>(N_) * kC;
   for (size_t i = 0; i < nc; ++i) inv_s_[i] = 0.0;
   for (int round = 1;; ++round) {
@@ -69,7 +69,7 @@ bool StagewiseQp::polish(const StagewiseQpData& d, int m, double bscale, double 
 // The warm start (d.warm): the polish from the zero step, with the constraints that the plan
 // itself meets with equality as the guess (the previous solution's active set, shifted with the
 // plan). False: the iterate is back at initial_point's.
-bool StagewiseQp::warm_polish(const StagewiseQpData& d, int& m, double& bscale) noexcept {
+bool StagewiseQp::warm_polish(const StagewiseQpData& d, int& m, Real& bscale) noexcept {
   for (int k = 0; k < N_; ++k) {
     Vec4 u = Vec4::Zero();
     for (int j = 0; j < kNu; ++j)
@@ -79,9 +79,9 @@ bool StagewiseQp::warm_polish(const StagewiseQpData& d, int& m, double& bscale) 
   simulate(d);
   constraint_values(d);
   // the objective's gradient pieces at the zero step
-  const double weight = kPolishWeight * (1.0 + stationarity(d).gscale);
+  const Real weight = kPolishWeight * (1.0 + stationarity(d).gscale);
   const size_t nc = static_cast<size_t>(N_) * kC;
-  for (size_t i = 0; i < nc; ++i) w_[i] = on_[i] && g_[i] <= 1e-9 * (1.0 + bscale) ? weight : 0.0;
+  for (size_t i = 0; i < nc; ++i) w_[i] = on_[i] && g_[i] <= Precision::kIpPolishActive * (1.0 + bscale) ? weight : 0.0;
   if (polish(d, m, bscale, weight)) return true;
   initial_point(d, false, m, bscale);
   return false;

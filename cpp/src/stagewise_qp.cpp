@@ -41,24 +41,24 @@ void StagewiseQp::layout(Arena& arena) noexcept {
   Yx_ = Span<Mat46>::make(arena, N, Mat46::Zero());
   E_ = Span<Mat44>::make(arena, N, Mat44::Zero());
   l_ = Span<Vec4>::make(arena, N, Vec4::Zero());
-  g_ = Span<double>::make(arena, nc, 0.0);
-  s_ = Span<double>::make(arena, nc, 0.0);
-  lam_ = Span<double>::make(arena, nc, 0.0);
-  ds_ = Span<double>::make(arena, nc, 0.0);
-  dlam_ = Span<double>::make(arena, nc, 0.0);
-  ds_aff_ = Span<double>::make(arena, nc, 0.0);
-  dlam_aff_ = Span<double>::make(arena, nc, 0.0);
-  w_ = Span<double>::make(arena, nc, 0.0);
-  inv_s_ = Span<double>::make(arena, nc, 0.0);
-  rp_ = Span<double>::make(arena, nc, 0.0);
-  t_ = Span<double>::make(arena, nc, 0.0);
+  g_ = Span<Real>::make(arena, nc, 0.0);
+  s_ = Span<Real>::make(arena, nc, 0.0);
+  lam_ = Span<Real>::make(arena, nc, 0.0);
+  ds_ = Span<Real>::make(arena, nc, 0.0);
+  dlam_ = Span<Real>::make(arena, nc, 0.0);
+  ds_aff_ = Span<Real>::make(arena, nc, 0.0);
+  dlam_aff_ = Span<Real>::make(arena, nc, 0.0);
+  w_ = Span<Real>::make(arena, nc, 0.0);
+  inv_s_ = Span<Real>::make(arena, nc, 0.0);
+  rp_ = Span<Real>::make(arena, nc, 0.0);
+  t_ = Span<Real>::make(arena, nc, 0.0);
   gx_ = Span<Vec6>::make(arena, N + 1, Vec6::Zero());
   hu_ = Span<Vec4>::make(arena, N, Vec4::Zero());
   gp_ = Span<Vec4>::make(arena, N, Vec4::Zero());
   ub_best_ = Span<Vec4>::make(arena, N, Vec4::Zero());
   xb_best_ = Span<Vec6>::make(arena, N + 1, Vec6::Zero());
-  sb_best_ = Span<double>::make(arena, nc, 0.0);
-  lb_best_ = Span<double>::make(arena, nc, 0.0);
+  sb_best_ = Span<Real>::make(arena, nc, 0.0);
+  lb_best_ = Span<Real>::make(arena, nc, 0.0);
   on_ = Span<char>::make(arena, nc, 0);
   fixed_ = Span<char>::make(arena, N * kNu, 0);
   buffer_bytes_ = arena.used() - start;
@@ -88,24 +88,24 @@ Vec4 StagewiseQp::box_multiplier(int k) const noexcept {
   return y;
 }
 
-double StagewiseQp::rate_multiplier(int k) const noexcept {
+Real StagewiseQp::rate_multiplier(int k) const noexcept {
   const size_t b = static_cast<size_t>(k) * kC;
   return lam_[b + kRateLo] - lam_[b + kRateHi];
 }
 
 // Exact: the box is separable, and the rate rows only chain u_k[0] to u_{k-1}[0].
 bool StagewiseQp::feasible(const StagewiseQpData& d) const noexcept {
-  auto slop = [](double a, double b) { return 1e-12 * (1.0 + std::fabs(a) + std::fabs(b)); };
+  auto slop = [](Real a, Real b) { return Precision::kBoxSlop * (1.0 + std::fabs(a) + std::fabs(b)); };
   for (int k = 0; k < d.N; ++k)
     for (int j = 0; j < kNu; ++j) {
-      const double lo = d.lb ? d.lb[k](j) : -kInf, hi = d.ub ? d.ub[k](j) : kInf;
+      const Real lo = d.lb ? d.lb[k](j) : -kInf, hi = d.ub ? d.ub[k](j) : kInf;
       if (lo > hi + slop(lo, hi)) return false;
     }
   if (!rows_) return true;
-  double a = -kInf, b = kInf;  // the reachable interval of u_{k-1}[0]
+  Real a = -kInf, b = kInf;  // the reachable interval of u_{k-1}[0]
   for (int k = 0; k < d.N; ++k) {
     if (d.lo[k] > d.hi[k] + slop(d.lo[k], d.hi[k])) return false;
-    const double pa = k == 0 ? d.p0(0) : a, pb = k == 0 ? d.p0(0) : b;
+    const Real pa = k == 0 ? d.p0(0) : a, pb = k == 0 ? d.p0(0) : b;
     a = std::max(pa + d.lo[k], d.lb ? d.lb[k](0) : -kInf);
     b = std::min(pb + d.hi[k], d.ub ? d.ub[k](0) : kInf);
     if (a > b + slop(a, b)) return false;
@@ -127,14 +127,14 @@ void StagewiseQp::simulate(const StagewiseQpData& d) noexcept {
 // g_j >= 0 is constraint j of stage k, from the current u_ (p_k = u_{k-1}, p_0 given).
 void StagewiseQp::constraint_values(const StagewiseQpData& d) noexcept {
   for (int k = 0; k < N_; ++k) {
-    double* g = g_.data() + static_cast<size_t>(k) * kC;
+    Real* g = g_.data() + static_cast<size_t>(k) * kC;
     const Vec4& u = u_[k];
     for (int j = 0; j < kNu; ++j) {
       g[j] = d.lb ? u(j) - d.lb[k](j) : 0.0;
       g[kNu + j] = d.ub ? d.ub[k](j) - u(j) : 0.0;
     }
     if (rows_) {
-      const double inc = u(0) - (k == 0 ? d.p0(0) : u_[k - 1](0));
+      const Real inc = u(0) - (k == 0 ? d.p0(0) : u_[k - 1](0));
       g[kRateLo] = inc - d.lo[k];
       g[kRateHi] = d.hi[k] - inc;
     }
@@ -149,14 +149,14 @@ void StagewiseQp::constraint_values(const StagewiseQpData& d) noexcept {
 // Unit multipliers are the better start on well-scaled problems (fewer iterations), so the scaled
 // start is the restart after the first stall. Writes m (the number of finite constraints) and
 // bscale (the largest |bound|).
-void StagewiseQp::initial_point(const StagewiseQpData& d, bool scaled, int& m, double& bscale) noexcept {
+void StagewiseQp::initial_point(const StagewiseQpData& d, bool scaled, int& m, Real& bscale) noexcept {
   const int N = N_;
   for (int k = 0; k < N; ++k) {
     Vec4 u = Vec4::Zero();
     for (int j = 0; j < kNu; ++j) {
-      const double lo = d.lb ? d.lb[k](j) : -kInf, hi = d.ub ? d.ub[k](j) : kInf;
+      const Real lo = d.lb ? d.lb[k](j) : -kInf, hi = d.ub ? d.ub[k](j) : kInf;
       // A box of no width (feasible() admits a rounding crossover) fixes the component.
-      const bool fixed = std::isfinite(lo) && std::isfinite(hi) && hi - lo <= 1e-12 * (1.0 + std::fabs(lo) + std::fabs(hi));
+      const bool fixed = std::isfinite(lo) && std::isfinite(hi) && hi - lo <= Precision::kBoxSlop * (1.0 + std::fabs(lo) + std::fabs(hi));
       fixed_[static_cast<size_t>(k) * kNu + j] = fixed ? 1 : 0;
       if (fixed) u(j) = 0.5 * (lo + hi);
       else if (std::isfinite(lo) && std::isfinite(hi)) u(j) = std::min(std::max(0.0, lo + 0.1 * (hi - lo)), hi - 0.1 * (hi - lo));
@@ -172,7 +172,7 @@ void StagewiseQp::initial_point(const StagewiseQpData& d, bool scaled, int& m, d
     const size_t b = static_cast<size_t>(k) * kC;
     for (int j = 0; j < kC; ++j) {
       const size_t i = b + j;
-      double lo, hi;
+      Real lo, hi;
       if (j < 2 * kNu) {
         const int c = j % kNu;
         lo = d.lb ? d.lb[k](c) : -kInf;
@@ -182,7 +182,7 @@ void StagewiseQp::initial_point(const StagewiseQpData& d, bool scaled, int& m, d
         hi = rows_ ? d.hi[k] : kInf;
       }
       const bool lower = j < kNu || j == kRateLo;
-      const double bound = lower ? lo : hi;
+      const Real bound = lower ? lo : hi;
       // A fixed component's bounds are not barrier constraints: its step is 0 (factor()).
       on_[i] = std::isfinite(bound) && !fixed_box(i) ? 1 : 0;
       if (!on_[i]) {
@@ -193,15 +193,15 @@ void StagewiseQp::initial_point(const StagewiseQpData& d, bool scaled, int& m, d
       }
       ++m;
       bscale = std::max(bscale, std::fabs(bound));
-      const double width = hi - lo;  // +inf when the other side is open
-      const double floor = std::isfinite(width) ? std::max(0.25 * width, 1e-2) : 1.0;
+      const Real width = hi - lo;  // +inf when the other side is open
+      const Real floor = std::isfinite(width) ? std::max(0.25 * width, 1e-2) : 1.0;
       s_[i] = std::max(g_[i], floor);
       lam_[i] = scaled ? 0.0 : 1.0;
     }
   }
   if (!scaled) return;
   // with lam = 0: gscale is the largest |gradient of the objective|
-  const double mu0 = std::max(1.0, stationarity(d).gscale);
+  const Real mu0 = std::max(1.0, stationarity(d).gscale);
   const size_t nc = static_cast<size_t>(N) * kC;
   for (size_t i = 0; i < nc; ++i)
     if (on_[i]) lam_[i] = mu0 / s_[i];
@@ -216,10 +216,10 @@ QpStatus StagewiseQp::solve(const StagewiseQpData& d) noexcept {
   if (!feasible(d)) return QpStatus::kInfeasible;
 
   int m = 0;
-  double bscale = 0.0;
+  Real bscale = 0.0;
   initial_point(d, false, m, bscale);
   if (d.warm && settings_.polish_rounds > 0 && warm_polish(d, m, bscale)) return QpStatus::kOptimal;
-  const double tol = settings_.tol;
+  const Real tol = settings_.tol;
   Termination term(settings_);
   for (;;) {
     const Kkt r = kkt(d, m, bscale, false);
@@ -239,7 +239,7 @@ QpStatus StagewiseQp::solve(const StagewiseQpData& d) noexcept {
     }
     // The polish at the best iterate (just saved: a failed polish restores it exactly).
     if (term.polish_now(r.mu, r.gscale)) {
-      const double weight = kPolishWeight * (1.0 + r.gscale);
+      const Real weight = kPolishWeight * (1.0 + r.gscale);
       const size_t nc = static_cast<size_t>(N) * kC;
       for (size_t i = 0; i < nc; ++i) w_[i] = on_[i] && s_[i] < lam_[i] ? weight : 0.0;
       if (polish(d, m, bscale, weight)) return QpStatus::kOptimal;
@@ -276,7 +276,7 @@ bool StagewiseQp::valid_input(const StagewiseQpData& d) const noexcept {
 // the barrier weights, the Riccati factorisation, the affine predictor, Mehrotra's centring
 // and (unless safe: plain centred steps, centring at least 0.1) second-order corrector, and
 // the step to 0.995 of the boundary. False if the factorisation fails.
-bool StagewiseQp::mehrotra_step(const StagewiseQpData& d, int m, double mu, bool safe) noexcept {
+bool StagewiseQp::mehrotra_step(const StagewiseQpData& d, int m, Real mu, bool safe) noexcept {
   const int N = d.N;
   const size_t nc = static_cast<size_t>(N) * kC;
   for (size_t i = 0; i < nc; ++i) {
@@ -287,18 +287,18 @@ bool StagewiseQp::mehrotra_step(const StagewiseQpData& d, int m, double mu, bool
   if (!factor(d)) return false;
   // Predictor (affine scaling), then Mehrotra's centring and second-order corrector.
   solve_direction(d, 0.0, false);
-  const double a_aff = max_step();
-  double mu_aff = 0.0;
+  const Real a_aff = max_step();
+  Real mu_aff = 0.0;
   for (size_t i = 0; i < nc; ++i) {
     ds_aff_[i] = ds_[i];
     dlam_aff_[i] = dlam_[i];
     if (on_[i]) mu_aff += (s_[i] + a_aff * ds_[i]) * (lam_[i] + a_aff * dlam_[i]);
   }
   mu_aff = m > 0 ? mu_aff / m : 0.0;
-  const double ratio = mu > 0.0 ? mu_aff / mu : 0.0;
-  const double sigma = safe ? std::max(0.1, std::min(1.0, ratio * ratio * ratio)) : std::min(1.0, ratio * ratio * ratio);
+  const Real ratio = mu > 0.0 ? mu_aff / mu : 0.0;
+  const Real sigma = safe ? std::max(0.1, std::min(1.0, ratio * ratio * ratio)) : std::min(1.0, ratio * ratio * ratio);
   if (m > 0) solve_direction(d, sigma * mu, !safe);
-  const double a = m > 0 ? std::min(1.0, 0.995 * max_step()) : 1.0;
+  const Real a = m > 0 ? std::min(1.0, 0.995 * max_step()) : 1.0;
   for (int k = 0; k < N; ++k) {
     u_[k] += a * du_[k];
     x_[k + 1] += a * dx_[k + 1];
@@ -317,7 +317,7 @@ void StagewiseQp::relocate(std::ptrdiff_t delta) noexcept {
   for (Span<Vec6>* s : {&x_, &dx_, &gx_, &xb_best_}) s->relocate(delta);
   for (Span<Mat44>* s : {&L_, &Yp_, &E_}) s->relocate(delta);
   Yx_.relocate(delta);
-  for (Span<double>* s : {&g_, &s_, &lam_, &ds_, &dlam_, &ds_aff_, &dlam_aff_, &w_, &inv_s_, &rp_, &t_, &sb_best_,
+  for (Span<Real>* s : {&g_, &s_, &lam_, &ds_, &dlam_, &ds_aff_, &dlam_aff_, &w_, &inv_s_, &rp_, &t_, &sb_best_,
                           &lb_best_})
     s->relocate(delta);
   on_.relocate(delta);

@@ -18,7 +18,7 @@ StagewiseQp::Stationarity StagewiseQp::stationarity(const StagewiseQpData& d, bo
   gx_[N_].noalias() = d.QN * x_[N_];
   if (d.q) gx_[N_] += d.q[N_];
   Vec6 pi = gx_[N_];  // the adjoint of the dynamics (no multiplier acts on a state)
-  double res = 0.0, scale = 0.0, terms = pi.cwiseAbs().maxCoeff();
+  Real res = 0.0, scale = 0.0, terms = pi.cwiseAbs().maxCoeff();
   Vec4 gp_next = Vec4::Zero(), gp_next_obj = Vec4::Zero();
   U0Chain chain;
   for (int k = N_ - 1; k >= 0; --k) {
@@ -37,22 +37,22 @@ StagewiseQp::Stationarity StagewiseQp::stationarity(const StagewiseQpData& d, bo
     gobj += gp_next_obj;
     Vec4 gp = -Rinc;
     if (assign) assign_u0(k, gu, chain, scale);
-    const double* w = w_.data() + b;
+    const Real* w = w_.data() + b;
     for (int j = 0; j < kNu; ++j) {
       if (assign ? j > 0 && (fixed_[static_cast<size_t>(k) * kNu + j] || w[j] > 0.0 || w[kNu + j] > 0.0)
                  : fixed_[static_cast<size_t>(k) * kNu + j] != 0) {
         // The multiplier of a fixed component is whatever balances its gradient (what the
         // rate row takes included: it is subtracted below, so added back here).
-        double y = gu(j);
+        Real y = gu(j);
         if (j == 0 && rows_) y -= lam_[b + kRateLo] - lam_[b + kRateHi];
         set_pair(b + j, b + kNu + j, y);
       }
-      const double y = lam_[b + j] - lam_[b + kNu + j];
+      const Real y = lam_[b + j] - lam_[b + kNu + j];
       gu(j) -= y;
       scale = std::max(scale, std::fabs(y));
     }
     if (rows_) {
-      const double yr = lam_[b + kRateLo] - lam_[b + kRateHi];
+      const Real yr = lam_[b + kRateLo] - lam_[b + kRateHi];
       gu(0) -= yr;
       gp(0) += yr;
       scale = std::max(scale, std::fabs(yr));
@@ -80,15 +80,15 @@ StagewiseQp::Stationarity StagewiseQp::stationarity(const StagewiseQpData& d, bo
 // row is, and fixed where neither is (the equation), where only the box is, at stage 0, or at the
 // next doubly active stage (at a value its signs admit; if none is left, the merit refuses the
 // polish). gu (in/out): u_k's gradient; u[0]'s multipliers are subtracted by the caller.
-void StagewiseQp::assign_u0(int k, Vec4& gu, U0Chain& chain, double& scale) noexcept {
+void StagewiseQp::assign_u0(int k, Vec4& gu, U0Chain& chain, Real& scale) noexcept {
   const size_t b = static_cast<size_t>(k) * kC;
-  const double* w = w_.data() + b;
+  const Real* w = w_.data() + b;
   const bool fixed = fixed_[static_cast<size_t>(k) * kNu] != 0;
   const bool box_lo = fixed || w[0] > 0.0, box_hi = fixed || w[kNu] > 0.0;
   const bool rate_lo = rows_ && w[kRateLo] > 0.0, rate_hi = rows_ && w[kRateHi] > 0.0;
   const bool box = box_lo || box_hi, rate = rate_lo || rate_hi;
-  double v = gu(0);  // u_k[0]'s gradient with rate row k+1's v; its t coefficient is chain.c
-  double vb = 0.0, cb = 0.0, vr = 0.0, cr = 0.0;  // box: vb + cb t, rate row: vr + cr t
+  Real v = gu(0);  // u_k[0]'s gradient with rate row k+1's v; its t coefficient is chain.c
+  Real vb = 0.0, cb = 0.0, vr = 0.0, cr = 0.0;  // box: vb + cb t, rate row: vr + cr t
   if (!box && !rate) {
     if (chain.start >= 0) {
       resolve_u0(chain, -v / chain.c, k + 1, scale);
@@ -102,7 +102,7 @@ void StagewiseQp::assign_u0(int k, Vec4& gu, U0Chain& chain, double& scale) noex
     cr = chain.c;
   } else {
     if (chain.start >= 0) {
-      const double t = chain.pick();
+      const Real t = chain.pick();
       resolve_u0(chain, t, k + 1, scale);
       v += chain.c * t;
     }
@@ -125,10 +125,10 @@ void StagewiseQp::assign_u0(int k, Vec4& gu, U0Chain& chain, double& scale) noex
 }
 
 // t is fixed: the multipliers of u[0] at stages from..chain.start; the chain ends.
-void StagewiseQp::resolve_u0(U0Chain& chain, double t, int from, double& scale) noexcept {
+void StagewiseQp::resolve_u0(U0Chain& chain, Real t, int from, Real& scale) noexcept {
   for (int k = from; k <= chain.start; ++k) {
     const size_t b = static_cast<size_t>(k) * kC;
-    const double yb = ds_aff_[b] + dlam_aff_[b] * t, yr = ds_aff_[b + kRateLo] + dlam_aff_[b + kRateLo] * t;
+    const Real yb = ds_aff_[b] + dlam_aff_[b] * t, yr = ds_aff_[b + kRateLo] + dlam_aff_[b + kRateLo] * t;
     set_pair(b, b + kNu, yb);
     set_pair(b + kRateLo, b + kRateHi, yr);
     scale = std::max({scale, std::fabs(yb), std::fabs(yr)});
@@ -140,7 +140,7 @@ void StagewiseQp::resolve_u0(U0Chain& chain, double t, int from, double& scale) 
 // s_i lam_i small, not only their mean (a constraint that is clearly inactive then carries no
 // multiplier, and the point is the solution, not near it); merit <= tol is convergence, each
 // residual scaled to its own tolerance. assign: stationarity() assigns the polish's multipliers.
-StagewiseQp::Kkt StagewiseQp::kkt(const StagewiseQpData& d, int m, double bscale, bool assign) noexcept {
+StagewiseQp::Kkt StagewiseQp::kkt(const StagewiseQpData& d, int m, Real bscale, bool assign) noexcept {
   Kkt r;
   const Stationarity g = stationarity(d, assign);  // first: assign writes lam_
   r.st = g.st;
@@ -159,7 +159,7 @@ StagewiseQp::Kkt StagewiseQp::kkt(const StagewiseQpData& d, int m, double bscale
     r.rp = std::max(r.rp, std::fabs(g_[i] - s_[i]));
   }
   r.mu = m > 0 ? r.mu / m : 0.0;
-  const double tol = settings_.tol;
+  const Real tol = settings_.tol;
   r.merit = std::max({r.merit, r.st, r.rp / (1.0 + bscale), r.comp / (1.0 + r.gscale) * (tol / settings_.tol_comp)});
   return r;
 }

@@ -22,10 +22,10 @@ class Termination {
 
   // The iterate's merit and residuals (StagewiseQp::Kkt's, and the largest |bound| bscale).
   // improved (out): it is the best so far, to be kept. Returns what to do next.
-  Verdict assess(double merit, double st_terms, double rp, double comp, double gscale, double bscale,
+  Verdict assess(Real merit, Real st_terms, Real rp, Real comp, Real gscale, Real bscale,
                  bool& improved) noexcept {
     improved = false;
-    const double far = 1e4 * s_.tol_accept;  // the best is not yet near the solution
+    const Real far = 1e4 * s_.tol_accept;  // the best is not yet near the solution
     // Progress of the unit-multiplier start: merit halved at least every kCrawl iterations. A
     // start whose merit crawls (weights over many decades: 29 iterations at merit 1.000 on
     // envelope set #2823 of seed 10016) is as stuck as one that stalls. kCrawl = 10 by the
@@ -78,7 +78,7 @@ class Termination {
   // The polish's turn, counted: once mu is small (the active set is then mostly settled), at
   // an iterate that just improved (a failed polish restores it exactly), and once more after
   // mu fell 100-fold. Its rounds do not count against max_iter.
-  bool polish_now(double mu, double gscale) noexcept {
+  bool polish_now(Real mu, Real gscale) noexcept {
     if (s_.polish_rounds <= 0 || since_best_ != 0 || mu > s_.polish_mu * (1.0 + gscale) || mu > polish_next_ ||
         polish_tries_ >= kPolishTries)
       return false;
@@ -97,14 +97,14 @@ class Termination {
   static constexpr int kCrawl = 10;       // iterations to halve the merit from the first start
   static constexpr int kPolishTries = 2;  // polishes per solve
   const StagewiseQpSettings& s_;
-  double best_ = std::numeric_limits<double>::infinity();
+  Real best_ = std::numeric_limits<Real>::infinity();
   int since_best_ = 0;
-  double progress_ = std::numeric_limits<double>::infinity();
+  Real progress_ = std::numeric_limits<Real>::infinity();
   int since_progress_ = 0;
   bool restarted_ = false;
   bool best_ok_ = false;
   bool safe_ = false;
-  double polish_next_ = std::numeric_limits<double>::infinity();  // mu below which to polish again
+  Real polish_next_ = std::numeric_limits<Real>::infinity();  // mu below which to polish again
   int polish_tries_ = 0;
   int newton_ = 0;  // interior-point iterations (iter_ also counts the polish's factorisations)
 };

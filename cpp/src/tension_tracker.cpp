@@ -5,7 +5,7 @@
 namespace tsr_rt {
 
 void TensionTracker::reset(const Vec3& arm, const Vec3& T, const Vec3& sigma_eq,
-                           double slack_tension, bool follow) noexcept {
+                           Real slack_tension, bool follow) noexcept {
   arm_ = arm;
   T_ = T;
   sigma_eq_ = sigma_eq;

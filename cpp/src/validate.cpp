@@ -5,6 +5,7 @@
 #include <Eigen/LU>
 
 #include <cmath>
+#include <limits>
 #include <cstdarg>
 #include <cstdlib>
 
@@ -22,12 +23,18 @@ void vwrite(char* msg, std::size_t len, const char* fmt, va_list args) noexcept 
   if (msg != nullptr && len > 0) vprint_message(msg, len, fmt, args);
 }
 
-Refusal refuse(Refusal kind, char* msg, std::size_t len, const char* fmt, ...) noexcept {
+Refusal refuse_c(Refusal kind, char* msg, std::size_t len, const char* fmt, ...) noexcept {
   va_list args;
   va_start(args, fmt);
   vwrite(msg, len, fmt, args);
   va_end(args);
   return kind;
+}
+
+// refuse_c with its arguments as print_message takes them (format.hpp: a float written out).
+template <class... A>
+Refusal refuse(Refusal kind, char* msg, std::size_t len, const char* fmt, A... args) noexcept {
+  return refuse_c(kind, msg, len, fmt, format_detail::vararg(args)...);
 }
 
 const char* bound_word(bool open) noexcept { return open ? ">" : ">="; }
@@ -37,24 +44,25 @@ const char* bound_word(bool open) noexcept { return open ? ">" : ">="; }
 // there it is %.15g, which may not read back as v in the last two digits.
 struct Num {
   char text[32];
-  explicit Num(double v) noexcept {
+  explicit Num(Real v) noexcept {
 #ifdef TSR_RT_OWN_FORMAT
-    print_message(text, sizeof text, "%.15g", v);
+    print_message(text, sizeof text, "%.*g", std::numeric_limits<Real>::digits10, v);
 #else
-    for (int digits = 15; digits <= 17; ++digits) {
+    for (int digits = std::numeric_limits<Real>::digits10; digits <= std::numeric_limits<Real>::max_digits10; ++digits) {
       print_message(text, sizeof text, "%.*g", digits, v);
-      if (std::isnan(v) || std::strtod(text, nullptr) == v) break;
+      if (std::isnan(v) || static_cast<Real>(std::strtod(text, nullptr)) == v) break;
     }
 #endif
   }
 };
 
 // One element against the schema's bounds; `index` < 0 for a scalar.
-bool check_element(const ParamSpec& s, double v, int index, char* msg, std::size_t len) noexcept {
+bool check_element(const ParamSpec& s, Real v, int index, char* msg, std::size_t len) noexcept {
   char where[32] = "";
   if (index >= 0) print_message(where, sizeof where, "[%d]", index);
   if (std::isnan(v) || (std::isinf(v) && !(s.allow_inf && v > 0.0)))
-    return fail_message(msg, len, "%s%s must be finite%s, got %s", s.name, where, s.allow_inf ? " or +inf" : "", Num(v).text);
+    return fail_message(msg, len, "%s%s must be finite%s, got %s%s", s.name, where, s.allow_inf ? " or +inf" : "", Num(v).text,
+                        Precision::kFloat ? " (this float build reads a value beyond float's range, 3.4e38, as inf)" : "");
   if (s.lower_open ? !(v > s.lower) : !(v >= s.lower))
     return fail_message(msg, len, "%s%s must be %s %s, got %s", s.name, where, bound_word(s.lower_open), Num(s.lower).text,
                 Num(v).text);
@@ -63,7 +71,7 @@ bool check_element(const ParamSpec& s, double v, int index, char* msg, std::size
 }
 
 template <int R, int C>
-bool check_field(const ParamSpec& s, const Eigen::Matrix<double, R, C>& M, char* msg, std::size_t len) noexcept {
+bool check_field(const ParamSpec& s, const Eigen::Matrix<Real, R, C>& M, char* msg, std::size_t len) noexcept {
   for (int i = 0; i < R; ++i)
     for (int j = 0; j < C; ++j)
       if (!check_element(s, M(i, j), i * C + j, msg, len)) return false;  // the C (row-major) index
@@ -72,19 +80,19 @@ bool check_field(const ParamSpec& s, const Eigen::Matrix<double, R, C>& M, char*
     const bool inertia = s.matrix == MatrixRule::kRigidBodyInertia;
     const bool definite = inertia || s.matrix == MatrixRule::kSymmetricPositiveDefinite;
     const char* rule = definite ? "symmetric positive definite" : "symmetric positive semidefinite";
-    const double scale = std::max(1.0, M.cwiseAbs().maxCoeff());
-    const double asymmetry = (M - M.transpose()).cwiseAbs().maxCoeff();
+    const Real scale = std::max(1.0, M.cwiseAbs().maxCoeff());
+    const Real asymmetry = (M - M.transpose()).cwiseAbs().maxCoeff();
     if (asymmetry > kSymmetryTol * scale)
       return fail_message(msg, len, "%s must be %s: max |%s - %s'| = %s", s.name, rule, s.name, s.name, Num(asymmetry).text);
     // Above 3 x 3 Eigen's solver tridiagonalises on dynamic blocks, which links malloc:
     // small_dense.hpp's Jacobi sweeps instead (3 x 3 keeps Eigen's, allocation-free).
-    Eigen::Matrix<double, R, 1> ev;
+    Eigen::Matrix<Real, R, 1> ev;
     if constexpr (R == 3)
       ev = Eigen::SelfAdjointEigenSolver<Mat3>(M, Eigen::EigenvaluesOnly).eigenvalues();
     else
       ev = symmetric_eigenvalues<R>(M);
     // Definite: the Cholesky factorisation the controller relies on must exist.
-    if (definite ? Eigen::LLT<Eigen::Matrix<double, R, R>>(M).info() != Eigen::Success : ev(0) < -kSymmetryTol * scale)
+    if (definite ? Eigen::LLT<Eigen::Matrix<Real, R, R>>(M).info() != Eigen::Success : ev(0) < -kSymmetryTol * scale)
       return fail_message(msg, len, "%s must be %s: smallest eigenvalue %s", s.name, rule, Num(ev(0)).text);
     if constexpr (R == 3) {
       // No mass distribution has a largest principal moment above the sum of the other two.
@@ -100,11 +108,11 @@ bool check_field(const ParamSpec& s, const Eigen::Matrix<double, R, C>& M, char*
   return true;
 }
 
-bool check_field(const ParamSpec& s, double v, char* msg, std::size_t len) noexcept {
+bool check_field(const ParamSpec& s, Real v, char* msg, std::size_t len) noexcept {
   return check_element(s, v, -1, msg, len);
 }
 bool check_field(const ParamSpec& s, int v, char* msg, std::size_t len) noexcept {
-  return check_element(s, static_cast<double>(v), -1, msg, len);
+  return check_element(s, static_cast<Real>(v), -1, msg, len);
 }
 bool check_field(const ParamSpec&, bool, char*, std::size_t) noexcept { return true; }
 
@@ -137,7 +145,7 @@ bool validate_numerics(const Params& p, char* msg, std::size_t len) noexcept {
   if (!fx.allFinite() || !fu.allFinite())
     return fail_message(msg, len, "the model's Jacobian at the equilibrium is not finite: J, T and l0 are out of "
                           "the range the model can represent (scale the units)");
-  const double rate = Eigen::EigenSolver<Mat66>(fx, false).eigenvalues().cwiseAbs().maxCoeff();
+  const Real rate = Eigen::EigenSolver<Mat66>(fx, false).eigenvalues().cwiseAbs().maxCoeff();
   if (!(p.dT * rate <= kSampleModeLimit))
     return fail_message(msg, len,
                 "dT = %s s is too long for this inertia and tension: the fastest mode at the equilibrium, "
@@ -147,14 +155,14 @@ bool validate_numerics(const Params& p, char* msg, std::size_t len) noexcept {
   // attitude and Euler's gyroscopic term move at up to |w| (a rigid body's inertia, checked
   // above), on top of the tether's swing, so the fastest at a valid measurement is
   // |lambda| + max_measured_rate.
-  const double h = p.dT / p.m, fastest = rate + p.max_measured_rate;
+  const Real h = p.dT / p.m, fastest = rate + p.max_measured_rate;
   if (!(h * fastest <= kRk4StepLimit)) {
-    const double need = std::ceil(p.dT * fastest / kRk4StepLimit);
+    const Real need = std::ceil(p.dT * fastest / kRk4StepLimit);
     // The largest max_measured_rate this m allows, rounded down to 4 digits so that it passes.
-    const double allowed = kRk4StepLimit / h - rate;
+    const Real allowed = kRk4StepLimit / h - rate;
     char remedy[64] = "";
     if (allowed > 0.0) {
-      const double unit = std::pow(10.0, std::floor(std::log10(allowed)) - 3.0);
+      const Real unit = std::pow(10.0, std::floor(std::log10(allowed)) - 3.0);
       print_message(remedy, sizeof remedy, ", or max_measured_rate <= %.4g rad/s", std::floor(allowed / unit) * unit);
     }
     // Beyond MAX_SUBSTEPS no m passes: only dT or max_measured_rate can change.
@@ -168,9 +176,9 @@ bool validate_numerics(const Params& p, char* msg, std::size_t len) noexcept {
   // One sample of full control must not take the debris from rest past the rates the
   // controller accepts as measurements: the thrust bounds and the TM's tension torque
   // (at most dl_max |T|) over J's smallest principal moment.
-  const double j_min = Eigen::SelfAdjointEigenSolver<Mat3>(p.J, Eigen::EigenvaluesOnly).eigenvalues()(0);
-  const double thrust = p.tau_min.cwiseAbs().cwiseMax(p.tau_max.cwiseAbs()).norm();
-  const double authority = p.dT * (thrust + p.dl_max * p.T.norm()) / j_min;
+  const Real j_min = Eigen::SelfAdjointEigenSolver<Mat3>(p.J, Eigen::EigenvaluesOnly).eigenvalues()(0);
+  const Real thrust = p.tau_min.cwiseAbs().cwiseMax(p.tau_max.cwiseAbs()).norm();
+  const Real authority = p.dT * (thrust + p.dl_max * p.T.norm()) / j_min;
   if (!(authority <= p.max_measured_rate))
     return fail_message(msg, len,
                 "one sample of full control can change |omega| by %.4g rad/s (thrust bounds %.4g N m and "
@@ -198,11 +206,11 @@ bool validate_numerics(const Params& p, char* msg, std::size_t len) noexcept {
   return true;
 }
 
-double sigma_eq_residual(const Params& p) noexcept {
+Real sigma_eq_residual(const Params& p) noexcept {
   return lever_arm(p).cross(mrp::dcm(p.sigma_eq) * p.T).norm();
 }
 
-double sigma_eq_residual_limit(const Params& p) noexcept {
+Real sigma_eq_residual_limit(const Params& p) noexcept {
   return kSigmaEqResidualTol * lever_arm(p).norm() * p.T.norm();
 }
 
@@ -228,15 +236,15 @@ Refusal check(const Params& p, char* msg, std::size_t len, bool check_equilibriu
                     Num(p.tau_min(i)).text, i, Num(p.tau_max(i)).text);
   if (check_equilibrium) {
     // A finite MRP so long that its rotation overflows (1 + |sigma|^2)^2 is an attitude near
-    // the identity that no double can carry: the residual below would be NaN.
-    const double s2 = p.sigma_eq.squaredNorm();
+    // the identity that no Real can carry: the residual below would be NaN.
+    const Real s2 = p.sigma_eq.squaredNorm();
     if (!std::isfinite((1.0 + s2) * (1.0 + s2)))
       return refuse(Refusal::kEquilibrium, msg, len,
                     "sigma_eq [%s, %s, %s] is not a finite MRP once normalised: its rotation's (1 + |sigma_eq|^2)^2 "
-                    "overflows a double; give the same attitude with |sigma_eq| <= 1 (its shadow, -sigma/|sigma|^2), "
+                    "overflows a %s; give the same attitude with |sigma_eq| <= 1 (its shadow, -sigma/|sigma|^2), "
                     "or the computed equilibrium (sigma_eq = \"computed\", or tsr_rt_equilibrium in C)",
-                    Num(p.sigma_eq(0)).text, Num(p.sigma_eq(1)).text, Num(p.sigma_eq(2)).text);
-    const double residual = sigma_eq_residual(p), limit = sigma_eq_residual_limit(p);
+                    Num(p.sigma_eq(0)).text, Num(p.sigma_eq(1)).text, Num(p.sigma_eq(2)).text, Precision::kName);
+    const Real residual = sigma_eq_residual(p), limit = sigma_eq_residual_limit(p);
     if (!(residual <= limit))
       // The way out is named with the rule, so that every face (C, C++, Python, TOML) gives
       // the same one: "computed" is the Scenario's and the TOML file's word for it.

@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
-from .core_params import to_params
+from .core_params import core, to_params
 from .scenario import ParameterRefusal, Scenario
 
 Arr = NDArray[np.float64]
@@ -56,17 +56,24 @@ class Controller:
     ValueError; "status" takes the C API's path, status 4 (invalid measurement) with the safe
     control (hold dl, zero thrust, in bounds), so a flight loop written in Python can run it
     as the C one does. A rate above ``max_measured_rate`` is status 4 in both modes.
+
+    ``precision`` is the scalar the C++ controller computes in: "float64" (the default build),
+    or "float32", the build for single-precision FPUs (TSR_RT_REAL=float), to see its effect
+    before flight. Arrays in and out are float64 either way.
     """
 
-    def __init__(self, scenario: Scenario, *, on_invalid: str = "raise", **overrides: Any) -> None:
+    def __init__(self, scenario: Scenario, *, on_invalid: str = "raise", precision: str = "float64",
+                 **overrides: Any) -> None:
         if on_invalid not in ("raise", "status"):
             raise ValueError(f'on_invalid must be "raise" or "status", got {on_invalid!r}')
         self._finite = on_invalid == "raise"
+        self._core = core(precision)
+        self.precision = precision
         if overrides:
             scenario = dataclasses.replace(scenario, **overrides)
         self.scenario = scenario
         try:
-            self._c = _core.Controller(to_params(scenario))
+            self._c = self._core.Controller(to_params(scenario, precision=precision))
         except (ValueError, RuntimeError) as e:  # std::invalid_argument arrives as ValueError
             raise ValueError(str(e)) from None
 

@@ -7,6 +7,8 @@
 // runs, not while one does (it is read without synchronisation on every step).
 #pragma once
 
+#include "tsr_rt/real.hpp"
+
 namespace tsr_rt {
 
 // Seconds from a fixed origin, monotonic. A plain function pointer, so that C can pass one.
@@ -18,5 +20,9 @@ void set_clock(ClockFn now) noexcept;
 ClockFn clock_hook() noexcept;
 // Seconds by the clock in use, or 0 with none.
 double clock_now() noexcept;
+// Seconds since t0 (in: a clock_now() reading), as the controller's scalar. The clock's
+// readings stay double, because float cannot hold a time from a fixed origin (at 1000 s its
+// step is 61 us): this subtraction is the one double arithmetic a float build keeps.
+Real seconds_since(double t0) noexcept;
 
 }  // namespace tsr_rt

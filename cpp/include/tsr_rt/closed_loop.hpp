@@ -16,8 +16,8 @@ namespace tsr_rt {
 // and read only; nullptr switches the feature off.
 struct ClosedLoopInput {
   int samples = 0;                // K >= 0
-  Vec3 sigma0 = Vec3::Zero();     // initial MRP LVLH -> body
-  Vec3 omega0 = Vec3::Zero();     // initial body rate [rad/s]
+  Vec3d sigma0 = Vec3d::Zero();   // initial MRP LVLH -> body
+  Vec3d omega0 = Vec3d::Zero();   // initial body rate [rad/s]
   // K * substeps * 3: the true tension held over each plant substep, LVLH [N]; nullptr: the
   // plant's constant PlantParams::T.
   const double* plant_tension = nullptr;

@@ -25,7 +25,7 @@ class CondensedOcpQp {
   void set_max_iter(int qp_max_iter) noexcept { qp_.settings().max_iter = qp_max_iter; }
   void build(const OcpView& ocp) noexcept;
   void shift_warm_start(const OcpView& ocp, bool warm) noexcept;
-  QpStatus solve(const OcpView& ocp, const Vec6& dx0, bool warm, double* dz) noexcept;
+  QpStatus solve(const OcpView& ocp, const Vec6& dx0, bool warm, Real* dz) noexcept;
   int iterations() const noexcept { return qp_.iterations(); }
   void clear_warm_start() noexcept { qp_.clear_warm_start(); }
   void relocate(std::ptrdiff_t delta) noexcept;
@@ -33,17 +33,17 @@ class CondensedOcpQp {
   // The QP of the last solve, valid until the next build: minimise 1/2 z'Hz + g'z s.t.
   // lb <= z <= ub (and the rate rows), H column-major 4N x 4N. Null unless laid out. For
   // benchmarks and checks (tsr_rt._core.Controller.last_qp).
-  const double* hessian() const noexcept { return H_.data(); }
-  const double* gradient() const noexcept { return g_.data(); }
-  const double* lower() const noexcept { return lb_.data(); }
-  const double* upper() const noexcept { return ub_.data(); }
+  const Real* hessian() const noexcept { return H_.data(); }
+  const Real* gradient() const noexcept { return g_.data(); }
+  const Real* lower() const noexcept { return lb_.data(); }
+  const Real* upper() const noexcept { return ub_.data(); }
 
  private:
   DenseQp qp_;
   Span<Mat66> Phi_, Lam_;  // N+1: state transitions and the adjoints of their dx_0 sensitivity
   Span<Mat64> Gam_, Y_;    // N+1 (one column block of H at a time)
-  Span<double> H_, g0_, M_, g_, lb_, ub_;  // 4N x 4N, 4N, 4N x 6, 4N, 4N, 4N
-  Span<double> Arows_, lbA_, ubA_;          // rows x 4N (column-major), rows, rows
+  Span<Real> H_, g0_, M_, g_, lb_, ub_;  // 4N x 4N, 4N, 4N x 6, 4N, 4N, 4N
+  Span<Real> Arows_, lbA_, ubA_;          // rows x 4N (column-major), rows, rows
 };
 
 }  // namespace tsr_rt

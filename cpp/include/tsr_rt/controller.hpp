@@ -64,14 +64,14 @@ struct StepInfo {
   QpStatus qp_status = QpStatus::kOptimal;
   int qp_iterations = 0;    // summed over SQP iterations
   int sqp_iterations = 0;
-  double cost = 0.0;        // Eq. 9 (+ terminal terms) on the QP's linear prediction; NaN if the QP failed
-  double prepare_time = 0.0;   // seconds by the clock hook (clock.hpp); 0 with no clock
-  double feedback_time = 0.0;  // seconds by the clock hook; 0 with no clock
+  Real cost = 0.0;        // Eq. 9 (+ terminal terms) on the QP's linear prediction; NaN if the QP failed
+  Real prepare_time = 0.0;   // seconds by the clock hook (clock.hpp); 0 with no clock
+  Real feedback_time = 0.0;  // seconds by the clock hook; 0 with no clock
   bool relinearized = false;   // feedback had to linearise at the measurement
   bool clipped = false;        // output was clipped to the bounds (non-optimal QP only)
   bool slack = false;          // the last set tension is below slack_tension
   int predicted = 0;           // samples in a row without a measurement, this one included
-  double tension_age = 0.0;    // [s] since the last tension measurement (set/measure_tension)
+  Real tension_age = 0.0;    // [s] since the last tension measurement (set/measure_tension)
   bool tension_stale = false;  // tension_age > tension_timeout
   Vec6 x = Vec6::Zero();       // error state used (sigma_e in the |sigma_e| <= 1 set)
 };
@@ -235,11 +235,11 @@ class Controller {
   // 1/2 z'Hz + g'z s.t. lb <= z <= ub, z = control corrections (4N, stacked u(0..N-1)),
   // H column-major 4N x 4N. z is the solution the controller used. For benchmarks and checks.
   int qp_size() const noexcept { return n_; }
-  const double* qp_hessian() const noexcept { return condensed_qp_.hessian(); }
-  const double* qp_gradient() const noexcept { return condensed_qp_.gradient(); }
-  const double* qp_lower() const noexcept { return condensed_qp_.lower(); }
-  const double* qp_upper() const noexcept { return condensed_qp_.upper(); }
-  const double* qp_solution() const noexcept { return dz_.data(); }
+  const Real* qp_hessian() const noexcept { return condensed_qp_.hessian(); }
+  const Real* qp_gradient() const noexcept { return condensed_qp_.gradient(); }
+  const Real* qp_lower() const noexcept { return condensed_qp_.lower(); }
+  const Real* qp_upper() const noexcept { return condensed_qp_.upper(); }
+  const Real* qp_solution() const noexcept { return dz_.data(); }
 
   // Terminal weight from the discrete Riccati equation (zero unless terminal_riccati).
   const Mat66& riccati_weight() const noexcept { return P_riccati_; }
@@ -293,7 +293,7 @@ class Controller {
   void age_tension(StepInfo& info) noexcept;  // info's tension age and staleness; one sample older
   void relocate(std::ptrdiff_t delta) noexcept;  // every pointer into the buffers, moved by delta
   Status control_at(const Vec6& x0, Vec4& u, StepInfo& info) noexcept;  // QP(s) at x0 and the output
-  double predicted_cost(const Vec6& x0) noexcept;
+  Real predicted_cost(const Vec6& x0) noexcept;
 
   Params p_;
   Mat44 R_, S_;         // blockdiag(R_l, R_tau) and blockdiag(S_l, S_tau)
@@ -323,7 +323,7 @@ class Controller {
   Span<Vec4> ubar_;   // N
   Span<Mat66> A_;     // N
   Span<Mat64> B_;     // N
-  Span<double> dz_;   // 4N: the last QP's correction of the plan
+  Span<Real> dz_;   // 4N: the last QP's correction of the plan
   Vec4 u_prev_ = Vec4::Zero();
   Vec6 x_last_ = Vec6::Zero();
   bool have_last_ = false;

@@ -25,10 +25,31 @@ int format(char* out, std::size_t len, const char* fmt, ...) noexcept;
 // defines TSR_RT_OWN_FORMAT (TSR_RT_FREESTANDING), the C library's vsnprintf elsewhere.
 // Arguments as for vformat.
 int vprint_message(char* out, std::size_t len, const char* fmt, va_list args) noexcept;
-int print_message(char* out, std::size_t len, const char* fmt, ...) noexcept;
+int print_message_c(char* out, std::size_t len, const char* fmt, ...) noexcept;
 // print_message for a refusal: writes the text (out may be null: nothing) and returns false,
 // so that a check reads `return fail_message(msg, len, ...);`.
-bool fail_message(char* out, std::size_t len, const char* fmt, ...) noexcept;
+bool fail_message_c(char* out, std::size_t len, const char* fmt, ...) noexcept;
+
+namespace format_detail {
+// A varargs call promotes a float to double anyway. Written out here, once, the conversion
+// leaves -Wdouble-promotion (a float build's proof of no double arithmetic) to flag only
+// arithmetic, not the messages' arguments.
+inline double vararg(float v) noexcept { return static_cast<double>(v); }
+template <class T>
+T vararg(T v) noexcept {
+  return v;
+}
+}  // namespace format_detail
+
+// print_message_c and fail_message_c with the arguments as for printf: what the library calls.
+template <class... A>
+int print_message(char* out, std::size_t len, const char* fmt, A... args) noexcept {
+  return print_message_c(out, len, fmt, format_detail::vararg(args)...);
+}
+template <class... A>
+bool fail_message(char* out, std::size_t len, const char* fmt, A... args) noexcept {
+  return fail_message_c(out, len, fmt, format_detail::vararg(args)...);
+}
 // text (in) copied into out (out, may be null), NUL-terminated, truncated to len bytes.
 void copy_message(char* out, std::size_t len, const char* text) noexcept;
 

@@ -30,9 +30,9 @@
 
 namespace tsr_rt {
 
-using Vec9 = Eigen::Matrix<double, 9, 1>;
-using Mat9 = Eigen::Matrix<double, 9, 9>;
-using Mat39 = Eigen::Matrix<double, 3, 9>;
+using Vec9 = Eigen::Matrix<Real, 9, 1>;
+using Mat9 = Eigen::Matrix<Real, 9, 9>;
+using Mat39 = Eigen::Matrix<Real, 3, 9>;
 
 // What the controller saw over one sample interval [t_a, t_b], t_b - t_a = dT.
 struct IntervalData {
@@ -109,9 +109,9 @@ class InertiaEstimator {
   Vec3 z_ = Vec3::Zero();    // and its right-hand side [N m s]
   int in_window_ = 0;
   Vec3 axis_ = Vec3::Zero();  // TM axis a
-  double l0_ = 1.0, dT_ = 0.1;
+  Real l0_ = 1.0, dT_ = 0.1;
   int window_ = 1;
-  double forgetting_ = 1.0, residual_std_ = 1.0, rate_noise_ = 0.0, excitation_ = 0.0, max_step_ = 1.0;
+  Real forgetting_ = 1.0, residual_std_ = 1.0, rate_noise_ = 0.0, excitation_ = 0.0, max_step_ = 1.0;
   EstimatorCounts counts_;
   bool adapted_ = false;
 };

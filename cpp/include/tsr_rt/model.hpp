@@ -9,18 +9,18 @@
 namespace tsr_rt {
 
 inline constexpr int kNp = TSR_NP;
-using ParamVec = Eigen::Matrix<double, kNp, 1>;
+using ParamVec = Eigen::Matrix<Real, kNp, 1>;
 
 // Physical and discretisation parameters of the model, in SI units and radians.
 struct ModelParams {
   Mat3 J = Mat3::Identity();      // symmetric positive-definite inertia [kg m^2]
   Vec3 C = Vec3::Zero();          // capture point, body frame [m]
-  double alpha = 0.0;             // TM axis angles [rad]
-  double beta = 0.0;
-  double l0 = 1.0;                // initial TM length [m]
+  Real alpha = 0.0;             // TM axis angles [rad]
+  Real beta = 0.0;
+  Real l0 = 1.0;                // initial TM length [m]
   Vec3 T = Vec3::Zero();          // tension, LVLH [N]
   Vec3 sigma_eq = Vec3::Zero();   // equilibrium attitude (MRP, LVLH -> body)
-  double dT = 0.1;                // sample time [s]
+  Real dT = 0.1;                // sample time [s]
   int m = 5;                      // RK4 substeps per sample
 };
 
@@ -31,7 +31,7 @@ ModelParams model_params(const Params& p) noexcept;
 ParamVec pack_params(const ModelParams& mp) noexcept;
 
 // TM axis a and the lever BN0 = C + l0 a (Eq. 1 and docs/paper.md).
-Vec3 tm_axis(double alpha, double beta) noexcept;
+Vec3 tm_axis(Real alpha, Real beta) noexcept;
 
 // Discrete model x+ = F(x, u) over one sample (m RK4 substeps), and its Jacobians.
 // A substep that ends with |sigma_e|^2 > kSubstepShadowSwitch continues from the shadow set
@@ -40,7 +40,7 @@ Vec3 tm_axis(double alpha, double beta) noexcept;
 // singularity at 360 deg, where the prediction overflows. Below the threshold the sample is
 // Eqs. 7-8 as written, the same bits as before and as the references (reference.rk4_step and
 // the CasADi model).
-inline constexpr double kSubstepShadowSwitch = 3.0;
+inline constexpr Real kSubstepShadowSwitch = 3.0;
 // The work arrays of the generated code live in the object: no allocation, not re-entrant
 // across threads for one instance.
 class Model {
@@ -60,10 +60,10 @@ class Model {
 
  private:
   ParamVec p_ = ParamVec::Zero();
-  std::array<double, TSR_NQ> q_{};  // tsr_derived(p): parameter-only terms
+  std::array<Real, TSR_NQ> q_{};  // tsr_derived(p): parameter-only terms
   int m_ = 1;
   std::array<long long, TSR_SZ_IW> iw_{};
-  std::array<double, TSR_SZ_W> w_{};
+  std::array<Real, TSR_SZ_W> w_{};
 };
 
 }  // namespace tsr_rt

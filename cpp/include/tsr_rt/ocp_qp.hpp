@@ -44,7 +44,7 @@ struct OcpView {
   const Mat44* S = nullptr;    // the control weight, on u(k)
   Vec4 u_prev = Vec4::Zero();  // the control applied last (u(-1)); exact, in the bounds
   Vec4 u_min = Vec4::Zero(), u_max = Vec4::Zero();  // the bounds in use
-  double rate_step = 0.0;      // dl_rate_max dT [m]: the TM's reach in one sample
+  Real rate_step = 0.0;      // dl_rate_max dT [m]: the TM's reach in one sample
   bool planned = false;        // the plan comes from a previous solve (a warm start exists)
 };
 
@@ -53,7 +53,7 @@ struct OcpView {
 // correction, and the bounds of its rate row (when ocp.rows > 0).
 struct StageTerms {
   Vec4 r, lo, hi;
-  double rate_lo = 0.0, rate_hi = 0.0;
+  Real rate_lo = 0.0, rate_hi = 0.0;
 };
 StageTerms stage_terms(const OcpView& ocp, int k) noexcept;
 

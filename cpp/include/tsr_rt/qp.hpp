@@ -21,6 +21,7 @@
 
 #include "tsr_rt/arena.hpp"
 #include "tsr_rt/heap_block.hpp"
+#include "tsr_rt/real.hpp"
 #include "tsr_rt/span.hpp"
 
 namespace tsr_rt {
@@ -37,9 +38,9 @@ const char* to_string(QpStatus s) noexcept;
 
 struct QpSettings {
   int max_iter = 1000;        // cap on active-set changes (adds + drops) per solve
-  double tol_primal = 1e-11;  // a constraint counts as violated below
+  Real tol_primal = Precision::kQpPrimalTol;  // a constraint counts as violated below
                               // -tol_primal * max(1, |bound|, sum_l |a_l z_l|)
-  double tol_dependent = 1e-12;  // relative size under which a new constraint is linearly dependent
+  Real tol_dependent = Precision::kQpDependentTol;  // relative size under which a new constraint is linearly dependent
   int max_degenerate = 0;     // zero-length steps in a row before declaring cycling; 0 = 2*(n+m)+10
 };
 
@@ -66,7 +67,7 @@ class DenseQp {
   // Factor H (n x n, column-major, leading dimension n; both triangles read as symmetric).
   // Returns kOptimal on success, kNumericalFailure if H is not positive definite,
   // kInvalidInput if n is out of range or H is not finite.
-  QpStatus factorize(int n, const double* H) noexcept;
+  QpStatus factorize(int n, const Real* H) noexcept;
 
   // Solve with the factor of the last factorize().
   //   m:            number of general rows (0..m_max); A, lbA, ubA may be null when m == 0
@@ -76,8 +77,8 @@ class DenseQp {
   //   lbA, ubA:     in, row bounds (m)
   //   z:            out, the solution (n); on a non-optimal status, the last iterate
   //   warm_start:   in, if true, the active set of the previous solve is tried first
-  QpStatus solve(int m, const double* g, const double* lb, const double* ub, const double* A,
-                 const double* lbA, const double* ubA, double* z, bool warm_start) noexcept;
+  QpStatus solve(int m, const Real* g, const Real* lb, const Real* ub, const Real* A,
+                 const Real* lbA, const Real* ubA, Real* z, bool warm_start) noexcept;
 
   // Receding horizon: re-index the stored active set (the warm start) after the variables
   // moved var_shift places and the rows row_shift places toward the front; entries moved
@@ -90,9 +91,9 @@ class DenseQp {
   void relocate(std::ptrdiff_t delta) noexcept;
 
   // factorize() then solve().
-  QpStatus solve(int n, int m, const double* H, const double* g, const double* lb,
-                 const double* ub, const double* A, const double* lbA, const double* ubA,
-                 double* z, bool warm_start) noexcept;
+  QpStatus solve(int n, int m, const Real* H, const Real* g, const Real* lb,
+                 const Real* ub, const Real* A, const Real* lbA, const Real* ubA,
+                 Real* z, bool warm_start) noexcept;
 
   // After solve(): active-set changes used, and the multipliers y (n + m entries) with
   // H z + g = sum_i y_i a_i; y_i > 0 at a lower bound, y_i < 0 at an upper bound, 0 if inactive.
@@ -101,14 +102,14 @@ class DenseQp {
   // Bytes of the buffers laid out by the constructor, alignment padding included (not
   // counting the object itself).
   std::size_t buffer_bytes() const noexcept { return buffer_bytes_; }
-  const double* multipliers() const noexcept { return y_.data(); }
+  const Real* multipliers() const noexcept { return y_.data(); }
 
  private:
-  double normal_dot_J(int c, int side, int col) const noexcept;
-  double slack(int c, int side, const double* z) const noexcept;
-  void add_constraint(int c, int side, double mult) noexcept;
+  Real normal_dot_J(int c, int side, int col) const noexcept;
+  Real slack(int c, int side, const Real* z) const noexcept;
+  void add_constraint(int c, int side, Real mult) noexcept;
   void drop_constraint(int k) noexcept;
-  bool pick_violated(const double* z, int& c, int& side, double& s) const noexcept;
+  bool pick_violated(const Real* z, int& c, int& side, Real& s) const noexcept;
   void layout(Arena& arena) noexcept;
 
   int n_max_, m_max_;
@@ -120,11 +121,11 @@ class DenseQp {
   int n_ = 0, m_ = 0, q_ = 0, iter_ = 0;
   bool factored_ = false;
   // Problem data of the current solve (borrowed, not owned).
-  const double *lb_ = nullptr, *ub_ = nullptr, *A_ = nullptr, *lbA_ = nullptr, *ubA_ = nullptr;
-  Span<double> J0_;   // L^-T from factorize (n x n, upper triangular)
-  Span<double> J_;    // L^-T Q, updated by the active-set changes
-  Span<double> R_;    // upper triangular factor of the active normals
-  Span<double> d_, zdir_, r_, u_, y_, work_;
+  const Real *lb_ = nullptr, *ub_ = nullptr, *A_ = nullptr, *lbA_ = nullptr, *ubA_ = nullptr;
+  Span<Real> J0_;   // L^-T from factorize (n x n, upper triangular)
+  Span<Real> J_;    // L^-T Q, updated by the active-set changes
+  Span<Real> R_;    // upper triangular factor of the active normals
+  Span<Real> d_, zdir_, r_, u_, y_, work_;
   Span<int> act_c_, act_side_;        // active constraints (index, +1 lower / -1 upper)
   Span<int> warm_c_, warm_side_;      // active set of the previous solve
   Span<int> tmp_c_, tmp_side_;

@@ -14,23 +14,25 @@
 
 #include <Eigen/Core>
 
+#include "tsr_rt/real.hpp"
+
 namespace tsr_rt {
 
 template <int N>
-using SquareMat = Eigen::Matrix<double, N, N>;
+using SquareMat = Eigen::Matrix<Real, N, N>;
 
 // A (in/out): symmetric (its lower triangle is read); on success its lower triangle is L with
 // A = L L'. Returns false if A is not positive definite (a pivot <= 0 or not finite).
 template <int N>
 bool cholesky_in_place(SquareMat<N>& A) noexcept {
   for (int j = 0; j < N; ++j) {
-    double d = A(j, j);
+    Real d = A(j, j);
     for (int k = 0; k < j; ++k) d -= A(j, k) * A(j, k);
-    if (!(d > 0.0) || !std::isfinite(d)) return false;
-    const double l = std::sqrt(d);
+    if (!(d > Real(0.0)) || !std::isfinite(d)) return false;
+    const Real l = std::sqrt(d);
     A(j, j) = l;
     for (int i = j + 1; i < N; ++i) {
-      double s = A(i, j);
+      Real s = A(i, j);
       for (int k = 0; k < j; ++k) s -= A(i, k) * A(j, k);
       A(i, j) = s / l;
     }
@@ -40,15 +42,15 @@ bool cholesky_in_place(SquareMat<N>& A) noexcept {
 
 // L (in): the factor of cholesky_in_place (lower triangle); B (in/out): A^-1 B.
 template <int N, int M>
-void cholesky_solve(const SquareMat<N>& L, Eigen::Matrix<double, N, M>& B) noexcept {
+void cholesky_solve(const SquareMat<N>& L, Eigen::Matrix<Real, N, M>& B) noexcept {
   for (int c = 0; c < M; ++c) {
     for (int i = 0; i < N; ++i) {
-      double s = B(i, c);
+      Real s = B(i, c);
       for (int k = 0; k < i; ++k) s -= L(i, k) * B(k, c);
       B(i, c) = s / L(i, i);
     }
     for (int i = N - 1; i >= 0; --i) {
-      double s = B(i, c);
+      Real s = B(i, c);
       for (int k = i + 1; k < N; ++k) s -= L(k, i) * B(k, c);
       B(i, c) = s / L(i, i);
     }
@@ -68,7 +70,7 @@ struct LuFactor {
       int p = k;
       for (int i = k + 1; i < N; ++i)
         if (std::abs(lu(i, k)) > std::abs(lu(p, k))) p = i;
-      if (!(std::abs(lu(p, k)) > 0.0) || !std::isfinite(lu(p, k))) return;
+      if (!(std::abs(lu(p, k)) > Real(0.0)) || !std::isfinite(lu(p, k))) return;
       if (p != k) {
         lu.row(p).swap(lu.row(k));
         const int t = perm[p];
@@ -76,7 +78,7 @@ struct LuFactor {
         perm[k] = t;
       }
       for (int i = k + 1; i < N; ++i) {
-        const double f = lu(i, k) / lu(k, k);
+        const Real f = lu(i, k) / lu(k, k);
         lu(i, k) = f;
         for (int j = k + 1; j < N; ++j) lu(i, j) -= f * lu(k, j);
       }
@@ -86,16 +88,16 @@ struct LuFactor {
 
   // A^-1 B for B (in), M columns.
   template <int M>
-  Eigen::Matrix<double, N, M> solve(const Eigen::Matrix<double, N, M>& B) const noexcept {
-    Eigen::Matrix<double, N, M> X;
+  Eigen::Matrix<Real, N, M> solve(const Eigen::Matrix<Real, N, M>& B) const noexcept {
+    Eigen::Matrix<Real, N, M> X;
     for (int c = 0; c < M; ++c) {
       for (int i = 0; i < N; ++i) {
-        double s = B(perm[i], c);
+        Real s = B(perm[i], c);
         for (int k = 0; k < i; ++k) s -= lu(i, k) * X(k, c);
         X(i, c) = s;
       }
       for (int i = N - 1; i >= 0; --i) {
-        double s = X(i, c);
+        Real s = X(i, c);
         for (int k = i + 1; k < N; ++k) s -= lu(i, k) * X(k, c);
         X(i, c) = s / lu(i, i);
       }
@@ -108,11 +110,11 @@ struct LuFactor {
 // Jacobi rotations: each sweep zeroes every off-diagonal entry once, and the off-diagonal mass
 // falls quadratically, so kMaxSweeps bounds it far above what a 6 x 6 needs (about 6 sweeps).
 template <int N>
-Eigen::Matrix<double, N, 1> symmetric_eigenvalues(SquareMat<N> A) noexcept {
+Eigen::Matrix<Real, N, 1> symmetric_eigenvalues(SquareMat<N> A) noexcept {
   constexpr int kMaxSweeps = 50;
-  A = (0.5 * (A + A.transpose())).eval();
+  A = (Real(0.5) * (A + A.transpose())).eval();
   for (int sweep = 0; sweep < kMaxSweeps; ++sweep) {
-    double off = 0.0, diag = 0.0;
+    Real off = 0.0, diag = 0.0;
     for (int i = 0; i < N; ++i) {
       diag += A(i, i) * A(i, i);
       for (int j = i + 1; j < N; ++j) off += A(i, j) * A(i, j);
@@ -120,27 +122,27 @@ Eigen::Matrix<double, N, 1> symmetric_eigenvalues(SquareMat<N> A) noexcept {
     if (!(off > 1e-36 * diag) || !std::isfinite(off)) break;
     for (int p = 0; p < N; ++p)
       for (int q = p + 1; q < N; ++q) {
-        if (A(p, q) == 0.0) continue;
+        if (A(p, q) == Real(0.0)) continue;
         // The rotation that zeroes A(p, q): t = tan(angle), the smaller root for stability.
-        const double theta = (A(q, q) - A(p, p)) / (2.0 * A(p, q));
-        const double t = (theta >= 0.0 ? 1.0 : -1.0) / (std::abs(theta) + std::sqrt(theta * theta + 1.0));
-        const double c = 1.0 / std::sqrt(t * t + 1.0), s = t * c;
+        const Real theta = (A(q, q) - A(p, p)) / (Real(2.0) * A(p, q));
+        const Real t = (theta >= Real(0.0) ? Real(1.0) : -Real(1.0)) / (std::abs(theta) + std::sqrt(theta * theta + Real(1.0)));
+        const Real c = Real(1.0) / std::sqrt(t * t + Real(1.0)), s = t * c;
         for (int k = 0; k < N; ++k) {
-          const double akp = A(k, p), akq = A(k, q);
+          const Real akp = A(k, p), akq = A(k, q);
           A(k, p) = c * akp - s * akq;
           A(k, q) = s * akp + c * akq;
         }
         for (int k = 0; k < N; ++k) {
-          const double apk = A(p, k), aqk = A(q, k);
+          const Real apk = A(p, k), aqk = A(q, k);
           A(p, k) = c * apk - s * aqk;
           A(q, k) = s * apk + c * aqk;
         }
       }
   }
-  Eigen::Matrix<double, N, 1> ev = A.diagonal();
+  Eigen::Matrix<Real, N, 1> ev = A.diagonal();
   for (int i = 1; i < N; ++i)  // insertion sort: N <= 6
     for (int j = i; j > 0 && ev(j) < ev(j - 1); --j) {
-      const double t = ev(j);
+      const Real t = ev(j);
       ev(j) = ev(j - 1);
       ev(j - 1) = t;
     }

@@ -24,7 +24,7 @@ class StagewiseOcpQp {
   void set_max_iter(int qp_max_iter) noexcept;
   void build(const OcpView& ocp) noexcept;
   void shift_warm_start(const OcpView&, bool) noexcept {}  // the warm start is the shifted plan itself
-  QpStatus solve(const OcpView& ocp, const Vec6& dx0, bool warm, double* dz) noexcept;
+  QpStatus solve(const OcpView& ocp, const Vec6& dx0, bool warm, Real* dz) noexcept;
   int iterations() const noexcept { return qp_.iterations(); }
   void clear_warm_start() noexcept {}  // nothing is kept between solves but the plan
   void relocate(std::ptrdiff_t delta) noexcept;
@@ -37,7 +37,7 @@ class StagewiseOcpQp {
  private:
   StagewiseQp qp_;
   StagewiseQpData d_;
-  Span<double> lbA_, ubA_;     // rows: the rate rows' bounds
+  Span<Real> lbA_, ubA_;     // rows: the rate rows' bounds
   Span<Vec6> q_;               // N+1 state gradients W_k xbar_k (q_0 = 0: x_0 is fixed)
   Span<Vec4> r_, lb_, ub_;     // N control gradients and box bounds
 };

@@ -52,7 +52,7 @@
 
 namespace tsr_rt {
 
-using Mat46 = Eigen::Matrix<double, kNu, kNx>;
+using Mat46 = Eigen::Matrix<Real, kNu, kNx>;
 
 // One problem, borrowed: every pointer must stay valid during solve().
 struct StagewiseQpData {
@@ -68,8 +68,8 @@ struct StagewiseQpData {
   const Vec4* r = nullptr;    // N linear terms on u_k, null for none
   const Vec4* lb = nullptr;   // N, null for none
   const Vec4* ub = nullptr;   // N, null for none
-  const double* lo = nullptr;  // N rate-row bounds; both null: no rate rows
-  const double* hi = nullptr;
+  const Real* lo = nullptr;  // N rate-row bounds; both null: no rate rows
+  const Real* hi = nullptr;
   Vec6 x0 = Vec6::Zero();
   Vec4 p0 = Vec4::Zero();
   // Warm start: first try the active set that the zero step (u = 0, the plan itself) meets with
@@ -80,16 +80,16 @@ struct StagewiseQpData {
 struct StagewiseQpSettings {
   int max_iter = 100;    // cap on interior-point (Newton) iterations per solve; the polish's
                          // factorisations come on top (at most 3 polish_rounds)
-  double tol = 1e-10;    // stop when the scaled stationarity and primal residual are below
+  Real tol = Precision::kIpTol;    // stop when the scaled stationarity and primal residual are below
                          // this, and
-  double tol_comp = 1e-14;  // every complementarity product s_i lam_i below this (scaled): a
+  Real tol_comp = Precision::kIpTolComp;  // every complementarity product s_i lam_i below this (scaled): a
                             // constraint inactive by 1e-6 then carries a multiplier < 1e-8
-  double tol_accept = 1e-9;  // when rounding stalls the iteration (3 iterations without a better
+  Real tol_accept = Precision::kIpTolAccept;  // when rounding stalls the iteration (3 iterations without a better
                              // scaled KKT merit) or max_iter is reached, the best iterate counts
                              // as optimal if its stationarity (relative to the largest term it
                              // sums) and primal residual are below this and every s_i lam_i
                              // below 1e-2 times it; otherwise kIterationLimit
-  double polish_mu = 1e-7;  // the active-set polish is tried once the mean s_i lam_i is below
+  Real polish_mu = Precision::kIpPolishMu;  // the active-set polish is tried once the mean s_i lam_i is below
                             // this (times 1 + the gradient scale), once more after a 100-fold fall
   int polish_rounds = 4;    // factorisations per polish (the guess and its corrections); 0: no
                             // polish, and no warm start (StagewiseQpData::warm)
@@ -127,7 +127,7 @@ class StagewiseQp {
   const Vec4& u(int k) const noexcept { return u_[static_cast<size_t>(k)]; }
   const Vec6& x(int k) const noexcept { return x_[static_cast<size_t>(k)]; }
   Vec4 box_multiplier(int k) const noexcept;
-  double rate_multiplier(int k) const noexcept;
+  Real rate_multiplier(int k) const noexcept;
   int iterations() const noexcept { return iter_; }
   std::size_t buffer_bytes() const noexcept { return buffer_bytes_; }
 
@@ -136,56 +136,56 @@ class StagewiseQp {
   bool feasible(const StagewiseQpData& d) const noexcept;
   // The starting iterate (u_, x_, s_, lam_, on_); scaled: multipliers centred on the gradient's
   // scale (the restart). m (out): finite constraints; bscale (out): largest |bound|.
-  void initial_point(const StagewiseQpData& d, bool scaled, int& m, double& bscale) noexcept;
+  void initial_point(const StagewiseQpData& d, bool scaled, int& m, Real& bscale) noexcept;
   void simulate(const StagewiseQpData& d) noexcept;           // x_ from u_
   void constraint_values(const StagewiseQpData& d) noexcept;  // g_ from u_
   void keep_best(bool save) noexcept;
   Mat44 coupling(const StagewiseQpData& d, int k) const noexcept;  // R + rate weights e0 e0'
   bool factor(const StagewiseQpData& d) noexcept;              // backward Riccati with weights w_
-  void solve_direction(const StagewiseQpData& d, double sigma_mu, bool corrector) noexcept;
-  double max_step() const noexcept;
+  void solve_direction(const StagewiseQpData& d, Real sigma_mu, bool corrector) noexcept;
+  Real max_step() const noexcept;
   // assign: the polish's multipliers, those of the constraints with w_ > 0, from the gradient
   // also writes gx_, hu_, gp_
   struct Stationarity {
-    double st = 0.0;      // the residual over 1 + gscale
-    double gscale = 0.0;  // the largest |gradient of the objective| and |multiplier|
-    double terms = 0.0;   // the largest term the gradient sums, gscale included
+    Real st = 0.0;      // the residual over 1 + gscale
+    Real gscale = 0.0;  // the largest |gradient of the objective| and |multiplier|
+    Real terms = 0.0;   // the largest term the gradient sums, gscale included
   };
   Stationarity stationarity(const StagewiseQpData& d, bool assign = false) noexcept;
   struct Kkt {
-    double mu = 0.0, st = 0.0, rp = 0.0, comp = 0.0, gscale = 0.0, merit = 0.0;
+    Real mu = 0.0, st = 0.0, rp = 0.0, comp = 0.0, gscale = 0.0, merit = 0.0;
     // Stationarity over the largest of the terms it sums (R (u - p), S u + r, B' pi, the
     // multipliers) rather than their sum: rounding leaves about 1e-16 of that. It only decides
     // whether a returned best iterate counts as optimal, never the iteration's course.
-    double st_terms = 0.0;
+    Real st_terms = 0.0;
   };
-  Kkt kkt(const StagewiseQpData& d, int m, double bscale, bool assign) noexcept;
-  bool polish(const StagewiseQpData& d, int m, double bscale, double weight) noexcept;
+  Kkt kkt(const StagewiseQpData& d, int m, Real bscale, bool assign) noexcept;
+  bool polish(const StagewiseQpData& d, int m, Real bscale, Real weight) noexcept;
   // The polish's u[0] multipliers, y = v + c t in one parameter t (stationarity(), assign).
   struct U0Chain {
     int start = -1;  // the stage that introduced t; -1: no t
-    double c = 0.0;  // t's coefficient in the rate row k+1's multiplier
-    double lo = -std::numeric_limits<double>::infinity(), hi = std::numeric_limits<double>::infinity();
+    Real c = 0.0;  // t's coefficient in the rate row k+1's multiplier
+    Real lo = -std::numeric_limits<Real>::infinity(), hi = std::numeric_limits<Real>::infinity();
     // y = v + c t must be >= 0 (a lower side only active) or <= 0 (an upper side only).
-    void bound(double v, double coef, bool lower, bool upper) noexcept {
-      if (start < 0 || coef == 0.0 || lower == upper) return;
-      const double t0 = -v / coef;
-      if (lower == (coef > 0.0)) lo = std::max(lo, t0);
+    void bound(Real v, Real coef, bool lower, bool upper) noexcept {
+      if (start < 0 || coef == Real(0.0) || lower == upper) return;
+      const Real t0 = -v / coef;
+      if (lower == (coef > Real(0.0))) lo = std::max(lo, t0);
       else hi = std::min(hi, t0);
     }
-    double pick() const noexcept {  // a value the signs admit (the middle, or the one finite end)
-      if (std::isfinite(lo) && std::isfinite(hi)) return 0.5 * (lo + hi);
-      return std::isfinite(lo) ? lo : std::isfinite(hi) ? hi : 0.0;
+    Real pick() const noexcept {  // a value the signs admit (the middle, or the one finite end)
+      if (std::isfinite(lo) && std::isfinite(hi)) return Real(0.5) * (lo + hi);
+      return std::isfinite(lo) ? lo : std::isfinite(hi) ? hi : Real(0.0);
     }
   };
-  void assign_u0(int k, Vec4& gu, U0Chain& chain, double& scale) noexcept;
-  void resolve_u0(U0Chain& chain, double t, int from, double& scale) noexcept;
-  bool warm_polish(const StagewiseQpData& d, int& m, double& bscale) noexcept;
+  void assign_u0(int k, Vec4& gu, U0Chain& chain, Real& scale) noexcept;
+  void resolve_u0(U0Chain& chain, Real t, int from, Real& scale) noexcept;
+  bool warm_polish(const StagewiseQpData& d, int& m, Real& bscale) noexcept;
   // d (in): sizes, pointers and values solve() can take (no NaN; bounds may be infinite).
   bool valid_input(const StagewiseQpData& d) const noexcept;
   // One interior-point iteration on d (in) from the iterate (in/out): m (in) finite
   // constraints, mu (in) the barrier, safe (in) plain centred steps. False: factor() failed.
-  bool mehrotra_step(const StagewiseQpData& d, int m, double mu, bool safe) noexcept;
+  bool mehrotra_step(const StagewiseQpData& d, int m, Real mu, bool safe) noexcept;
 
   int N_max_ = 0;
 #if TSR_RT_EXCEPTIONS
@@ -203,8 +203,8 @@ class StagewiseQp {
   Span<Vec4> l_;              // N: L^-1 times the reduced gradient
   // Per stage, kCons entries each: constraint values g (>= 0 at a feasible point), slacks s,
   // multipliers lam, their steps, the affine steps (corrector), the barrier weights, and a mask.
-  Span<double> g_, s_, lam_, ds_, dlam_, ds_aff_, dlam_aff_, w_;
-  Span<double> inv_s_, rp_, t_;  // per iteration: 1/s, g - s, the gradient terms (0 if absent)
+  Span<Real> g_, s_, lam_, ds_, dlam_, ds_aff_, dlam_aff_, w_;
+  Span<Real> inv_s_, rp_, t_;  // per iteration: 1/s, g - s, the gradient terms (0 if absent)
   // Per iteration (stationarity() writes them): the objective's gradient pieces at the
   // iterate, W x + q on the states, S u + r on the controls, -R (u - p) on the previous control.
   Span<Vec6> gx_;
@@ -212,7 +212,7 @@ class StagewiseQp {
   // The best iterate so far (by the scaled KKT merit), returned when rounding stalls.
   Span<Vec4> ub_best_;
   Span<Vec6> xb_best_;
-  Span<double> sb_best_, lb_best_;
+  Span<Real> sb_best_, lb_best_;
   Span<char> on_;
   Span<char> fixed_;  // N x kNu: the component's box has no width (lb = ub), its step is 0
   // Constraint i (stage i / kCons) is a side of a fixed component's box: not a barrier term.
@@ -221,9 +221,9 @@ class StagewiseQp {
     return j < 2 * kNu && fixed_[i / kCons * kNu + j % kNu];
   }
   // The multiplier y of a two-sided pair: y > 0 on the lower side (index lo), y < 0 the upper.
-  void set_pair(std::size_t lo, std::size_t hi, double y) noexcept {
-    lam_[lo] = std::max(y, 0.0);
-    lam_[hi] = std::max(-y, 0.0);
+  void set_pair(std::size_t lo, std::size_t hi, Real y) noexcept {
+    lam_[lo] = std::max(y, Real(0.0));
+    lam_[hi] = std::max(-y, Real(0.0));
   }
   bool has_fixed(int k) const noexcept {
     const char* f = fixed_.data() + static_cast<size_t>(k) * kNu;

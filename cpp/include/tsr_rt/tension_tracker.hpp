@@ -15,7 +15,7 @@ class TensionTracker {
   // sigma_eq (in): the equilibrium MRP regulated to for T.
   // slack_tension (in): threshold [N]; |T| below it is slack (sigma_eq is held).
   // follow (in): whether a new tension direction moves sigma_eq (false: sigma_eq is fixed).
-  void reset(const Vec3& arm, const Vec3& T, const Vec3& sigma_eq, double slack_tension,
+  void reset(const Vec3& arm, const Vec3& T, const Vec3& sigma_eq, Real slack_tension,
              bool follow) noexcept;
 
   // T (in): a new tension measurement, LVLH [N]. A taut tether whose direction differs from
@@ -50,7 +50,7 @@ class TensionTracker {
   Vec3 T_ = Vec3::Zero();
   Vec3 sigma_eq_ = Vec3::Zero();
   Vec3 direction_ = Vec3::Zero();  // unit tension direction sigma_eq belongs to
-  double slack_tension_ = 0.0;
+  Real slack_tension_ = 0.0;
   bool follow_ = true;
   bool slack_ = false;
 };

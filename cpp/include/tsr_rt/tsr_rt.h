@@ -340,6 +340,12 @@ unsigned long tsr_rt_footprint(const tsr_rt_controller* c);
 /* The library version, "major.minor.patch" (static storage). Thread-safe. */
 const char* tsr_rt_version(void);
 
+/* Bytes of the scalar the controller computes in: 8 (double, the default build) or 4 (a
+ * float build, TSR_RT_REAL=float, for single-precision FPUs). Every value crossing this API
+ * is a double either way: a float build converts once on the way in and once on the way out,
+ * and refuses a parameter that float cannot carry. Thread-safe. */
+size_t tsr_rt_real_bytes(void);
+
 /* The clock that times tsr_rt_info.prepare_time and feedback_time, for every instance.
  *   now: in, returns seconds from a fixed origin, monotonic (e.g. a board timer); NULL: no
  *        clock, and both times are then 0.

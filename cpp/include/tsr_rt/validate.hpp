@@ -60,8 +60,8 @@ bool validate_numerics(const Params& p, char* msg, std::size_t len) noexcept;
 
 // Residual tension torque |BN0 x R(sigma_eq) T| [N m] at dl = 0 of p's geometry (zero at an
 // equilibrium of Eq. 3), and the largest one validate() accepts, kSigmaEqResidualTol |BN0||T|.
-double sigma_eq_residual(const Params& p) noexcept;
-double sigma_eq_residual_limit(const Params& p) noexcept;
+Real sigma_eq_residual(const Params& p) noexcept;
+Real sigma_eq_residual_limit(const Params& p) noexcept;
 
 // Parameters validate() accepted (with check_equilibrium), as a type: made only by
 // ValidParams::make, so that whoever holds one builds from it without checking again (the

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, fields
 from pathlib import Path
+from types import ModuleType
 from typing import Any, Callable
 
 import numpy as np
@@ -95,18 +96,19 @@ Measurement = Callable[[int, float, Arr, Arr, Arr], tuple[ArrayLike, ArrayLike, 
 PLANTS = ("cpp", "numpy")
 
 
-def make_plant(ps: Scenario, substeps: int, plant: str = "cpp") -> "_core.Plant | Plant":
+def make_plant(ps: Scenario, substeps: int, plant: str = "cpp", core: ModuleType = _core) -> "_core.Plant | Plant":
     """The simulated debris of scenario ``ps`` with ``substeps`` RK4 substeps a sample:
     ``"cpp"`` the C++ plant (``tsr_rt._core.Plant``, the default), ``"numpy"`` the numpy
     reference (:class:`tsr_rt.sim.plant.Plant`). Both have ``advance(sigma, omega, u, T)`` and
-    ``switches``."""
+    ``switches``. ``core``: the compiled module whose C++ plant it is (float64 either way;
+    the batch loop takes the plant of its controller's module)."""
     if plant == "numpy":
         return Plant(ps, substeps)
     if plant != "cpp":
         raise ValueError(f"plant must be one of {PLANTS}, got {plant!r}")
     if not (isinstance(substeps, (int, np.integer)) and substeps >= 1):
         raise ValueError(f"plant_substeps must be an integer >= 1, got {substeps!r}")
-    return _core.Plant(np.asarray(ps.J, dtype=float), np.asarray(ps.C, dtype=float), float(ps.alpha),
+    return core.Plant(np.asarray(ps.J, dtype=float), np.asarray(ps.C, dtype=float), float(ps.alpha),
                        float(ps.beta), float(ps.l0), np.asarray(ps.T, dtype=float), float(ps.dT), int(substeps))
 
 
@@ -115,7 +117,7 @@ def simulate(scenario: Scenario, duration: float = 200.0, sigma0: ArrayLike | No
              plant_substeps: int = 20, plant_scenario: Scenario | None = None,
              measurement: Measurement | None = None, plant: str = "cpp", record_prediction: bool = False,
              on_step: Callable[[int], None] | None = None,
-             progress: Callable[[int], None] | None = None) -> SimResult:
+             progress: Callable[[int], None] | None = None, precision: str | None = None) -> SimResult:
     """Run the closed loop for ``duration`` seconds from sigma0 and omega0 [rad/s] (default:
     the scenario's ``sigma0`` and ``omega0``, which are 0, LVLH-aligned at rest, unless set),
     previous control 0. ``controller`` may be any object with
@@ -144,13 +146,23 @@ def simulate(scenario: Scenario, duration: float = 200.0, sigma0: ArrayLike | No
     stepped from Python. ``progress(done)``: called with the samples done so far after each
     chunk of about 1 % of the run (progress bars); the batch loop then runs in those chunks,
     which give the same run as one call.
+
+    ``precision``: the default controller's ("float64" or "float32", :class:`Controller`); the
+    plant is float64 either way. Given with a ``controller``, it must be that one's.
     """
     s = scenario
     ps = s if plant_scenario is None else plant_scenario
     if not (np.isfinite(duration) and duration > 0):
         raise ValueError(f"duration must be > 0, got {duration}")
-    ctrl = controller if controller is not None else Controller(s)
-    pl = make_plant(ps, plant_substeps, plant)
+    if controller is None:
+        ctrl = Controller(s, precision=precision or "float64")
+    else:
+        ctrl = controller
+        if precision is not None and getattr(ctrl, "precision", None) != precision:
+            raise ValueError(f"precision={precision!r} but the controller given computes in "
+                             f"{getattr(ctrl, 'precision', 'an unknown precision')}")
+    mod = ctrl._core if isinstance(ctrl, Controller) else _core
+    pl = make_plant(ps, plant_substeps, plant, mod)
     profile = TensionProfile.of(ps)
     feed_tension = not profile.constant or plant_scenario is not None or measurement is not None
     sig = np.array(s.sigma0, dtype=float) if sigma0 is None else np.asarray(sigma0, dtype=float).copy()
@@ -168,7 +180,7 @@ def simulate(scenario: Scenario, duration: float = 200.0, sigma0: ArrayLike | No
     else:
         T_sub = profile.sample((np.arange(K)[:, None] * s.dT + h * np.arange(n)[None, :]).ravel())
         T_k = T_sub[::n].copy()
-    batch = (isinstance(ctrl, Controller) and isinstance(pl, _core.Plant)
+    batch = (isinstance(ctrl, Controller) and isinstance(pl, mod.Plant)
              and (measurement is None or hasattr(measurement, "noise_arrays"))
              and not record_prediction and on_step is None)
     if batch:
@@ -194,7 +206,7 @@ def _run_batch(ctrl: Controller, pl: "_core.Plant", K: int, sig: Arr, w: Arr, T_
     for a in range(0, K, chunk):
         b = min(K, a + chunk)
         part = (lambda arr, lo=a, hi=b: None if arr is None else arr[lo:hi])
-        r = _core.closed_loop(ctrl._c, pl, b - a, sig, w, None if T_sub is None else T_sub[a * n:b * n],
+        r = ctrl._core.closed_loop(ctrl._c, pl, b - a, sig, w, None if T_sub is None else T_sub[a * n:b * n],
                               part(Tm), part(sn), part(wn))
         if r["samples"] < b - a:  # as the per-sample path: the controller refuses a non-finite measurement
             raise ValueError(f"sigma, omega or tension must be finite (measurement at sample {a + r['samples']} is not)")

@@ -109,14 +109,15 @@ function(tsr_rt_add_core target real)
     # PUBLIC: a C++ consumer's headers must see the same Real. GCC's
     # -fsingle-precision-constant makes the sources' unsuffixed literals float, and
     # -Wdouble-promotion (an error with TSR_RT_WERROR) flags any double arithmetic left; the
-    # generated C computes in casadi_real, with <tgmath.h> picking sinf and cosf.
+    # generated C computes in casadi_real, with sinf and cosf (cpp/src/model_float_math.h).
     if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
       message(FATAL_ERROR "TSR_RT_REAL=float builds with GCC (-fsingle-precision-constant), got ${CMAKE_CXX_COMPILER_ID}")
     endif()
     target_compile_definitions(${target} PUBLIC TSR_RT_REAL_FLOAT)
     target_compile_options(${target} PRIVATE -fsingle-precision-constant -Wdouble-promotion)
     target_compile_definitions(${model} PRIVATE casadi_real=float)
-    target_compile_options(${model} PRIVATE -fsingle-precision-constant -include tgmath.h)
+    target_compile_options(${model} PRIVATE -fsingle-precision-constant
+                                            -include ${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/model_float_math.h)
   endif()
   if(TSR_RT_FREESTANDING)
     # PUBLIC: the installed headers then offer the non-throwing API only (config.hpp), to

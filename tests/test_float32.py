@@ -52,3 +52,16 @@ def test_float32_refuses_a_value_float_cannot_carry() -> None:
     Controller(sc, slack_tension=1e39)
     with pytest.raises(ValueError, match=r"slack_tension must be finite.*beyond float's range"):
         Controller(sc, slack_tension=1e39, precision="float32")
+
+
+def test_cli_simulate_runs_the_float32_controller(tmp_path) -> None:
+    import json
+
+    from tsr_rt.cli import main
+
+    assert main(["simulate", "--precision", "float32", "--quiet", "--duration", "20", "--out", str(tmp_path)]) == 0
+    manifest = json.loads((tmp_path / "manifest.json").read_text())
+    assert manifest["precision"] == "float32"
+    r = np.load(tmp_path / "result.npz")
+    ref = simulate(Scenario.paper(), 20.0, precision="float32")
+    np.testing.assert_array_equal(r["u"], ref.u)

@@ -18,6 +18,7 @@ import numpy as np
 
 from . import cli_args as ca
 from . import rotations
+from .core_params import PRECISIONS
 
 DESCRIPTION = __doc__
 
@@ -50,10 +51,10 @@ def _cmd_simulate(a: argparse.Namespace, argv: list[str]) -> int:
         raise ValueError(f"--duration must cover at least one control sample (dT = {s.dT:g} s), "
                          f"got {a.duration:g} s")
     if a.quiet:  # no bar to draw: the batch C++ loop in one call
-        res = simulate(s, duration=a.duration, record_prediction=a.prediction)
+        res = simulate(s, duration=a.duration, record_prediction=a.prediction, precision=a.precision)
     else:  # the batch loop in chunks of ~1 %, the bar moved after each
         with bar(steps, "simulate", unit="step") as pb:
-            res = simulate(s, duration=a.duration, record_prediction=a.prediction,
+            res = simulate(s, duration=a.duration, record_prediction=a.prediction, precision=a.precision,
                            progress=lambda done: pb.update(done - pb.n))
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -61,10 +62,11 @@ def _cmd_simulate(a: argparse.Namespace, argv: list[str]) -> int:
     figs = save_figures(res, out, prediction=a.prediction)
     summ = res.summary()
     write_json(out / "summary.json", summ)
-    record = write_run_record(out, s, argv, kind="simulate", duration_s=a.duration)
+    record = write_run_record(out, s, argv, kind="simulate", duration_s=a.duration, precision=a.precision)
     eq = np.degrees(rotations.to_euler123(res.sigma_eq))
     e0 = np.degrees(rotations.to_euler123(s.sigma0)) + 0.0  # + 0.0: no "-0.000" printed
-    print(f"scenario: {a.scenario}, duration {a.duration:g} s, N = {s.N}, dT = {s.dT:g} s")
+    print(f"scenario: {a.scenario}, duration {a.duration:g} s, N = {s.N}, dT = {s.dT:g} s, "
+          f"controller in {a.precision}")
     print(f"initial state: Euler 1-2-3 [{e0[0]:.3f}, {e0[1]:.3f}, {e0[2]:.3f}] deg, rate "
           f"{np.array2string(np.degrees(s.omega0) + 0.0, precision=3)} deg/s")
     print(f"equilibrium (Euler 1-2-3): [{eq[0]:.3f}, {eq[1]:.3f}, {eq[2]:.3f}] deg")
@@ -138,6 +140,9 @@ def build_parser() -> argparse.ArgumentParser:
     ca.add_duration(ps, 200.0)
     ca.add_out(ps, "out")
     ca.add_quiet(ps)
+    ps.add_argument("--precision", choices=PRECISIONS, default="float64",
+                    help="the scalar the controller computes in: float64, or float32 as a single-precision "
+                         "FPU's build (TSR_RT_REAL=float); the plant is float64 either way")
     g = ps.add_mutually_exclusive_group()
     g.add_argument("--sigma0", type=ca.vector3("MRP"), metavar="S1,S2,S3",
                    help="initial attitude, MRP LVLH -> body (default: the scenario's sigma0, 0 = LVLH-aligned)")

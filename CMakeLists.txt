@@ -68,7 +68,8 @@ set(TSR_RT_CORE_SOURCES
   cpp/src/tension_tracker.cpp
   cpp/src/inertia_estimator.cpp
   cpp/src/snapshot.cpp
-  cpp/src/checksum.cpp)
+  cpp/src/checksum.cpp
+  cpp/src/real_bounds.cpp)
 
 # tsr_rt_add_core(<target> <double|float>): the controller alone, what a flight consumer
 # links, in one precision: the generated model (an object library <target>_model) and the C++

@@ -177,6 +177,8 @@ def main(argv: list[str] | None = None) -> int:
     p_h.add_argument("--dask-address", default=None, help="scheduler of an existing Dask cluster")
     p_tg = sub.add_parser("targets", parents=[common], help="flight targets under qemu: instructions, stack, sizes")
     p_tg.add_argument("--only", default="", help="comma list of targets (default: all of cmake/toolchains/)")
+    p_tg.add_argument("--real", default="double",
+                      help="comma list of the controller's scalar types to build (TSR_RT_REAL): double, float")
     p_peers = sub.add_parser("peers", parents=[common], help="IPOPT, daqp, acados against tsr_rt")
 
     def add_peer_args(p):
@@ -232,7 +234,10 @@ def main(argv: list[str] | None = None) -> int:
                                              args.workers, not args.no_dask, args.dask_address, args.mc_large, _log)
     if cmd == "targets":
         from . import flight_targets
-        res["targets"] = flight_targets.run_targets([n for n in args.only.split(",") if n] or None, _log)
+        reals = tuple(r for r in args.real.split(",") if r)
+        if not reals or set(reals) - {"double", "float"}:
+            raise SystemExit(f"--real: a comma list of double and float, got {args.real!r}")
+        res["targets"] = flight_targets.run_targets([n for n in args.only.split(",") if n] or None, _log, reals)
     if cmd in ("peers", "all"):
         _log("peers ...")
         res["peers"] = peers.run_peers(args.peer_duration, args.peer_cases, args.qp_reps, args.acados_horizons,

@@ -48,12 +48,15 @@ def _callgrind_per_call(exe: Path, samples: int, work: Path) -> dict[str, float]
     return per
 
 
-def run_target(target: Target, work: Path, plugin: Path, log: Callable[[str], None]) -> dict[str, Any]:
-    log(f"targets: {target.name}: build")
-    prefix = build.install_library(target, work, "-DTSR_RT_BUILD_SIM=OFF")
+def run_target(target: Target, work: Path, plugin: Path, log: Callable[[str], None],
+               real: str = "double") -> dict[str, Any]:
+    """target's counts with the controller in ``real`` (TSR_RT_REAL: double or float)."""
+    log(f"targets: {target.name} ({real}): build")
+    prefix = build.install_library(target, work, "-DTSR_RT_BUILD_SIM=OFF", f"-DTSR_RT_REAL={real}")
     scen = pil_scenarios()
     exes = build.build_programs(target, prefix, work, {k: scen[k] for k in COUNTED})
-    res: dict[str, Any] = {"target": target.name, "cpu": target.cpu, "per_N": []}
+    res: dict[str, Any] = {"target": target.name, "cpu": target.cpu, "real": real, "per_N": [],
+                           "soft_double": image.soft_double_calls(target, prefix / "lib" / "libtsr_rt.a")}
     for name, N in COUNTED.items():
         log(f"targets: {target.name}: N = {N} ({scen[name][1]} samples)")
         c = counts.count(target, exes[name], plugin, work / f"{name}.log")
@@ -82,13 +85,14 @@ def run_target(target: Target, work: Path, plugin: Path, log: Callable[[str], No
     return res
 
 
-def run_targets(names: list[str] | None, log: Callable[[str], None]) -> dict[str, Any]:
-    """Every target of names (all when None), the host first."""
+def run_targets(names: list[str] | None, log: Callable[[str], None], reals: tuple[str, ...] = ("double",)
+                ) -> dict[str, Any]:
+    """Every target of names (all when None), the host first, in each precision of reals."""
     chosen = [HOST] + [TARGETS[n] for n in (names or sorted(TARGETS))]
     with tempfile.TemporaryDirectory(prefix="tsr_rt_targets_") as tmp:
         work = Path(tmp)
         plugin = counts.build_plugin(work / "plugin")
-        return {"targets": [run_target(t, work / t.name, plugin, log) for t in chosen]}
+        return {"targets": [run_target(t, work / f"{t.name}_{r}", plugin, log, r) for t in chosen for r in reals]}
 
 
 def _k(v: int) -> str:
@@ -101,13 +105,13 @@ def targets_markdown(res: dict[str, Any]) -> str:
         for r in t["per_N"]:
             sb = r["stack_bound"]
             s = r["sizes"]
-            rows.append([t["target"], r["N"], r["samples"], " / ".join(_k(v) for v in r["feedback"]),
+            rows.append([t["target"], t.get("real", "double"), r["N"], r["samples"], " / ".join(_k(v) for v in r["feedback"]),
                          " / ".join(_k(v) for v in r["prepare"]), " / ".join(_k(v) for v in r["step"]),
                          f"{r['step'][2] / r['step'][0]:.2f}",
                          f"{sb['tsr_rt_create_in']} / {sb['tsr_rt_feedback']} / {sb['tsr_rt_prepare']}",
                          r["stack_painted"] or "-", f"{s['text']} / {s['rodata']} / {s['data']} / {s['bss']}",
                          r["memsize"], r["nonzero_status"]])
-    parts = [report.md_table(["target", "N", "samples", "feedback insns med / p99 / max",
+    parts = [report.md_table(["target", "real", "N", "samples", "feedback insns med / p99 / max",
                               "prepare med / p99 / max", "step med / p99 / max", "max / med",
                               "stack bound B: create_in / feedback / prepare", "stack painted B",
                               "tsr_rt .text / .rodata / .data / .bss B", "memsize B", "nonzero status"], rows)]
@@ -124,6 +128,10 @@ def targets_markdown(res: dict[str, Any]) -> str:
             notes.append(f"- {t['target']}, N = {r['N']}: QP iterations per feedback (median / p99 / max) "
                          f"{' / '.join(str(v) for v in r['qp_iterations'])}; feedback = {a / 1000:.1f}k + "
                          f"{b / 1000:.1f}k per QP iteration (least squares)")
+        if "soft_double" in t:
+            sd = t["soft_double"]
+            refs = "; ".join(f"{member}: {', '.join(names)}" for member, names in sd.items()) or "none"
+            notes.append(f"- {t['target']} ({t['real']}): soft-double calls libtsr_rt.a references: {refs}")
         bad = sorted({x for r in t["per_N"] for x in r["forbidden_symbols"]})
         notes.append(f"- {t['target']}: heap/exception/RTTI symbols in the image: {', '.join(bad) or 'none'}; "
                      f"stack paths not covered by the bound: "

@@ -37,6 +37,27 @@ def forbidden_symbols(target: Target, exe: Path) -> list[str]:
     return sorted({n for _, n in symbols(target, exe) if FORBIDDEN.match(n) and n not in RUNTIME_STARTUP})
 
 
+# ARM EABI's software double arithmetic and comparisons (run-time ABI for the ARM
+# architecture): what a double operation becomes on a core without a double FPU. The
+# conversions __aeabi_f2d and __aeabi_d2f are not in it: a float build keeps them at its
+# double API.
+SOFT_DOUBLE = re.compile(r"^__aeabi_(dadd|dsub|drsub|dmul|ddiv|dneg|dcmp\w+|cdcmp\w+|cdrcmp\w+|i2d|ui2d|l2d|ul2d|"
+                         r"d2iz|d2uiz|d2lz|d2ulz)$")
+
+
+def soft_double_calls(target: Target, library: Path) -> dict[str, list[str]]:
+    """Member object of library -> the soft-double functions it references (nm -u), sorted."""
+    res = subprocess.run([target.tool("nm"), "-u", "-A", str(library)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                         text=True, check=True)
+    out: dict[str, set[str]] = {}
+    for line in res.stdout.splitlines():
+        where, _, name = line.rpartition(" ")
+        if SOFT_DOUBLE.match(name):
+            member = where.split(":")[-2] if where.count(":") >= 2 else where
+            out.setdefault(member, set()).add(name)
+    return {k: sorted(v) for k, v in sorted(out.items())}
+
+
 def reachable_forbidden(funcs: dict[str, Function], roots: list[str]) -> list[str]:
     """Functions matching FORBIDDEN (or abort) on a call path from roots, in the image's call graph."""
     seen, todo, bad = set(), list(roots), []

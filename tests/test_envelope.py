@@ -41,6 +41,7 @@ import numpy as np
 import pytest
 
 from tsr_rt import _core, _testing, rotations
+from tsr_rt.core_params import core
 from bodies import moments_of, nearest_body
 from tether_reference import lever_arm
 from tiers import tiers
@@ -126,18 +127,30 @@ def _with_equilibrium(fields: dict) -> "_core.Params":
     return p
 
 
+def _in(mod, p: "_core.Params"):
+    """p as the Params of the core module mod (_core itself, or _core_f32's float ones)."""
+    if mod is _core:
+        return p
+    q = mod.Params()
+    for name in _core.PARAM_FIELDS:
+        setattr(q, name, getattr(p, name))
+    mod.hold_box(q, np.concatenate([[p.dl_min], p.tau_min]), np.concatenate([[p.dl_max], p.tau_max]), p.dl_rate_max)
+    return q
+
+
 def _kind(code: str, message: str) -> str:
     """The validator's refusal kind (code), then its message without the numbers."""
     return f"{code:<11}  " + re.sub(r"-?\d[\d.e+-]*", "#", message)[:90]
 
 
 class Run:
-    """One accepted set in closed loop on the controller's own model."""
+    """One accepted set in closed loop on the controller's own model (in double: a float
+    controller, of the core module ``mod``, runs against it as against any plant)."""
 
-    def __init__(self, p: "_core.Params", rng: np.random.Generator) -> None:
+    def __init__(self, p: "_core.Params", rng: np.random.Generator, mod=_core) -> None:
         self.p, self.rng = p, rng
         self.pvec = np.array(_core.pack_params(p))
-        self.ctrl = _core.Controller(p)
+        self.ctrl = mod.Controller(_in(mod, p))
         self.lo = np.concatenate([[0.0], np.asarray(p.tau_min)])
         self.hi = np.concatenate([[p.dl_max], np.asarray(p.tau_max)])
 
@@ -214,10 +227,12 @@ class Run:
         return self.loop(RECOVERY, np.zeros(3))[0]
 
 
-def _one_set(seed: int, i: int) -> tuple[str, tuple]:
+def _one_set(seed: int, i: int, precision: str = "float64") -> tuple[str, tuple]:
     """Set i of the draw seeded `seed`, judged: ("refused", (kind, message)), or an accepted
     set's outcome ("ok", "dead", "fast", "unrecoverable"; with (diverged, diverged early)
-    and, for a failure, (i, fields, statuses)). Its own generator, so any set reruns alone."""
+    and, for a failure, (i, fields, statuses)). Its own generator, so any set reruns alone.
+    precision: the controller's, which validates and runs the set."""
+    mod = core(precision)
     rng = np.random.default_rng([seed, i])
     fields = draw(rng)
     p = _params(fields)
@@ -226,17 +241,17 @@ def _one_set(seed: int, i: int) -> tuple[str, tuple]:
         _set_equilibrium(p)
     except ValueError:
         pass  # no equilibrium: the validator must refuse the set
-    kind, message = _core.validate(p)
-    if kind != _core.Refusal.NONE:
+    kind, message = mod.validate(_in(mod, p))
+    if kind != mod.Refusal.NONE:
         try:
-            _core.Controller(p)
+            mod.Controller(_in(mod, p))
         except ValueError as e:  # the controller refuses it with the same message
             assert message[:40] in str(e), (i, message, str(e))
         else:
             raise AssertionError(f"set #{i}: validate refuses ({message}) but the controller is built")
         return "refused", (_kind(kind.name, message), message)
     try:
-        run = Run(p, rng)
+        run = Run(p, rng, mod)
     except ValueError as e:  # refused at construction, after validation: the DARE has no solution
         message = str(e).removeprefix("tsr_rt::Controller: ")
         return "refused", (_kind("(build)", message), message)
@@ -255,14 +270,14 @@ def _one_set(seed: int, i: int) -> tuple[str, tuple]:
     return "ok", (diverged, None)
 
 
-def campaign(n_sets: int, seed: int) -> dict:
+def campaign(n_sets: int, seed: int, precision: str = "float64") -> dict:
     """The judged sets 0..n_sets-1 of the draw `seed`, in counts; the sets run on every core
     (each is independent of the others), in order of i in the lists."""
     out = {"sets": n_sets, "refused": 0, "accepted": 0, "diverged": 0, "diverged_early": 0, "dead": [], "fast": [],
            "unrecoverable": [], "kinds": collections.Counter(), "messages": []}
     workers = min(os.cpu_count() or 1, 4)
     with concurrent.futures.ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork")) as pool:
-        judged = list(pool.map(functools.partial(_one_set, seed), range(n_sets), chunksize=8))
+        judged = list(pool.map(functools.partial(_one_set, seed, precision=precision), range(n_sets), chunksize=8))
     for outcome, payload in judged:
         if outcome == "refused":
             out["refused"] += 1
@@ -291,18 +306,27 @@ def _report(r: dict) -> str:
     return "\n".join(lines)
 
 
+@pytest.mark.parametrize("precision", ["float64", "float32"])
 @pytest.mark.parametrize("n_sets", tiers(quick=80, campaign=1000))  # tiers() applies the size knob
-def test_every_set_is_refused_with_a_message_or_works(n_sets) -> None:
-    r = campaign(n_sets, seed=16 + n_sets)
+def test_every_set_is_refused_with_a_message_or_works(n_sets, precision) -> None:
+    # The float controller on the same draw: its controls within the doubles' bounds (Run.loop),
+    # every accepted set recovering, no nan in a message. The rest of the contract (0 accepted
+    # sets failing, in the loop or at fast valid rates) it does not meet yet: its QPs hit their
+    # iteration limit (status 1) or fail (3) on sets of extreme scale, which its validator
+    # does not refuse (issue 24). That is an expected failure, with the counts, until it holds.
+    r = campaign(n_sets, seed=16 + n_sets, precision=precision)
     print(_report(r))
     assert r["accepted"] > 0.2 * n_sets and r["refused"] > 0.1 * n_sets  # both sides exercised
-    assert not r["dead"], _report(r)
-    assert not r["fast"], _report(r)
     assert not r["unrecoverable"], _report(r)
     # Every drawn field is finite, so a nan or inf in a message is a computed quantity that
     # overflowed: a refusal says what is not finite and why instead ("or +inf" is a rule's text).
     printed = [m for m in r["messages"] if _NOT_FINITE.search(m)]
     assert not printed, printed[:5]
+    if precision == "float32" and (r["dead"] or r["fast"]):
+        pytest.xfail(f"float32: {len(r['dead'])} accepted sets failing and {len(r['fast'])} failing at fast "
+                     f"valid rates of {r['accepted']} accepted (issue 24)")
+    assert not r["dead"], _report(r)
+    assert not r["fast"], _report(r)
 
 
 # --- the findings of the adversarial review, one plain regression each --------------------------

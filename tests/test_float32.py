@@ -65,3 +65,20 @@ def test_cli_simulate_runs_the_float32_controller(tmp_path) -> None:
     r = np.load(tmp_path / "result.npz")
     ref = simulate(Scenario.paper(), 20.0, precision="float32")
     np.testing.assert_array_equal(r["u"], ref.u)
+
+
+def test_a_snapshot_does_not_cross_precisions() -> None:
+    # The snapshot is the instance's bytes: a float one restored into a double instance (or
+    # the reverse) is refused, and the same precision takes it.
+    sc = Scenario.paper()
+    f, d = Controller(sc, precision="float32"), Controller(sc)
+    f.step(np.array([0.1, 0.0, 0.0]), np.zeros(3))
+    d.step(np.array([0.1, 0.0, 0.0]), np.zeros(3))
+    with pytest.raises(ValueError, match="restore"):
+        d.restore(f.snapshot())
+    with pytest.raises(ValueError, match="restore"):
+        f.restore(d.snapshot())
+    g = Controller(sc, precision="float32")
+    g.restore(f.snapshot())
+    np.testing.assert_array_equal(g.step(np.array([0.05, 0.0, 0.0]), np.zeros(3))[0],
+                                  f.step(np.array([0.05, 0.0, 0.0]), np.zeros(3))[0])

@@ -136,3 +136,43 @@ def test_freestanding_host_build_passes_its_suite(tmp_path) -> None:
     print(tail(res.stdout, 20))
     assert res.returncode == 0, tail(res.stdout)
     assert "test_freestanding" in res.stdout
+
+
+@pytest.fixture(scope="module")
+def m4f_float(tmp_path_factory):
+    """The float build (TSR_RT_REAL=float) on the Cortex-M4F, whose FPU is single precision:
+    its library and the PIL programs of the two transients."""
+    target = TARGETS["cortex-m4f"]
+    missing = missing_tools(target)
+    if missing:
+        pytest.fail(f"{', '.join(missing)} not found: apt-get install -y {' '.join(APT_PACKAGES)}", pytrace=False)
+    work = tmp_path_factory.mktemp("cortex-m4f-float")
+    scen = {k: v for k, v in pil_scenarios().items() if WINDOW_S[k] == TRANSIENT_S}
+    try:
+        prefix = build.install_library(target, work, "-DTSR_RT_BUILD_SIM=OFF", "-DTSR_RT_REAL=float")
+        return target, prefix, build.build_programs(target, prefix, work, scen), scen
+    except build.BuildError as e:
+        pytest.fail(str(e), pytrace=False)
+
+
+def test_float_build_keeps_no_soft_double_arithmetic_on_the_cortex_m4f(m4f_float) -> None:
+    # What is left is the step timing's difference of two clock readings (clock.cpp,
+    # seconds_since: a time from a fixed origin needs double), besides the conversions at the
+    # double API. The double build references 15 kinds from every object of the library.
+    target, prefix, _, _ = m4f_float
+    assert image.soft_double_calls(target, prefix / "lib" / "libtsr_rt.a") == {"clock.cpp.obj": ["__aeabi_dsub"]}
+
+
+def test_float_build_on_the_cortex_m4f_keeps_the_double_hosts_run(m4f_float, host_runs) -> None:
+    # The float controller against the PIL's double plant on the target, the reference the
+    # double host build: status 0 throughout, settling within 1 %, final dl within 1e-4 m.
+    target, _, exes, scen = m4f_float
+    runs = _on_every_core(lambda name: build.parse(build.run(target, exes[name])), list(scen))
+    for (name, (scenario, samples)), got in zip(scen.items(), runs):
+        ref = host_runs[name]
+        assert len(got.status) == samples and (got.status == 0).all(), (name, np.unique(got.status))
+        ts, dl = build.settling_and_final_dl(got, scenario.dT)
+        ts_ref, dl_ref = build.settling_and_final_dl(ref, scenario.dT)
+        print(f"cortex-m4f float {name}: settles at {ts:.1f} s, final dl {dl:.6f} m "
+              f"(double host {ts_ref:.1f} s, {dl_ref:.6f} m)")
+        assert abs(ts - ts_ref) <= 0.01 * ts_ref and abs(dl - dl_ref) <= 1e-4, (name, ts, ts_ref, dl, dl_ref)

@@ -26,6 +26,7 @@
 #include "tsr_rt/mrp.hpp"
 #include "tsr_rt/plant.hpp"
 #include "tsr_rt/qp.hpp"
+#include "tsr_rt/real_bounds.hpp"
 #include "tsr_rt/tension_tracker.hpp"
 #include "tsr_rt/tsr_rt.h"
 #include "tsr_rt/validate.hpp"
@@ -346,6 +347,11 @@ PYBIND11_MODULE(TSR_RT_MODULE, mod) {
   TSR_RT_PARAMS_FIELDS(TSR_RT_FIELD_NAME)
 #undef TSR_RT_FIELD_NAME
   mod.attr("PARAM_FIELDS") = py::tuple(names);
+  mod.def("hold_box", [](Params& p, const Vec4d& lower, const Vec4d& upper, double rate) {
+    hold_box(p, lower.data(), upper.data(), rate);
+  }, py::arg("params"), py::arg("lower"), py::arg("upper"), py::arg("dl_rate_max"),
+     "tsr_rt::hold_box: params' box [dl m, tau N m x3] and dl_rate_max [m/s] from doubles, rounded inward "
+     "in the float build (every control within them is within these doubles); the values themselves in double.");
   mod.attr("PARAMS_LAYOUT") = TSR_RT_PARAMS_LAYOUT;
 
   py::enum_<Refusal>(mod, "Refusal", TSR_RT_LOCAL "tsr_rt::Refusal: the kind of rule validate() refused a parameter "
@@ -392,8 +398,10 @@ PYBIND11_MODULE(TSR_RT_MODULE, mod) {
         char msg[512];
         Refusal kind = Refusal::kNone;
         // Non-finite bounds are the validator's to refuse (with its kind), not the reader's.
-        c.set_bounds(real_arg<4>("lower", lower, false), real_arg<4>("upper", upper, false), msg, sizeof msg,
-                     &kind);
+        const Vec4d lo_d = vector_arg<4>("lower", lower, false), hi_d = vector_arg<4>("upper", upper, false);
+        Vec4 lo, hi;
+        real_box4(lo_d.data(), hi_d.data(), lo, hi);  // inward in a float build (real_bounds.hpp)
+        c.set_bounds(lo, hi, msg, sizeof msg, &kind);
         return py::make_tuple(kind, std::string(msg));
       }, py::arg("lower"), py::arg("upper"),
          "Controller::set_bounds: (Refusal.NONE, '') if applied, else the kind and the reason (nothing changed).")

@@ -15,6 +15,7 @@
 #include "tsr_rt/format.hpp"
 #include "tsr_rt/model.hpp"
 #include "tsr_rt/c_params.hpp"
+#include "tsr_rt/real_bounds.hpp"
 #include "tsr_rt/validate.hpp"
 
 // One instance: this object at the start of its block, then every buffer of the controller
@@ -103,6 +104,9 @@ Params from_c_params(const tsr_rt_params& c) noexcept {
 #define TSR_RT_FROM_C(name, index) from_c(c.name, p.name);
   TSR_RT_PARAMS_FIELDS(TSR_RT_FROM_C)
 #undef TSR_RT_FROM_C
+  const double lower[4] = {c.dl_min, c.tau_min[0], c.tau_min[1], c.tau_min[2]};
+  const double upper[4] = {c.dl_max, c.tau_max[0], c.tau_max[1], c.tau_max[2]};
+  hold_box(p, lower, upper, c.dl_rate_max);
   return p;
 }
 
@@ -337,7 +341,9 @@ tsr_rt_status tsr_rt_set_bounds(tsr_rt_controller* c, const double lower[4], con
     write_msg(msg, msg_len, "c, lower or upper is NULL");
     return TSR_RT_INVALID_ARGUMENT;
   }
-  const bool ok = c->ctrl.set_bounds(real_in<4>(lower), real_in<4>(upper),
+  Vec4 lo, hi;
+  real_box4(lower, upper, lo, hi);
+  const bool ok = c->ctrl.set_bounds(lo, hi,
                                      msg_len > 0 ? msg : nullptr, msg_len > 0 ? static_cast<std::size_t>(msg_len) : 0);
   if (ok) write_msg(msg, msg_len, "");
   return ok ? TSR_RT_OK : TSR_RT_INVALID_PARAMS;

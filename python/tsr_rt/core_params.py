@@ -50,12 +50,18 @@ def to_params(scenario: ScenarioLike, *, T: ArrayLike | None = None, sigma_eq: A
     unknown = set(overrides) - {p.name for p in PARAMS}
     if unknown:
         raise ValueError(f"unknown parameter(s) {sorted(unknown)}")
-    out = core(precision).Params()
+    mod = core(precision)
+    out = mod.Params()
+    given = {}
     for p in PARAMS:
         v = values.get(p.name)
         if v is None:
             v = scenario.equilibrium_mrp() if p.name == "sigma_eq" else getattr(scenario, p.name)
+        given[p.name] = v
         setattr(out, p.name, v)
+    # The box from the doubles, as the C API's create holds it (inward in float32).
+    mod.hold_box(out, np.concatenate([[given["dl_min"]], given["tau_min"]]),
+                 np.concatenate([[given["dl_max"]], given["tau_max"]]), float(given["dl_rate_max"]))
     return out
 
 

@@ -24,7 +24,8 @@ PROG = "tsr-rt faults"
 def build_parser(p: argparse.ArgumentParser | None = None) -> argparse.ArgumentParser:
     """The arguments of ``tsr-rt faults`` (added to ``p`` if given)."""
     p = p or ca.Parser(prog=PROG, description="fault campaign: " + ", ".join(KINDS))
-    return _montecarlo_parser(p, cases=90, duration=DEFAULT_DURATION, out="faults_out", scenario="recommended")
+    return _montecarlo_parser(p, cases=90, duration=DEFAULT_DURATION, out="faults_out", scenario="recommended",
+                              precision=False)
 
 
 def run_faults_cli(args: argparse.Namespace | Sequence[str] | None = None, argv: Sequence[str] | None = None) -> int:

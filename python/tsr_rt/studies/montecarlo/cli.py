@@ -17,6 +17,7 @@ from typing import Callable, Sequence, TypeVar
 from ... import cli_args as ca
 from ...outputs import write_run_record
 from .draw import Perturbations
+from ...core_params import PRECISIONS
 from .run import DEFAULT_DURATION, DEFAULT_SUBSTEPS, dask_executor, run_campaign
 
 PROG = "tsr-rt montecarlo"
@@ -43,10 +44,15 @@ def _flag(name: str) -> str:
 
 
 def build_parser(p: argparse.ArgumentParser | None = None, *, cases: int = 1000, duration: float = DEFAULT_DURATION,
-                 out: str = "montecarlo_out", scenario: str = "paper") -> argparse.ArgumentParser:
+                 out: str = "montecarlo_out", scenario: str = "paper", precision: bool = True) -> argparse.ArgumentParser:
     """The arguments of ``tsr-rt montecarlo`` (added to ``p`` if given; ``tsr-rt faults``
-    shares them with its own defaults of ``cases``, ``duration`` [s], ``out`` and ``scenario``)."""
+    shares them with its own defaults of ``cases``, ``duration`` [s], ``out`` and ``scenario``,
+    and without ``--precision``)."""
     p = p or ca.Parser(prog=PROG, description=__doc__.splitlines()[0])
+    if precision:
+        p.add_argument("--precision", choices=PRECISIONS, default="float64",
+                       help="the scalar the controller computes in: float64, or float32 as a single-precision "
+                            "FPU's build (tsr-rt simulate --precision); the plant is float64 either way")
     ca.add_scenario(p, help="the nominal model: " + ca.SCENARIO_HELP, default=scenario)
     p.add_argument("--cases", "-K", type=ca.integer(1, 10_000_000), default=cases, metavar="K",
                    help=f"number of cases, 1 <= K (default {cases})")
@@ -115,7 +121,7 @@ def run_montecarlo_cli(args: argparse.Namespace | Sequence[str] | None = None,
     scenario.toml and manifest.json. ``argv``: the command line recorded in the manifest."""
     a, argv, base, kw = campaign_args(args, argv, build_parser, "montecarlo")
     res = on_engine(a, PROG, lambda ex, workers: run_campaign(base, a.cases, a.seed, ex, max_workers=workers,
-                                                              engine=a.engine, **kw))
+                                                              engine=a.engine, precision=a.precision, **kw))
     if res is None:
         return 2
     out = Path(a.out)

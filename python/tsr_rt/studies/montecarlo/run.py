@@ -30,10 +30,12 @@ def _none_if_nan(v: float) -> float | None:
 
 
 def run_case(base: dict[str, Any], seed: int, index: int, pert: dict[str, Any],
-             duration: float = DEFAULT_DURATION, plant_substeps: int = DEFAULT_SUBSTEPS) -> dict[str, Any]:
+             duration: float = DEFAULT_DURATION, plant_substeps: int = DEFAULT_SUBSTEPS,
+             precision: str = "float64") -> dict[str, Any]:
     """Run case ``index`` and return its metrics (plain JSON-able values). ``base`` and
     ``pert`` are ``Scenario.to_dict()`` and ``Perturbations.to_dict()`` (plain data travels
-    to any worker)."""
+    to any worker). ``precision``: the controller's (:class:`tsr_rt.Controller`); the plant is
+    float64 either way."""
     from ...controller import Controller
     from ...sim.simulate import simulate
 
@@ -43,7 +45,7 @@ def run_case(base: dict[str, Any], seed: int, index: int, pert: dict[str, Any],
     out: dict[str, Any] = {"index": int(index)}
     try:
         c = draw_case(scen, seed, index, p)
-        res = simulate(scen, duration, c["sigma0"], c["omega0"], controller=Controller(scen),
+        res = simulate(scen, duration, c["sigma0"], c["omega0"], controller=Controller(scen, precision=precision),
                        plant_substeps=plant_substeps, plant_scenario=c["plant"],
                        measurement=Navigation(c["noise_seed"], p))
     except Exception as e:  # a case that cannot run is a failed case, not a failed campaign
@@ -87,10 +89,11 @@ def run_case(base: dict[str, Any], seed: int, index: int, pert: dict[str, Any],
 
 
 def run_cases(base: dict[str, Any], seed: int, indices: Sequence[int], pert: dict[str, Any],
-              duration: float = DEFAULT_DURATION, plant_substeps: int = DEFAULT_SUBSTEPS) -> list[dict[str, Any]]:
+              duration: float = DEFAULT_DURATION, plant_substeps: int = DEFAULT_SUBSTEPS,
+              precision: str = "float64") -> list[dict[str, Any]]:
     """:func:`run_case` for each index: one job of a campaign (fewer, larger jobs for the pool
     or the cluster to schedule)."""
-    return [run_case(base, seed, i, pert, duration, plant_substeps) for i in indices]
+    return [run_case(base, seed, i, pert, duration, plant_substeps, precision) for i in indices]
 
 
 def chunk_size(K: int) -> int:
@@ -111,7 +114,8 @@ def check_campaign(K: int, duration: float) -> None:
 def run_campaign(base: Scenario, K: int, seed: int = 0, executor: Executor | None = None, *,
                  perturbations: Perturbations | None = None, duration: float = DEFAULT_DURATION,
                  plant_substeps: int = DEFAULT_SUBSTEPS, max_workers: int | None = None,
-                 progress: bool | TextIO = True, engine: str | None = None) -> CampaignResult:
+                 progress: bool | TextIO = True, engine: str | None = None,
+                 precision: str = "float64") -> CampaignResult:
     """Run K cases (indices 0..K-1) and gather them.
 
     ``executor``: anything with the ``concurrent.futures.Executor`` interface (``submit``
@@ -121,9 +125,13 @@ def run_campaign(base: Scenario, K: int, seed: int = 0, executor: Executor | Non
     failures, ETA) on stderr, or on the given stream; False: none. ``engine`` only labels the result. Results do not depend
     on the executor. The cases go out in jobs of :func:`chunk_size` consecutive indices; each
     case's closed loop runs in C++ (:func:`tsr_rt.simulate`'s batch path, the navigation
-    noise drawn in advance), so a thread pool runs cases in parallel too.
+    noise drawn in advance), so a thread pool runs cases in parallel too. ``precision``: the
+    controller's, "float64" or "float32" (:class:`tsr_rt.Controller`).
     """
     check_campaign(K, duration)
+    from ...core_params import core as core_of
+
+    core_of(precision)  # an unknown or unbuilt precision fails here, not in every case
     p = Perturbations() if perturbations is None else perturbations
     base_d, pert_d = base.to_dict(), p.to_dict()
     own = executor is None
@@ -135,8 +143,8 @@ def run_campaign(base: Scenario, K: int, seed: int = 0, executor: Executor | Non
     core = _core_id()
     t0 = time.perf_counter()
     c = chunk_size(int(K))
-    jobs = [(base_d, int(seed), list(range(i, min(i + c, int(K)))), pert_d, float(duration), int(plant_substeps))
-            for i in range(0, int(K), c)]
+    jobs = [(base_d, int(seed), list(range(i, min(i + c, int(K)))), pert_d, float(duration), int(plant_substeps),
+             precision) for i in range(0, int(K), c)]
 
     def one_job_done(_: int, rs: list[dict[str, Any]]) -> None:
         nonlocal failed
@@ -151,6 +159,7 @@ def run_campaign(base: Scenario, K: int, seed: int = 0, executor: Executor | Non
         bar.close()
     cases = [r for rs in chunks for r in rs]
     config = {"K": int(K), "seed": int(seed), "duration_s": float(duration), "plant_substeps": int(plant_substeps),
+              "precision": precision,
               "perturbations": pert_d, "engine": label, "wall_time_s": time.perf_counter() - t0,
               "workers": max_workers if own else None, "scenario": base_d, "core": core}
     return CampaignResult(cases=cases, summary=summarize(cases), config=config)

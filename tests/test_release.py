@@ -117,8 +117,9 @@ def test_sdist_and_manylinux_wheel_install_and_run_in_fresh_venvs(tmp_path: Path
     print(f"\n{sdist.name} -> {manylinux.name}")
     with zipfile.ZipFile(manylinux) as z:
         names = z.namelist()
-    # The product wheel: the extension, and no test bindings.
+    # The product wheel: the extensions (double and float), and no test bindings.
     assert any(n.startswith("tsr_rt/_core.") for n in names), names
+    assert any(n.startswith("tsr_rt/_core_f32.") for n in names), names
     assert not any(n.startswith("tsr_rt/_testing") for n in names), [n for n in names if "_testing" in n]
 
     py = _fresh_venv(tmp_path / "venv")
@@ -128,7 +129,7 @@ def test_sdist_and_manylinux_wheel_install_and_run_in_fresh_venvs(tmp_path: Path
                          "print((pathlib.Path(tsr_rt.__file__).parent / 'py.typed').is_file())"],
               timeout=120, cwd=tmp_path)
     assert res.stdout.split() == [tsr_rt.__version__, "True"], res.stdout
-    res = run([tmp_path / "venv" / "bin" / "tsr-rt", "simulate", "--duration", "5", "--quiet", "--out", tmp_path / "o"],
-              timeout=300, cwd=tmp_path)
+    res = run([tmp_path / "venv" / "bin" / "tsr-rt", "simulate", "--duration", "5", "--quiet", "--precision", "float32",
+               "--out", tmp_path / "o"], timeout=300, cwd=tmp_path)
     assert res.returncode == 0, res.stdout
     assert (tmp_path / "o" / "manifest.json").is_file()

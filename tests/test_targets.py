@@ -31,7 +31,9 @@ from targets.toolchain import APT_PACKAGES, HOST, REPO, TARGETS, missing_tools
 pytestmark = pytest.mark.campaign
 
 ROOTS = list(stack.ROOTS)
-CLOCK_HOOK = "_ZN6tsr_rt9clock_nowEv"
+# The functions that call the clock hook, the one indirect call: clock_now, and seconds_since
+# where the compiler inlines clock_now into it.
+CLOCK_HOOK = {"_ZN6tsr_rt9clock_nowEv", "_ZN6tsr_rt13seconds_sinceEd"}
 
 
 def _on_every_core(fn, items) -> list:
@@ -116,7 +118,7 @@ def test_counts_repeat_and_the_stack_bound_holds(target_exes, plugin, tmp_path) 
     bounds = {root: stack.bound(funcs, root) for root in ROOTS}
     for root, bnd in bounds.items():
         assert bnd.recursion == [] and bnd.dynamic == [], (target.name, root, bnd)
-        assert set(bnd.indirect) <= {CLOCK_HOOK}, (target.name, root, bnd.indirect)
+        assert set(bnd.indirect) <= CLOCK_HOOK, (target.name, root, bnd.indirect)
         assert bnd.bytes is not None and bnd.bytes > 0
     if not target.linux:
         # The painted stack holds the reset handler's and main's frames and the deepest call.

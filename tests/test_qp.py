@@ -113,8 +113,10 @@ class Qp:
         return flag, np.asarray(x)
 
 
-def kkt_errors(p: Qp, z, y):
-    """Relative KKT residuals: primal feasibility, stationarity, dual sign / complementarity."""
+def kkt_errors(p: Qp, z, y, inactive: float = 1e-6):
+    """Relative KKT residuals: primal feasibility, stationarity, dual sign / complementarity.
+    inactive: the relative slack beyond which a constraint is clearly inactive (its multiplier
+    must be 0); a float solution sits on its bounds only to float's rounding."""
     n = p.n
     N = np.vstack([np.eye(n), p.A])  # constraint normals a_i as rows
     lo = np.concatenate([p.lb, p.lbA])
@@ -138,8 +140,8 @@ def kkt_errors(p: Qp, z, y):
         comp_hi = np.where(ym > 0, ym * np.minimum(s_hi, 1e300), 0.0)
     comp = max(np.max(np.abs(comp_lo)), np.max(np.abs(comp_hi)))
     # sign: a multiplier on a side that is absent (infinite) or clearly inactive must be 0
-    inactive_lo = s_lo > 1e-6
-    inactive_hi = s_hi > 1e-6
+    inactive_lo = s_lo > inactive
+    inactive_hi = s_hi > inactive
     sign = max(np.max(np.where(inactive_lo, yp, 0.0)), np.max(np.where(inactive_hi, ym, 0.0)))
     return dict(primal=primal, stat=stat, comp=comp, sign=sign)
 

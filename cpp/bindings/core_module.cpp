@@ -148,6 +148,16 @@ PYBIND11_MODULE(TSR_RT_MODULE, mod) {
   mod.attr("SIGMA_EQ_RESIDUAL_TOL") = kSigmaEqResidualTol;
   mod.attr("PARAM_LAYOUT") = TSR_P_NAMES;
   mod.attr("REAL_BYTES") = tsr_rt_real_bytes();
+  {  // real.hpp's tolerances of this build's precision, for the tests to hold the solvers to
+    py::dict tol;
+    tol["qp_primal"] = Precision::kQpPrimalTol;
+    tol["ip"] = Precision::kIpTol;
+    tol["ip_comp"] = Precision::kIpTolComp;
+    tol["ip_accept"] = Precision::kIpTolAccept;
+    tol["ip_polish_active"] = Precision::kIpPolishActive;
+    tol["clip"] = Precision::kClipTol;
+    mod.attr("TOLERANCES") = tol;
+  }
 
   // --- model -------------------------------------------------------------------------
   mod.def("ode", [](const Vec6& x, const Vec4& u, const Eigen::VectorXd& p) {

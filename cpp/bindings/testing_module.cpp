@@ -1,7 +1,10 @@
 // pybind11 bindings for the tests and the bench only: tsr_rt._testing, built with
 // -DTSR_RT_PYTHON_TESTING=ON (the README's test command), never in the product wheel. It holds
 // the C API driven from Python (so tests compare it with tsr_rt._core), the QP solvers on
-// given data, and the replay of a controller's last stagewise QP.
+// given data, and the replay of a controller's last stagewise QP. Built once per precision:
+// tsr_rt._testing_f32 is the same source on the float core (TSR_RT_MODULE names the module,
+// TSR_RT_CORE_MODULE the core module whose types it shares); its solvers take and return the
+// controller's scalar, and its C API is double at the boundary as in every build.
 #include <pybind11/eigen.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
@@ -26,8 +29,10 @@ using namespace tsr_rt;
 
 namespace {
 
-using RowMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-using ColMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor>;
+// The solvers' arrays hold the controller's scalar (numpy float64 in is converted).
+using RowMat = Eigen::Matrix<Real, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+using ColMat = Eigen::Matrix<Real, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor>;
+using VecX = Eigen::Matrix<Real, Eigen::Dynamic, 1>;
 
 // One tsr_rt_params field from a Python value: a number, or a flat (row-major) list.
 void assign_c(const char*, const py::handle& v, double& dst) { dst = v.cast<double>(); }
@@ -59,16 +64,24 @@ tsr_rt_params capi_params(const py::dict& fields) {
 
 }  // namespace
 
-PYBIND11_MODULE(_testing, mod) {
-  // The Controller, Params and StepInfo types come from tsr_rt._core (one registry).
-  py::module_::import("tsr_rt._core");
+#if defined(TSR_RT_REAL_FLOAT)
+#define TSR_RT_LOCAL py::module_local(),
+#else
+#define TSR_RT_LOCAL
+#endif
+#define TSR_RT_STR2(x) #x
+#define TSR_RT_STR(x) TSR_RT_STR2(x)
+
+PYBIND11_MODULE(TSR_RT_MODULE, mod) {
+  // The Controller, Params and StepInfo types come from the core module of the same precision.
+  py::module_::import("tsr_rt." TSR_RT_STR(TSR_RT_CORE_MODULE));
+  mod.attr("REAL_BYTES") = static_cast<int>(sizeof(Real));
 
   // --- QP ----------------------------------------------------------------------------
-  py::class_<DenseQp>(mod, "DenseQp")
+  py::class_<DenseQp>(mod, "DenseQp", TSR_RT_LOCAL "The dense active-set QP (qp.hpp).")
       .def(py::init<int, int>(), py::arg("n_max"), py::arg("m_max"))
-      .def("solve", [](DenseQp& s, const ColMat& H, const Eigen::VectorXd& g, const Eigen::VectorXd& lb,
-                       const Eigen::VectorXd& ub, const ColMat& A, const Eigen::VectorXd& lbA,
-                       const Eigen::VectorXd& ubA, bool warm, int max_iter) {
+      .def("solve", [](DenseQp& s, const ColMat& H, const VecX& g, const VecX& lb, const VecX& ub,
+                       const ColMat& A, const VecX& lbA, const VecX& ubA, bool warm, int max_iter) {
         const int n = static_cast<int>(g.size());
         const int m = static_cast<int>(A.rows());
         if (H.rows() != n || H.cols() != n || lb.size() != n || ub.size() != n ||
@@ -76,11 +89,11 @@ PYBIND11_MODULE(_testing, mod) {
           throw std::invalid_argument("DenseQp.solve: inconsistent sizes");
         if (n > s.n_max() || m > s.m_max()) throw std::invalid_argument("DenseQp.solve: over capacity");
         s.settings().max_iter = max_iter;
-        Eigen::VectorXd z(n);
+        VecX z(n);
         const QpStatus st = s.solve(n, m, H.data(), g.data(), lb.data(), ub.data(),
                                     m ? A.data() : nullptr, m ? lbA.data() : nullptr,
                                     m ? ubA.data() : nullptr, z.data(), warm);
-        Eigen::VectorXd y = Eigen::Map<const Eigen::VectorXd>(s.multipliers(), n + m);
+        VecX y = Eigen::Map<const VecX>(s.multipliers(), n + m);
         return py::make_tuple(static_cast<int>(st), z, y, s.iterations());
       }, py::arg("H"), py::arg("g"), py::arg("lb"), py::arg("ub"), py::arg("A"), py::arg("lbA"),
          py::arg("ubA"), py::arg("warm_start") = false, py::arg("max_iter") = 1000,
@@ -90,8 +103,8 @@ PYBIND11_MODULE(_testing, mod) {
   mod.def("stagewise_qp_solve", [](const RowMat& A, const RowMat& B, const RowMat& Q, const RowMat& QN,
                                    const RowMat& R, const RowMat& S, const RowMat& q, const RowMat& r,
                                    const RowMat& lb, const RowMat& ub, const Vec6& x0, const Vec4& p0,
-                                   std::optional<Eigen::VectorXd> lo, std::optional<Eigen::VectorXd> hi,
-                                   std::optional<RowMat> c, int max_iter, double tol, bool warm, int polish_rounds) {
+                                   std::optional<VecX> lo, std::optional<VecX> hi,
+                                   std::optional<RowMat> c, int max_iter, Real tol, bool warm, int polish_rounds) {
         const int N = static_cast<int>(A.rows() / kNx);
         auto need = [](bool ok) { if (!ok) throw std::invalid_argument("stagewise_qp_solve: inconsistent sizes"); };
         need(N >= 1 && A.rows() == N * kNx && A.cols() == kNx && B.rows() == N * kNx && B.cols() == kNu);
@@ -138,7 +151,7 @@ PYBIND11_MODULE(_testing, mod) {
         s.settings().polish_rounds = polish_rounds;
         const QpStatus st = s.solve(d);
         RowMat u(N, kNu), x(N + 1, kNx), yb(N, kNu);
-        Eigen::VectorXd yr(N);
+        VecX yr(N);
         for (int k = 0; k < N; ++k) {
           u.row(k) = s.u(k).transpose();
           yb.row(k) = s.box_multiplier(k).transpose();
@@ -156,10 +169,11 @@ PYBIND11_MODULE(_testing, mod) {
       }, py::arg("A"), py::arg("B"), py::arg("Q"), py::arg("QN"), py::arg("R"), py::arg("S"), py::arg("q"),
          py::arg("r"), py::arg("lb"), py::arg("ub"), py::arg("x0"), py::arg("p0"), py::arg("lo") = py::none(),
          py::arg("hi") = py::none(), py::arg("c") = py::none(), py::arg("max_iter") = 100,
-         py::arg("tol") = 1e-10, py::arg("warm") = false, py::arg("polish_rounds") = StagewiseQpSettings{}.polish_rounds,
+         py::arg("tol") = Precision::kIpTol, py::arg("warm") = false, py::arg("polish_rounds") = StagewiseQpSettings{}.polish_rounds,
          "The stagewise QP of stagewise_qp.hpp (A, B stacked (6N, 6), (6N, 4); q (N+1, 6); r, lb, ub "
          "(N, 4); lo, hi (N) or None); warm: try the zero step's active set first; polish_rounds: "
          "0 turns the active-set polish off. Returns a dict: status, iterations, u, x, y_box, y_rate.");
+#if !defined(TSR_RT_REAL_FLOAT)  // the float core's Controller is local to _core_f32, out of reach here
   mod.def("stagewise_qp", [](const Controller& c) {
     // The last feedback()'s stagewise QP as stagewise_qp_solve's keyword arguments.
     if (c.qp_path() != 2) throw std::invalid_argument("stagewise_qp: the controller is on the dense path");
@@ -167,7 +181,7 @@ PYBIND11_MODULE(_testing, mod) {
     const int N = d.N;
     RowMat A(N * kNx, kNx), B(N * kNx, kNu), q = RowMat::Zero(N + 1, kNx), r = RowMat::Zero(N, kNu);
     RowMat lb(N, kNu), ub(N, kNu), cm = RowMat::Zero(N, kNx);
-    const double inf = std::numeric_limits<double>::infinity();
+    const Real inf = std::numeric_limits<Real>::infinity();
     for (int k = 0; k < N; ++k) {
       A.block(k * kNx, 0, kNx, kNx) = d.A[k];
       B.block(k * kNx, 0, kNx, kNu) = d.B[k];
@@ -184,13 +198,14 @@ PYBIND11_MODULE(_testing, mod) {
     out["S"] = RowMat(d.S); out["q"] = q; out["r"] = r; out["lb"] = lb; out["ub"] = ub;
     out["x0"] = Vec6(d.x0); out["p0"] = Vec4(d.p0); out["warm"] = d.warm;
     if (d.lo) {
-      out["lo"] = Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>(d.lo, N));
-      out["hi"] = Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>(d.hi, N));
+      out["lo"] = VecX(Eigen::Map<const VecX>(d.lo, N));
+      out["hi"] = VecX(Eigen::Map<const VecX>(d.hi, N));
     }
     if (d.c) out["c"] = cm;
     return out;
   }, py::arg("controller"),
       "The last feedback()'s stagewise QP of a _core.Controller, as stagewise_qp_solve's keyword arguments.");
+#endif
 
   // --- the C API, driven from Python so tests can compare it with tsr_rt._core ----------
   struct CApi {
@@ -199,7 +214,7 @@ PYBIND11_MODULE(_testing, mod) {
     std::size_t buffer_bytes = 0;
     ~CApi() { tsr_rt_destroy(c); }  // runs before `buffer` is released
   };
-  py::class_<CApi>(mod, "CApiController")
+  py::class_<CApi>(mod, "CApiController", TSR_RT_LOCAL "A controller made through the C API.")
       .def(py::init([](const py::dict& fields, bool caller_buffer) {
              const tsr_rt_params p = capi_params(fields);
              auto h = std::make_unique<CApi>();
@@ -220,11 +235,11 @@ PYBIND11_MODULE(_testing, mod) {
            "A controller made through the C API from tsr_rt_params fields (row-major matrices); "
            "missing fields keep their tsr_rt_params_init values. caller_buffer: made by "
            "tsr_rt_create_in in a buffer of tsr_rt_memsize bytes held here, else by tsr_rt_create.")
-      .def("step", [](CApi& h, const Vec3& s, const Vec3& w) {
+      .def("step", [](CApi& h, const Vec3d& s, const Vec3d& w) {
         double u[4];
         tsr_rt_info info;
         const int st = tsr_rt_step(h.c, s.data(), w.data(), u, &info);
-        return py::make_tuple(Vec4(Eigen::Map<const Vec4>(u)), st);
+        return py::make_tuple(Vec4d(Eigen::Map<const Vec4d>(u)), st);
       })
       .def_property_readonly("footprint", [](const CApi& h) { return tsr_rt_footprint(h.c); })
       .def_property_readonly("in_caller_buffer", [](const CApi& h) {
@@ -256,9 +271,9 @@ PYBIND11_MODULE(_testing, mod) {
     if (st == TSR_RT_OK) tsr_rt_destroy(c);
     return py::make_tuple(st, out_null, msg_len > 0 ? std::string(msg.data()) : std::string());
   }, py::arg("fields"), py::arg("offset"), py::arg("size"), py::arg("msg_len") = 256);
-  mod.def("capi_equilibrium", [](const Vec3& C, double alpha, double beta, double l0, const Vec3& T,
-                                 std::optional<Vec3> reference) {
-    Vec3 out = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
+  mod.def("capi_equilibrium", [](const Vec3d& C, double alpha, double beta, double l0, const Vec3d& T,
+                                 std::optional<Vec3d> reference) {
+    Vec3d out = Vec3d::Constant(std::numeric_limits<double>::quiet_NaN());
     const int st = tsr_rt_equilibrium(C.data(), alpha, beta, l0, T.data(),
                                       reference ? reference->data() : nullptr, out.data());
     return py::make_tuple(st, out);

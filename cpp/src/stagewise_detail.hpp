@@ -11,6 +11,7 @@ namespace tsr_rt::stagewise_detail {
 
 inline constexpr int kC = StagewiseQp::kCons;
 inline constexpr Real kPolishWeight = Precision::kIpPolishWeight;  // a polish penalty over the gradient scale (polish())
+inline constexpr int kRefinements = 4;  // polish(): solves with a shifted target per factorisation
 inline constexpr Real kInf = std::numeric_limits<Real>::infinity();
 inline constexpr int kRateLo = 8, kRateHi = 9;
 

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "stagewise_detail.hpp"
 
@@ -25,13 +26,25 @@ using namespace stagewise_detail;
 // where an MPC plan rests on a bound), and the tolerance of 1e-14 on every product then costs
 // 8-10 iterations after the active set is known; and the plan's own active set is most often
 // the solution's, which no interior point can start from.
+//
+// A penalty leaves each active constraint violated by its multiplier over its weight. Float's
+// weight (kIpPolishWeight, 3e3) cannot make that small, so the same factorisation is used again
+// with the target shifted by the multiplier just found (an augmented-Lagrangian step:
+// rp_i = g_i + lam_i / w_i), which leaves the violation the multiplier's change over the weight.
+// A refinement comes where the active set stands but the merit is not met; it costs one solve
+// and no factorisation, and they go on while the merit halves, up to kRefinements after a
+// factorisation. In double the penalty of 1e12 mostly meets the merit at once.
 bool StagewiseQp::polish(const StagewiseQpData& d, int m, Real bscale, Real weight) noexcept {
   const size_t nc = static_cast<size_t>(N_) * kC;
   for (size_t i = 0; i < nc; ++i) inv_s_[i] = 0.0;
-  for (int round = 1;; ++round) {
+  int factorisations = 1, refinements = 0;  // refinements: since the last factorisation
+  Real last = std::numeric_limits<Real>::infinity();  // the merit before the last refinement
+  for (;;) {
     ++iter_;
-    for (size_t i = 0; i < nc; ++i) rp_[i] = w_[i] > 0.0 ? g_[i] : 0.0;  // the step to g_i + a_i'dz = 0
-    if (!factor(d)) return false;
+    const bool refine = refinements > 0;
+    for (size_t i = 0; i < nc; ++i)  // the step to g_i + a_i'dz = 0, or to lam_i / w_i
+      rp_[i] = w_[i] > 0.0 ? g_[i] - (refine ? lam_[i] / w_[i] : Real(0)) : Real(0);
+    if (!refine && !factor(d)) return false;
     solve_direction(d, 0.0, false);
     for (int k = 0; k < N_; ++k) {
       u_[k] += du_[k];
@@ -40,12 +53,13 @@ bool StagewiseQp::polish(const StagewiseQpData& d, int m, Real bscale, Real weig
     constraint_values(d);
     for (size_t i = 0; i < nc; ++i) {
       if (!on_[i]) continue;
-      s_[i] = std::max(g_[i], 0.0);  // a violation stays in the primal residual
+      // An active constraint is an equality here: its slack is 0 and its |g| the primal
+      // residual (rounding leaves it either side); an inactive one keeps its violation there.
+      s_[i] = w_[i] > 0.0 ? Real(0) : std::max(g_[i], Real(0));
       lam_[i] = 0.0;
     }
     const Kkt r = kkt(d, m, bscale, true);
     if (r.merit <= settings_.tol) return true;
-    if (round >= settings_.polish_rounds) return false;
     bool changed = false;
     for (size_t i = 0; i < nc; ++i) {
       if (on_[i] && w_[i] == 0.0 && g_[i] < -settings_.tol * (1.0 + bscale)) {
@@ -62,7 +76,16 @@ bool StagewiseQp::polish(const StagewiseQpData& d, int m, Real bscale, Real weig
         changed = true;
       }
     }
-    if (!changed) return false;
+    if (!changed) {  // the active set stands: refine while that pays
+      if (!std::isfinite(r.merit) || r.merit > 0.5 * last || refinements >= kRefinements) return false;
+      last = r.merit;
+      ++refinements;
+      continue;
+    }
+    if (factorisations >= settings_.polish_rounds) return false;
+    ++factorisations;
+    last = std::numeric_limits<Real>::infinity();
+    refinements = 0;
   }
 }
 

@@ -6,6 +6,7 @@
 // no pointer and allocates nothing.
 #pragma once
 
+#include <algorithm>
 #include <limits>
 
 #include "tsr_rt/stagewise_qp.hpp"
@@ -25,7 +26,11 @@ class Termination {
   Verdict assess(Real merit, Real st_terms, Real rp, Real comp, Real gscale, Real bscale,
                  bool& improved) noexcept {
     improved = false;
-    const Real far = 1e4 * s_.tol_accept;  // the best is not yet near the solution
+    // The best is not yet near the solution: above 1e4 tol_accept, and above 1e-2 whatever
+    // the tolerance (float's 1e4 tol_accept is 1, the merit of an iterate that has done
+    // nothing yet: envelope set #17 of seed 96 stopped there after 7 iterations, status 1,
+    // where double restarts and converges).
+    const Real far = std::min(Real(1e4) * s_.tol_accept, Real(1e-2));
     // Progress of the unit-multiplier start: merit halved at least every kCrawl iterations. A
     // start whose merit crawls (weights over many decades: 29 iterations at merit 1.000 on
     // envelope set #2823 of seed 10016) is as stuck as one that stalls. kCrawl = 10 by the

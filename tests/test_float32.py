@@ -82,3 +82,34 @@ def test_a_snapshot_does_not_cross_precisions() -> None:
     g.restore(f.snapshot())
     np.testing.assert_array_equal(g.step(np.array([0.05, 0.0, 0.0]), np.zeros(3))[0],
                                   f.step(np.array([0.05, 0.0, 0.0]), np.zeros(3))[0])
+
+
+# Envelope set #17 of seed 96 (tests/test_envelope.py's draw): state weights over 15 decades and
+# a terminal Riccati weight whose eigenvalues span 1.7e9 to 1.5e16.
+_WIDE_RICCATI = {
+    "J": [64858262.09270272, 1816128.352264312, -12455276.128084665, 1816128.352264312, 73712644.27789284,
+          4476293.8123943405, -12455276.128084665, 4476293.8123943405, 59264664.15985351],
+    "T": [-5140170.444370755, 10366584.97340201, 1863002.8704498804], "dT": 0.0016509184528241008, "m": 918,
+    "N": 3, "Q": np.diag([6.2040661865518e-07, 114113.38687567506, 2.367851609230003e-08, 4595186.165608685,
+                          2535965.7568397853, 62651199.129074015]).ravel().tolist(),
+    "R_l": 2420.05293173967, "R_tau": np.diag([0.8228595267814931, 4.92405018134992e-11, 0.0003687772317368486]).ravel().tolist(),
+    "dl_max": 103.16252000752542, "tau_max": [0.34481043406281525, 2904.5375797254064, 0.08361465460829336],
+    "tau_min": [-0.35563900402785054, -1450.3641470606071, -0.0929798515357405], "S_l": 5.08172334693766,
+    "S_tau": (6.496179047690331 * np.eye(3)).ravel().tolist(), "terminal_riccati": 1,
+}
+
+
+def test_float32_refuses_a_terminal_riccati_weight_it_cannot_hold() -> None:
+    """Double solves this set's terminal Riccati equation (its weight positive definite, by
+    numpy's eigenvalues). Float's solution passed the equation's residual test, relative to
+    the largest entry, with an eigenvalue of -4.2e14, and every fast measurement then failed
+    the stagewise factorisation (status 3). Float now refuses the set at create, with a message."""
+    from test_envelope import _in, _with_equilibrium  # tests/ is on the path
+
+    p = _with_equilibrium(_WIDE_RICCATI)
+    P = np.asarray(_core.Controller(p).riccati_weight)
+    eig = np.linalg.eigvalsh(0.5 * (P + P.T))
+    assert eig[0] > 0 and eig[-1] / eig[0] > 1e6, eig
+    f32 = core("float32")
+    with pytest.raises(ValueError, match="no usable solution in float"):
+        f32.Controller(_in(f32, p))

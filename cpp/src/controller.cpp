@@ -48,7 +48,9 @@ const char* to_string(BuildError e) noexcept {
     case BuildError::kNone: return "";
     case BuildError::kArenaTooSmall: return "arena too small (see Controller::required_bytes)";
     case BuildError::kRiccati:
-      return "terminal Riccati equation has no usable solution (is the linearised model stabilisable?)";
+      return Precision::kFloat ? "terminal Riccati equation has no usable solution in float (is the linearised model "
+                                 "stabilisable, and its solution within float's precision?)"
+                               : "terminal Riccati equation has no usable solution (is the linearised model stabilisable?)";
   }
   return "unknown";
 }
@@ -228,8 +230,15 @@ bool Controller::solve_riccati(Mat66& P_out) noexcept {
   Mat46 GinvBtPA = B.transpose() * P * A;
   cholesky_solve(G, GinvBtPA);
   const Mat66 res = Q_ + A.transpose() * P * A - A.transpose() * P * B * GinvBtPA - P;
-  if (!(converged && P.allFinite() && res.cwiseAbs().maxCoeff() <= Precision::kRiccatiResidual * std::max(1.0, P.cwiseAbs().maxCoeff())))
-    return false;
+  const Real scale = Precision::kRiccatiResidual * std::max(Real(1), P.cwiseAbs().maxCoeff());
+  if (!(converged && P.allFinite() && res.cwiseAbs().maxCoeff() <= scale)) return false;
+  // Positive semidefinite to the same accuracy: a residual relative to the largest entry hides
+  // the small directions, and in float a P over more decades than float resolves passes it
+  // indefinite (envelope set #17 of seed 96: eigenvalues 1.7e9 to 1.5e16 in double, one of
+  // -4.2e14 in float), which no stagewise factorisation survives.
+  Mat66 shifted = P;
+  shifted.diagonal().array() += scale;
+  if (!cholesky_in_place(shifted)) return false;
   P_out = P;
   return true;
 }

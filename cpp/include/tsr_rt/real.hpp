@@ -24,7 +24,8 @@ struct Precision {
   static constexpr const char* kName = "float";  // in messages: "overflows a float"
   // The terminal Riccati equation (Controller::solve_riccati): the doubling iteration stops
   // when an iterate moves by less than kRiccatiStep of its largest entry, and the solution is
-  // accepted when the equation's residual is below kRiccatiResidual max(1, |P|).
+  // accepted when the equation's residual is below kRiccatiResidual max(1, |P|) and P is
+  // positive semidefinite to the same accuracy.
   static constexpr float kRiccatiStep = 1e-6f;
   static constexpr float kRiccatiResidual = 1e-3f;
   // StepInfo::clipped: the output moved off the plan by more than rounding [m, N m].

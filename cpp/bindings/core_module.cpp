@@ -154,6 +154,7 @@ PYBIND11_MODULE(TSR_RT_MODULE, mod) {
     tol["ip"] = Precision::kIpTol;
     tol["ip_comp"] = Precision::kIpTolComp;
     tol["ip_accept"] = Precision::kIpTolAccept;
+    tol["ip_accept_comp"] = Precision::kIpTolAcceptComp;
     tol["ip_polish_active"] = Precision::kIpPolishActive;
     tol["clip"] = Precision::kClipTol;
     mod.attr("TOLERANCES") = tol;

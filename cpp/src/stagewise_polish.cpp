@@ -52,11 +52,15 @@ bool StagewiseQp::polish(const StagewiseQpData& d, int m, Real bscale, Real weig
     }
     constraint_values(d);
     for (size_t i = 0; i < nc; ++i) {
+      // Every multiplier is assigned afresh, a missing bound's too: a round's assignment can
+      // put one on the missing side of a component whose active side came out with the wrong
+      // sign, and that active side then leaves; kept, it made the next round's merit inf
+      // (random problems 229, 257, 574 and 855 of test_float32_qp's rate rows).
+      lam_[i] = 0.0;
       if (!on_[i]) continue;
       // An active constraint is an equality here: its slack is 0 and its |g| the primal
       // residual (rounding leaves it either side); an inactive one keeps its violation there.
       s_[i] = w_[i] > 0.0 ? Real(0) : std::max(g_[i], Real(0));
-      lam_[i] = 0.0;
     }
     const Kkt r = kkt(d, m, bscale, true);
     if (r.merit <= settings_.tol) return true;

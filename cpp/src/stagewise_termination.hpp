@@ -22,15 +22,29 @@ class Termination {
   explicit Termination(const StagewiseQpSettings& s) noexcept : s_(s) {}
 
   // The iterate's merit and residuals (StagewiseQp::Kkt's, and the largest |bound| bscale).
-  // improved (out): it is the best so far, to be kept. Returns what to do next.
+  // improved (out): it is the one to return so far, to be kept. Returns what to do next.
   Verdict assess(Real merit, Real st_terms, Real rp, Real comp, Real gscale, Real bscale,
                  bool& improved) noexcept {
-    improved = false;
     // The best is not yet near the solution: above 1e4 tol_accept, and above 1e-2 whatever
     // the tolerance (float's 1e4 tol_accept is 1, the merit of an iterate that has done
     // nothing yet: envelope set #17 of seed 96 stopped there after 7 iterations, status 1,
     // where double restarts and converges).
     const Real far = std::min(Real(1e4) * s_.tol_accept, Real(1e-2));
+    // acceptable: stationarity (to the size of its terms: weights over 18 decades leave the
+    // plain one at 1e-7 of rounding, envelope sets #7882 and #7217 of seed 10016) and the
+    // primal residual to tol_accept, complementarity to tol_accept_comp
+    const bool ok = st_terms <= s_.tol_accept && rp <= s_.tol_accept * (1.0 + bscale) &&
+                    comp <= s_.tol_accept_comp * (1.0 + gscale);
+    // The iterate to return: the lowest merit, but an acceptable one before any that is not.
+    // In float the barrier weights near the solution cost the factorisation its accuracy, and
+    // stationarity can grow while complementarity falls, and the merit with it: random problem
+    // 208 of test_float32_qp's rate rows was acceptable at iteration 9, best by the merit at 10
+    // and acceptable at none after (status 1).
+    improved = ok ? !kept_ok_ || merit < kept_merit_ : !kept_ok_ && merit < kept_merit_;
+    if (improved) {
+      kept_merit_ = merit;
+      kept_ok_ = ok;
+    }
     // Progress of the unit-multiplier start: merit halved at least every kCrawl iterations. A
     // start whose merit crawls (weights over many decades: 29 iterations at merit 1.000 on
     // envelope set #2823 of seed 10016) is as stuck as one that stalls. kCrawl = 10 by the
@@ -42,29 +56,20 @@ class Termination {
     } else {
       ++since_progress_;
     }
+    // The stall rules follow the merit itself, the best merit so far.
     if (!restarted_ && since_progress_ >= kCrawl && best_ > far) {
       restarted_ = true;
-      if (merit < best_) {
-        best_ = merit;
-        improved = true;
-      }
+      best_ = std::min(best_, merit);
       since_best_ = 0;
       return Verdict::kRestart;
     }
     if (merit < best_) {
       best_ = merit;
-      // acceptable: stationarity (to the size of its terms: weights over 18 decades leave
-      // the plain one at 1e-7 of rounding, envelope sets #7882 and #7217 of seed 10016) and the
-      // primal residual to tol_accept, complementarity to 1e-2 tol_accept (a multiplier of 1e-5
-      // on a constraint inactive by 1e-6)
-      best_ok_ = st_terms <= s_.tol_accept && rp <= s_.tol_accept * (1.0 + bscale) &&
-                 comp <= 1e-2 * s_.tol_accept * (1.0 + gscale);
       since_best_ = 0;
-      improved = true;
     } else if (++since_best_ >= kStall && best_ > far) {
       if (!restarted_) {
         // Far from the solution and not improving from unit multipliers: start again from the
-        // point centred on the gradient's scale, once; the cap counts both, and the best
+        // point centred on the gradient's scale, once; the cap counts both, and the kept
         // iterate of either is what a capped solve returns.
         restarted_ = true;
         since_best_ = 0;
@@ -75,16 +80,17 @@ class Termination {
       safe_ = true;
     }
     // Rounding has taken over (the barrier weights reach 1e20 near the solution and the
-    // Newton steps degrade the multipliers): the best iterate, optimal only if acceptable.
+    // Newton steps degrade the multipliers): the kept iterate, optimal only if acceptable.
     if (since_best_ >= kStall && best_ <= far) return Verdict::kReturnBest;
+    just_kept_ = improved;
     return Verdict::kStep;
   }
 
   // The polish's turn, counted: once mu is small (the active set is then mostly settled), at
-  // an iterate that just improved (a failed polish restores it exactly), and once more after
-  // mu fell 100-fold. Its rounds do not count against max_iter.
+  // the iterate just kept (a failed polish restores it exactly), and once more after mu fell
+  // 100-fold. Its rounds do not count against max_iter.
   bool polish_now(Real mu, Real gscale) noexcept {
-    if (s_.polish_rounds <= 0 || since_best_ != 0 || mu > s_.polish_mu * (1.0 + gscale) || mu > polish_next_ ||
+    if (s_.polish_rounds <= 0 || !just_kept_ || mu > s_.polish_mu * (1.0 + gscale) || mu > polish_next_ ||
         polish_tries_ >= kPolishTries)
       return false;
     polish_next_ = 1e-2 * mu;
@@ -95,19 +101,23 @@ class Termination {
   bool capped() const noexcept { return newton_ >= s_.max_iter; }  // the interior point's budget spent
   void stepped() noexcept { ++newton_; }
   bool safe() const noexcept { return safe_; }        // no second-order corrector, centring >= 0.1
-  bool best_ok() const noexcept { return best_ok_; }  // the best iterate counts as optimal
+  bool best_ok() const noexcept { return kept_ok_; }  // the kept iterate counts as optimal
 
  private:
   static constexpr int kStall = 3;        // iterations without a better merit, near the solution
   static constexpr int kCrawl = 10;       // iterations to halve the merit from the first start
   static constexpr int kPolishTries = 2;  // polishes per solve
   const StagewiseQpSettings& s_;
-  Real best_ = std::numeric_limits<Real>::infinity();
+  Real best_ = std::numeric_limits<Real>::infinity();  // the best merit so far
   int since_best_ = 0;
   Real progress_ = std::numeric_limits<Real>::infinity();
   int since_progress_ = 0;
+  // The kept iterate (the one a stalled or capped solve returns): its merit and whether it is
+  // acceptable (assess()); just_kept_: the last assessed iterate is it.
+  Real kept_merit_ = std::numeric_limits<Real>::infinity();
+  bool kept_ok_ = false;
+  bool just_kept_ = false;
   bool restarted_ = false;
-  bool best_ok_ = false;
   bool safe_ = false;
   Real polish_next_ = std::numeric_limits<Real>::infinity();  // mu below which to polish again
   int polish_tries_ = 0;

@@ -39,6 +39,10 @@ struct Precision {
   static constexpr float kIpTol = 1e-5f;
   static constexpr float kIpTolComp = 1e-9f;
   static constexpr float kIpTolAccept = 1e-4f;
+  // Complementarity of an accepted iterate: a multiplier of 1e-4 on a constraint inactive by
+  // 1e-4 (1e-2 kIpTolAccept, double's rule, let one of 6e-3 stand on a constraint inactive by
+  // 1e-3, and the solution off by 6e-4: random problem 885 of test_float32_qp's rate rows).
+  static constexpr float kIpTolAcceptComp = 1e-8f;
   static constexpr float kIpPolishMu = 1e-4f;
   static constexpr float kIpPolishActive = 1e-5f;  // a bound counts as active in the polish
   static constexpr float kBoxSlop = 1e-6f;         // a box crossed by rounding, or of no width
@@ -57,6 +61,7 @@ struct Precision {
   static constexpr double kIpTol = 1e-10;
   static constexpr double kIpTolComp = 1e-14;
   static constexpr double kIpTolAccept = 1e-9;
+  static constexpr double kIpTolAcceptComp = 1e-11;  // a multiplier of 1e-5 on a constraint inactive by 1e-6
   static constexpr double kIpPolishMu = 1e-7;
   static constexpr double kIpPolishActive = 1e-9;
   static constexpr double kBoxSlop = 1e-12;

@@ -88,7 +88,8 @@ struct StagewiseQpSettings {
                              // scaled KKT merit) or max_iter is reached, the best iterate counts
                              // as optimal if its stationarity (relative to the largest term it
                              // sums) and primal residual are below this and every s_i lam_i
-                             // below 1e-2 times it; otherwise kIterationLimit
+                             // below tol_accept_comp; otherwise kIterationLimit
+  Real tol_accept_comp = Precision::kIpTolAcceptComp;  // (scaled by 1 + the gradient scale)
   Real polish_mu = Precision::kIpPolishMu;  // the active-set polish is tried once the mean s_i lam_i is below
                             // this (times 1 + the gradient scale), once more after a 100-fold fall
   int polish_rounds = 4;    // factorisations per polish (the guess and its corrections); 0: no

@@ -113,3 +113,16 @@ def test_float32_refuses_a_terminal_riccati_weight_it_cannot_hold() -> None:
     f32 = core("float32")
     with pytest.raises(ValueError, match="no usable solution in float"):
         f32.Controller(_in(f32, p))
+
+
+def test_float32_dense_qp_finds_the_rate_limited_step_in_a_wide_box() -> None:
+    """Envelope set #3025 of seed 10016 (tests/test_envelope.py's 1e4-set draw): dl may move
+    1.45e-4 m a sample inside a box of 0 to 641.9 m, and the unconstrained QP step lies 4.7e4
+    away. The dense QP's steps there are of 1e5, and float's sum of them left z 6e-4 off its
+    active rate rows; the box's lower side then looked violated, dependent on those rows, and
+    the QP returned status 2 (infeasible) on a fast probe, where double solves it. z is now
+    recomputed from the active set before a dependent violation counts as infeasibility."""
+    import test_envelope  # tests/ is on the path
+
+    outcome, payload = test_envelope._one_set(10016, 3025, precision="float32")
+    assert outcome == "ok", (outcome, payload)

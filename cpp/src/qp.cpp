@@ -245,6 +245,35 @@ bool DenseQp::pick_violated(const Real* z, int& c, int& side, Real& s) const noe
   return found;
 }
 
+// With z = J w (J'HJ = I): the active rows give R' w[0..q) = b, their bounds; the rest of w
+// minimises 1/2 |w|^2 + (J'g)'w. The steps' sum holds the same point only to the rounding of
+// every step taken, which in float is far from it when those steps are long (test_float32's
+// dense-QP regression: steps of 1e5 to a solution of 1e-4).
+void DenseQp::active_set_primal(const Real* g, Real* z) noexcept {
+  const int n = n_;
+  const Real* J = J_.data();
+  const Real* R = R_.data();
+  Real* w = work_.data();
+  for (int k = 0; k < q_; ++k) {
+    const int c = act_c_[k], side = act_side_[k];
+    const Real lo = c < n ? (lb_ ? lb_[c] : -kInf) : lbA_[c - n];
+    const Real hi = c < n ? (ub_ ? ub_[c] : kInf) : ubA_[c - n];
+    Real v = side > 0 ? lo : -hi;
+    for (int i = 0; i < k; ++i) v -= R[i + static_cast<size_t>(k) * n] * w[i];
+    w[k] = v / R[k + static_cast<size_t>(k) * n];
+  }
+  for (int j = q_; j < n; ++j) {
+    Real v = 0.0;
+    for (int l = 0; l < n; ++l) v += J[l + static_cast<size_t>(j) * n] * g[l];
+    w[j] = -v;
+  }
+  for (int l = 0; l < n; ++l) {
+    Real v = 0.0;
+    for (int j = 0; j < n; ++j) v += J[l + static_cast<size_t>(j) * n] * w[j];
+    z[l] = v;
+  }
+}
+
 void DenseQp::add_constraint(int c, int side, Real mult) noexcept {
   const int n = n_;
   // d = J' n_c is in d_ already. Rotate d[q+1..n-1] into d[q], applying the rotations to J.
@@ -368,6 +397,7 @@ QpStatus DenseQp::solve(int m, const Real* g, const Real* lb, const Real* ub,
   QpStatus status = QpStatus::kOptimal;
   int c = -1, side = 1;
   Real sp = 0.0;
+  bool refreshed = false;  // z recomputed from the active set since the last constraint was added
   while (pick_violated(z, c, side, sp)) {
     Real up = 0.0;  // multiplier of the constraint being added
     for (;;) {
@@ -417,7 +447,14 @@ QpStatus DenseQp::solve(int m, const Real* g, const Real* lb, const Real* ub,
       if (t1 == kInf && t2 == kInf) {
         // Dependent and no multiplier can absorb the step: the dual is unbounded, which
         // proves infeasibility while the constraint is violated. (sp >= 0 here would need a
-        // partial step to have made it dependent, which only rounding could do.)
+        // partial step to have made it dependent, which only rounding could do.) Unless the
+        // violation is the steps' rounding: before any step towards this constraint, z is
+        // computed afresh from the active set once, and the constraints picked again.
+        if (up == 0.0 && !refreshed) {
+          refreshed = true;
+          active_set_primal(g, z);
+          break;
+        }
         status = sp < 0.0 ? QpStatus::kInfeasible : QpStatus::kNumericalFailure;
         goto done;
       }
@@ -437,6 +474,7 @@ QpStatus DenseQp::solve(int m, const Real* g, const Real* lb, const Real* ub,
       up += t;
       if (t2 <= t1) {
         add_constraint(c, side, up);
+        refreshed = false;
         break;
       }
       // Partial step: drop the blocking constraint and retry the same one. It must not be

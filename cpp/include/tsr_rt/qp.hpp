@@ -108,6 +108,9 @@ class DenseQp {
   Real normal_dot_J(int c, int side, int col) const noexcept;
   Real slack(int c, int side, const Real* z) const noexcept;
   void add_constraint(int c, int side, Real mult) noexcept;
+  // z (out, n): the minimiser of the QP with the active constraints as equalities, from the
+  // factors (J, R) and g (in, n), not from the sum of the steps that led there.
+  void active_set_primal(const Real* g, Real* z) noexcept;
   void drop_constraint(int k) noexcept;
   bool pick_violated(const Real* z, int& c, int& side, Real& s) const noexcept;
   void layout(Arena& arena) noexcept;

@@ -167,23 +167,23 @@ Real DenseQp::normal_dot_J(int c, int side, int col) const noexcept {
   return side * v;
 }
 
+Real DenseQp::bound(int c, int side) const noexcept {
+  if (c < n_) return side > 0 ? (lb_ ? lb_[c] : -kInf) : (ub_ ? ub_[c] : kInf);
+  return side > 0 ? lbA_[c - n_] : ubA_[c - n_];
+}
+
 // side * (a_c' z - bound); >= 0 when the constraint side is satisfied.
 Real DenseQp::slack(int c, int side, const Real* z) const noexcept {
   const int n = n_;
   Real az;
-  Real lo, hi;
   if (c < n) {
     az = z[c];
-    lo = lb_ ? lb_[c] : -kInf;
-    hi = ub_ ? ub_[c] : kInf;
   } else {
     const int row = c - n;
     az = 0.0;
     for (int l = 0; l < n; ++l) az += A_[row + l * m_] * z[l];
-    lo = lbA_[row];
-    hi = ubA_[row];
   }
-  return side > 0 ? az - lo : hi - az;
+  return side * (az - bound(c, side));
 }
 
 bool DenseQp::pick_violated(const Real* z, int& c, int& side, Real& s) const noexcept {
@@ -255,10 +255,8 @@ void DenseQp::active_set_primal(const Real* g, Real* z) noexcept {
   const Real* R = R_.data();
   Real* w = work_.data();
   for (int k = 0; k < q_; ++k) {
-    const int c = act_c_[k], side = act_side_[k];
-    const Real lo = c < n ? (lb_ ? lb_[c] : -kInf) : lbA_[c - n];
-    const Real hi = c < n ? (ub_ ? ub_[c] : kInf) : ubA_[c - n];
-    Real v = side > 0 ? lo : -hi;
+    const int side = act_side_[k];
+    Real v = side * bound(act_c_[k], side);
     for (int i = 0; i < k; ++i) v -= R[i + static_cast<size_t>(k) * n] * w[i];
     w[k] = v / R[k + static_cast<size_t>(k) * n];
   }

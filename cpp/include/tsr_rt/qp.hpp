@@ -107,6 +107,8 @@ class DenseQp {
  private:
   Real normal_dot_J(int c, int side, int col) const noexcept;
   Real slack(int c, int side, const Real* z) const noexcept;
+  // The bound of constraint c on its side (> 0 lower, < 0 upper; +-inf where it has none).
+  Real bound(int c, int side) const noexcept;
   void add_constraint(int c, int side, Real mult) noexcept;
   // z (out, n): the minimiser of the QP with the active constraints as equalities, from the
   // factors (J, R) and g (in, n), not from the sum of the steps that led there.

@@ -2,20 +2,34 @@
 
 The OCP is the one of :class:`tsr_rt.Controller` (``python/tsr_rt/baselines/ipopt.py`` writes it
 out). acados has no cost on control increments, so the state is augmented with the previous
-control:
+control. The model's constants (J, C, l0, alpha, beta, T, sigma_eq, dT/m) are either acados
+parameters p (``constants = "parametric"``, as the C of tsr_rt takes p at run time) or numbers
+folded into the CasADi expressions (``"folded"``, as a user with one fixed mission would write
+it: CasADi then drops every product with a zero and every constant subexpression). The control
+is u or its increment du (``AcadosConfig.control``)::
 
-    x_aug = [x (6), u_prev (4)],  control u (4),  x_aug+ = [F(x, u, p), u]
-    stage k = 0..N-1:  y = [x; u - u_prev] = Vx x_aug + Vu u,  W = 2 blockdiag(Q, R)
-    terminal:          y_e = x,                                 W_e = 2 P
-    lbu <= u <= ubu,   x_aug,0 = [error state of the measurement, previous applied control]
+    control u:   x_aug = [x (6), u_prev (4)],  x_aug+ = [F(x, u), u]
+                 stage k = 0..N-1:  y = [x; u - u_prev] = Vx x_aug + Vu u,  W = 2 blockdiag(Q, R)
+                 lbu <= u <= ubu
+    control du:  x_aug+ = [F(x, u_prev + du), u_prev + du]
+                 stage k:  y = [x; du],  W = 2 blockdiag(Q, R);   lbu <= u_prev <= ubu at stages 1..N
 
-(acados' LINEAR_LS cost is 1/2 |y|_W^2, hence the factor 2: the same objective, not only the
-same minimiser). F is the discrete dynamics (``integrator_type = DISCRETE``): m RK4 substeps
-of ``tsr_rt.baselines.MODEL.rk4_substep``, with the scenario parameter vector p as acados parameters
-(as the C of tsr_rt takes p at run time). Gauss-Newton Hessian (exact for this cost, as in
-tsr_rt's condensed QP), HPIPM, one SQP iteration per sample split into the preparation
+(with du, the bounds are on the state: under full condensing they become general constraints of
+the condensed QP, under partial condensing they stay simple bounds.)
+
+Both: terminal y_e = x with W_e = 2 P, x_aug,0 = [error state of the measurement, previous applied
+control]; acados' LINEAR_LS cost is 1/2 |y|_W^2, hence the factor 2 (the same objective, not only
+the same minimiser). F is the discrete dynamics (``integrator_type = DISCRETE``): m RK4 substeps of
+``tsr_rt.baselines.MODEL.rk4_substep``, differentiated by CasADi. acados' own ERK integrator
+cannot express this OCP exactly: u_prev jumps to u at each sample instant, which a continuous-time
+model cannot represent, so ERK is not among the options. Gauss-Newton Hessian (exact for this
+cost, as in tsr_rt's condensed QP), HPIPM, one SQP iteration per sample split into the preparation
 (``rti_phase = 1``) and the feedback (``rti_phase = 2``) phase. Between samples the primal
-trajectory is shifted by one stage (last stage repeated), as tsr_rt shifts its plan.
+trajectory is shifted by one stage (the last stage repeated; the last increment set to 0).
+
+What is compiled is the constants, the control and full or partial condensing; HPIPM's mode, its warm start,
+its iteration limit and the partial condensing horizon are set on the created solver
+(``AcadosConfig``), so one compiled solver serves the whole option search.
 
 Install (offline wheel, tagged for Python 3.12, works on 3.11)::
 
@@ -42,9 +56,9 @@ import json
 import os
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
@@ -102,6 +116,29 @@ def setup() -> dict[str, Any]:
     return _loaded
 
 
+@dataclass(frozen=True)
+class AcadosConfig:
+    """One acados configuration. ``constants``, ``control`` and ``condensing`` are compiled; the rest
+    is set at run time on the created solver."""
+    constants: Literal["parametric", "folded"] = "parametric"
+    control: Literal["u", "du"] = "u"
+    condensing: Literal["full", "partial"] = "full"
+    cond_N: int | None = None      # partial condensing horizon (None: N, i.e. HPIPM's Riccati solver on the OCP QP)
+    hpipm_mode: Literal["SPEED_ABS", "SPEED", "BALANCE", "ROBUST"] = "BALANCE"   # acados' default
+    warm_start: int = 0            # HPIPM warm start: 0 cold, 1 primal, 2 primal and dual
+    iter_max: int = 50             # QP iterations (<= ITER_MAX_COMPILED)
+
+    def label(self, N: int) -> str:
+        cond = "full" if self.condensing == "full" else f"partial {self.cond_N or N}"
+        return (f"{self.constants}, control {self.control}, {cond}, {self.hpipm_mode}, warm {self.warm_start}, "
+                f"iter_max {self.iter_max}")
+
+
+# The iteration limit the solver is created with: HPIPM sizes its statistics by it, so the
+# run-time limit may only be lower.
+ITER_MAX_COMPILED = 50
+
+
 @dataclass
 class AcadosInfo:
     status: int
@@ -113,10 +150,14 @@ class AcadosInfo:
     cold: bool                 # first sample after reset: preparation ran inside this step
 
 
+def _qp_solver(cfg: AcadosConfig) -> str:
+    return "FULL_CONDENSING_HPIPM" if cfg.condensing == "full" else "PARTIAL_CONDENSING_HPIPM"
+
+
 class AcadosRti:
     """SQP-RTI by acados on the scenario's OCP, with ``step(sigma, omega) -> (u, info)``."""
 
-    def __init__(self, scenario, qp_solver: str = "FULL_CONDENSING_HPIPM", compile_flags: str = "-O2",
+    def __init__(self, scenario, config: AcadosConfig = AcadosConfig(), compile_flags: str = "-O2",
                  log=print) -> None:
         env = setup()
         import casadi as ca
@@ -129,43 +170,52 @@ class AcadosRti:
         s = scenario
         self.s = s
         self.N = N = s.N
-        self.qp_solver = qp_solver
+        self.qp_solver = qp_solver = _qp_solver(config)
+        folded = config.constants == "folded"
+        incr = config.control == "du"
+        self._incr = incr
         p = param_vector(s)
         Q = np.asarray(s.Q, dtype=float)
         R = np.asarray(s.R, dtype=float)
         P = s.terminal_weight * Q + s.terminal_soft * np.eye(6)
         key = json.dumps({"N": N, "m": s.m, "p": p.tolist(), "Q": Q.tolist(), "R": R.tolist(), "P": P.tolist(),
                           "umin": np.asarray(s.u_min).tolist(), "umax": np.asarray(s.u_max).tolist(),
-                          "qp": qp_solver, "flags": compile_flags, "casadi": env["casadi_version"],
-                          "model": Path(model_module.__file__).read_text(), "v": 1}, sort_keys=True)
+                          "qp": qp_solver, "constants": config.constants,
+                          "control": config.control, "flags": compile_flags,
+                          "casadi": env["casadi_version"], "iter_max": ITER_MAX_COMPILED,
+                          "model": Path(model_module.__file__).read_text(), "v": 2}, sort_keys=True)
         h = hashlib.sha1(key.encode()).hexdigest()[:10]
-        cond = {"FULL_CONDENSING_HPIPM": "fc", "PARTIAL_CONDENSING_HPIPM": "pc"}.get(qp_solver, "qp")
-        name = f"tsr_N{N}_{cond}_{h}"
+        cond = {"FULL_CONDENSING_HPIPM": "fc", "PARTIAL_CONDENSING_HPIPM": "pc"}[qp_solver]
+        name = f"tsr_N{N}_{'fold' if folded else 'par'}_{config.control}_{cond}_{h}"
         d = CACHE / name
         self.name = name
 
         x = ca.SX.sym("x", 6)
         up = ca.SX.sym("up", 4)
-        u = ca.SX.sym("u", 4)
-        ps = ca.SX.sym("p", p.size)
+        v = ca.SX.sym("v", 4)              # the control: u or du
+        u = up + v if incr else v
+        ps = ca.DM(p) if folded else ca.SX.sym("p", p.size)
         xn = x
         for _ in range(s.m):
             xn = M.rk4_substep(xn, u, ps)
         mdl = env["AcadosModel"]()
         mdl.name = name
         mdl.x = ca.vertcat(x, up)
-        mdl.u = u
-        mdl.p = ps
+        mdl.u = v
+        if not folded:
+            mdl.p = ps
         mdl.disc_dyn_expr = ca.vertcat(xn, u)
         ocp = env["AcadosOcp"]()
         ocp.model = mdl
         ocp.dims.N = N
-        ocp.parameter_values = p
+        if not folded:
+            ocp.parameter_values = p
         ocp.cost.cost_type = "LINEAR_LS"
         ocp.cost.cost_type_e = "LINEAR_LS"
         Vx = np.zeros((10, 10))
         Vx[:6, :6] = np.eye(6)
-        Vx[6:, 6:] = -np.eye(4)
+        if not incr:
+            Vx[6:, 6:] = -np.eye(4)
         Vu = np.zeros((10, 4))
         Vu[6:, :] = np.eye(4)
         ocp.cost.Vx, ocp.cost.Vu = Vx, Vu
@@ -174,20 +224,25 @@ class AcadosRti:
         Vxe = np.zeros((6, 10))
         Vxe[:, :6] = np.eye(6)
         ocp.cost.Vx_e, ocp.cost.W_e, ocp.cost.yref_e = Vxe, 2.0 * P, np.zeros(6)
-        ocp.constraints.lbu = np.asarray(s.u_min, dtype=float)
-        ocp.constraints.ubu = np.asarray(s.u_max, dtype=float)
-        ocp.constraints.idxbu = np.arange(4)
+        umin, umax = np.asarray(s.u_min, dtype=float), np.asarray(s.u_max, dtype=float)
+        if incr:  # u = u_prev of the next stage: bounded at stages 1..N (stage 0's is the measurement)
+            ocp.constraints.idxbx = np.arange(6, 10)
+            ocp.constraints.lbx, ocp.constraints.ubx = umin, umax
+            ocp.constraints.idxbx_e = np.arange(6, 10)
+            ocp.constraints.lbx_e, ocp.constraints.ubx_e = umin, umax
+        else:
+            ocp.constraints.lbu, ocp.constraints.ubu = umin, umax
+            ocp.constraints.idxbu = np.arange(4)
         ocp.constraints.x0 = np.zeros(10)
         o = ocp.solver_options
         o.integrator_type = "DISCRETE"
         o.nlp_solver_type = "SQP_RTI"
         o.qp_solver = qp_solver
+        o.qp_solver_iter_max = ITER_MAX_COMPILED
         o.hessian_approx = "GAUSS_NEWTON"
         o.tf = N * s.dT
         o.print_level = 0
         o.ext_fun_compile_flags = compile_flags
-        # PARTIAL_CONDENSING_HPIPM keeps acados' default qp_solver_cond_N = N: HPIPM's sparse
-        # (Riccati) OCP-QP solver on the uncondensed problem.
         ocp.code_export_directory = str(d)
         json_file = str(d / "ocp.json")
         libname = d / f"libacados_ocp_solver_{name}.so"
@@ -214,10 +269,45 @@ class AcadosRti:
         log(f"  acados {name}: {'loaded from cache' if cached else 'generated and compiled'} in {self.build_s:.1f} s")
         self._sigma_eq = rotations.shortest(s.equilibrium_mrp())
         self._rot = rotations
-        self._umin = np.asarray(s.u_min, dtype=float)
-        self._umax = np.asarray(s.u_max, dtype=float)
-        self.qp_solver_cond_N = getattr(o, "qp_solver_cond_N", N)
+        self._umin, self._umax = umin, umax
+        self.config = config
+        self._cond_N = N
+        self.configure(config)
         self.reset()
+
+    def _opt(self, field: str, value: int | str) -> None:
+        """ocp_nlp_solver_opts_set on the created solver, for the QP fields the Python wrapper's
+        options_set does not list."""
+        sv = self.solver
+        byref, c_char_p, c_int, c_void_p = ctypes.byref, ctypes.c_char_p, ctypes.c_int, ctypes.c_void_p
+        f = sv.shared_lib.ocp_nlp_solver_opts_set
+        if isinstance(value, str):
+            f.argtypes = [c_void_p, c_void_p, c_char_p, c_char_p]
+            f(sv.nlp_config, sv.nlp_opts, field.encode(), value.encode())
+        else:
+            f.argtypes = [c_void_p, c_void_p, c_char_p, c_void_p]
+            f(sv.nlp_config, sv.nlp_opts, field.encode(), byref(c_int(int(value))))
+
+    def configure(self, config: AcadosConfig) -> None:
+        """Set the run-time options of ``config`` (its formulation and condensing must be this
+        solver's)."""
+        c0 = self.config
+        if (config.constants, config.control) != (c0.constants, c0.control) or _qp_solver(config) != self.qp_solver:
+            raise ValueError(f"{config} needs another compiled solver than {self.name}")
+        if not 1 <= config.iter_max <= ITER_MAX_COMPILED:
+            raise ValueError(f"iter_max {config.iter_max} outside 1..{ITER_MAX_COMPILED}")
+        cond_N = config.cond_N or self.N
+        if config.condensing == "partial" and cond_N != self._cond_N:
+            if not 1 <= cond_N <= self.N:
+                raise ValueError(f"cond_N {cond_N} outside 1..N = {self.N}")
+            with contextlib.redirect_stdout(io.StringIO()):
+                self.solver.update_qp_solver_cond_N(cond_N)
+            self._cond_N = cond_N
+        # HPIPM's mode resets its other options to the mode's defaults: it goes first.
+        self._opt("qp_hpipm_mode", config.hpipm_mode)
+        self._opt("qp_iter_max", config.iter_max)
+        self._opt("qp_warm_start", config.warm_start)
+        self.config = replace(config, cond_N=cond_N if config.condensing == "partial" else None)
 
     def reset(self, u_prev=None) -> None:
         self._u_prev = np.zeros(4) if u_prev is None else np.clip(np.asarray(u_prev, float), self._umin, self._umax)
@@ -245,7 +335,7 @@ class AcadosRti:
             for k in range(N + 1):
                 sv.set(k, "x", xa0)
             for k in range(N):
-                sv.set(k, "u", self._u_prev)
+                sv.set(k, "u", np.zeros(4) if self._incr else self._u_prev)
             tp_c, tp_w = self._prepare()
             self._cold = False
         sv.set(0, "lbx", xa0)
@@ -257,13 +347,14 @@ class AcadosRti:
         tf_c = _scalar(sv.get_stats("time_tot"))
         qp_it = sv.get_stats("qp_iter")
         qp_it = int(np.sum(qp_it)) if np.ndim(qp_it) else int(qp_it)
-        u = np.clip(np.asarray(sv.get(0, "u"), float), self._umin, self._umax)
-        # shift for the next sample (last stage repeated), then prepare it
+        v0 = np.asarray(sv.get(0, "u"), float)
+        u = np.clip(self._u_prev + v0 if self._incr else v0, self._umin, self._umax)
+        # shift for the next sample (last stage repeated, a last increment of 0), then prepare it
         X = [sv.get(k, "x") for k in range(N + 1)]
         U = [sv.get(k, "u") for k in range(N)]
         for k in range(N):
             sv.set(k, "x", X[k + 1])
-            sv.set(k, "u", U[min(k + 1, N - 1)])
+            sv.set(k, "u", U[k + 1] if k + 1 < N else (np.zeros(4) if self._incr else U[N - 1]))
         sv.set(N, "x", X[N])
         info_p_c, info_p_w = self._prepare()
         self._u_prev = u

@@ -19,7 +19,9 @@ state (Eq. 4) of the plant at sample k, du_k = u_k - u_{k-1}, u_{-1} = 0.
     ``prepare``), solved cold from the same data by daqp and by the project's own
     ``tsr_rt._testing.DenseQp``, both called from Python; each solver is timed ``reps`` times per
     QP, interleaved, and the minimum kept (the Python call overhead is in both).
-(c) acados SQP-RTI (``bench/acados_peer.py``) when installed, else skipped with the reason.
+(c) acados SQP-RTI (``bench/acados_peer.py``) when installed, else skipped with the reason: not
+    paired sample by sample but at its best, per horizon (``bench/acados_search.py``), and timed
+    by the block protocol of ``bench/paired.py``.
 """
 
 from __future__ import annotations
@@ -53,7 +55,7 @@ def tsr_own_run(N: int, sig0, w0, steps: int, qp_reps: int = 0) -> dict[str, Any
     """tsr_rt drives the plant. With qp_reps > 0, every step's condensed QP is also solved by
     DenseQp and daqp (b)."""
     import tsr_rt
-    from tsr_rt import _core, _testing
+    from tsr_rt import _testing
     from tsr_rt.sim.simulate import make_plant
 
     s = _scen(N)
@@ -208,56 +210,33 @@ def run_qp(own: dict[int, list]) -> dict[str, Any]:
     }
 
 
-def run_acados(ics, steps: int, own: dict[int, list], horizons=(2, 10),
-               qp_solvers=("FULL_CONDENSING_HPIPM", "PARTIAL_CONDENSING_HPIPM"), log=print) -> dict[str, Any]:
-    from . import acados_peer
+def run_acados(horizons=(2, 10), steps: int = 1000, block: int = 25, finalists: int = 3,
+               log=print) -> dict[str, Any]:
+    """acados at its best per horizon (bench/acados_search.py): screening, then the paired block
+    protocol (bench/paired.py) against tsr_rt."""
+    from . import acados_peer, acados_search
     try:
         acados_peer.setup()
     except acados_peer.AcadosUnavailable as e:
         log(f"  acados skipped: {e}")
         return {"skipped": str(e)}
-    out: dict[str, Any] = {"rows": [], "note": (
-        "acados solves the same OCP with the state augmented by the previous control "
-        "(x_aug = [x, u_prev], cost on x and on u - u_prev by LINEAR_LS), discrete RK4 dynamics "
-        "(m substeps of the CasADi model's rk4_substep, p as acados parameters), Gauss-Newton, SQP_RTI "
-        "split into preparation/feedback phases, shifted warm start")}
+    out: dict[str, Any] = {"rows": [], "searches": [], "steps": steps, "block": block, "finalists": finalists}
     for N in horizons:
-        for qp in qp_solvers:
-            try:
-                peer = acados_peer.AcadosRti(_scen(N), qp_solver=qp, log=log)
-            except acados_peer.AcadosUnavailable as e:
-                log(f"  acados N={N} {qp} skipped: {e}")
-                out["rows"].append({"N": N, "qp_solver": qp, "skipped": str(e)})
-                continue
-            runs = []
-            t0 = time.perf_counter()
-            for sig0, w0 in ics:
-                peer.reset()
-                runs.append(shadow_run(peer, N, sig0, w0, steps, lambda i, wall: {
-                    "step": i.prepare_time + i.feedback_time, "feedback": i.feedback_time,
-                    "prepare": i.prepare_time, "wall": i.prepare_wall + i.feedback_wall}))
-            ps, ts = _cat(runs, "peer_step"), _cat(runs, "tsr_step")
-            row = {
-                "N": N, "qp_solver": qp, "samples": int(ps.size), "solver": peer.name,
-                "build_s": peer.build_s, "from_cache": peer.cached,
-                "peer_step": report.stats(ps), "peer_feedback": report.stats(_cat(runs, "peer_feedback")),
-                "peer_prepare": report.stats(_cat(runs, "peer_prepare")),
-                "peer_solve_calls_wall": report.stats(_cat(runs, "peer_wall")),
-                "tsr_step": report.stats(ts), "tsr_feedback": report.stats(_cat(runs, "tsr_feedback")),
-                "ratio_step": _ratio_stats(ps / ts),
-                "ratio_step_peer_first": _ratio_stats(_cat([{"r": (r["peer_step"] / r["tsr_step"])[0::2]} for r in runs], "r")),
-                "ratio_step_tsr_first": _ratio_stats(_cat([{"r": (r["peer_step"] / r["tsr_step"])[1::2]} for r in runs], "r")),
-                "ratio_feedback": _ratio_stats(_cat(runs, "peer_feedback") / _cat(runs, "tsr_feedback")),
-                "ratio_wall_vs_tsr_python_call": _ratio_stats(_cat(runs, "peer_wall") / _cat(runs, "tsr_py_step")),
-                "qp_iterations": {"median": report.pct(_cat(runs, "peer_qp_iterations"), 50),
-                                  "max": int(_cat(runs, "peer_qp_iterations").max())},
-                "nonzero_status_steps": int(sum(r["nonzero_status"] for r in runs)),
-                "du_max": float(_cat(runs, "du").max()), "du_median": report.pct(_cat(runs, "du"), 50),
-                "cost_peer": [r["cost"] for r in runs], "cost_tsr": [o["cost"] for o in own[N]],
-            }
-            out["rows"].append(row)
-            log(f"  acados N={N} {qp}: {ps.size} samples in {time.perf_counter() - t0:.1f} s, "
-                f"median ratio {row['ratio_step']['median']:.2f}")
+        try:
+            r = acados_search.search(N, steps, block, finalists, log)
+        except acados_peer.AcadosUnavailable as e:
+            log(f"  acados N={N} skipped: {e}")
+            out["rows"].append({"N": N, "skipped": str(e)})
+            continue
+        out["searches"].append(r)
+        pk = r["peer"]
+        if pk is None:
+            out["rows"].append({"N": N, "skipped": "no acados configuration within the cost tolerance"})
+            continue
+        out["rows"].append({"N": N, "qp_solver": pk["label"], "solver": pk["solver"], "ratio_step": pk["ratio"],
+                            "ratio_p99": pk["ratio_p99"], "ratio_max": pk["ratio_max"], "peer_step": pk["a_step"],
+                            "tsr_step": pk["b_step"], "cost_peer": pk["a_cost"], "cost_tsr": pk["b_cost"],
+                            "peer_nonzero_status": pk["a_nonzero_status"]})
     return out
 
 
@@ -266,7 +245,7 @@ def run_peers(duration: float = 200.0, cases: int = 3, qp_reps: int = 5, acados_
     s = _scen(2)
     steps = int(round(duration / s.dT))
     ics = report.initial_conditions(cases)
-    horizons = sorted({2, *([] if skip_acados else acados_horizons)})
+    horizons = [2]
     own: dict[int, list] = {}
     for N in horizons:
         t0 = time.perf_counter()
@@ -281,31 +260,39 @@ def run_peers(duration: float = 200.0, cases: int = 3, qp_reps: int = 5, acados_
     res["qp"] = run_qp(own)
     res["ipopt"] = {"skipped": "--skip-ipopt"} if skip_ipopt else run_ipopt(ics, steps, own, log)
     res["acados"] = ({"skipped": "--skip-acados"} if skip_acados
-                     else run_acados(ics, steps, own, acados_horizons, log=log))
+                     else run_acados(acados_horizons, log=log))
     return res
 
 
 # ------------------------------------------------------------------------------------------
 def side_by_side(ac: dict[str, Any]) -> list[list[Any]]:
-    """One row per horizon: tsr_rt's step median, acados' full and partial condensing step
-    medians, and the ratio to the faster of the two (the one with the lower step median)."""
+    """One row per horizon: acados' fastest configuration against tsr_rt, by the paired protocol."""
     us = 1e6
-    by_n: dict[int, dict[str, dict[str, Any]]] = {}
-    for r in ac.get("rows", []):
-        if "skipped" not in r:
-            by_n.setdefault(r["N"], {})[r["qp_solver"]] = r
     rows = []
-    for N in sorted(by_n):
-        opts = by_n[N]
-        best = min(opts.values(), key=lambda r: r["peer_step"]["median"])
-        full, part = opts.get("FULL_CONDENSING_HPIPM"), opts.get("PARTIAL_CONDENSING_HPIPM")
-        rt = best["ratio_step"]
-        rows.append([N, best["tsr_step"]["median"] * us,
-                     full["peer_step"]["median"] * us if full else "-",
-                     part["peer_step"]["median"] * us if part else "-",
-                     "full" if best["qp_solver"].startswith("FULL") else "partial",
-                     f"{rt['median']:.2f}x ({rt['p10']:.2f}-{rt['p90']:.2f})", "yes" if rt["median"] >= 3 else "NO"])
+    for r in ac.get("rows", []):
+        if "skipped" in r:
+            rows.append([r["N"], "-", "-", r["skipped"], "-", "-", "-", "-"])
+            continue
+        rt = r["ratio_step"]
+        rows.append([r["N"], r["tsr_step"]["median"] * us, r["peer_step"]["median"] * us, r["qp_solver"],
+                     f"{rt['median']:.2f}x ({rt['p10']:.2f}-{rt['p90']:.2f})",
+                     f"{r['tsr_step']['p99'] * us:.0f} / {r['peer_step']['p99'] * us:.0f} ({r['ratio_p99']:.2f}x)",
+                     f"{r['tsr_step']['max'] * us:.0f} / {r['peer_step']['max'] * us:.0f} ({r['ratio_max']:.2f}x)",
+                     f"{r['cost_peer'] / r['cost_tsr'] - 1:+.1e}"])
     return rows
+
+
+def screening_table(search: dict[str, Any]) -> str:
+    """Every configuration screened at one N, fastest first."""
+    us = 1e6
+    rows = [[r["label"], r["step"]["median"] * us, r["step"]["p99"] * us, r["step"]["max"] * us,
+             f"{r['cost_rel']:+.1e}", r["nonzero_status"], "yes" if r["eligible"] else "no"]
+            for r in sorted(search["screened"], key=lambda r: r["step"]["median"])]
+    t = search["tsr_solo"]["step"]
+    rows.insert(0, ["**tsr_rt**", t["median"] * us, t["p99"] * us, t["max"] * us, "0", search["tsr_solo"]
+                    ["nonzero_status"], "-"])
+    return report.md_table(["configuration", "step median [us]", "p99 [us]", "max [us]",
+                            "cost vs tsr_rt", "nonzero status", "eligible"], rows)
 
 
 def _costs(c_peer: list[float], c_tsr: list[float]) -> str:
@@ -323,17 +310,6 @@ def peers_markdown(res: dict[str, Any]) -> str:
                      f"{ip['ratio_step_peer_first']['median']:.0f}x / {ip['ratio_step_tsr_first']['median']:.0f}x",
                      f"{ip['du_median']:.1e} / {ip['du_max']:.1e}", _costs(ip["cost_peer"], ip["cost_tsr"])])
     ac = res["acados"]
-    if "skipped" not in ac:
-        for r in ac["rows"]:
-            if "skipped" in r:
-                continue
-            name = "acados SQP-RTI, " + ("full cond. HPIPM" if r["qp_solver"].startswith("FULL") else
-                                         "partial cond. HPIPM (cond_N = N)")
-            rows.append([name, r["N"], r["samples"], r["peer_step"]["median"] * us, r["peer_step"]["p99.9"] * us,
-                         r["tsr_step"]["median"] * us,
-                         f"{r['ratio_step']['median']:.2f}x ({r['ratio_step']['p10']:.2f}-{r['ratio_step']['p90']:.2f})",
-                         f"{r['ratio_step_peer_first']['median']:.2f}x / {r['ratio_step_tsr_first']['median']:.2f}x",
-                         f"{r['du_median']:.1e} / {r['du_max']:.1e}", _costs(r["cost_peer"], r["cost_tsr"])])
     text = [f"Peers: {res['cases']} initial conditions x {res['steps_per_case']} samples "
             f"({res['duration_s']:g} s closed loop each), peer drives the plant, tsr_rt stepped on the same states.\n",
             report.md_table(["peer", "N", "samples", "peer step median [us]", "peer step p99.9 [us]",
@@ -351,29 +327,17 @@ def peers_markdown(res: dict[str, Any]) -> str:
     if "skipped" in ac:
         text.append(f"\nacados skipped: {ac['skipped']}")
     else:
-        side = side_by_side(ac)
-        if side:
-            text.append("\nSide by side (issue 12): step medians per horizon; the ratio is that of acados' faster "
-                        "QP option at this N (lower step median), median of the per-sample ratios, and tsr_rt's "
-                        "median is from the same paired run.\n\n" + report.md_table(
-                            ["N", "tsr_rt step median [us]", "acados full cond. [us]", "acados partial cond. [us]",
-                             "faster acados option", "ratio (median of pairs, p10-p90)", ">= 3x"], side))
-        text.append("\nacados: " + ac["note"] + ". Times are acados' own `time_tot` of the two phases "
-                    "(C clock), against tsr_rt's C++ clock.")
-        ar = [r for r in ac["rows"] if "skipped" not in r]
-        text.append("\n" + report.md_table(
-            ["N", "QP solver", "acados feedback median [us]", "acados prepare median [us]",
-             "tsr_rt feedback median [us]", "feedback ratio (median of pairs)",
-             "ratio of Python-call times (acados solve() calls / tsr_rt step())", "acados QP it. median / max",
-             "acados nonzero status"],
-            [[r["N"], r["qp_solver"], r["peer_feedback"]["median"] * us, r["peer_prepare"]["median"] * us,
-              r["tsr_feedback"]["median"] * us, f"{r['ratio_feedback']['median']:.1f}x",
-              f"{r['ratio_wall_vs_tsr_python_call']['median']:.2f}x",
-              f"{r['qp_iterations']['median']:.0f} / {r['qp_iterations']['max']}", r["nonzero_status_steps"]]
-             for r in ar]))
-        for r in ac["rows"]:
-            if "skipped" in r:
-                text.append(f"\nacados N={r['N']} {r['qp_solver']} skipped: {r['skipped']}")
+        text.append(
+            f"\nacados at its best (bench/acados_search.py): per N, every configuration screened alone for "
+            f"{ac['steps']} samples from the paper's start; the {ac['finalists']} fastest whose closed-loop cost is "
+            f"within 0.1 % of tsr_rt's then run against tsr_rt in alternating blocks of {ac['block']} samples, each "
+            "on its own plant (bench/paired.py); the peer is the finalist with the lowest median ratio. Ratio = "
+            "acados / tsr_rt, median of the block-pair ratios (p10-p90); times are each side's own clock.\n\n"
+            + report.md_table(["N", "tsr_rt step median [us]", "acados step median [us]", "acados configuration",
+                               "ratio (median of block pairs, p10-p90)", "p99 tsr_rt / acados [us] (ratio)",
+                               "max tsr_rt / acados [us] (ratio)", "acados cost vs tsr_rt"], side_by_side(ac)))
+        for sr in ac["searches"]:
+            text.append(f"\nScreening at N = {sr['N']} ({sr['steps']} samples each):\n\n" + screening_table(sr))
     q = res["qp"]
     if "skipped" in q:
         text.append(f"\nQP peer skipped: {q['skipped']}")

@@ -43,6 +43,15 @@ endif()
 
 # The controller's scalar type (cpp/include/tsr_rt/real.hpp): double, or float for the
 # single-precision FPUs (Cortex-M4F and the like). Its interfaces are double either way.
+# The generated model: cpp/generated's generic one, or one specialised for a mission
+# (python -m codegen --fixed MISSION.toml DIR; the validator then refuses other parameters).
+set(TSR_RT_MODEL_DIR "${CMAKE_CURRENT_SOURCE_DIR}/cpp/generated" CACHE PATH
+    "Directory of the generated model (tsr_model.c, its headers, tsr_model_fixed.h)")
+foreach(f tsr_model.c tsr_model.h tsr_model_layout.h tsr_model_fixed.h)
+  if(NOT EXISTS "${TSR_RT_MODEL_DIR}/${f}")
+    message(FATAL_ERROR "TSR_RT_MODEL_DIR=${TSR_RT_MODEL_DIR} has no ${f}: give a directory python -m codegen wrote")
+  endif()
+endforeach()
 set(TSR_RT_REAL "double" CACHE STRING "The controller's scalar type: double or float")
 set_property(CACHE TSR_RT_REAL PROPERTY STRINGS double float)
 if(NOT TSR_RT_REAL MATCHES "^(double|float)$")
@@ -76,13 +85,15 @@ set(TSR_RT_CORE_SOURCES
 # core. The wheel's build makes both precisions, for tsr_rt._core and tsr_rt._core_f32.
 function(tsr_rt_add_core target real)
   set(model ${target}_model)
-  add_library(${model} OBJECT cpp/generated/tsr_model.c)
-  target_include_directories(${model} PUBLIC cpp/generated)
+  add_library(${model} OBJECT ${TSR_RT_MODEL_DIR}/tsr_model.c)
+  # The model's directory first: its headers, not cpp/generated's, are the ones the core sees.
+  target_include_directories(${model} BEFORE PUBLIC ${TSR_RT_MODEL_DIR})
   # Generated code: unused-variable warnings are the generator's, not ours.
   target_compile_options(${model} PRIVATE -w -ffunction-sections -fdata-sections)
   add_library(${target} ${TSR_RT_CORE_SOURCES} $<TARGET_OBJECTS:${model}>)
   target_include_directories(${target} PUBLIC
     $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>
+    $<BUILD_INTERFACE:${TSR_RT_MODEL_DIR}>
     $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/generated>
     $<INSTALL_INTERFACE:include>)
   set_target_properties(${target} PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
@@ -177,7 +188,8 @@ if(NOT SKBUILD)
   # own directory here and on the include path (cpp/generated) in the build tree.
   # The generated headers (the model's, and the parameter schema's C and C++ faces) beside
   # the headers that include them.
-  install(FILES cpp/generated/tsr_model.h cpp/generated/tsr_model_layout.h
+  # The model's headers from TSR_RT_MODEL_DIR: its work sizes size the C++ Model's members.
+  install(FILES ${TSR_RT_MODEL_DIR}/tsr_model.h ${TSR_RT_MODEL_DIR}/tsr_model_layout.h
                 cpp/generated/tsr_rt_params.h cpp/generated/tsr_rt_params.hpp
           DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/tsr_rt)
   install(EXPORT tsr_rtTargets NAMESPACE tsr_rt:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tsr_rt)

@@ -43,11 +43,12 @@ def _layout_header(funcs: list[ca.Function]) -> str:
     return "\n".join(lines)
 
 
-def generate(outdir: Path) -> list[Path]:
-    """Generate all files into ``outdir``; return their paths."""
+def generate(outdir: Path, funcs: list[ca.Function] | None = None) -> list[Path]:
+    """Generate the model's C, its header and its layout header into ``outdir`` (``funcs``:
+    the model functions, default the generic model's); return their paths."""
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
-    funcs = exported_functions()
+    funcs = exported_functions() if funcs is None else funcs
     cg = ca.CodeGenerator(
         f"{NAME}.c",
         {"with_header": True, "casadi_real": "double", "casadi_int": "long long int", "with_mem": False},

@@ -371,7 +371,8 @@ PYBIND11_MODULE(TSR_RT_MODULE, mod) {
       .value("FIELD", Refusal::kField, "one field's own rule (docs/parameters.md)")
       .value("CROSS_FIELD", Refusal::kCrossField, "a rule across fields: nonzero T and lever arm, dl_min <= dl_max, tau_min <= tau_max")
       .value("EQUILIBRIUM", Refusal::kEquilibrium, "sigma_eq is not an equilibrium of the geometry")
-      .value("NUMERICAL", Refusal::kNumerical, "the numerical envelope at the equilibrium");
+      .value("NUMERICAL", Refusal::kNumerical, "the numerical envelope at the equilibrium")
+      .value("MODEL", Refusal::kModel, "a build's specialised model folds other parameters, or adaptive is asked");
   mod.def("validate", [](const Params& p, bool check_equilibrium) {
     char msg[512];
     Refusal kind = Refusal::kNone;

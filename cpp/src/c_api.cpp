@@ -48,6 +48,7 @@ static_assert(TSR_RT_REFUSAL_FIELD == static_cast<int>(tsr_rt::Refusal::kField),
 static_assert(TSR_RT_REFUSAL_CROSS_FIELD == static_cast<int>(tsr_rt::Refusal::kCrossField), "refusal code");
 static_assert(TSR_RT_REFUSAL_EQUILIBRIUM == static_cast<int>(tsr_rt::Refusal::kEquilibrium), "refusal code");
 static_assert(TSR_RT_REFUSAL_NUMERICAL == static_cast<int>(tsr_rt::Refusal::kNumerical), "refusal code");
+static_assert(TSR_RT_REFUSAL_MODEL == static_cast<int>(tsr_rt::Refusal::kModel), "refusal code");
 // The buffer alignment the header promises is the one the layout needs (on every target:
 // tsr_rt_create aligns within its malloc'd block where malloc aligns to less).
 static_assert(TSR_RT_BUFFER_ALIGNMENT == tsr_rt::Arena::kAlignment, "buffer alignment");

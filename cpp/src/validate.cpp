@@ -14,6 +14,7 @@
 #include "tsr_rt/model.hpp"
 #include "tsr_rt/mrp.hpp"
 #include "tsr_rt/small_dense.hpp"
+#include "tsr_model_fixed.h"
 
 namespace tsr_rt {
 
@@ -216,6 +217,30 @@ Real sigma_eq_residual_limit(const Params& p) noexcept {
 
 namespace {
 
+// A model specialised for one mission (codegen/fixed.py) computes with the folded values
+// whatever p says: p must carry the same ones, or the controller would predict another
+// body. Equal to one rounding of Real, since a float build rounds the folded decimal once and
+// p's double twice. The adaptive estimator changes J and C in flight: it needs the run-time model.
+Refusal check_fixed_model([[maybe_unused]] const Params& p, [[maybe_unused]] char* msg,
+                          [[maybe_unused]] std::size_t len) noexcept {
+#if TSR_MODEL_FIXED
+  const ParamVec v = pack_params(model_params(p));
+#define TSR_RT_FIXED_ENTRY(index, name, value)                                                                  \
+  if (!(std::abs(v(index) - Real(value)) <= std::numeric_limits<Real>::epsilon() * std::abs(Real(value))))     \
+    return refuse(Refusal::kModel, msg, len,                                                                   \
+                  "%s = %s, but this build's model is specialised for %s = %s (python -m codegen --fixed %s); "  \
+                  "build with the generic model or regenerate it for this mission",                            \
+                  name, Num(v(index)).text, name, Num(Real(value)).text, TSR_MODEL_FIXED_SOURCE);
+  TSR_MODEL_FIXED_ENTRIES(TSR_RT_FIXED_ENTRY)
+#undef TSR_RT_FIXED_ENTRY
+  if (p.adaptive)
+    return refuse(Refusal::kModel, msg, len,
+                  "adaptive = true needs the run-time model, and this build's is specialised for one mission "
+                  "(python -m codegen --fixed %s)", TSR_MODEL_FIXED_SOURCE);
+#endif
+  return Refusal::kNone;
+}
+
 // validate() without the out-parameter: every rule, in order; the kind of the first broken.
 Refusal check(const Params& p, char* msg, std::size_t len, bool check_equilibrium) noexcept {
   if (msg != nullptr && len > 0) msg[0] = '\0';
@@ -234,6 +259,7 @@ Refusal check(const Params& p, char* msg, std::size_t len, bool check_equilibriu
     if (!(p.tau_min(i) <= p.tau_max(i)))
       return refuse(Refusal::kCrossField, msg, len, "tau_min[%d] = %s must be <= tau_max[%d] = %s", i,
                     Num(p.tau_min(i)).text, i, Num(p.tau_max(i)).text);
+  if (const Refusal r = check_fixed_model(p, msg, len); r != Refusal::kNone) return r;
   if (check_equilibrium) {
     // A finite MRP so long that its rotation overflows (1 + |sigma|^2)^2 is an attitude near
     // the identity that no Real can carry: the residual below would be NaN.

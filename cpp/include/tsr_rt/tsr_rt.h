@@ -131,8 +131,12 @@ typedef enum tsr_rt_refusal {
   TSR_RT_REFUSAL_NUMERICAL = 4,    /* the numerical envelope, on the model linearised at the
                                       equilibrium: sample time, RK4 substeps, control authority,
                                       finite prediction, stage Hessian (see "The contract") */
-  TSR_RT_REFUSAL_STRUCT = 5        /* p is NULL, or not made by this library's tsr_rt_params_init
+  TSR_RT_REFUSAL_STRUCT = 5,       /* p is NULL, or not made by this library's tsr_rt_params_init
                                       (another struct_size or layout) */
+  TSR_RT_REFUSAL_MODEL = 6         /* this library's model is specialised for one mission (python -m
+                                      codegen --fixed; CMake TSR_RT_MODEL_DIR): p's J, C, alpha,
+                                      beta, l0, dT or m differ from those it folds, or p asks for
+                                      the adaptive estimator, which needs the run-time model */
 } tsr_rt_refusal;
 
 /* The validator tsr_rt_create and tsr_rt_create_in run, on its own: builds nothing.
@@ -141,7 +145,7 @@ typedef enum tsr_rt_refusal {
  *            gives for it, at most msg_len bytes including the terminating NUL (msg_len <= 0:
  *            not written).
  *   msg_len: in, size of msg in bytes.
- * Returns the kind of the first rule p breaks, in the order STRUCT, FIELD, CROSS_FIELD,
+ * Returns the kind of the first rule p breaks, in the order STRUCT, FIELD, CROSS_FIELD, MODEL,
  * EQUILIBRIUM, NUMERICAL, or TSR_RT_REFUSAL_NONE if p breaks none: then tsr_rt_memsize(p) > 0,
  * and create accepts p unless terminal_riccati is set and its Riccati equation has no usable
  * solution (that equation is solved only when the instance is built: TSR_RT_INVALID_PARAMS).

@@ -17,6 +17,8 @@ enum class Refusal : int {
   kCrossField = 2,   // a rule across fields: nonzero tension and lever arm, dl_min <= dl_max, tau_min <= tau_max
   kEquilibrium = 3,  // sigma_eq is not an equilibrium of the geometry, or the geometry has none
   kNumerical = 4,    // the numerical envelope: the model linearised once at the equilibrium
+  kModel = 6,        // a build whose model is specialised for one mission (TSR_RT_MODEL_DIR): p differs
+                     // from the folded parameters, or asks for the adaptive estimator
 };
 
 // p (in): the parameters to check.
@@ -31,7 +33,8 @@ enum class Refusal : int {
 // rules from the schema (finite, bounds, integer ranges, matrix definiteness, J a rigid body's
 // inertia; kField); the rules across fields (nonzero tension and lever arm, dl_min <= dl_max,
 // tau_min <= tau_max;
-// kCrossField); sigma_eq an equilibrium of the geometry within kSigmaEqResidualTol
+// kCrossField); in a build with a specialised model, J, C, alpha, beta, l0, dT and m equal to
+// those it folds, each to one rounding of Real, and adaptive off (kModel); sigma_eq an equilibrium of the geometry within kSigmaEqResidualTol
 // (kEquilibrium); then the numerics of the model linearised once at the equilibrium
 // (kNumerical): finite Jacobians, an RK4 substep within kRk4StepLimit of the fastest mode plus
 // max_measured_rate (the message gives the m needed), one sample of full control within

@@ -67,6 +67,12 @@ def inertia(jv: ca.SX) -> tuple[ca.SX, ca.SX]:
 # Parameter-only terms, computed once per parameter set (tsr_derived) instead of at every
 # model call: J and J^-1 (6 unique entries each), BN0, the TM axis a, R(sigma_eq) T, h = dT/m.
 NQ = 22
+# The entries of q that depend on T and sigma_eq: a model specialised for one mission
+# (``Model.exported_functions(fixed_p)``) keeps them run-time, because tension following and
+# set tracking change T and sigma_eq in flight.
+Q_RUNTIME = range(18, 21)
+# The parts of p that the other entries of q depend on: what a specialised model folds.
+FOLDED_PARAMS = ("J", "C", "alpha", "beta", "l0", "dT", "m")
 
 
 def derived(q: dict[str, ca.SX]) -> ca.SX:
@@ -145,8 +151,26 @@ class Model:
     def symbols(self) -> tuple[ca.SX, ca.SX, ca.SX]:
         return ca.SX.sym("x", self.NX), ca.SX.sym("u", self.NU), ca.SX.sym("p", self.NP)
 
-    def exported_functions(self) -> list[ca.Function]:
-        """The functions written to C.
+    def folded_q(self, q: ca.SX, fixed_p) -> ca.SX:
+        """q with every entry but Q_RUNTIME replaced by its number at the parameter vector
+        ``fixed_p``: the model of one mission, whose products with zeros and constant
+        subexpressions CasADi then drops."""
+        p = ca.SX.sym("p", self.NP)
+        q_num = ca.Function("q_of_p", [p], [self.derived(p)])(ca.DM(fixed_p))
+        return ca.vertcat(*(q[i] if i in Q_RUNTIME else q_num[i] for i in range(NQ)))
+
+    def folded_entries(self) -> list[int]:
+        """Indices of p in FOLDED_PARAMS, in order."""
+        out: list[int] = []
+        for name in FOLDED_PARAMS:
+            o, n = self.offsets[name]
+            out.extend(range(o, o + n))
+        return out
+
+    def exported_functions(self, fixed_p=None) -> list[ca.Function]:
+        """The functions written to C; with ``fixed_p`` (a parameter vector), the model functions
+        of that one mission (:meth:`folded_q`), with the same arguments (tsr_derived stays
+        generic: it gives the run-time entries of q).
 
         Route for the Jacobians of the discrete step: forward sensitivities. The C++ Model
         propagates S = d(state)/d(x0, u) through the four stages of every RK4 substep using the
@@ -166,7 +190,8 @@ class Model:
         """
         x, u, p = self.symbols()
         q = ca.SX.sym("q", NQ)
-        xdot = ode_derived(x, u, q)
+        qm = q if fixed_p is None else self.folded_q(q, fixed_p)
+        xdot = ode_derived(x, u, qm)
         return [
             ca.Function("tsr_derived", [p], ca.cse([self.derived(p)]), ["p"], ["q"]),
             ca.Function("tsr_ode", [x, u, q], ca.cse([xdot]), ["x", "u", "q"], ["xdot"]),
@@ -177,7 +202,7 @@ class Model:
                 ["x", "u", "q"],
                 ["xdot", "fx", "fu"],
             ),
-            ca.Function("tsr_substep", [x, u, q], ca.cse([rk4_substep_derived(x, u, q)]), ["x", "u", "q"], ["xn"]),
+            ca.Function("tsr_substep", [x, u, q], ca.cse([rk4_substep_derived(x, u, qm)]), ["x", "u", "q"], ["xn"]),
         ]
 
     def discrete_step(self, m: int) -> ca.Function:

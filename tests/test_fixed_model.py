@@ -20,7 +20,6 @@ import pytest
 
 pytest.importorskip("casadi")
 
-import casadi as ca  # noqa: E402
 
 from cmake_tools import REPO, cmake, configure_and_build, run, tail  # noqa: E402
 from codegen.fixed import HEADER, fixed_header, generate_fixed  # noqa: E402

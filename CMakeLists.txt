@@ -302,4 +302,8 @@ if(TSR_RT_BUILD_BENCH)
   target_link_libraries(tsr_rt_bench PRIVATE tsr_rt_sim)
   add_executable(tsr_rt_realtime bench/cpp/realtime.cpp)
   target_link_libraries(tsr_rt_realtime PRIVATE tsr_rt_sim Threads::Threads)
+  # The C API as a ctypes stepper (bench/c_api_peer.py); needs CMAKE_POSITION_INDEPENDENT_CODE=ON.
+  add_library(tsr_rt_c_api_step SHARED bench/cpp/c_api_step.c)
+  target_link_libraries(tsr_rt_c_api_step PRIVATE tsr_rt)
+  set_target_properties(tsr_rt_c_api_step PROPERTIES LINKER_LANGUAGE CXX)
 endif()

@@ -9,8 +9,11 @@ Per horizon N, from the paper's start (the first initial condition of bench/repo
    configuration so far, the QP iteration limits 20 and 10. A configuration is eligible when its
    closed-loop cost is within ``COST_TOLERANCE`` of tsr_rt's over the same samples.
 2. **Paired.** The ``finalists`` eligible configurations with the lowest screening medians run
-   against tsr_rt by the block protocol of bench/paired.py; the peer at N is the one with the
-   lowest median ratio (the one most favourable to acados).
+   against tsr_rt (the Python Controller) by the block protocol of bench/paired.py; the peer at N
+   is the one with the lowest median ratio (the one most favourable to acados).
+3. **The two models.** The peer runs again by the same protocol against tsr_rt through its C
+   API (bench/c_api_peer.py), once on the generic model and once on the paper mission's
+   specialised model (cpp/generated/fixed_paper).
 
 Times are each side's own clock: acados' ``time_tot`` of its two phases (1 us resolution),
 tsr_rt's steady clock (``info.feedback_time + info.prepare_time``).
@@ -57,8 +60,10 @@ def _scenario(N: int):
     return dataclasses.replace(tsr_rt.Scenario.paper(), N=N)
 
 
-def search(N: int, steps: int = 1000, block: int = 25, finalists: int = 3, log=print) -> dict[str, Any]:
-    """Screen acados' configurations at horizon N, then pair the finalists with tsr_rt."""
+def search(N: int, steps: int = 1000, block: int = 25, finalists: int = 3, c_api_libs=None,
+           log=print) -> dict[str, Any]:
+    """Screen acados' configurations at horizon N, then pair the finalists with tsr_rt, then the
+    peer with tsr_rt's C API on each library of ``c_api_libs`` ({model name: stepper library})."""
     s = _scenario(N)
     sig0, w0 = report.initial_conditions(1)[0]
     tsr = paired.solo(tsr_step(s), s, sig0, w0, steps)
@@ -113,4 +118,16 @@ def search(N: int, steps: int = 1000, block: int = 25, finalists: int = 3, log=p
         log(f"  acados N={N} paired, {r['label']}: ratio {pr['ratio']['median']:.2f}x "
             f"(p10-p90 {pr['ratio']['p10']:.2f}-{pr['ratio']['p90']:.2f}), p99 {pr['ratio_p99']:.2f}x")
     peer_row = min(results, key=lambda p: p["ratio"]["median"]) if results else None
-    return {"N": N, "steps": steps, "tsr_solo": tsr, "screened": rows, "paired": results, "peer": peer_row}
+    models: dict[str, Any] = {}
+    if peer_row is not None:
+        from .c_api_peer import CApiStepper
+        cfg = ap.AcadosConfig(**peer_row["config"])
+        peer = solvers[(cfg.constants, cfg.control, cfg.condensing)]
+        for name, lib in (c_api_libs or {}).items():
+            peer.configure(cfg)
+            pr = paired.paired_blocks(acados_step(peer), CApiStepper(lib, N), s, sig0, w0, block, pairs_n)
+            models[name] = pr
+            log(f"  acados N={N} against the C API on the {name} model: ratio {pr['ratio']['median']:.2f}x "
+                f"(p10-p90 {pr['ratio']['p10']:.2f}-{pr['ratio']['p90']:.2f}), p99 {pr['ratio_p99']:.2f}x")
+    return {"N": N, "steps": steps, "tsr_solo": tsr, "screened": rows, "paired": results, "peer": peer_row,
+            "models": models}

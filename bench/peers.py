@@ -214,16 +214,17 @@ def run_acados(horizons=(2, 10), steps: int = 1000, block: int = 25, finalists: 
                log=print) -> dict[str, Any]:
     """acados at its best per horizon (bench/acados_search.py): screening, then the paired block
     protocol (bench/paired.py) against tsr_rt."""
-    from . import acados_peer, acados_search
+    from . import acados_peer, acados_search, c_api_peer
     try:
         acados_peer.setup()
     except acados_peer.AcadosUnavailable as e:
         log(f"  acados skipped: {e}")
         return {"skipped": str(e)}
+    libs = {name: c_api_peer.build(name, log) for name in c_api_peer.MODELS}
     out: dict[str, Any] = {"rows": [], "searches": [], "steps": steps, "block": block, "finalists": finalists}
     for N in horizons:
         try:
-            r = acados_search.search(N, steps, block, finalists, log)
+            r = acados_search.search(N, steps, block, finalists, libs, log)
         except acados_peer.AcadosUnavailable as e:
             log(f"  acados N={N} skipped: {e}")
             out["rows"].append({"N": N, "skipped": str(e)})
@@ -236,7 +237,12 @@ def run_acados(horizons=(2, 10), steps: int = 1000, block: int = 25, finalists: 
         out["rows"].append({"N": N, "qp_solver": pk["label"], "solver": pk["solver"], "ratio_step": pk["ratio"],
                             "ratio_p99": pk["ratio_p99"], "ratio_max": pk["ratio_max"], "peer_step": pk["a_step"],
                             "tsr_step": pk["b_step"], "cost_peer": pk["a_cost"], "cost_tsr": pk["b_cost"],
-                            "peer_nonzero_status": pk["a_nonzero_status"]})
+                            "peer_nonzero_status": pk["a_nonzero_status"],
+                            "models": {k: {"ratio_step": m["ratio"], "ratio_p99": m["ratio_p99"],
+                                           "ratio_max": m["ratio_max"], "tsr_step": m["b_step"],
+                                           "peer_step": m["a_step"], "cost_tsr": m["b_cost"],
+                                           "nonzero_status": m["b_nonzero_status"]}
+                                       for k, m in r["models"].items()}})
     return out
 
 
@@ -336,6 +342,20 @@ def peers_markdown(res: dict[str, Any]) -> str:
             + report.md_table(["N", "tsr_rt step median [us]", "acados step median [us]", "acados configuration",
                                "ratio (median of block pairs, p10-p90)", "p99 tsr_rt / acados [us] (ratio)",
                                "max tsr_rt / acados [us] (ratio)", "acados cost vs tsr_rt"], side_by_side(ac)))
+        mrows = []
+        for r in ac["rows"]:
+            for name, m in r.get("models", {}).items():
+                rt = m["ratio_step"]
+                mrows.append([r["N"], name, m["tsr_step"]["median"] * 1e6, m["peer_step"]["median"] * 1e6,
+                              f"{rt['median']:.2f}x ({rt['p10']:.2f}-{rt['p90']:.2f})", f"{m['ratio_p99']:.2f}x",
+                              f"{m['ratio_max']:.2f}x", m["nonzero_status"]])
+        if mrows:
+            text.append("\nThe same peer against tsr_rt through its C API (bench/c_api_peer.py), on the generic "
+                        "model and on the paper mission's specialised one (cpp/generated/fixed_paper), by the "
+                        "same protocol:\n\n" + report.md_table(
+                            ["N", "tsr_rt model", "tsr_rt step median [us]", "acados step median [us]",
+                             "ratio (median of block pairs, p10-p90)", "p99 ratio", "max ratio",
+                             "tsr_rt nonzero status"], mrows))
         for sr in ac["searches"]:
             text.append(f"\nScreening at N = {sr['N']} ({sr['steps']} samples each):\n\n" + screening_table(sr))
     q = res["qp"]

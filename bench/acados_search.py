@@ -10,7 +10,8 @@ Per horizon N, from the paper's start (the first initial condition of bench/repo
    closed-loop cost is within ``COST_TOLERANCE`` of tsr_rt's over the same samples.
 2. **Paired.** The ``finalists`` eligible configurations with the lowest screening medians run
    against tsr_rt (the Python Controller) by the block protocol of bench/paired.py; the peer at N
-   is the one with the lowest median ratio (the one most favourable to acados).
+   is the one with the lowest median ratio (the one most favourable to acados). If no
+   configuration is eligible, the fastest ones run all the same, and the table says so.
 3. **The two models.** The peer runs again by the same protocol against tsr_rt through its C
    API (bench/c_api_peer.py), once on the generic model and once on the paper mission's
    specialised model (cpp/generated/fixed_paper).
@@ -105,7 +106,10 @@ def search(N: int, steps: int = 1000, block: int = 25, finalists: int = 3, c_api
             screen(ap.AcadosConfig(**{**b["config"], "iter_max": it}))
     log(f"  acados N={N}: {len(rows)} configurations screened in {time.perf_counter() - t0:.0f} s")
 
-    fin = sorted((r for r in rows if r["eligible"]), key=lambda r: r["step"]["median"])[:finalists]
+    # With none within the cost tolerance the fastest still runs, flagged: a slower closed loop
+    # is still the peer's time, and the table must say what was found.
+    pool = [r for r in rows if r["eligible"]] or rows
+    fin = sorted(pool, key=lambda r: r["step"]["median"])[:finalists]
     pairs_n = max(1, steps // block)
     results = []
     for r in fin:
@@ -113,7 +117,7 @@ def search(N: int, steps: int = 1000, block: int = 25, finalists: int = 3, c_api
         peer = solvers[(cfg.constants, cfg.control, cfg.condensing)]
         peer.configure(cfg)
         pr = paired.paired_blocks(acados_step(peer), tsr_step(s), s, sig0, w0, block, pairs_n)
-        pr.update(label=r["label"], config=r["config"], solver=r["solver"])
+        pr.update(label=r["label"], config=r["config"], solver=r["solver"], eligible=r["eligible"])
         results.append(pr)
         log(f"  acados N={N} paired, {r['label']}: ratio {pr['ratio']['median']:.2f}x "
             f"(p10-p90 {pr['ratio']['p10']:.2f}-{pr['ratio']['p90']:.2f}), p99 {pr['ratio_p99']:.2f}x")

@@ -232,9 +232,10 @@ def run_acados(horizons=(2, 10), steps: int = 1000, block: int = 25, finalists: 
         out["searches"].append(r)
         pk = r["peer"]
         if pk is None:
-            out["rows"].append({"N": N, "skipped": "no acados configuration within the cost tolerance"})
+            out["rows"].append({"N": N, "skipped": "no acados configuration ran"})
             continue
-        out["rows"].append({"N": N, "qp_solver": pk["label"], "solver": pk["solver"], "ratio_step": pk["ratio"],
+        out["rows"].append({"N": N, "qp_solver": pk["label"] + ("" if pk["eligible"] else
+                                                                  " (cost outside 0.1 % of tsr_rt's)"), "solver": pk["solver"], "ratio_step": pk["ratio"],
                             "ratio_p99": pk["ratio_p99"], "ratio_max": pk["ratio_max"], "peer_step": pk["a_step"],
                             "tsr_step": pk["b_step"], "cost_peer": pk["a_cost"], "cost_tsr": pk["b_cost"],
                             "peer_nonzero_status": pk["a_nonzero_status"],

@@ -221,7 +221,8 @@ def run_acados(horizons=(2, 10), steps: int = 1000, block: int = 25, finalists: 
         log(f"  acados skipped: {e}")
         return {"skipped": str(e)}
     libs = {name: c_api_peer.build(name, log) for name in c_api_peer.MODELS}
-    out: dict[str, Any] = {"rows": [], "searches": [], "steps": steps, "block": block, "finalists": finalists}
+    out: dict[str, Any] = {"rows": [], "searches": [], "steps": steps, "block": block, "finalists": finalists,
+                           "cost_tolerance": acados_search.COST_TOLERANCE}
     for N in horizons:
         try:
             r = acados_search.search(N, steps, block, finalists, libs, log)
@@ -235,7 +236,7 @@ def run_acados(horizons=(2, 10), steps: int = 1000, block: int = 25, finalists: 
             out["rows"].append({"N": N, "skipped": "no acados configuration ran"})
             continue
         out["rows"].append({"N": N, "qp_solver": pk["label"] + ("" if pk["eligible"] else
-                                                                  " (cost outside 0.1 % of tsr_rt's)"), "solver": pk["solver"], "ratio_step": pk["ratio"],
+                                                                  f" (cost outside {acados_search.COST_TOLERANCE * 100:g} % of tsr_rt's)"), "solver": pk["solver"], "ratio_step": pk["ratio"],
                             "ratio_p99": pk["ratio_p99"], "ratio_max": pk["ratio_max"], "peer_step": pk["a_step"],
                             "tsr_step": pk["b_step"], "cost_peer": pk["a_cost"], "cost_tsr": pk["b_cost"],
                             "peer_nonzero_status": pk["a_nonzero_status"],
@@ -337,7 +338,7 @@ def peers_markdown(res: dict[str, Any]) -> str:
         text.append(
             f"\nacados at its best (bench/acados_search.py): per N, every configuration screened alone for "
             f"{ac['steps']} samples from the paper's start; the {ac['finalists']} fastest whose closed-loop cost is "
-            f"within 0.1 % of tsr_rt's then run against tsr_rt in alternating blocks of {ac['block']} samples, each "
+            f"within {ac['cost_tolerance'] * 100:g} % of tsr_rt's then run against tsr_rt in alternating blocks of {ac['block']} samples, each "
             "on its own plant (bench/paired.py); the peer is the finalist with the lowest median ratio. Ratio = "
             "acados / tsr_rt, median of the block-pair ratios (p10-p90); times are each side's own clock.\n\n"
             + report.md_table(["N", "tsr_rt step median [us]", "acados step median [us]", "acados configuration",

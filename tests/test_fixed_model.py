@@ -58,6 +58,19 @@ def test_paper_mission_is_the_paper_scenario() -> None:
     assert np.array_equal(_mission_p()[idx], param_vector(tsr_rt.Scenario.paper())[idx])
 
 
+def test_folded_params_are_what_the_folded_entries_of_q_depend_on() -> None:
+    """FOLDED_PARAMS is written by hand: a parameter that enters q outside Q_RUNTIME but is not in
+    it would be folded into a specialised model without the validator ever checking it."""
+    import casadi as ca
+
+    from codegen.model import casadi_model
+    p = ca.SX.sym("p", MODEL.NP)
+    jac = ca.jacobian(MODEL.derived(p), p).sparsity()
+    rows, cols = jac.get_triplet()
+    depends = {c for r, c in zip(rows, cols) if r not in casadi_model.Q_RUNTIME}
+    assert depends == set(MODEL.folded_entries())
+
+
 def test_folded_functions_equal_the_generic_ones_at_the_mission() -> None:
     p = _mission_p()
     generic = {f.name(): f for f in MODEL.exported_functions()}

@@ -14,11 +14,8 @@ median, and the median and p10-p90 of the per-pair ratio this / base (1.00: the 
 from __future__ import annotations
 
 import argparse
-import statistics
 import subprocess
 from pathlib import Path
-
-import numpy as np
 
 from . import report
 from .latency import parse_cpp_bench
@@ -85,9 +82,9 @@ def main(argv: list[str] | None = None) -> int:
     print("|---|---|---|---|---|")
     for N in (int(v) for v in a.horizons.split(",") if v.strip()):
         pairs = [(_block(base, N, a.steps), _block(this, N, a.steps)) for _ in range(a.pairs)]
-        ratios = np.array([t / b for b, t in pairs])
-        print(f"| {N} | {statistics.median(b for b, _ in pairs):.2f} | {statistics.median(t for _, t in pairs):.2f} | "
-              f"{np.median(ratios):.3f} | {np.percentile(ratios, 10):.3f}-{np.percentile(ratios, 90):.3f} |")
+        r = report.ratio_stats([t / b for b, t in pairs])
+        print(f"| {N} | {report.pct([b for b, _ in pairs], 50):.2f} | {report.pct([t for _, t in pairs], 50):.2f} | "
+              f"{r['median']:.3f} | {r['p10']:.3f}-{r['p90']:.3f} |")
     print(f"\nload average at end: {report.load_average()}")
     return 0
 

@@ -5,7 +5,8 @@ sees its own trajectory and its own cost). They advance in blocks of ``block`` s
 B, then B then A, and so on: both run with warm caches (a block is long enough for its code to
 stay in cache), the order cancels, and the machine's drift over a run is the same for both.
 The ratio of a pair is median(A's block) / median(B's block); the figure is the median of those
-ratios over the pairs, with their p10-p90. The worst case is compared too: A's p99 and max over
+ratios over the pairs, with their p10-p90 (every median and percentile by report.pct's sorted-index
+rule, the C++ bench's). The worst case is compared too: A's p99 and max over
 all its samples against B's.
 
 A controller is a callable ``step(sigma, omega) -> (u, seconds, status)``: the control, the
@@ -67,12 +68,9 @@ def paired_blocks(step_a: Step, step_b: Step, scenario, sigma0, omega0, block: i
             ta, tb = a.advance(block), b.advance(block)
         else:
             tb, ta = b.advance(block), a.advance(block)
-        ratios.append(float(np.median(ta) / np.median(tb)))
-    r = np.array(ratios)
+        ratios.append(report.pct(ta, 50) / report.pct(tb, 50))
     sa, sb = report.stats(a.times), report.stats(b.times)
-    return {"block": block, "pairs": pairs,
-            "ratio": {"median": float(np.median(r)), "p10": float(np.percentile(r, 10)),
-                      "p90": float(np.percentile(r, 90)), "n": int(r.size)},
+    return {"block": block, "pairs": pairs, "ratio": report.ratio_stats(ratios),
             "ratio_p99": sa["p99"] / sb["p99"], "ratio_max": sa["max"] / sb["max"],
             "a_step": sa, "b_step": sb, "a_cost": a.cost(), "b_cost": b.cost(),
             "a_nonzero_status": a.nonzero, "b_nonzero_status": b.nonzero}

@@ -46,10 +46,6 @@ def _err_state(s, sig, w):
     return np.concatenate([rot.shortest(rot.relative(rot.shortest(sig), seq)), w])
 
 
-def _ratio_stats(r: np.ndarray) -> dict[str, float]:
-    return {"median": report.pct(r, 50), "p10": report.pct(r, 10), "p90": report.pct(r, 90), "n": int(r.size)}
-
-
 # ------------------------------------------------------------------------------------------
 def tsr_own_run(N: int, sig0, w0, steps: int, qp_reps: int = 0) -> dict[str, Any]:
     """tsr_rt drives the plant. With qp_reps > 0, every step's condensed QP is also solved by
@@ -175,10 +171,10 @@ def run_ipopt(ics, steps: int, own: dict[int, list], log=print) -> dict[str, Any
     return {
         "N": 2, "samples": int(ps.size), "what": "CasADi + IPOPT, converged (tol 1e-10), exact Hessian, warm start",
         "peer_step": report.stats(ps), "tsr_step": report.stats(ts),
-        "ratio_step": _ratio_stats(ps / ts),
-        "ratio_step_peer_first": _ratio_stats(_cat([{"r": (r["peer_step"] / r["tsr_step"])[0::2]} for r in runs], "r")),
-        "ratio_step_tsr_first": _ratio_stats(_cat([{"r": (r["peer_step"] / r["tsr_step"])[1::2]} for r in runs], "r")),
-        "ratio_step_vs_tsr_python_call": _ratio_stats(ps / _cat(runs, "tsr_py_step")),
+        "ratio_step": report.ratio_stats(ps / ts),
+        "ratio_step_peer_first": report.ratio_stats(_cat([{"r": (r["peer_step"] / r["tsr_step"])[0::2]} for r in runs], "r")),
+        "ratio_step_tsr_first": report.ratio_stats(_cat([{"r": (r["peer_step"] / r["tsr_step"])[1::2]} for r in runs], "r")),
+        "ratio_step_vs_tsr_python_call": report.ratio_stats(ps / _cat(runs, "tsr_py_step")),
         "qp_iterations": {"median": report.pct(_cat(runs, "peer_qp_iterations"), 50),
                           "max": int(_cat(runs, "peer_qp_iterations").max())},
         "nonzero_status_steps": int(sum(r["nonzero_status"] for r in runs)),
@@ -199,7 +195,7 @@ def run_qp(own: dict[int, list]) -> dict[str, Any]:
     return {
         "N": 2, "qps": int(d.size), "both_optimal": int(ok.sum()),
         "dense_call": report.stats(d), "daqp_call": report.stats(a), "daqp_internal": report.stats(ai),
-        "ratio_daqp_over_dense": _ratio_stats(a / d),
+        "ratio_daqp_over_dense": report.ratio_stats(a / d),
         "dz_dense_daqp_max": float(np.concatenate([q["dz_dense_daqp"] for q in qs]).max()),
         "dz_dense_daqp_median": report.pct(np.concatenate([q["dz_dense_daqp"] for q in qs]), 50),
         "dz_dense_controller_max": float(np.concatenate([q["dz_dense_ctrl"] for q in qs]).max()),

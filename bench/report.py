@@ -45,6 +45,11 @@ def pct(v: Sequence[float] | np.ndarray, p: float) -> float:
     return float(a[min(a.size - 1, int(p / 100.0 * a.size))])
 
 
+def ratio_stats(r: Sequence[float] | np.ndarray) -> dict[str, float]:
+    """median, p10 and p90 of a sample of ratios (by :func:`pct`), and its size."""
+    return {"median": pct(r, 50), "p10": pct(r, 10), "p90": pct(r, 90), "n": int(np.asarray(r).size)}
+
+
 def stats(v: Sequence[float] | np.ndarray) -> dict[str, float]:
     """median, p99, p99.9, max of a sample (same units as v)."""
     return {"median": pct(v, 50), "p99": pct(v, 99), "p99.9": pct(v, 99.9), "max": pct(v, 100),

@@ -199,9 +199,9 @@ class AcadosRti:
         xn = x
         for _ in range(s.m):
             xn = M.rk4_substep(xn, u, ps)
-        # The sample map itself, for the cold start's initial guess (evaluated outside the timing).
-        self._sample_map = ca.Function("F", [x, up, v] + ([] if folded else [ps]), [xn])
-        self._p = p
+        # The sample map at this scenario's constants, for the cold start's initial guess
+        # (evaluated outside the timing).
+        self._sample_map = ca.Function("F", [x, up, v], [xn if folded else ca.substitute(xn, ps, ca.DM(p))])
         mdl = env["AcadosModel"]()
         mdl.name = name
         mdl.x = ca.vertcat(x, up)
@@ -330,18 +330,16 @@ class AcadosRti:
         t1 = time.perf_counter_ns()
         return _scalar(sv.get_stats("time_tot")), (t1 - t0) * 1e-9
 
-    def initial_guess(self, x0: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
-        """(x_aug, control) of stages 0..N for a cold start: the previous control held and the
-        state rolled out through the discrete dynamics from x0, the trajectory tsr_rt linearises
+    def initial_guess(self, x0: np.ndarray, v: np.ndarray) -> list[np.ndarray]:
+        """x_aug of stages 0..N for a cold start with the control v (u or du) held at every stage:
+        the previous control applied and the state rolled out through the discrete dynamics from x0, the trajectory tsr_rt linearises
         at on its first sample. A constant-state guess instead opens a shooting gap at every
         stage; the RTI iterations then take samples to close them, and the closed-loop cost
         grows with N (+0.49 % at N = 100, +5.5e-5 at N = 20, against tsr_rt's)."""
-        v = np.zeros(4) if self._incr else self._u_prev
-        args = [] if self.config.constants == "folded" else [self._p]
         out, x = [], np.asarray(x0, float)
         for _ in range(self.N + 1):
-            out.append((np.concatenate([x, self._u_prev]), v))
-            x = np.asarray(self._sample_map(x, self._u_prev, v, *args), float).ravel()
+            out.append(np.concatenate([x, self._u_prev]))
+            x = np.asarray(self._sample_map(x, self._u_prev, v), float).ravel()
         return out
 
     def step(self, sigma, omega) -> tuple[np.ndarray, AcadosInfo]:
@@ -349,11 +347,12 @@ class AcadosRti:
         xa0 = np.concatenate([self.error_state(sigma, omega), self._u_prev])
         cold = self._cold
         tp_c = tp_w = 0.0
-        if cold:
-            for k, (xk, vk) in enumerate(self.initial_guess(xa0[:6])):
+        if cold:  # initial guess: hold the previous control, roll the state out
+            v = np.zeros(4) if self._incr else self._u_prev
+            for k, xk in enumerate(self.initial_guess(xa0[:6], v)):
                 sv.set(k, "x", xk)
-                if k < N:
-                    sv.set(k, "u", vk)
+            for k in range(N):
+                sv.set(k, "u", v)
             tp_c, tp_w = self._prepare()
             self._cold = False
         sv.set(0, "lbx", xa0)

@@ -44,7 +44,7 @@ that tsr_rt pins (3.8.2, which the codegen test needs byte for byte): reinstall 
 acados' Python templates work with casadi 3.8.2 (it prints a version warning).
 
 Generated solvers are cached under ``build/bench/acados/<name>`` keyed by a hash of the
-problem, so only the first run pays the C compilation (~30 s a solver).
+problem, so only the first run pays the C compilation (19-37 s a solver on 2026-12-22).
 """
 
 from __future__ import annotations

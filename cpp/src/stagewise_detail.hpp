@@ -11,6 +11,9 @@ namespace tsr_rt::stagewise_detail {
 
 inline constexpr int kC = StagewiseQp::kCons;
 inline constexpr Real kPolishWeight = Precision::kIpPolishWeight;  // a polish penalty over the gradient scale (polish())
+// The gradient scale above which solve() starts from the multipliers centred on it rather than
+// from unit ones (the unit ones are then under 0.1 % of the gradient).
+inline constexpr Real kScaledStartGradient = 1e3;
 inline constexpr int kRefinements = 4;  // polish(): solves with a shifted target per factorisation
 inline constexpr Real kInf = std::numeric_limits<Real>::infinity();
 inline constexpr int kRateLo = 8, kRateHi = 9;

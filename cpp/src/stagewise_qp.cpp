@@ -221,6 +221,13 @@ QpStatus StagewiseQp::solve(const StagewiseQpData& d) noexcept {
   if (d.warm && settings_.polish_rounds > 0 && warm_polish(d, m, bscale)) return QpStatus::kOptimal;
   const Real tol = settings_.tol;
   Termination term(settings_);
+  // Unit multipliers that are nothing against the gradient (weights over many decades) only
+  // crawl: envelope set #2823 spent 14 of its 58 iterations there before the restart. The
+  // paper's and the recommended presets' gradients at the unit start are at most 412.
+  if (stationarity(d).gscale > kScaledStartGradient) {
+    initial_point(d, true, m, bscale);
+    term.started_scaled();
+  }
   for (;;) {
     const Kkt r = kkt(d, m, bscale, false);
     if (!std::isfinite(r.st) || !std::isfinite(r.mu)) return QpStatus::kNumericalFailure;

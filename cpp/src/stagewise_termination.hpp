@@ -56,22 +56,29 @@ class Termination {
     } else {
       ++since_progress_;
     }
-    // The stall rules follow the merit itself, the best merit so far.
+    // The stall rules follow the merit itself, the best merit so far. A restart starts that
+    // history again: the restarted iterates' merits are on the gradient's scale (3e3 on set
+    // #2823), and against the unit start's best (1, an iterate that has done nothing) each of
+    // them counted as a stall and set safe steps for the rest of the solve.
     if (!restarted_ && since_progress_ >= kCrawl && best_ > far) {
       restarted_ = true;
-      best_ = std::min(best_, merit);
+      best_ = std::numeric_limits<Real>::infinity();
       since_best_ = 0;
       return Verdict::kRestart;
     }
     if (merit < best_) {
       best_ = merit;
       since_best_ = 0;
+      // Safe steps treat a stall and end with it: with them kept to the end, set #2823's last
+      // iterations cut mu 10-fold each, where the corrector takes it to tol in 3.
+      safe_ = false;
     } else if (++since_best_ >= kStall && best_ > far) {
       if (!restarted_) {
         // Far from the solution and not improving from unit multipliers: start again from the
         // point centred on the gradient's scale, once; the cap counts both, and the kept
         // iterate of either is what a capped solve returns.
         restarted_ = true;
+        best_ = std::numeric_limits<Real>::infinity();
         since_best_ = 0;
         return Verdict::kRestart;
       }
@@ -98,6 +105,7 @@ class Termination {
     return true;
   }
 
+  void started_scaled() noexcept { restarted_ = true; }  // solve() began at the scaled start: no restart
   bool capped() const noexcept { return newton_ >= s_.max_iter; }  // the interior point's budget spent
   void stepped() noexcept { ++newton_; }
   bool safe() const noexcept { return safe_; }        // no second-order corrector, centring >= 0.1

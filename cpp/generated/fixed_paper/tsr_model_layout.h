@@ -27,5 +27,5 @@
 #define TSR_SZ_ARG 3
 #define TSR_SZ_RES 3
 #define TSR_SZ_IW 1
-#define TSR_SZ_W 78
+#define TSR_SZ_W 60
 #endif

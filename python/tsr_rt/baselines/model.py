@@ -14,25 +14,18 @@ from typing import Iterable
 import casadi as ca
 
 
-def _skew(v: ca.SX) -> ca.SX:
-    return ca.vertcat(
-        ca.horzcat(0, -v[2], v[1]),
-        ca.horzcat(v[2], 0, -v[0]),
-        ca.horzcat(-v[1], v[0], 0),
-    )
-
-
-def mrp_dcm(s: ca.SX) -> ca.SX:
-    """R(sigma) of Section 2.1: the DCM from LVLH to body."""
+def mrp_rotate(s: ca.SX, v: ca.SX) -> ca.SX:
+    """R(sigma) v of Section 2.1 (R the DCM from LVLH to body), as cross products on v:
+    R = I - 4 (1 - s^2) / (1 + s^2)^2 [s x] + 8 / (1 + s^2)^2 [s x]^2. Applied to the one
+    vector it is fewer operations than the matrix (and its Jacobian fewer again)."""
     s2 = ca.dot(s, s)
-    S = _skew(s)
-    d = (1 + s2) ** 2
-    return ca.SX.eye(3) - 4 * (1 - s2) / d * S + 8 / d * (S @ S)
+    sv = ca.cross(s, v)
+    return v + 4 / (1 + s2) ** 2 * (2 * ca.cross(s, sv) - (1 - s2) * sv)
 
 
-def mrp_kinematics(s: ca.SX) -> ca.SX:
-    """G(sigma) of Eq. 2."""
-    return 0.25 * ((1 - ca.dot(s, s)) * ca.SX.eye(3) + 2 * _skew(s) + 2 * (s @ s.T))
+def mrp_rates(s: ca.SX, w: ca.SX) -> ca.SX:
+    """G(sigma) w of Eq. 2, G = ((1 - s^2) I + 2 [s x] + 2 s s') / 4, on the one vector w."""
+    return 0.25 * ((1 - ca.dot(s, s)) * w + 2 * (ca.cross(s, w) + s * ca.dot(s, w)))
 
 
 def inertia(jv: ca.SX) -> tuple[ca.SX, ca.SX]:
@@ -82,7 +75,7 @@ def derived(q: dict[str, ca.SX]) -> ca.SX:
     axis = ca.vertcat(ca.cos(be) * ca.sin(al), ca.cos(be) * ca.cos(al), ca.sin(be))
     bn0 = q["C"] + q["l0"] * axis
     # R(sigma) = R(sigma_e) R(sigma_eq) (docs/paper.md): the equilibrium part is parameter-only.
-    t_eq = mrp_dcm(q["sigma_eq"]) @ q["T"]
+    t_eq = mrp_rotate(q["sigma_eq"], q["T"])
     _, Jinv = inertia(q["J"])
     jinv = ca.vertcat(Jinv[0, 0], Jinv[1, 1], Jinv[2, 2], Jinv[0, 1], Jinv[0, 2], Jinv[1, 2])
     return ca.vertcat(q["J"], jinv, bn0, axis, t_eq, q["dT"] / q["m"])
@@ -98,9 +91,9 @@ def ode_derived(x: ca.SX, u: ca.SX, q: ca.SX) -> ca.SX:
     bn0, axis, t_eq = q[12:15], q[15:18], q[18:21]
     sig, w = x[0:3], x[3:6]
     dl, tau_f = u[0], u[1:4]
-    tau_t = ca.cross(bn0 + dl * axis, mrp_dcm(sig) @ t_eq)
-    wdot = Jinv @ (-ca.cross(w, J @ w) + tau_t + tau_f)
-    return ca.vertcat(mrp_kinematics(sig) @ w, wdot)
+    tau_t = ca.cross(bn0 + dl * axis, mrp_rotate(sig, t_eq))
+    wdot = Jinv @ (ca.cross(J @ w, w) + tau_t + tau_f)
+    return ca.vertcat(mrp_rates(sig, w), wdot)
 
 
 def rk4_substep_derived(x: ca.SX, u: ca.SX, q: ca.SX) -> ca.SX:

@@ -7,11 +7,11 @@ the double problem. Each problem is either solved, status 0 with every residual 
 float build's acceptance tolerance (real.hpp's kIpTolAccept, read from the module), or it
 returns a status: a float solution is never passed off as optimal when it is not.
 
-Issue 24 asks for >= 99.9 % of the problems at the tolerance. On the campaign's 2000 problems
-a way the measured rate is 99.70 %: 6 problems with rate rows at N = 30 or 60 return status 1
-(the interior point's stationarity grows as float's barrier weights grow, and the polish's
-refinements stall at a primal residual of 4-6e-5 on its active bounds, above tol). The test
-holds 99.5 % and 0 problems with status 0 outside the tolerance, and prints the rate.
+Issue 24 asks for >= 99.9 % of the problems at the tolerance, and the test holds that, with 0
+problems with status 0 outside the tolerance, and prints the rate. On the campaign's 2000
+problems a way it is 99.95 %: 1 problem with rate rows returns status 1. It was 99.70 % before
+the centring target stopped at a tenth of tol_comp (stagewise_qp.cpp): 6 problems with rate rows
+at N = 30 or 60 returned status 1, their stationarity growing as float's barrier weights grew.
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ from tiers import tiers  # noqa: E402
 
 TOL = _core_f32.TOLERANCES["ip_accept"]
 OPTIMAL = 0
-MIN_SOLVED = 0.995
+MIN_SOLVED = 0.999
 
 
 def test_the_module_is_the_float_build() -> None:

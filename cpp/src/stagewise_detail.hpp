@@ -14,6 +14,8 @@ inline constexpr Real kPolishWeight = Precision::kIpPolishWeight;  // a polish p
 // The gradient scale above which solve() starts from the multipliers centred on it rather than
 // from unit ones (the unit ones are then under 0.1 % of the gradient).
 inline constexpr Real kScaledStartGradient = 1e3;
+// The lowest centring target of a Newton step, over tol_comp (1 + the gradient scale).
+inline constexpr Real kCentringFloor = 0.1;
 inline constexpr int kRefinements = 4;  // polish(): solves with a shifted target per factorisation
 inline constexpr Real kInf = std::numeric_limits<Real>::infinity();
 inline constexpr int kRateLo = 8, kRateHi = 9;

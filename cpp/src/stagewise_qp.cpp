@@ -261,7 +261,7 @@ QpStatus StagewiseQp::solve(const StagewiseQpData& d) noexcept {
     }
     ++iter_;
     term.stepped();
-    if (!mehrotra_step(d, m, r.mu, term.safe())) return QpStatus::kNumericalFailure;
+    if (!mehrotra_step(d, m, r.mu, r.gscale, term.safe())) return QpStatus::kNumericalFailure;
   }
 }
 
@@ -283,7 +283,7 @@ bool StagewiseQp::valid_input(const StagewiseQpData& d) const noexcept {
 // the barrier weights, the Riccati factorisation, the affine predictor, Mehrotra's centring
 // and (unless safe: plain centred steps, centring at least 0.1) second-order corrector, and
 // the step to 0.995 of the boundary. False if the factorisation fails.
-bool StagewiseQp::mehrotra_step(const StagewiseQpData& d, int m, Real mu, bool safe) noexcept {
+bool StagewiseQp::mehrotra_step(const StagewiseQpData& d, int m, Real mu, Real gscale, bool safe) noexcept {
   const int N = d.N;
   const size_t nc = static_cast<size_t>(N) * kC;
   for (size_t i = 0; i < nc; ++i) {
@@ -304,7 +304,13 @@ bool StagewiseQp::mehrotra_step(const StagewiseQpData& d, int m, Real mu, bool s
   mu_aff = m > 0 ? mu_aff / m : 0.0;
   const Real ratio = mu > 0.0 ? mu_aff / mu : 0.0;
   const Real sigma = safe ? std::max(0.1, std::min(1.0, ratio * ratio * ratio)) : std::min(1.0, ratio * ratio * ratio);
-  if (m > 0) solve_direction(d, sigma * mu, !safe);
+  // The centring target stops at a tenth of the complementarity tolerance: smaller products buy
+  // nothing, and their barrier weights cost the Newton step its accuracy. In float, driving mu
+  // to 1e-16 let stationarity grow from 1e-6 to 2e-2 on random problem 297 of test_float32_qp's
+  // rate rows (status 1). With the floor 1999 of its 2000 problems solve to the tolerance (were
+  // 1994); double's presets take the same iterations.
+  const Real floor = kCentringFloor * settings_.tol_comp * (1.0 + gscale);
+  if (m > 0) solve_direction(d, std::max(sigma * mu, floor), !safe);
   const Real a = m > 0 ? std::min(1.0, 0.995 * max_step()) : 1.0;
   for (int k = 0; k < N; ++k) {
     u_[k] += a * du_[k];

@@ -185,8 +185,9 @@ class StagewiseQp {
   // d (in): sizes, pointers and values solve() can take (no NaN; bounds may be infinite).
   bool valid_input(const StagewiseQpData& d) const noexcept;
   // One interior-point iteration on d (in) from the iterate (in/out): m (in) finite
-  // constraints, mu (in) the barrier, safe (in) plain centred steps. False: factor() failed.
-  bool mehrotra_step(const StagewiseQpData& d, int m, Real mu, bool safe) noexcept;
+  // constraints, mu (in) the barrier, gscale (in) the gradient scale (the centring target's
+  // floor), safe (in) plain centred steps. False: factor() failed.
+  bool mehrotra_step(const StagewiseQpData& d, int m, Real mu, Real gscale, bool safe) noexcept;
 
   int N_max_ = 0;
 #if TSR_RT_EXCEPTIONS

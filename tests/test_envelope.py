@@ -173,6 +173,7 @@ class Run:
         x = np.concatenate([sigma_e0, np.zeros(3)])
         seq = np.asarray(self.ctrl.sigma_eq)
         statuses, valid = [], []
+        self.qp_iterations = []  # each step's, for the tests that print them
         for _ in range(steps):
             if not (np.all(np.isfinite(x)) and np.linalg.norm(x[3:]) <= self.p.max_measured_rate):
                 valid += [False] * (steps - len(valid))  # diverged: the rest is invalid too
@@ -183,6 +184,7 @@ class Run:
             u = np.asarray(u)
             assert np.all(np.isfinite(u)) and np.all(u >= self.lo) and np.all(u <= self.hi), (u, info)
             statuses.append(int(info.status))
+            self.qp_iterations.append(int(info.qp_iterations))
             valid.append(True)
             with np.errstate(all="ignore"):  # a diverging loop may overflow the model
                 x = np.array(_core.step(x, u, self.pvec))
@@ -660,7 +662,11 @@ def test_the_perturbation_starts_a_free_swing_well_below_the_valid_rate() -> Non
 #   94 of 120 steps stopped at the cap. The polish now comes on top of the budget, twice at most.
 # - #2823 (N = 50, Q from 1.5e-8 to 2.9e7): from unit multipliers the merit sat at 1.000 for 29
 #   iterations (each a hair better, so no stall), and 72 steps stopped at the cap. A start whose
-#   merit does not halve in 10 iterations now restarts from the scaled point.
+#   merit does not halve in 10 iterations now restarts from the scaled point. Its QPs still took
+#   up to 62 iterations (the cap of 50 plus the polish), and a model of fewer operations tipped
+#   one step over: it now starts scaled (a gradient of 1e10 against unit multipliers), its
+#   restarted iterates are no longer measured against the unit start's merit, and safe steps end
+#   once the merit improves.
 _SET_2148 = {
     "J": [8.678902294585301, -0.23521669676196677, -1.2378722968010973, -0.23521669676196677, 72.39972041631385,
           8.689480592242777, -1.2378722968010973, 8.689480592242777, 49.19459748386046],
@@ -698,6 +704,9 @@ def test_badly_scaled_sets_solve_on_the_stagewise_path(fields, direction, warm) 
     assert _core.validate(p) == (_core.Refusal.NONE, "")
     run = Run(p, np.random.default_rng(0))
     st, valid = run.loop(STEPS, run.perturbation(np.array(direction)))
+    its = np.array(run.qp_iterations)
+    print(f"QP iterations (the polish's included) median {np.median(its):.0f}, p90 {np.percentile(its, 90):.0f}, "
+          f"max {its.max()}")
     assert all(valid) and collections.Counter(st) == {0: STEPS}
 
 

@@ -34,7 +34,7 @@ using namespace stagewise_detail;
 // A refinement comes where the active set stands but the merit is not met; it costs one solve
 // and no factorisation, and they go on while the merit halves, up to kRefinements after a
 // factorisation. In double the penalty of 1e12 mostly meets the merit at once.
-bool StagewiseQp::polish(const StagewiseQpData& d, int m, Real bscale, Real weight) noexcept {
+bool StagewiseQp::polish(const StagewiseQpData& d, int m, Real bscale, Real weight, int rounds) noexcept {
   const size_t nc = static_cast<size_t>(N_) * kC;
   for (size_t i = 0; i < nc; ++i) inv_s_[i] = 0.0;
   int factorisations = 1, refinements = 0;  // refinements: since the last factorisation
@@ -86,7 +86,7 @@ bool StagewiseQp::polish(const StagewiseQpData& d, int m, Real bscale, Real weig
       ++refinements;
       continue;
     }
-    if (factorisations >= settings_.polish_rounds) return false;
+    if (factorisations >= rounds) return false;
     ++factorisations;
     last = std::numeric_limits<Real>::infinity();
     refinements = 0;
@@ -109,7 +109,7 @@ bool StagewiseQp::warm_polish(const StagewiseQpData& d, int& m, Real& bscale) no
   const Real weight = kPolishWeight * (1.0 + stationarity(d).gscale);
   const size_t nc = static_cast<size_t>(N_) * kC;
   for (size_t i = 0; i < nc; ++i) w_[i] = on_[i] && g_[i] <= Precision::kIpPolishActive * (1.0 + bscale) ? weight : 0.0;
-  if (polish(d, m, bscale, weight)) return true;
+  if (polish(d, m, bscale, weight, settings_.warm_polish_rounds)) return true;
   initial_point(d, false, m, bscale);
   return false;
 }

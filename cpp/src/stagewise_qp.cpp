@@ -249,7 +249,7 @@ QpStatus StagewiseQp::solve(const StagewiseQpData& d) noexcept {
       const Real weight = kPolishWeight * (1.0 + r.gscale);
       const size_t nc = static_cast<size_t>(N) * kC;
       for (size_t i = 0; i < nc; ++i) w_[i] = on_[i] && s_[i] < lam_[i] ? weight : 0.0;
-      if (polish(d, m, bscale, weight)) return QpStatus::kOptimal;
+      if (polish(d, m, bscale, weight, settings_.polish_rounds)) return QpStatus::kOptimal;
       keep_best(false);
       constraint_values(d);
       kkt(d, m, bscale, false);  // the gradient pieces of the restored iterate

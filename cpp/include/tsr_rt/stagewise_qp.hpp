@@ -79,7 +79,7 @@ struct StagewiseQpData {
 
 struct StagewiseQpSettings {
   int max_iter = 100;    // cap on interior-point (Newton) iterations per solve; the polish's
-                         // factorisations come on top (at most 3 polish_rounds)
+                         // factorisations come on top (at most warm_polish_rounds + 2 polish_rounds)
   Real tol = Precision::kIpTol;    // stop when the scaled stationarity and primal residual are below
                          // this, and
   Real tol_comp = Precision::kIpTolComp;  // every complementarity product s_i lam_i below this (scaled): a
@@ -94,6 +94,11 @@ struct StagewiseQpSettings {
                             // this (times 1 + the gradient scale), once more after a 100-fold fall
   int polish_rounds = 4;    // factorisations per polish (the guess and its corrections); 0: no
                             // polish, and no warm start (StagewiseQpData::warm)
+  // Factorisations of the warm start's polish (the previous plan's active set, shifted). In a
+  // transient the active set moves by several bounds a sample: with 4, the paper scenario at
+  // N = 20 took 12 iterations at p90 and p99 (`tsr_rt_bench 20 2000 3 0`), a failed warm polish
+  // and the interior point after it.
+  int warm_polish_rounds = 8;
 };
 
 class StagewiseQp {
@@ -161,7 +166,7 @@ class StagewiseQp {
     Real st_terms = 0.0;
   };
   Kkt kkt(const StagewiseQpData& d, int m, Real bscale, bool assign) noexcept;
-  bool polish(const StagewiseQpData& d, int m, Real bscale, Real weight) noexcept;
+  bool polish(const StagewiseQpData& d, int m, Real bscale, Real weight, int rounds) noexcept;
   // The polish's u[0] multipliers, y = v + c t in one parameter t (stationarity(), assign).
   struct U0Chain {
     int start = -1;  // the stage that introduced t; -1: no t

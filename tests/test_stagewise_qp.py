@@ -335,3 +335,20 @@ def test_controller_paths_from_python():
     stage.feedback(sig, w)
     with pytest.raises(RuntimeError, match="dense path only"):
         stage.last_qp()
+
+
+def test_degenerate_bounds_cost_the_warm_polish_no_rounds() -> None:
+    """The paper scenario at N = 20 nears its thrust bound from 80 s on: the warm start's guess
+    holds bounds whose multipliers are 0 at the solution, and rounding gave some of them the
+    wrong sign (4e-12 to 1e-11). The polish dropped them one a round, and the QPs of 90-120 s
+    took 4 and 5 factorisations; a multiplier that small is now zeroed and the bound kept
+    (stagewise_polish.cpp). The plant and controller are the product's own."""
+    import dataclasses
+
+    import tsr_rt
+    from tsr_rt.sim.simulate import simulate
+
+    r = simulate(dataclasses.replace(tsr_rt.Scenario.paper(), N=20, qp_path=2), duration=130.0)
+    it = np.asarray(r.qp_iterations)[800:]
+    assert np.all(np.asarray(r.status) == 0)
+    assert it.max() <= 3, np.bincount(it).tolist()

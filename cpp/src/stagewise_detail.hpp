@@ -16,9 +16,17 @@ inline constexpr Real kPolishWeight = Precision::kIpPolishWeight;  // a polish p
 inline constexpr Real kScaledStartGradient = 1e3;
 // The lowest centring target of a Newton step, over tol_comp (1 + the gradient scale).
 inline constexpr Real kCentringFloor = 0.1;
+// polish(): an active bound's wrong-signed multiplier up to this times tol (1 + the gradient
+// scale) is rounding on a degenerate bound, and zeroed.
+inline constexpr Real kDegenerateMultiplier = 0.1;
 inline constexpr int kRefinements = 4;  // polish(): solves with a shifted target per factorisation
 inline constexpr Real kInf = std::numeric_limits<Real>::infinity();
 inline constexpr int kRateLo = 8, kRateHi = 9;
+// Constraint i's other side: the other bound of the same component, or of the same rate row.
+inline std::size_t other_side(std::size_t i) noexcept {
+  const std::size_t j = i % kC;
+  return j < kNu ? i + kNu : j < 2 * kNu ? i - kNu : j == kRateLo ? i + 1 : i - 1;
+}
 
 // Cholesky of a 4x4 symmetric matrix (lower triangle written into L, the upper zero). False
 // unless positive definite.

@@ -62,7 +62,20 @@ bool StagewiseQp::polish(const StagewiseQpData& d, int m, Real bscale, Real weig
       // residual (rounding leaves it either side); an inactive one keeps its violation there.
       s_[i] = w_[i] > 0.0 ? Real(0) : std::max(g_[i], Real(0));
     }
-    const Kkt r = kkt(d, m, bscale, true);
+    Kkt r = kkt(d, m, bscale, true);
+    // A degenerate active bound (its multiplier is 0 at the solution) can be assigned one of the
+    // wrong sign by rounding, which lands on the inactive other side and fails complementarity.
+    // Zeroed, the bound stays an equality with multiplier 0, and stationarity moves by at most a
+    // tenth of tol: the paper scenario at N = 20, nearing its thrust bound, dropped such bounds
+    // (multipliers of 4e-12 to 1e-11) one a round, 4 rounds a sample.
+    bool zeroed = false;
+    for (size_t i = 0; i < nc; ++i) {
+      if (w_[i] > 0.0 || lam_[i] <= 0.0 || fixed_box(i) || w_[other_side(i)] == 0.0) continue;
+      if (lam_[i] > kDegenerateMultiplier * settings_.tol * (1.0 + r.gscale)) continue;
+      lam_[i] = 0.0;
+      zeroed = true;
+    }
+    if (zeroed) r = kkt(d, m, bscale, false);
     if (r.merit <= settings_.tol) return true;
     bool changed = false;
     for (size_t i = 0; i < nc; ++i) {
@@ -73,8 +86,7 @@ bool StagewiseQp::polish(const StagewiseQpData& d, int m, Real bscale, Real weig
     }
     for (size_t i = 0; i < nc; ++i) {
       if (w_[i] > 0.0 || lam_[i] <= 0.0 || fixed_box(i)) continue;
-      const size_t j = i % kC;  // the other side of the same component or rate row
-      const size_t other = j < kNu ? i + kNu : j < 2 * kNu ? i - kNu : j == kRateLo ? i + 1 : i - 1;
+      const size_t other = other_side(i);
       if (w_[other] > 0.0) {
         w_[other] = 0.0;
         changed = true;

@@ -16,8 +16,8 @@ using namespace stagewise_detail;
 // others, and solve that equality-constrained QP with one factorisation, each active constraint
 // as a penalty of weight w_ (at least 1e12 times the gradient scale: its residual is its
 // multiplier over that weight, far below the tolerance); the multipliers come from stationarity.
-// A guess is corrected as an active-set method would, up to settings_.polish_rounds
-// factorisations in all: a violated constraint joins, an active one whose multiplier came out
+// A guess is corrected as an active-set method would, up to `rounds` factorisations in all (at
+// least one): a violated constraint joins, an active one whose multiplier came out
 // on the other side of its component leaves. The result is accepted only if it meets the
 // convergence merit, so the polished point is then a KKT point of the QP, its unique solution,
 // whatever the guess was; otherwise the caller restores its iterate. Each factorisation counts
@@ -65,8 +65,9 @@ bool StagewiseQp::polish(const StagewiseQpData& d, int m, Real bscale, Real weig
     Kkt r = kkt(d, m, bscale, true);
     // A degenerate active bound (its multiplier is 0 at the solution) can be assigned one of the
     // wrong sign by rounding, which lands on the inactive other side and fails complementarity.
-    // Zeroed, the bound stays an equality with multiplier 0, and stationarity moves by at most a
-    // tenth of tol: the paper scenario at N = 20, nearing its thrust bound, dropped such bounds
+    // Zeroed, the bound stays an equality with multiplier 0, and stationarity moves by a tenth of
+    // tol a multiplier (u[0]'s gradient takes up to three: its box and two rate rows; the merit
+    // below still decides): the paper scenario at N = 20, nearing its thrust bound, dropped such bounds
     // (multipliers of 4e-12 to 1e-11) one a round, 4 rounds a sample.
     bool zeroed = false;
     for (size_t i = 0; i < nc; ++i) {

@@ -222,8 +222,9 @@ QpStatus StagewiseQp::solve(const StagewiseQpData& d) noexcept {
   const Real tol = settings_.tol;
   Termination term(settings_);
   // Unit multipliers that are nothing against the gradient (weights over many decades) only
-  // crawl: envelope set #2823 spent 14 of its 58 iterations there before the restart. The
-  // paper's and the recommended presets' gradients at the unit start are at most 412.
+  // crawl until the restart rule gives up on them (envelope set #2823). The paper's and the
+  // recommended presets' gradients at the unit start are far below the threshold (at most 412
+  // in their closed loops at N = 5 to 50).
   if (stationarity(d).gscale > kScaledStartGradient) {
     initial_point(d, true, m, bscale);
     term.started_scaled();

@@ -50,6 +50,7 @@ class Termination {
     // envelope set #2823 of seed 10016) is as stuck as one that stalls. kCrawl = 10 by the
     // envelope campaign: 6 restarted set #6438's slow but working start (8 capped steps), 15
     // left #2823 6 capped steps; tsr_rt_bench's iteration counts are the same with 6 and 10.
+    // (#2823 itself now starts scaled, its gradient being 1e10 against unit multipliers.)
     if (merit < 0.5 * progress_) {
       progress_ = merit;
       since_progress_ = 0;

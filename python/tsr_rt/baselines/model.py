@@ -178,7 +178,8 @@ class Model:
 
         Every output goes through ``ca.cse`` (common subexpressions computed once): the same
         operations on the same operands, so the same bits, in fewer instructions (the ODE
-        Jacobian 733 -> 646 CasADi instructions, the substep 904 -> 790; tests/test_model.py
+        Jacobian 733 -> 646 CasADi instructions, the substep 904 -> 790, on the rotations' matrix form
+        of 2026-12-22; tests/test_model.py
         checks the outputs against the plain expressions bit for bit).
         """
         x, u, p = self.symbols()

@@ -221,16 +221,21 @@ QpStatus StagewiseQp::solve(const StagewiseQpData& d) noexcept {
   if (d.warm && settings_.polish_rounds > 0 && warm_polish(d, m, bscale)) return QpStatus::kOptimal;
   const Real tol = settings_.tol;
   Termination term(settings_);
-  // Unit multipliers that are nothing against the gradient (weights over many decades) only
-  // crawl until the restart rule gives up on them (envelope set #2823). The paper's and the
-  // recommended presets' gradients at the unit start are far below the threshold (at most 412
-  // in their closed loops at N = 5 to 50).
-  if (stationarity(d).gscale > kScaledStartGradient) {
-    initial_point(d, true, m, bscale);
-    term.started_scaled();
-  }
+  bool unit_start = true;
   for (;;) {
     const Kkt r = kkt(d, m, bscale, false);
+    // Unit multipliers that are nothing against the gradient (weights over many decades) only
+    // crawl until the restart rule gives up on them (envelope set #2823). The paper's and the
+    // recommended presets' gradients at the unit start are far below the threshold (at most 412
+    // in their closed loops at N = 5 to 50). Judged on the first iterate's own residuals.
+    if (unit_start) {
+      unit_start = false;
+      if (r.gscale > kScaledStartGradient) {
+        initial_point(d, true, m, bscale);
+        term.started_scaled();
+        continue;
+      }
+    }
     if (!std::isfinite(r.st) || !std::isfinite(r.mu)) return QpStatus::kNumericalFailure;
     if (r.merit <= tol) return QpStatus::kOptimal;
     bool improved = false;

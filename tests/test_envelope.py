@@ -798,3 +798,82 @@ def test_the_stagewise_qp_of_a_dense_path_controller_is_refused() -> None:
     p = _with_equilibrium({"qp_path": 1})
     with pytest.raises(ValueError, match="dense path"):
         _testing.stagewise_qp(_core.Controller(p))
+
+
+# --- float: stationarity at rounding's floor, two sets of the CI draw (seed 1016) ---------------
+# Weights over 10 and 14 decades make the adjoint of the dynamics a sum of terms of 1e4 to 1e7
+# (Q x) that cancel to a gradient of 1e-3 to 1e2. In float no iterate's stationarity can be
+# computed to tol_accept of that gradient, and 6 and 7 of the sets' 120 steps returned status 1.
+# A stationarity residual under 16 units of roundoff of the terms it is made of is rounding
+# (stagewise_detail.hpp's kRoundingFloor), and those steps now return status 0. That this is
+# the optimum, to float: the float solutions of set #878's QPs (taken from the double
+# controller's loop) cost what the double solution does to 1e-7, that solution checked a KKT
+# point in numpy (daqp stops at its iteration limit on these QPs).
+_SETS_FLOAT_FLOOR = {
+    231: ({"J": [1.2312016035656372, -0.14579741048760805, -0.08197980113332219, -0.14579741048760805,
+                 1.3832549562273257, 0.23538203165472138, -0.08197980113332219, 0.23538203165472138,
+                 1.5772793786177217], "N": 4,
+           "Q": np.diag([13.78185586032418, 1.4038474952523801e-05, 0.031073199851978203, 11282.24701567498,
+                         0.002526195888361849, 1.0221014945660158e-06]).ravel().tolist(),
+           "R_l": 888.193898788103,
+           "R_tau": np.diag([4.2487534448739147e-07, 471346.3623648743, 832339.6300311597]).ravel().tolist(),
+           "stage_from_one": 1},
+          [1.3421176726863573, -0.07293652609526638, 0.7135327741036565]),
+    878: ({"J": [0.28221809712573726, 0.014379300977366989, 0.012766166519421134, 0.014379300977366989,
+                 0.25185797873173105, 0.004732955807538068, 0.012766166519421134, 0.004732955807538068,
+                 0.24895256832608093], "N": 8,
+           "Q": np.diag([0.5780069303751157, 4.5861770734706916e-07, 9.616660972090628e-08, 0.8053375800669178,
+                         40199.207971511314, 9372426.404150212]).ravel().tolist(),
+           "R_l": 1.2012408327232709,
+           "R_tau": np.diag([4.359426713052767e-05, 31904053.5443658, 2.0303725829794494]).ravel().tolist(),
+           "dl_max": 0.0002690356196941121, "tau_max": [0.996853323036238, 1.0269144081888324, 1.876361359556757],
+           "tau_min": [-0.7683845025013215, -1.1417258812089428, -2.1299224169351483],
+           "dl_rate_max": 0.0038853177684902837},
+          [1.2549948746513966, -0.4225854681042426, -0.11657388583759089]),
+}
+
+
+@pytest.mark.parametrize("i", sorted(_SETS_FLOAT_FLOOR))
+def test_float_runs_sets_whose_stationarity_rounding_bounds_at_status_0(i) -> None:
+    fields, direction = _SETS_FLOAT_FLOOR[i]
+    p = _with_equilibrium(fields)
+    f32 = core("float32")
+    assert f32.validate(_in(f32, p))[0] == f32.Refusal.NONE
+    run = Run(p, np.random.default_rng(0), f32)
+    st, valid = run.loop(STEPS, run.perturbation(np.array(direction)))
+    assert all(valid) and collections.Counter(st) == {0: STEPS}
+
+
+def test_float_solutions_at_the_rounding_floor_cost_what_the_double_optimum_does() -> None:
+    from test_qp import kkt_errors
+    from test_stagewise_qp import Stagewise
+
+    f32 = pytest.importorskip("tsr_rt._testing_f32")
+    fields, direction = _SETS_FLOAT_FLOOR[878]
+    p = _with_equilibrium(fields)
+    run = Run(p, np.random.default_rng(0))
+    x = np.concatenate([run.perturbation(np.array(direction)), np.zeros(3)])
+    seq = np.asarray(run.ctrl.sigma_eq)
+    worst = 0.0
+    for _ in range(STEPS):
+        u, _info = run.ctrl.feedback(rotations.shortest(rotations.compose(x[:3], seq)), x[3:])
+        d = _testing.stagewise_qp(run.ctrl)
+        res = f32.stagewise_qp_solve(**d)
+        assert res["status"] == 0, res["status"]
+        N = d["A"].shape[0] // 6
+        qp = Stagewise([d["A"][6 * k:6 * k + 6] for k in range(N)], [d["B"][6 * k:6 * k + 6] for k in range(N)],
+                       list(d["c"]) if "c" in d else None, d["Q"], d["QN"], d["R"], d["S"], d["q"], d["r"],
+                       d["lb"], d["ub"], d.get("lo"), d.get("hi"), d["x0"], d["p0"]).condensed()
+        ref_res = _testing.stagewise_qp_solve(**d)
+        y = np.concatenate([ref_res["y_box"].reshape(-1), ref_res["y_rate"] if "lo" in d else []])
+        z_ref = ref_res["u"].reshape(-1)
+        assert ref_res["status"] == 0 and max(kkt_errors(qp, z_ref, y).values()) <= 1e-9
+        z = res["u"].astype(float).reshape(-1)
+        cost = 0.5 * z @ qp.H @ z + qp.g @ z
+        ref = 0.5 * z_ref @ qp.H @ z_ref + qp.g @ z_ref
+        worst = max(worst, (cost - ref) / abs(ref))
+        run.ctrl.prepare()
+        x = np.array(_core.step(x, np.asarray(u), run.pvec))
+        x[:3] = rotations.shortest(x[:3])
+    print(f"largest cost excess of the float solutions over the double optimum, relative: {worst:.2e}")
+    assert worst <= 1e-7

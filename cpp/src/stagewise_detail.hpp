@@ -20,6 +20,16 @@ inline constexpr Real kCentringFloor = 0.1;
 // scale) is rounding on a degenerate bound, and zeroed.
 inline constexpr Real kDegenerateMultiplier = 0.1;
 inline constexpr int kRefinements = 4;  // polish(): solves with a shifted target per factorisation
+// A component of the stationarity residual below this times the magnitudes it is computed from
+// (|R|(|u| + |p|), |S||u|, |r|, |multipliers|, and |B|' times the largest magnitude summed into
+// the adjoint from that stage on, |Q||x| + |A|'|pi|) is rounding, and counts as met: 16 units
+// of roundoff, the bound on a sum of 16 such terms (a stage's adjoint sums 12, a control's
+// gradient up to 18). Weights over 10 to 14 decades sum terms of 1e4 to 1e7 into gradients of
+// 1e-3 to 1e2 (envelope sets #231 and #878 of seed 1016), where no float iterate's computed
+// stationarity meets tol_accept. The largest magnitude is carried rather than |A|' applied
+// stage after stage: that product grows as |A|^N (1.3^60 on random problem 972 of
+// test_float32_qp, which it would have passed at a stationarity of 2e-4).
+inline constexpr Real kRoundingFloor = 8 * std::numeric_limits<Real>::epsilon();
 inline constexpr Real kInf = std::numeric_limits<Real>::infinity();
 inline constexpr int kRateLo = 8, kRateHi = 9;
 // Constraint i's other side: the other bound of the same component, or of the same rate row.

@@ -14,12 +14,24 @@ using namespace stagewise_detail;
 // Largest |gradient of the Lagrangian| over the controls, by the adjoint of the dynamics;
 // relative to 1 + the largest of |gradient of the objective| and |multiplier| (the size of the
 // terms that cancel in it, so that rounding does not count as a residual).
-StagewiseQp::Stationarity StagewiseQp::stationarity(const StagewiseQpData& d, bool assign) noexcept {
+StagewiseQp::Stationarity StagewiseQp::stationarity(const StagewiseQpData& d, bool assign,
+                                                     const Stationarity* plain) noexcept {
   gx_[N_].noalias() = d.QN * x_[N_];
   if (d.q) gx_[N_] += d.q[N_];
   Vec6 pi = gx_[N_];  // the adjoint of the dynamics (no multiplier acts on a state)
   Real res = 0.0, scale = 0.0, terms = pi.cwiseAbs().maxCoeff();
   Vec4 gp_next = Vec4::Zero(), gp_next_obj = Vec4::Zero();
+  // plain: the magnitudes each component's sum is computed from (kRoundingFloor; gp_next's carried)
+  const bool rounded = plain != nullptr;
+  Real api = 0.0;  // the largest magnitude summed into the adjoint from the stage on
+  Vec4 agp_next = Vec4::Zero();
+  Real rho_terms = 0.0, res_terms = 0.0;
+  if (rounded) {
+    Vec6 a = d.QN.cwiseAbs() * x_[N_].cwiseAbs();
+    if (d.q) a += d.q[N_].cwiseAbs();
+    api = a.maxCoeff();
+    rho_terms = kRoundingFloor / settings_.tol_accept;
+  }
   U0Chain chain;
   for (int k = N_ - 1; k >= 0; --k) {
     const size_t b = static_cast<size_t>(k) * kC;
@@ -61,15 +73,36 @@ StagewiseQp::Stationarity StagewiseQp::stationarity(const StagewiseQpData& d, bo
     scale = std::max(scale, gobj.cwiseAbs().maxCoeff());
     gp_next = gp;
     gp_next_obj = -Rinc;
+    if (rounded) {
+      const Vec4 aR = d.R.cwiseAbs() * (u.cwiseAbs() + p.cwiseAbs());
+      Vec4 au = aR + d.S.cwiseAbs() * u.cwiseAbs() + d.B[k].cwiseAbs().colwise().sum().transpose() * api + agp_next;
+      if (d.r) au += d.r[k].cwiseAbs();
+      for (int j = 0; j < kNu; ++j) au(j) += lam_[b + j] + lam_[b + kNu + j];
+      agp_next = aR;
+      if (rows_) {
+        const Real ar = lam_[b + kRateLo] + lam_[b + kRateHi];
+        au(0) += ar;
+        agp_next(0) += ar;
+      }
+      for (int j = 0; j < kNu; ++j) {
+        const Real g = std::fabs(gu(j));
+        res_terms = std::max(res_terms, g / std::max(1.0 + plain->terms, rho_terms * au(j)));
+      }
+    }
     if (k == 0) break;
     gx_[k].noalias() = d.Q * x_[k];
     if (d.q) gx_[k] += d.q[k];
     const Vec6 Api = d.A[k].transpose() * pi;
     terms = std::max({terms, gx_[k].cwiseAbs().maxCoeff(), Api.cwiseAbs().maxCoeff()});
+    if (rounded) {
+      Vec6 a = d.Q.cwiseAbs() * x_[k].cwiseAbs() + d.A[k].cwiseAbs().transpose() * pi.cwiseAbs();
+      if (d.q) a += d.q[k].cwiseAbs();
+      api = std::max(api, a.maxCoeff());
+    }
     pi = gx_[k] + Api;
   }
   if (assign && chain.start >= 0) resolve_u0(chain, chain.pick(), 0, scale);
-  return {res / (1.0 + scale), scale, std::max(terms, scale)};
+  return {res / (1.0 + scale), scale, std::max(terms, scale), res_terms};
 }
 
 // The polish's multipliers of u[0] at stage k (stationarity(), assign). The box of u_k[0] and
@@ -160,6 +193,13 @@ StagewiseQp::Kkt StagewiseQp::kkt(const StagewiseQpData& d, int m, Real bscale, 
   }
   r.mu = m > 0 ? r.mu / m : 0.0;
   const Real tol = settings_.tol;
+  // Rounding's share of the stationarity residual (kRoundingFloor), looked at only when that
+  // residual alone keeps the iterate from being acceptable: it never runs in the paper's and the
+  // recommended presets' closed loops at N = 5, 20, 50, in either precision. Convergence (the
+  // merit) keeps the plain residual: the iterations go on as long as they improve it.
+  if (r.st_terms > settings_.tol_accept && r.rp <= settings_.tol_accept * (1.0 + bscale) &&
+      r.comp <= settings_.tol_accept_comp * (1.0 + r.gscale))
+    r.st_terms = stationarity(d, false, &g).st_terms_rounded;
   r.merit = std::max({r.merit, r.st, r.rp / (1.0 + bscale), r.comp / (1.0 + r.gscale) * (tol / settings_.tol_comp)});
   return r;
 }

@@ -156,13 +156,20 @@ class StagewiseQp {
     Real st = 0.0;      // the residual over 1 + gscale
     Real gscale = 0.0;  // the largest |gradient of the objective| and |multiplier|
     Real terms = 0.0;   // the largest term the gradient sums, gscale included
+    // With plain (stationarity()'s third argument): the residual over 1 + terms (Kkt's
+    // st_terms), each component's over the larger of that and its rounding floor.
+    Real st_terms_rounded = 0.0;
   };
-  Stationarity stationarity(const StagewiseQpData& d, bool assign = false) noexcept;
+  // plain (in, or null): this iterate's stationarity() without it, whose scales the rounded
+  // residuals take (assign must be false then).
+  Stationarity stationarity(const StagewiseQpData& d, bool assign = false,
+                            const Stationarity* plain = nullptr) noexcept;
   struct Kkt {
     Real mu = 0.0, st = 0.0, rp = 0.0, comp = 0.0, gscale = 0.0, merit = 0.0;
     // Stationarity over the largest of the terms it sums (R (u - p), S u + r, B' pi, the
-    // multipliers) rather than their sum: rounding leaves about 1e-16 of that. It only decides
-    // whether a returned best iterate counts as optimal, never the iteration's course.
+    // multipliers) rather than their sum: rounding leaves about 1e-16 of that; a component
+    // under its rounding floor (stagewise_detail.hpp's kRoundingFloor) counts as met. It only
+    // decides whether a returned best iterate counts as optimal, never the iteration's course.
     Real st_terms = 0.0;
   };
   Kkt kkt(const StagewiseQpData& d, int m, Real bscale, bool assign) noexcept;

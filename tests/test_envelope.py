@@ -833,8 +833,24 @@ _SETS_FLOAT_FLOOR = {
 }
 
 
+# Set #4123 of the 1e4 run (seed 10016): R_l of 1e-5 beside a terminal weight of 1e8 on omega_y.
+# The first stage's u-block then has eigenvalues from 7e-5 to 2.8e6, past what float's Cholesky
+# resolves, and its factorisation failed on 3 of 120 steps (status 3). A u-block that fails is
+# shifted by 16 units of roundoff of its largest diagonal entry and factored again
+# (stagewise_detail.hpp's kFactorShift).
+_SETS_FLOAT_FLOOR[4123] = (
+    {"J": [6.598067286182966, -0.542564129937928, -1.0114306754909976, -0.542564129937928, 7.678255015143408,
+           0.5366770545218539, -1.0114306754909976, 0.5366770545218539, 6.314504200906375], "N": 4,
+     "Q": np.diag([2.59518331274142e-07, 50.42482741999906, 7749211.795605838, 0.0013285618748159714,
+                   2.6718756018292157e-06, 0.00013512766277037864]).ravel().tolist(),
+     "R_l": 9.928095373656832e-06,
+     "R_tau": np.diag([19.961103362334168, 2829672.067132662, 4.117714310360474e-11]).ravel().tolist(),
+     "terminal_weight": 13.946269964210796, "dl_rate_max": 2.3802120097794797},
+    [0.04392914743635828, -1.0098152283259616, -1.962387131044834])
+
+
 @pytest.mark.parametrize("i", sorted(_SETS_FLOAT_FLOOR))
-def test_float_runs_sets_whose_stationarity_rounding_bounds_at_status_0(i) -> None:
+def test_float_runs_sets_at_the_edge_of_its_rounding_at_status_0(i) -> None:
     fields, direction = _SETS_FLOAT_FLOOR[i]
     p = _with_equilibrium(fields)
     f32 = core("float32")

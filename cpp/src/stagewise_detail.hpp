@@ -30,6 +30,9 @@ inline constexpr int kRefinements = 4;  // polish(): solves with a shifted targe
 // stage after stage: that product grows as |A|^N (1.3^60 on random problem 972 of
 // test_float32_qp, which it would have passed at a stationarity of 2e-4).
 inline constexpr Real kRoundingFloor = 8 * std::numeric_limits<Real>::epsilon();
+// factor(): a stage's u-block that fails its Cholesky is shifted by this times its largest
+// diagonal entry and factored again (the pivots' rounding is a few units of roundoff of it).
+inline constexpr Real kFactorShift = 8 * std::numeric_limits<Real>::epsilon();
 inline constexpr Real kInf = std::numeric_limits<Real>::infinity();
 inline constexpr int kRateLo = 8, kRateHi = 9;
 // Constraint i's other side: the other bound of the same component, or of the same rate row.

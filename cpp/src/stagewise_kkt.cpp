@@ -59,7 +59,19 @@ bool StagewiseQp::factor(const StagewiseQpData& d) noexcept {
         Yp.row(j).setZero();
       }
     }
-    if (!cholesky4(H, L)) return false;
+    if (!cholesky4(H, L)) {
+      // Positive definite but for rounding (a Delta l weight of 1e-5 beside B'PB of 1e6 in
+      // float): the free diagonal shifted by kFactorShift of its largest entry, once, a
+      // proximal weight on this stage's step that the merit then judges. E takes it too, so
+      // that H = M + E stays the identity the rest of the recursion relies on.
+      const Real shift = kFactorShift * H.diagonal().cwiseAbs().maxCoeff();
+      for (int j = 0; j < kNu; ++j) {
+        if (fixed_[static_cast<size_t>(k) * kNu + j]) continue;
+        H(j, j) += shift;
+        E(j, j) += shift;
+      }
+      if (!cholesky4(H, L)) return false;
+    }
     lower_solve(L, Yx);
     lower_solve(L, Yp);
     if (k == 0) break;

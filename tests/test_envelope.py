@@ -800,7 +800,7 @@ def test_the_stagewise_qp_of_a_dense_path_controller_is_refused() -> None:
         _testing.stagewise_qp(_core.Controller(p))
 
 
-# --- float: stationarity at rounding's floor, two sets of the CI draw (seed 1016) ---------------
+# --- float at the edge of its rounding: sets of the CI draw (seed 1016) and the 1e4 run (10016) --
 # Weights over 10 and 14 decades make the adjoint of the dynamics a sum of terms of 1e4 to 1e7
 # (Q x) that cancel to a gradient of 1e-3 to 1e2. In float no iterate's stationarity can be
 # computed to tol_accept of that gradient, and 6 and 7 of the sets' 120 steps returned status 1.
@@ -893,3 +893,31 @@ def test_float_solutions_at_the_rounding_floor_cost_what_the_double_optimum_does
         x[:3] = rotations.shortest(x[:3])
     print(f"largest cost excess of the float solutions over the double optimum, relative: {worst:.2e}")
     assert worst <= 1e-7
+
+
+# Set #7659 of the 1e4 run (seed 10016; N = 50, Q from 2e-8 to 5e6, dl_max 0.23 mm): in
+# float the Riccati recursion's P lost its definiteness on the way back (a u-block diagonal of
+# -2.8e6 at stage 19), and every sample of a loop from the equilibrium after a reset failed
+# (status 3; the loop from a perturbation, which the campaign runs first, did not). A failed
+# factorisation is tried again with P projected onto the positive semidefinite matrices at each
+# stage (StagewiseQp::riccati, clamp).
+_SET_7659 = {
+    "J": [5.98250620144631, -0.09750193493020888, -0.17125731213797285, -0.09750193493020888, 5.572856517485368,
+          0.06346406871187055, -0.17125731213797285, 0.06346406871187055, 5.495578284482236],
+    "C": [-0.2826069370828552, 0.08992521104098021, -0.3630681229508801], "l0": 0.0077723222586655975,
+    "alpha": -0.20450797662326092, "beta": -0.5535146053965229,
+    "T": [-118.94370801049028, 124.52821173765525, 339.09382812499956], "N": 50,
+    "Q": np.diag([2.33132615513735e-08, 5275852.654230008, 1.3705607633864048e-07, 17.550608355583527,
+                  203142.1432335172, 3.223723427307918e-07]).ravel().tolist(),
+    "R_l": 0.0004907689940218987,
+    "R_tau": np.diag([1.4436789636645256e-05, 0.0002696187201186571, 1.2985916767780671e-08]).ravel().tolist(),
+    "dl_max": 0.00022977540655305198, "tau_max": [0.12477404654570971, 10.910730759621533, 129.3759893750028],
+    "tau_min": [-0.012214075002866389, -7.623774604829897, -126.66730324016099],
+}
+
+
+def test_float_runs_from_the_equilibrium_where_its_riccati_recursion_loses_definiteness() -> None:
+    p = _with_equilibrium(_SET_7659)
+    f32 = core("float32")
+    run = Run(p, np.random.default_rng(0), f32)
+    assert collections.Counter(run.recover()) == {0: RECOVERY}

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <Eigen/Eigenvalues>
 
 #include "stagewise_detail.hpp"
 
@@ -23,7 +24,15 @@ Mat44 StagewiseQp::coupling(const StagewiseQpData& d, int k) const noexcept {
 //   V = 1/2 [x;p]' [Pxx Ppx'; Ppx Ppp] [x;p]. The barrier weights w_ enter the u-block
 // (box) and the (u[0], p[0]) pair (rate rows). Stores per stage L (Cholesky of H_uu),
 // Yx = L^-1 H_ux, Yp = L^-1 H_up. x_0 and p_0 are fixed, so stage 0 needs no update of P.
-bool StagewiseQp::factor(const StagewiseQpData& d) noexcept {
+bool StagewiseQp::factor(const StagewiseQpData& d) noexcept { return riccati(d, false) || riccati(d, true); }
+
+// clamp: P projected onto the positive semidefinite matrices after every stage's update
+// (eigenvalues below 0 set to 0), factor()'s second try. The value function of a convex QP is
+// positive semidefinite, but in float the update's difference A'PA - Yx'Yx can leave a
+// direction of it negative that the following stages amplify: over envelope set #7659 of seed
+// 10016 (N = 50) the u-block's diagonal reached -2.8e6 at stage 19, and every QP of its loop
+// from the equilibrium failed (status 3). A fallback only: a 10 x 10 eigendecomposition a stage.
+bool StagewiseQp::riccati(const StagewiseQpData& d, bool clamp) noexcept {
   Mat66 Pxx = d.QN;
   Mat46 Ppx = Mat46::Zero();
   Mat44 Ppp = Mat44::Zero();
@@ -102,6 +111,17 @@ bool StagewiseQp::factor(const StagewiseQpData& d) noexcept {
       P = -Yp.transpose() * Z;
     }
     Ppp = 0.5 * (P + P.transpose());
+    if (clamp) {
+      constexpr int n = kNx + kNu;
+      Eigen::Matrix<Real, n, n> V;
+      V << Pxx, Ppx.transpose(), Ppx, Ppp;
+      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<Real, n, n>> es(V);  // reads the lower triangle
+      const Eigen::Matrix<Real, n, 1> ev = es.eigenvalues().cwiseMax(Real(0));
+      V.noalias() = es.eigenvectors() * ev.asDiagonal() * es.eigenvectors().transpose();
+      Pxx = V.topLeftCorner<kNx, kNx>();
+      Ppx = V.bottomLeftCorner<kNu, kNx>();
+      Ppp = V.bottomRightCorner<kNu, kNu>();
+    }
   }
   return true;
 }

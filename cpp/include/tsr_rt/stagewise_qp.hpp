@@ -148,6 +148,7 @@ class StagewiseQp {
   void keep_best(bool save) noexcept;
   Mat44 coupling(const StagewiseQpData& d, int k) const noexcept;  // R + rate weights e0 e0'
   bool factor(const StagewiseQpData& d) noexcept;              // backward Riccati with weights w_
+  bool riccati(const StagewiseQpData& d, bool clamp) noexcept;  // factor()'s recursion; clamp: P kept >= 0
   void solve_direction(const StagewiseQpData& d, Real sigma_mu, bool corrector) noexcept;
   Real max_step() const noexcept;
   // assign: the polish's multipliers, those of the constraints with w_ > 0, from the gradient

@@ -33,6 +33,9 @@ inline constexpr Real kRoundingFloor = 8 * std::numeric_limits<Real>::epsilon();
 // factor(): a stage's u-block that fails its Cholesky is shifted by this times its largest
 // diagonal entry and factored again (the pivots' rounding is a few units of roundoff of it).
 inline constexpr Real kFactorShift = 8 * std::numeric_limits<Real>::epsilon();
+// factor()'s fallback (semidefinite_part()): sweeps of Jacobi rotations over P, at most. Each
+// sweep squares the off-diagonal part's size once it is small; 10 end any 10 x 10 in float or double.
+inline constexpr int kJacobiSweeps = 10;
 inline constexpr Real kInf = std::numeric_limits<Real>::infinity();
 inline constexpr int kRateLo = 8, kRateHi = 9;
 // Constraint i's other side: the other bound of the same component, or of the same rate row.

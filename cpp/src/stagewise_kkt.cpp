@@ -4,7 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
-#include <Eigen/Eigenvalues>
+#include <limits>
 
 #include "stagewise_detail.hpp"
 
@@ -26,12 +26,62 @@ Mat44 StagewiseQp::coupling(const StagewiseQpData& d, int k) const noexcept {
 // Yx = L^-1 H_ux, Yp = L^-1 H_up. x_0 and p_0 are fixed, so stage 0 needs no update of P.
 bool StagewiseQp::factor(const StagewiseQpData& d) noexcept { return riccati(d, false) || riccati(d, true); }
 
-// clamp: P projected onto the positive semidefinite matrices after every stage's update
-// (eigenvalues below 0 set to 0), factor()'s second try. The value function of a convex QP is
-// positive semidefinite, but in float the update's difference A'PA - Yx'Yx can leave a
-// direction of it negative that the following stages amplify: over envelope set #7659 of seed
-// 10016 (N = 50) the u-block's diagonal reached -2.8e6 at stage 19, and every QP of its loop
-// from the equilibrium failed (status 3). A fallback only: a 10 x 10 eigendecomposition a stage.
+namespace {
+// P = [Pxx Ppx'; Ppx Ppp] (in/out) projected onto the positive semidefinite matrices: its
+// eigenvalues below 0 set to 0, by cyclic Jacobi rotations (at most kJacobiSweeps sweeps of the
+// 45 pairs, until the off-diagonal part is rounding). Our own, in fixed loops: Eigen's
+// SelfAdjointEigenSolver references malloc, which the bare-metal images do not link.
+void semidefinite_part(Mat66& Pxx, Mat46& Ppx, Mat44& Ppp) noexcept {
+  constexpr int n = kNx + kNu;
+  using Mat10 = Eigen::Matrix<Real, n, n>;
+  Mat10 S, V = Mat10::Identity();
+  S << Pxx, Ppx.transpose(), Ppx, Ppp;
+  Mat10 A = S.selfadjointView<Eigen::Lower>();  // the lower triangle, as the recursion's factors read P
+  const Real tiny = std::numeric_limits<Real>::epsilon() * A.norm();
+  for (int sweep = 0; sweep < kJacobiSweeps; ++sweep) {
+    Real off = 0.0;
+    for (int p = 0; p < n; ++p)
+      for (int q = p + 1; q < n; ++q) off = std::max(off, std::fabs(A(p, q)));
+    if (!(off > tiny)) break;
+    for (int p = 0; p < n; ++p) {
+      for (int q = p + 1; q < n; ++q) {
+        if (std::fabs(A(p, q)) <= tiny) continue;
+        // the rotation in (p, q) that zeroes A(p, q): t = tan of its angle, the smaller root
+        const Real theta = (A(q, q) - A(p, p)) / (2.0 * A(p, q));
+        const Real t = std::copysign(Real(1), theta) / (std::fabs(theta) + std::sqrt(theta * theta + 1.0));
+        const Real c = 1.0 / std::sqrt(t * t + 1.0), sn = t * c;
+        for (int k = 0; k < n; ++k) {  // A J, V J
+          const Real akp = A(k, p), akq = A(k, q);
+          A(k, p) = c * akp - sn * akq;
+          A(k, q) = sn * akp + c * akq;
+          const Real vkp = V(k, p), vkq = V(k, q);
+          V(k, p) = c * vkp - sn * vkq;
+          V(k, q) = sn * vkp + c * vkq;
+        }
+        for (int k = 0; k < n; ++k) {  // J' (A J)
+          const Real apk = A(p, k), aqk = A(q, k);
+          A(p, k) = c * apk - sn * aqk;
+          A(q, k) = sn * apk + c * aqk;
+        }
+      }
+    }
+  }
+  Eigen::Matrix<Real, n, 1> ev;
+  for (int i = 0; i < n; ++i) ev(i) = std::max(A(i, i), Real(0));
+  const Mat10 Vd = V * ev.asDiagonal();
+  A = Vd.lazyProduct(V.transpose());  // coefficient by coefficient: Eigen's blocked product can allocate
+  Pxx = A.topLeftCorner<kNx, kNx>();
+  Ppx = A.bottomLeftCorner<kNu, kNx>();
+  Ppp = A.bottomRightCorner<kNu, kNu>();
+}
+}  // namespace
+
+// clamp: P made positive semidefinite after every stage's update (semidefinite_part()),
+// factor()'s second try. The value function of a convex QP is positive semidefinite, but in
+// float the update's difference A'PA - Yx'Yx can leave a direction of it negative that the
+// following stages amplify: over envelope set #7659 of seed 10016 (N = 50) the u-block's
+// diagonal reached -2.8e6 at stage 19, and every QP of its loop from the equilibrium failed
+// (status 3). A fallback only: a 10 x 10 eigendecomposition a stage.
 bool StagewiseQp::riccati(const StagewiseQpData& d, bool clamp) noexcept {
   Mat66 Pxx = d.QN;
   Mat46 Ppx = Mat46::Zero();
@@ -111,17 +161,7 @@ bool StagewiseQp::riccati(const StagewiseQpData& d, bool clamp) noexcept {
       P = -Yp.transpose() * Z;
     }
     Ppp = 0.5 * (P + P.transpose());
-    if (clamp) {
-      constexpr int n = kNx + kNu;
-      Eigen::Matrix<Real, n, n> V;
-      V << Pxx, Ppx.transpose(), Ppx, Ppp;
-      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<Real, n, n>> es(V);  // reads the lower triangle
-      const Eigen::Matrix<Real, n, 1> ev = es.eigenvalues().cwiseMax(Real(0));
-      V.noalias() = es.eigenvectors() * ev.asDiagonal() * es.eigenvectors().transpose();
-      Pxx = V.topLeftCorner<kNx, kNx>();
-      Ppx = V.bottomLeftCorner<kNu, kNx>();
-      Ppp = V.bottomRightCorner<kNu, kNu>();
-    }
+    if (clamp) semidefinite_part(Pxx, Ppx, Ppp);
   }
   return true;
 }

@@ -14,19 +14,23 @@ using namespace stagewise_detail;
 // Largest |gradient of the Lagrangian| over the controls, by the adjoint of the dynamics;
 // relative to 1 + the largest of |gradient of the objective| and |multiplier| (the size of the
 // terms that cancel in it, so that rounding does not count as a residual).
-StagewiseQp::Stationarity StagewiseQp::stationarity(const StagewiseQpData& d, bool assign,
-                                                     const Stationarity* plain) noexcept {
+StagewiseQp::Stationarity StagewiseQp::stationarity(const StagewiseQpData& d, bool assign) noexcept {
+  return stationarity_pass<false>(d, assign, nullptr);
+}
+
+template <bool kRounded>
+StagewiseQp::Stationarity StagewiseQp::stationarity_pass(const StagewiseQpData& d, bool assign,
+                                                         const Stationarity* plain) noexcept {
   gx_[N_].noalias() = d.QN * x_[N_];
   if (d.q) gx_[N_] += d.q[N_];
   Vec6 pi = gx_[N_];  // the adjoint of the dynamics (no multiplier acts on a state)
   Real res = 0.0, scale = 0.0, terms = pi.cwiseAbs().maxCoeff();
   Vec4 gp_next = Vec4::Zero(), gp_next_obj = Vec4::Zero();
   // plain: the magnitudes each component's sum is computed from (kRoundingFloor; gp_next's carried)
-  const bool rounded = plain != nullptr;
   Real api = 0.0;  // the largest magnitude summed into the adjoint from the stage on
   Vec4 agp_next = Vec4::Zero();
   Real rho_terms = 0.0, res_terms = 0.0;
-  if (rounded) {
+  if constexpr (kRounded) {
     Vec6 a = d.QN.cwiseAbs() * x_[N_].cwiseAbs();
     if (d.q) a += d.q[N_].cwiseAbs();
     api = a.maxCoeff();
@@ -73,7 +77,7 @@ StagewiseQp::Stationarity StagewiseQp::stationarity(const StagewiseQpData& d, bo
     scale = std::max(scale, gobj.cwiseAbs().maxCoeff());
     gp_next = gp;
     gp_next_obj = -Rinc;
-    if (rounded) {
+    if constexpr (kRounded) {
       const Vec4 aR = d.R.cwiseAbs() * (u.cwiseAbs() + p.cwiseAbs());
       Vec4 au = aR + d.S.cwiseAbs() * u.cwiseAbs() + d.B[k].cwiseAbs().colwise().sum().transpose() * api + agp_next;
       if (d.r) au += d.r[k].cwiseAbs();
@@ -94,7 +98,7 @@ StagewiseQp::Stationarity StagewiseQp::stationarity(const StagewiseQpData& d, bo
     if (d.q) gx_[k] += d.q[k];
     const Vec6 Api = d.A[k].transpose() * pi;
     terms = std::max({terms, gx_[k].cwiseAbs().maxCoeff(), Api.cwiseAbs().maxCoeff()});
-    if (rounded) {
+    if constexpr (kRounded) {
       Vec6 a = d.Q.cwiseAbs() * x_[k].cwiseAbs() + d.A[k].cwiseAbs().transpose() * pi.cwiseAbs();
       if (d.q) a += d.q[k].cwiseAbs();
       api = std::max(api, a.maxCoeff());
@@ -199,7 +203,7 @@ StagewiseQp::Kkt StagewiseQp::kkt(const StagewiseQpData& d, int m, Real bscale, 
   // merit) keeps the plain residual: the iterations go on as long as they improve it.
   if (r.st_terms > settings_.tol_accept && r.rp <= settings_.tol_accept * (1.0 + bscale) &&
       r.comp <= settings_.tol_accept_comp * (1.0 + r.gscale))
-    r.st_terms = stationarity(d, false, &g).st_terms_rounded;
+    r.st_terms = stationarity_pass<true>(d, false, &g).st_terms_rounded;
   r.merit = std::max({r.merit, r.st, r.rp / (1.0 + bscale), r.comp / (1.0 + r.gscale) * (tol / settings_.tol_comp)});
   return r;
 }

@@ -161,10 +161,12 @@ class StagewiseQp {
     // st_terms), each component's over the larger of that and its rounding floor.
     Real st_terms_rounded = 0.0;
   };
-  // plain (in, or null): this iterate's stationarity() without it, whose scales the rounded
-  // residuals take (assign must be false then).
-  Stationarity stationarity(const StagewiseQpData& d, bool assign = false,
-                            const Stationarity* plain = nullptr) noexcept;
+  Stationarity stationarity(const StagewiseQpData& d, bool assign = false) noexcept;
+  // The pass itself; kRounded: also the rounded residuals, on the scales of plain (this
+  // iterate's stationarity(), not null then; assign false). A template so that the plain pass,
+  // which runs on every iterate, carries none of the rounded one's code.
+  template <bool kRounded>
+  Stationarity stationarity_pass(const StagewiseQpData& d, bool assign, const Stationarity* plain) noexcept;
   struct Kkt {
     Real mu = 0.0, st = 0.0, rp = 0.0, comp = 0.0, gscale = 0.0, merit = 0.0;
     // Stationarity over the largest of the terms it sums (R (u - p), S u + r, B' pi, the

@@ -31,12 +31,17 @@ namespace {
 // eigenvalues below 0 set to 0, by cyclic Jacobi rotations (at most kJacobiSweeps sweeps of the
 // 45 pairs, until the off-diagonal part is rounding). Our own, in fixed loops: Eigen's
 // SelfAdjointEigenSolver references malloc, which the bare-metal images do not link.
-void semidefinite_part(Mat66& Pxx, Mat46& Ppx, Mat44& Ppp) noexcept {
+[[gnu::noinline]] void semidefinite_part(Mat66& Pxx, Mat46& Ppx, Mat44& Ppp) noexcept {
   constexpr int n = kNx + kNu;
   using Mat10 = Eigen::Matrix<Real, n, n>;
-  Mat10 S, V = Mat10::Identity();
-  S << Pxx, Ppx.transpose(), Ppx, Ppp;
-  Mat10 A = S.selfadjointView<Eigen::Lower>();  // the lower triangle, as the recursion's factors read P
+  Mat10 A, V = Mat10::Identity();  // the stack of a fallback: two 10 x 10, nothing more
+  // the lower triangle, as the recursion's factors read P
+  for (int j = 0; j < n; ++j)
+    for (int i = j; i < n; ++i) {
+      const Real v = j < kNx ? (i < kNx ? Pxx(i, j) : Ppx(i - kNx, j)) : Ppp(i - kNx, j - kNx);
+      A(i, j) = v;
+      A(j, i) = v;
+    }
   const Real tiny = std::numeric_limits<Real>::epsilon() * A.norm();
   for (int sweep = 0; sweep < kJacobiSweeps; ++sweep) {
     Real off = 0.0;
@@ -68,11 +73,18 @@ void semidefinite_part(Mat66& Pxx, Mat46& Ppx, Mat44& Ppp) noexcept {
   }
   Eigen::Matrix<Real, n, 1> ev;
   for (int i = 0; i < n; ++i) ev(i) = std::max(A(i, i), Real(0));
-  const Mat10 Vd = V * ev.asDiagonal();
-  A = Vd.lazyProduct(V.transpose());  // coefficient by coefficient: Eigen's blocked product can allocate
-  Pxx = A.topLeftCorner<kNx, kNx>();
-  Ppx = A.bottomLeftCorner<kNu, kNx>();
-  Ppp = A.bottomRightCorner<kNu, kNu>();
+  // V diag(ev) V', coefficient by coefficient (Eigen's blocked product can allocate)
+  for (int j = 0; j < n; ++j)
+    for (int i = j; i < n; ++i) {
+      Real v = 0.0;
+      for (int k = 0; k < n; ++k) v += V(i, k) * ev(k) * V(j, k);
+      if (j < kNx) {
+        if (i < kNx) Pxx(i, j) = Pxx(j, i) = v;
+        else Ppx(i - kNx, j) = v;
+      } else {
+        Ppp(i - kNx, j - kNx) = Ppp(j - kNx, i - kNx) = v;
+      }
+    }
 }
 }  // namespace
 

@@ -157,8 +157,8 @@ class StagewiseQp {
     Real st = 0.0;      // the residual over 1 + gscale
     Real gscale = 0.0;  // the largest |gradient of the objective| and |multiplier|
     Real terms = 0.0;   // the largest term the gradient sums, gscale included
-    // With plain (stationarity()'s third argument): the residual over 1 + terms (Kkt's
-    // st_terms), each component's over the larger of that and its rounding floor.
+    // stationarity_pass<true> only: the residual over 1 + terms (Kkt's st_terms), each
+    // component's over the larger of that and its rounding floor (kRoundingFloor).
     Real st_terms_rounded = 0.0;
   };
   Stationarity stationarity(const StagewiseQpData& d, bool assign = false) noexcept;

@@ -741,19 +741,25 @@ _SET_7217 = {
 }
 
 
+def _as_stagewise(d: dict):
+    """_testing.stagewise_qp()'s dict as test_stagewise_qp's Stagewise (the numpy problem)."""
+    from test_stagewise_qp import Stagewise
+
+    N = d["A"].shape[0] // 6
+    return Stagewise([d["A"][6 * k:6 * k + 6] for k in range(N)], [d["B"][6 * k:6 * k + 6] for k in range(N)],
+                     list(d["c"]) if "c" in d else None, d["Q"], d["QN"], d["R"], d["S"], d["q"], d["r"],
+                     d["lb"], d["ub"], d.get("lo"), d.get("hi"), d["x0"], d["p0"])
+
+
 def _replayed_kkt(ctrl: "_core.Controller") -> tuple[int, float]:
     """The last feedback()'s stagewise QP solved again by the same solver and settings, and
     the largest KKT residual of that solution in numpy (test_qp.kkt_errors on the QP condensed
     by test_stagewise_qp, both written apart from the C++)."""
     from test_qp import kkt_errors
-    from test_stagewise_qp import Stagewise
     from tsr_rt.schema import STAGEWISE_MAX_ITER
 
     d = _testing.stagewise_qp(ctrl)
-    N = d["A"].shape[0] // 6
-    qp = Stagewise([d["A"][6 * k:6 * k + 6] for k in range(N)], [d["B"][6 * k:6 * k + 6] for k in range(N)],
-                   list(d["c"]) if "c" in d else None, d["Q"], d["QN"], d["R"], d["S"], d["q"], d["r"],
-                   d["lb"], d["ub"], d.get("lo"), d.get("hi"), d["x0"], d["p0"])
+    qp = _as_stagewise(d)
     res = qp.solve(max_iter=STAGEWISE_MAX_ITER, warm=d["warm"])
     y = np.concatenate([res["y_box"].reshape(-1), res["y_rate"] if qp.lo is not None else []])
     return res["status"], max(kkt_errors(qp.condensed(), res["u"].reshape(-1), y).values())
@@ -809,7 +815,7 @@ def test_the_stagewise_qp_of_a_dense_path_controller_is_refused() -> None:
 # the optimum, to float: the float solutions of set #878's QPs (taken from the double
 # controller's loop) cost what the double solution does to 1e-7, that solution checked a KKT
 # point in numpy (daqp stops at its iteration limit on these QPs).
-_SETS_FLOAT_FLOOR = {
+_SETS_FLOAT_EDGE = {
     231: ({"J": [1.2312016035656372, -0.14579741048760805, -0.08197980113332219, -0.14579741048760805,
                  1.3832549562273257, 0.23538203165472138, -0.08197980113332219, 0.23538203165472138,
                  1.5772793786177217], "N": 4,
@@ -838,7 +844,7 @@ _SETS_FLOAT_FLOOR = {
 # resolves, and its factorisation failed on 3 of 120 steps (status 3). A u-block that fails is
 # shifted by 16 units of roundoff of its largest diagonal entry and factored again
 # (stagewise_detail.hpp's kFactorShift).
-_SETS_FLOAT_FLOOR[4123] = (
+_SETS_FLOAT_EDGE[4123] = (
     {"J": [6.598067286182966, -0.542564129937928, -1.0114306754909976, -0.542564129937928, 7.678255015143408,
            0.5366770545218539, -1.0114306754909976, 0.5366770545218539, 6.314504200906375], "N": 4,
      "Q": np.diag([2.59518331274142e-07, 50.42482741999906, 7749211.795605838, 0.0013285618748159714,
@@ -849,9 +855,9 @@ _SETS_FLOAT_FLOOR[4123] = (
     [0.04392914743635828, -1.0098152283259616, -1.962387131044834])
 
 
-@pytest.mark.parametrize("i", sorted(_SETS_FLOAT_FLOOR))
+@pytest.mark.parametrize("i", sorted(_SETS_FLOAT_EDGE))
 def test_float_runs_sets_at_the_edge_of_its_rounding_at_status_0(i) -> None:
-    fields, direction = _SETS_FLOAT_FLOOR[i]
+    fields, direction = _SETS_FLOAT_EDGE[i]
     p = _with_equilibrium(fields)
     f32 = core("float32")
     assert f32.validate(_in(f32, p))[0] == f32.Refusal.NONE
@@ -862,10 +868,9 @@ def test_float_runs_sets_at_the_edge_of_its_rounding_at_status_0(i) -> None:
 
 def test_float_solutions_at_the_rounding_floor_cost_what_the_double_optimum_does() -> None:
     from test_qp import kkt_errors
-    from test_stagewise_qp import Stagewise
 
     f32 = pytest.importorskip("tsr_rt._testing_f32")
-    fields, direction = _SETS_FLOAT_FLOOR[878]
+    fields, direction = _SETS_FLOAT_EDGE[878]
     p = _with_equilibrium(fields)
     run = Run(p, np.random.default_rng(0))
     x = np.concatenate([run.perturbation(np.array(direction)), np.zeros(3)])
@@ -876,10 +881,7 @@ def test_float_solutions_at_the_rounding_floor_cost_what_the_double_optimum_does
         d = _testing.stagewise_qp(run.ctrl)
         res = f32.stagewise_qp_solve(**d)
         assert res["status"] == 0, res["status"]
-        N = d["A"].shape[0] // 6
-        qp = Stagewise([d["A"][6 * k:6 * k + 6] for k in range(N)], [d["B"][6 * k:6 * k + 6] for k in range(N)],
-                       list(d["c"]) if "c" in d else None, d["Q"], d["QN"], d["R"], d["S"], d["q"], d["r"],
-                       d["lb"], d["ub"], d.get("lo"), d.get("hi"), d["x0"], d["p0"]).condensed()
+        qp = _as_stagewise(d).condensed()
         ref_res = _testing.stagewise_qp_solve(**d)
         y = np.concatenate([ref_res["y_box"].reshape(-1), ref_res["y_rate"] if "lo" in d else []])
         z_ref = ref_res["u"].reshape(-1)
@@ -901,7 +903,8 @@ def test_float_solutions_at_the_rounding_floor_cost_what_the_double_optimum_does
 # (status 3; the loop from a perturbation, which the campaign runs first, did not). A failed
 # factorisation is tried again with P projected onto the positive semidefinite matrices at each
 # stage (StagewiseQp::riccati, clamp): none fails now, but some of these QPs still end at the
-# iteration limit (status 1: 7 of the 30 samples on 2026-12-25), which issue 24 leaves open.
+# iteration limit (status 1: 13 of the 30 samples here, 7 of 30 in the 1e4 campaign on
+# 2026-12-25), which issue 24 leaves open.
 _SET_7659 = {
     "J": [5.98250620144631, -0.09750193493020888, -0.17125731213797285, -0.09750193493020888, 5.572856517485368,
           0.06346406871187055, -0.17125731213797285, 0.06346406871187055, 5.495578284482236],

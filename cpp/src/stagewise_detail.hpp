@@ -36,6 +36,11 @@ inline constexpr Real kFactorShift = 8 * std::numeric_limits<Real>::epsilon();
 // factor()'s fallback (semidefinite_part()): sweeps of Jacobi rotations over P, at most. Each
 // sweep squares the off-diagonal part's size once it is small; 10 end any 10 x 10 in float or double.
 inline constexpr int kJacobiSweeps = 10;
+// tol_accept's test of an iterate's primal residual and complementarity: with stationarity
+// (Kkt::st_terms) <= tol_accept, what makes a stalled or capped iterate count as optimal.
+inline bool rest_acceptable(const StagewiseQpSettings& s, Real rp, Real comp, Real gscale, Real bscale) noexcept {
+  return rp <= s.tol_accept * (1.0 + bscale) && comp <= s.tol_accept_comp * (1.0 + gscale);
+}
 inline constexpr Real kInf = std::numeric_limits<Real>::infinity();
 inline constexpr int kRateLo = 8, kRateHi = 9;
 // Constraint i's other side: the other bound of the same component, or of the same rate row.

@@ -201,8 +201,7 @@ StagewiseQp::Kkt StagewiseQp::kkt(const StagewiseQpData& d, int m, Real bscale, 
   // residual alone keeps the iterate from being acceptable: it never runs in the paper's and the
   // recommended presets' closed loops at N = 5, 20, 50, in either precision. Convergence (the
   // merit) keeps the plain residual: the iterations go on as long as they improve it.
-  if (r.st_terms > settings_.tol_accept && r.rp <= settings_.tol_accept * (1.0 + bscale) &&
-      r.comp <= settings_.tol_accept_comp * (1.0 + r.gscale))
+  if (r.st_terms > settings_.tol_accept && rest_acceptable(settings_, r.rp, r.comp, r.gscale, bscale))
     r.st_terms = stationarity_pass<true>(d, false, &g).st_terms_rounded;
   r.merit = std::max({r.merit, r.st, r.rp / (1.0 + bscale), r.comp / (1.0 + r.gscale) * (tol / settings_.tol_comp)});
   return r;

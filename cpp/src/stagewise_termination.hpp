@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <limits>
 
+#include "stagewise_detail.hpp"
 #include "tsr_rt/stagewise_qp.hpp"
 
 namespace tsr_rt {
@@ -33,8 +34,7 @@ class Termination {
     // acceptable: stationarity (to the size of its terms: weights over 18 decades leave the
     // plain one at 1e-7 of rounding, envelope sets #7882 and #7217 of seed 10016) and the
     // primal residual to tol_accept, complementarity to tol_accept_comp
-    const bool ok = st_terms <= s_.tol_accept && rp <= s_.tol_accept * (1.0 + bscale) &&
-                    comp <= s_.tol_accept_comp * (1.0 + gscale);
+    const bool ok = st_terms <= s_.tol_accept && rest_acceptable(s_, rp, comp, gscale, bscale);
     // The iterate to return: the lowest merit, but an acceptable one before any that is not.
     // In float the barrier weights near the solution cost the factorisation its accuracy, and
     // stationarity can grow while complementarity falls, and the merit with it: random problem
